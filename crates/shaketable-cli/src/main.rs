@@ -1,0 +1,74 @@
+//! `shaketable`: design, simulate and control multi-table electro-hydraulic shaking tables.
+
+mod cmd;
+mod csv_input;
+mod output;
+mod plot;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+/// Design, simulate and control multi-table electro-hydraulic earthquake shaking tables
+/// (after Zhang et al., Appl. Sci. 2016, 6, 220).
+#[derive(Debug, Parser)]
+#[command(name = "shaketable", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// The project's main job on its built-in default: the paper's system, end to end.
+    Demo(cmd::demo::Args),
+    /// Hydraulic design of section 2 (cylinders, valves, gravity balance, power supply).
+    Design(cmd::design::Args),
+    /// Run a scenario on the simulated plant and compare controller variants.
+    Run(cmd::run::Args),
+    /// Tune every servo valve of a table to a common step response (paper 4.1).
+    TuneValves(cmd::tune_valves::Args),
+    /// Tune the synchronization controller (SMC/ASMC) on the simulated plant.
+    TuneSync(cmd::tune_sync::Args),
+    /// Identify an ARX model from recorded input/output data (RLS and batch least squares).
+    Identify(cmd::identify::Args),
+    /// Design the ZPETC inverse of a z-domain model.
+    Inverse(cmd::inverse::Args),
+    /// The five-step commissioning procedure of section 3.
+    Commission(cmd::commission::Args),
+    /// Welch H1 frequency response with coherence from a CSV.
+    Frf(cmd::frf::Args),
+    /// Response spectra of an acceleration record.
+    Spectrum(cmd::spectrum::Args),
+    /// Turn an acceleration record into a displacement drive the table can play.
+    Drive(cmd::drive::Args),
+    /// Serve the simulated plant behind the UDP I/O link (hardware in the loop).
+    PlantServer(cmd::plant_server::Args),
+    /// Run the controller in real time against a plant over the I/O link.
+    Control(cmd::control::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(a) => cmd::demo::run(a),
+        Command::Design(a) => cmd::design::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::TuneValves(a) => cmd::tune_valves::run(a),
+        Command::TuneSync(a) => cmd::tune_sync::run(a),
+        Command::Identify(a) => cmd::identify::run(a),
+        Command::Inverse(a) => cmd::inverse::run(a),
+        Command::Commission(a) => cmd::commission::run(a),
+        Command::Frf(a) => cmd::frf::run(a),
+        Command::Spectrum(a) => cmd::spectrum::run(a),
+        Command::Drive(a) => cmd::drive::run(a),
+        Command::PlantServer(a) => cmd::plant_server::run(a),
+        Command::Control(a) => cmd::control::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Safety interlocks: limits, sensor faults, link faults; gradual synchronized shutdown.

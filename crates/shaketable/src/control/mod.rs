@@ -1,0 +1,12 @@
+//! Controllers: the base loop of Fig. 8 (TVC, IFS, GBC), cross-coupled synchronization
+//! (SMC/ASMC, eqs 14-19), the ZPETC feed-forward inverse (eqs 24-31), the disturbance
+//! observer (eqs 32-39), and the safety interlocks.
+
+pub mod base;
+pub mod dob;
+pub mod gbc;
+pub mod ifs;
+pub mod interlock;
+pub mod sync;
+pub mod tvc;
+pub mod zpetc;

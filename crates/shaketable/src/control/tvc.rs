@@ -1,0 +1,1 @@
+//! Three-variable control (displacement, velocity, acceleration) with reference generator, per DOF.

@@ -1,0 +1,1 @@
+//! Continuous-to-discrete conversion: Tustin (optional pre-warp) and zero-order hold.

@@ -1,0 +1,1 @@
+//! Filter design (Butterworth) and zero-phase offline filtering.

@@ -1,0 +1,7 @@
+//! Digital signal processing core: polynomials and roots, discrete transfer functions,
+//! continuous-to-discrete conversion, and filters.
+
+pub mod c2d;
+pub mod filter;
+pub mod poly;
+pub mod tf;

@@ -1,0 +1,1 @@
+//! Real polynomials in descending powers: multiply, evaluate, roots (companion matrix).

@@ -1,0 +1,1 @@
+//! Discrete transfer functions in z: expanded and factored forms, frequency response, filtering.

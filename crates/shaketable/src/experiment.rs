@@ -1,0 +1,1 @@
+//! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.

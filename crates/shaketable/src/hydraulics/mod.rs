@@ -1,0 +1,1 @@
+//! Oil, servo valve and cylinder chamber physics.

@@ -1,0 +1,37 @@
+//! # shaketable
+//!
+//! Design, simulation and control of multi-table electro-hydraulic earthquake shaking tables,
+//! after Zhang, Cong, Yang, Zhang and Han, *Optimal Design and Hybrid Control for the
+//! Electro-Hydraulic Dual-Shaking Table System*, Appl. Sci. 2016, 6(8), 220.
+//!
+//! The library is pure computation: no file or network I/O, and no allocation inside any
+//! `step()`. SI units throughout (m, rad, N, Pa, m^3/s, s); conversions to mm, L/min and MPa
+//! live in [`units`] and are used only at the edges.
+//!
+//! | module | paper |
+//! |---|---|
+//! | [`design`] | section 2: cylinders, valves, gravity balance, power supply (eqs 1-13) |
+//! | [`hydraulics`], [`plant`] | the electro-hydraulic dual table, simulated |
+//! | [`kinematics`] | DOF matrices H_h, H_f, H_if (eqs 40-42, derived from geometry) |
+//! | [`control`] | TVC, IFS, GBC (Fig. 8), SMC/ASMC sync (eqs 14-19), ZPETC (eqs 24-31), DOB (eqs 32-39) |
+//! | [`ident`] | ARX models and RLS (eqs 20-23) |
+//! | [`dsp`] | polynomials, discrete transfer functions, c2d, filters |
+//! | [`signals`] | sine, random, step, chirp, earthquake records |
+//! | [`analysis`] | error metrics, FRF, response spectra |
+
+pub mod analysis;
+pub mod block;
+pub mod control;
+pub mod design;
+pub mod dsp;
+pub mod experiment;
+pub mod hydraulics;
+pub mod ident;
+pub mod kinematics;
+pub mod plant;
+pub mod signals;
+pub mod types;
+pub mod units;
+
+pub use block::{Block, Plant};
+pub use types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};

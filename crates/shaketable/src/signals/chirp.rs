@@ -1,0 +1,1 @@
+//! Linear and logarithmic swept sines.

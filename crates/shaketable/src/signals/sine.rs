@@ -1,0 +1,1 @@
+//! Sine references with optional fade-in/fade-out.

@@ -1,0 +1,1 @@
+//! Step references with optional ramp.
