@@ -1,1 +1,4 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
+
+pub mod metrics;
+pub mod scenario;

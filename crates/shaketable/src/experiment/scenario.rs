@@ -1,0 +1,440 @@
+//! Scenario files: which plant, which reference, which controller variants to compare.
+//!
+//! A scenario is TOML (parsed by the CLI, validated here). Units at this edge: references in mm
+//! (translations) and mrad (rotations), frequencies in Hz, times in s. Everything is converted to
+//! SI when the run is built.
+//!
+//! ```toml
+//! name = "paper-sync-sine-12hz"
+//! duration_s = 10.0
+//! seed = 1
+//!
+//! [reference.z]
+//! signal = "sine"
+//! amplitude = 2.0      # mm
+//! freq_hz = 12.0
+//!
+//! [[variant]]
+//! name = "ASMC"
+//! sync = { law = "asmc" }
+//! ```
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::types::Dof;
+
+/// Errors in a scenario, naming the field.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ScenarioError {
+    #[error("field `{field}`: {reason}")]
+    Invalid { field: String, reason: String },
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+/// One reference signal for one DOF.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "signal", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SignalSpec {
+    /// `amplitude * sin(2 pi f t + phase)` with a cosine fade-in/out of `fade_s`.
+    Sine {
+        amplitude: f64,
+        freq_hz: f64,
+        #[serde(default)]
+        phase_deg: f64,
+        #[serde(default = "default_fade")]
+        fade_s: f64,
+    },
+    /// Band-limited random, flat between `f1_hz` and `f2_hz`, scaled to `peak`.
+    Random {
+        peak: f64,
+        f1_hz: f64,
+        f2_hz: f64,
+        /// Seed of this signal; the scenario's seed when absent.
+        #[serde(default)]
+        seed: Option<u64>,
+        #[serde(default = "default_fade")]
+        fade_s: f64,
+    },
+    /// A step of `amplitude` at `t0_s`, ramped over `ramp_s`.
+    Step {
+        amplitude: f64,
+        #[serde(default)]
+        t0_s: f64,
+        #[serde(default)]
+        ramp_s: f64,
+    },
+    /// A swept sine from `f0_hz` to `f1_hz` over the run.
+    Chirp {
+        amplitude: f64,
+        f0_hz: f64,
+        f1_hz: f64,
+        #[serde(default)]
+        log: bool,
+    },
+    /// An earthquake acceleration record turned into a displacement drive.
+    Record {
+        /// Path of the record, relative to the scenario file.
+        file: String,
+        /// Scale factor on the record's acceleration.
+        #[serde(default)]
+        scale: Option<f64>,
+        /// Scale the record to this peak ground acceleration, g.
+        #[serde(default)]
+        target_pga_g: Option<f64>,
+        /// High-pass corner of the drive generation, Hz.
+        #[serde(default = "default_highpass")]
+        highpass_hz: f64,
+    },
+}
+
+fn default_fade() -> f64 {
+    0.5
+}
+fn default_highpass() -> f64 {
+    0.1
+}
+
+/// Synchronization law of a variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SyncLaw {
+    /// No synchronization control.
+    #[default]
+    None,
+    /// Classical exponential reaching law (eq 17).
+    Smc,
+    /// Adaptive reaching law (eqs 18-19).
+    Asmc,
+}
+
+/// Synchronization settings of a variant; gains absent here come from the parameter file
+/// (`tune-sync`) or the library defaults (Table 4).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyncSpec {
+    #[serde(default)]
+    pub law: SyncLaw,
+    pub k: Option<f64>,
+    pub beta: Option<f64>,
+    pub eps: Option<f64>,
+    pub tau: Option<f64>,
+    pub lambda: Option<f64>,
+    pub boundary_layer: Option<f64>,
+}
+
+/// Feed-forward form of a variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FeedForward {
+    /// No feed-forward ("traditional" control).
+    #[default]
+    None,
+    /// ZPETC of eq 25 as printed: causal, leaves a p-sample lag.
+    Causal,
+    /// Tomizuka's zero-phase ZPETC: the same filter fed the reference p samples ahead.
+    Preview,
+}
+
+/// Tracking settings of a variant (needs identified models from `commission`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackingSpec {
+    #[serde(default)]
+    pub feedforward: FeedForward,
+    /// Disturbance observer on (eq 37, Fig. 12).
+    #[serde(default)]
+    pub dob: bool,
+    /// Q-filter frequency f_q of eq 37, Hz (default 48).
+    pub f_q_hz: Option<f64>,
+}
+
+/// Base-loop settings of a variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSpec {
+    /// `dof` (TVC in DOF space, Fig. 8) or `actuator-p` (plain proportional loop per actuator).
+    #[serde(default)]
+    pub mode: BaseMode,
+    /// Inner-force suppression on.
+    #[serde(default = "yes")]
+    pub ifs: bool,
+    /// Gravity-balance control on.
+    #[serde(default = "yes")]
+    pub gbc: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for BaseSpec {
+    fn default() -> Self {
+        Self {
+            mode: BaseMode::Dof,
+            ifs: true,
+            gbc: true,
+        }
+    }
+}
+
+/// Which base loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BaseMode {
+    #[default]
+    Dof,
+    ActuatorP,
+}
+
+/// One controller variant compared on the scenario's reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantSpec {
+    pub name: String,
+    #[serde(default)]
+    pub base: BaseSpec,
+    #[serde(default)]
+    pub sync: SyncSpec,
+    #[serde(default)]
+    pub tracking: TrackingSpec,
+}
+
+/// A scenario as written in the TOML file (before SI conversion).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub duration_s: f64,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Start-up time left out of the metrics, s.
+    #[serde(default)]
+    pub settle_s: f64,
+    /// Reference per DOF (`x`, `y`, `z`, `rx`, `ry`, `rz`); DOFs not named stay at zero.
+    #[serde(default)]
+    pub reference: BTreeMap<String, SignalSpec>,
+    /// Plant overrides (a `[plant]` table), passed to the plant parameters.
+    #[serde(default)]
+    pub plant: Option<toml::Table>,
+    /// Parameter file (tuned sync gains, identified models), relative to the scenario.
+    #[serde(default)]
+    pub params: Option<String>,
+    #[serde(default, rename = "variant")]
+    pub variants: Vec<VariantSpec>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+impl ScenarioSpec {
+    /// Parse TOML text; `source` names the file in errors.
+    pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
+        toml::from_str(text)
+    }
+
+    /// Check the values, naming the first bad field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return Err(invalid("duration_s", "must be a positive number of seconds"));
+        }
+        if !(self.settle_s.is_finite() && self.settle_s >= 0.0 && self.settle_s < self.duration_s) {
+            return Err(invalid("settle_s", "must be >= 0 and shorter than duration_s"));
+        }
+        if self.variants.is_empty() {
+            return Err(invalid("variant", "at least one [[variant]] is needed"));
+        }
+        for (k, v) in self.variants.iter().enumerate() {
+            if v.name.trim().is_empty() {
+                return Err(invalid(format!("variant[{k}].name"), "must not be empty"));
+            }
+            if let Some(f) = v.tracking.f_q_hz
+                && !(f.is_finite() && f > 0.0)
+            {
+                return Err(invalid(
+                    format!("variant[{k}].tracking.f_q_hz"),
+                    "must be positive",
+                ));
+            }
+        }
+        for (dof, signal) in &self.reference {
+            if Dof::parse(dof).is_none() {
+                return Err(invalid(
+                    format!("reference.{dof}"),
+                    "unknown DOF (use x, y, z, rx, ry, rz)",
+                ));
+            }
+            validate_signal(&format!("reference.{dof}"), signal)?;
+        }
+        Ok(())
+    }
+
+    /// The references as (DOF, signal) pairs, in DOF order.
+    pub fn references(&self) -> Vec<(Dof, SignalSpec)> {
+        let mut refs: Vec<(Dof, SignalSpec)> = self
+            .reference
+            .iter()
+            .filter_map(|(k, v)| Dof::parse(k).map(|d| (d, v.clone())))
+            .collect();
+        refs.sort_by_key(|(d, _)| d.index());
+        refs
+    }
+}
+
+fn positive(field: &str, name: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            format!("{field}.{name}"),
+            format!("must be positive (got {v})"),
+        ))
+    }
+}
+
+fn finite(field: &str, name: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(format!("{field}.{name}"), "must be finite"))
+    }
+}
+
+fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
+    match s {
+        SignalSpec::Sine {
+            amplitude,
+            freq_hz,
+            phase_deg,
+            fade_s,
+        } => {
+            finite(field, "amplitude", *amplitude)?;
+            positive(field, "freq_hz", *freq_hz)?;
+            finite(field, "phase_deg", *phase_deg)?;
+            finite(field, "fade_s", *fade_s)
+        }
+        SignalSpec::Random {
+            peak,
+            f1_hz,
+            f2_hz,
+            fade_s,
+            ..
+        } => {
+            positive(field, "peak", *peak)?;
+            positive(field, "f1_hz", *f1_hz)?;
+            positive(field, "f2_hz", *f2_hz)?;
+            finite(field, "fade_s", *fade_s)?;
+            if f2_hz <= f1_hz {
+                return Err(invalid(format!("{field}.f2_hz"), "must be above f1_hz"));
+            }
+            Ok(())
+        }
+        SignalSpec::Step {
+            amplitude,
+            t0_s,
+            ramp_s,
+        } => {
+            finite(field, "amplitude", *amplitude)?;
+            finite(field, "t0_s", *t0_s)?;
+            finite(field, "ramp_s", *ramp_s)
+        }
+        SignalSpec::Chirp {
+            amplitude,
+            f0_hz,
+            f1_hz,
+            ..
+        } => {
+            finite(field, "amplitude", *amplitude)?;
+            positive(field, "f0_hz", *f0_hz)?;
+            positive(field, "f1_hz", *f1_hz)
+        }
+        SignalSpec::Record {
+            file,
+            scale,
+            target_pga_g,
+            highpass_hz,
+        } => {
+            if file.trim().is_empty() {
+                return Err(invalid(format!("{field}.file"), "must name a record file"));
+            }
+            if let Some(s) = scale {
+                positive(field, "scale", *s)?;
+            }
+            if let Some(p) = target_pga_g {
+                positive(field, "target_pga_g", *p)?;
+            }
+            if scale.is_some() && target_pga_g.is_some() {
+                return Err(invalid(
+                    format!("{field}.scale"),
+                    "give scale or target_pga_g, not both",
+                ));
+            }
+            positive(field, "highpass_hz", *highpass_hz)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SINE: &str = r#"
+name = "t"
+duration_s = 2.0
+[reference.z]
+signal = "sine"
+amplitude = 2.0
+freq_hz = 12.0
+[[variant]]
+name = "none"
+[[variant]]
+name = "ASMC"
+sync = { law = "asmc", k = 8.6 }
+tracking = { feedforward = "preview", dob = true }
+"#;
+
+    #[test]
+    fn parses_references_and_variants() {
+        let s = ScenarioSpec::from_toml(SINE).unwrap();
+        s.validate().unwrap();
+        assert_eq!(s.variants.len(), 2);
+        assert_eq!(s.variants[1].sync.law, SyncLaw::Asmc);
+        assert_eq!(s.variants[1].sync.k, Some(8.6));
+        assert_eq!(s.variants[1].tracking.feedforward, FeedForward::Preview);
+        assert!(s.variants[0].base.ifs && s.variants[0].base.gbc);
+        let refs = s.references();
+        assert_eq!(refs.len(), 1);
+        assert_eq!(refs[0].0, Dof::Z);
+    }
+
+    #[test]
+    fn unknown_field_is_an_error_naming_it() {
+        let text = SINE.replace("freq_hz = 12.0", "freq_hz = 12.0\nfrequency = 3");
+        let err = ScenarioSpec::from_toml(&text).unwrap_err().to_string();
+        assert!(err.contains("frequency"), "{err}");
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let s = ScenarioSpec::from_toml(&SINE.replace("duration_s = 2.0", "duration_s = -1")).unwrap();
+        assert_eq!(
+            s.validate().unwrap_err(),
+            invalid("duration_s", "must be a positive number of seconds")
+        );
+        let s = ScenarioSpec::from_toml(&SINE.replace("freq_hz = 12.0", "freq_hz = 0.0")).unwrap();
+        let err = s.validate().unwrap_err().to_string();
+        assert!(err.contains("reference.z.freq_hz"), "{err}");
+        let s = ScenarioSpec::from_toml(&SINE.replace("[reference.z]", "[reference.w]")).unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("reference.w"));
+    }
+}
