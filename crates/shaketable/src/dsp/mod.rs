@@ -5,3 +5,7 @@ pub mod c2d;
 pub mod filter;
 pub mod poly;
 pub mod tf;
+
+pub use c2d::ContinuousTf;
+pub use poly::Poly;
+pub use tf::{DiscreteTf, TfError, TfFilter, Zpk};
