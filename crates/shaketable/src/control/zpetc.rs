@@ -1,1 +1,505 @@
 //! Zero-phase-error tracking controller (ZPETC) inverse, eqs 24-31: causal (eq 25) and preview forms.
+//!
+//! The identified model is factored as (eq 24, with the leading gain made explicit)
+//!
+//! ```text
+//! G(z) = K N+(z) N-(z) / M(z)       N+, N-, M monic; N- holds the p zeros with |z| >= 1
+//! ```
+//!
+//! and its approximate inverse is eq 25, which with `N-(z^-1) z^p = rev(N-)(z)` (the reversed
+//! polynomial) is, in descending powers of z,
+//!
+//! ```text
+//!                M(z) rev(N-)(z)
+//! G^-1(z) = ---------------------------------      r = deg M - deg(N+ N-) (relative degree of G)
+//!           K N-(1)^2 z^(2p + r) N+(z)
+//! ```
+//!
+//! For the paper's models r = 0 and this is eq 25 exactly. Then (eqs 26-30)
+//! `G G^-1 = z^-(p+r) N-(z) N-(z^-1) / N-(1)^2`: on the unit circle its phase is `-(p+r) w T`
+//! (eq 29, a pure lag of p + r samples, not zero phase) and its magnitude is eq 30,
+//! `prod_i |e^{jwT} - z_i|^2 / |1 - z_i|^2` over the unstable zeros `z_i`.
+//!
+//! Tomizuka's zero-phase form feeds the same filter the reference `p + r` samples ahead
+//! ([`PreviewInverse`], [`Zpetc::apply_preview`]): `G G^-1_preview` is then real and positive
+//! (phase 0). Waveform replication knows the whole reference, so it can do that; a live
+//! reference uses [`CausalInverse`] and accepts the lag.
+//!
+//! Zeros with `|z| >= 1 - 1e-9` count as unstable (on-circle included, tolerance for rounding in
+//! the root finder). A zero at z = 1 makes `N-(1) = 0`: no DC-normalised inverse exists (error).
+
+use std::f64::consts::PI;
+
+use nalgebra::Complex;
+
+use crate::Block;
+use crate::dsp::poly::Poly;
+use crate::dsp::tf::{DiscreteTf, TfError, TfFilter};
+
+/// Zeros with modulus at least `1 - UNIT_CIRCLE_TOL` are treated as unstable.
+pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
+
+/// Errors designing a ZPETC inverse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ZpetcError {
+    /// The model has more zeros than poles.
+    #[error("the model is not causal (num degree {num} > den degree {den})")]
+    Improper {
+        /// Degree of num.
+        num: usize,
+        /// Degree of den.
+        den: usize,
+    },
+    /// The numerator is zero.
+    #[error("the model's numerator is zero")]
+    ZeroGain,
+    /// A zero at z = 1 (the model blocks DC), so N-(1) = 0.
+    #[error("the model has a zero at z = 1 (it blocks DC): N-(1) = 0, no normalised inverse")]
+    ZeroAtOne,
+    /// Root finding or filter construction failed.
+    #[error(transparent)]
+    Tf(#[from] TfError),
+}
+
+/// A designed ZPETC inverse of a discrete model.
+#[derive(Debug, Clone)]
+pub struct Zpetc {
+    model: DiscreteTf,
+    gain: f64,
+    stable_zeros: Vec<Complex<f64>>,
+    unstable_zeros: Vec<Complex<f64>>,
+    relative_degree: usize,
+    inverse: DiscreteTf,
+}
+
+impl Zpetc {
+    /// Factor `model` (eq 24) and build the causal inverse (eq 25).
+    pub fn design(model: &DiscreteTf) -> Result<Self, ZpetcError> {
+        if model.num.is_zero() {
+            return Err(ZpetcError::ZeroGain);
+        }
+        let (m, n) = (model.num.degree(), model.den.degree());
+        if m > n {
+            return Err(ZpetcError::Improper { num: m, den: n });
+        }
+        let zeros = model.zeros();
+        if zeros.len() != m {
+            return Err(TfError::Roots("num").into());
+        }
+        let (unstable, stable): (Vec<_>, Vec<_>) =
+            zeros.into_iter().partition(|z| z.norm() >= 1.0 - UNIT_CIRCLE_TOL);
+        let gain = model.num.leading() / model.den.leading();
+        let n_minus = Poly::from_roots(&unstable);
+        let n_plus = Poly::from_roots(&stable);
+        let n_minus_at_1 = n_minus.eval(1.0);
+        if n_minus_at_1.abs() <= 1e-12 * n_minus.coeffs().iter().map(|c| c.abs()).sum::<f64>() {
+            return Err(ZpetcError::ZeroAtOne);
+        }
+        let p = unstable.len();
+        let r = n - m;
+        let m_monic = model.den.scale(1.0 / model.den.leading());
+        let num = m_monic
+            .mul(&n_minus.reversed())
+            .scale(1.0 / (gain * n_minus_at_1 * n_minus_at_1));
+        let den = Poly::monomial(2 * p + r).mul(&n_plus);
+        let inverse = DiscreteTf::try_new(num, den, model.dt)?;
+        Ok(Self {
+            model: model.clone(),
+            gain,
+            stable_zeros: stable,
+            unstable_zeros: unstable,
+            relative_degree: r,
+            inverse,
+        })
+    }
+
+    /// The model that was inverted.
+    pub fn model(&self) -> &DiscreteTf {
+        &self.model
+    }
+
+    /// Leading gain K of eq 24 (num/den leading coefficients).
+    pub fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Zeros with |z| < 1 (the factor N+, cancelled by the inverse).
+    pub fn stable_zeros(&self) -> &[Complex<f64>] {
+        &self.stable_zeros
+    }
+
+    /// Zeros with |z| >= 1 (the factor N-, not cancelled).
+    pub fn unstable_zeros(&self) -> &[Complex<f64>] {
+        &self.unstable_zeros
+    }
+
+    /// p of eq 25: the number of unstable zeros.
+    pub fn unstable_count(&self) -> usize {
+        self.unstable_zeros.len()
+    }
+
+    /// Relative degree r of the model (0 for the paper's eq 43).
+    pub fn relative_degree(&self) -> usize {
+        self.relative_degree
+    }
+
+    /// Samples of lag of the causal form, and of preview of the zero-phase form: `p + r`.
+    pub fn preview_samples(&self) -> usize {
+        self.unstable_count() + self.relative_degree
+    }
+
+    /// The causal inverse of eq 25 as a transfer function (den monic).
+    pub fn inverse_tf(&self) -> &DiscreteTf {
+        &self.inverse
+    }
+
+    /// Magnitude and phase (degrees, wrapped to (-180, 180]) of `G G^-1` at `f_hz`, causal form.
+    /// Evaluated numerically from the two transfer functions.
+    pub fn check(&self, f_hz: f64) -> (f64, f64) {
+        let v = self.model.freq_response(f_hz) * self.inverse.freq_response(f_hz);
+        (v.norm(), wrap_deg(v.arg().to_degrees()))
+    }
+
+    /// As [`Zpetc::check`] for the preview (zero-phase) form: `G G^-1 z^(p+r)`.
+    pub fn check_preview(&self, f_hz: f64) -> (f64, f64) {
+        let w = 2.0 * PI * f_hz * self.model.dt;
+        let lead = Complex::from_polar(1.0, w * self.preview_samples() as f64);
+        let v = self.model.freq_response(f_hz) * self.inverse.freq_response(f_hz) * lead;
+        (v.norm(), wrap_deg(v.arg().to_degrees()))
+    }
+
+    /// Eq 30 in closed form from the unstable zeros alone:
+    /// `prod_i |e^{jwT} - z_i|^2 / |1 - z_i|^2` (the paper writes `z_i = -a_i`).
+    pub fn eq30_magnitude(&self, f_hz: f64) -> f64 {
+        let e = Complex::from_polar(1.0, 2.0 * PI * f_hz * self.model.dt);
+        self.unstable_zeros
+            .iter()
+            .map(|z| (e - z).norm_sqr() / (Complex::new(1.0, 0.0) - z).norm_sqr())
+            .product()
+    }
+
+    /// The runtime causal inverse (eq 25): lag of [`Zpetc::preview_samples`] samples.
+    pub fn causal_inverse(&self) -> CausalInverse {
+        CausalInverse {
+            filter: TfFilter::new(&self.inverse).expect("the inverse is biproper by construction"),
+            lag: self.preview_samples(),
+        }
+    }
+
+    /// The runtime preview (zero-phase) inverse.
+    pub fn preview_inverse(&self) -> PreviewInverse {
+        PreviewInverse {
+            inner: self.causal_inverse(),
+        }
+    }
+
+    /// Offline zero-phase inverse of a whole reference: `u[k] = F(r)[k + P]` with F the causal
+    /// filter and P = [`Zpetc::preview_samples`]; the reference is extended past its end by
+    /// holding its last value for the final P samples.
+    pub fn apply_preview(&self, reference: &[f64]) -> Vec<f64> {
+        let lead = self.preview_samples();
+        let mut f = self.causal_inverse();
+        let last = reference.last().copied().unwrap_or(0.0);
+        reference
+            .iter()
+            .copied()
+            .chain(std::iter::repeat_n(last, lead))
+            .map(|r| f.step(r))
+            .skip(lead)
+            .collect()
+    }
+}
+
+/// Wrap an angle in degrees to (-180, 180].
+fn wrap_deg(mut d: f64) -> f64 {
+    while d <= -180.0 {
+        d += 360.0;
+    }
+    while d > 180.0 {
+        d -= 360.0;
+    }
+    d
+}
+
+/// Causal ZPETC inverse (eq 25) as a block: feed `r[k]`, get the drive `u[k]`. The plant's
+/// output then follows `r` with a lag of [`CausalInverse::lag`] samples.
+#[derive(Debug, Clone)]
+pub struct CausalInverse {
+    filter: TfFilter,
+    lag: usize,
+}
+
+impl CausalInverse {
+    /// Samples by which `G G^-1` lags (p + r).
+    pub fn lag(&self) -> usize {
+        self.lag
+    }
+}
+
+impl Block for CausalInverse {
+    type Input = f64;
+    type Output = f64;
+    fn step(&mut self, r: f64) -> f64 {
+        self.filter.step(r)
+    }
+    fn reset(&mut self) {
+        self.filter.reset();
+    }
+}
+
+/// Preview (Tomizuka zero-phase) ZPETC inverse: the same filter, fed the reference P samples
+/// ahead (P = [`PreviewInverse::preview`]).
+///
+/// How the caller drives it: before tick 0 call [`PreviewInverse::prime`] with
+/// `r[0..P]`; at tick k call `step(r[k + P])` and apply the result as `u[k]`. Then
+/// `G u` has zero phase with respect to `r` (magnitude eq 30). Near the end of a finite
+/// record, feed the last value (or the known continuation).
+#[derive(Debug, Clone)]
+pub struct PreviewInverse {
+    inner: CausalInverse,
+}
+
+impl PreviewInverse {
+    /// Samples of preview needed (p + r).
+    pub fn preview(&self) -> usize {
+        self.inner.lag
+    }
+
+    /// Feed the first P reference samples `r[0..P]` (outputs discarded).
+    pub fn prime(&mut self, first: &[f64]) {
+        for &r in first {
+            self.inner.step(r);
+        }
+    }
+}
+
+impl Block for PreviewInverse {
+    type Input = f64;
+    type Output = f64;
+    /// Input: `r[k + P]`; output: `u[k]`.
+    fn step(&mut self, r_ahead: f64) -> f64 {
+        self.inner.step(r_ahead)
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
+/// The identified models of eq 43 (T = 1 ms), in factored form as printed.
+pub mod paper {
+    use super::*;
+
+    fn expand(gain: f64, factors: &[&[f64]]) -> Poly {
+        factors
+            .iter()
+            .fold(Poly::constant(gain), |acc, f| acc.mul(&Poly::new(f.to_vec())))
+    }
+
+    /// G_d of eq 43 (table 1), DC gain 0.995, p = 4.
+    pub fn g_d() -> DiscreteTf {
+        let num = expand(
+            1.3052e-3,
+            &[
+                &[1.0, -0.8966, 0.3641],
+                &[1.0, -1.126, 1.366],
+                &[1.0, -3.972, 7.417],
+            ],
+        );
+        let den = expand(
+            1.0,
+            &[
+                &[1.0, 0.7426],
+                &[1.0, -0.7161],
+                &[1.0, -1.856, 0.8684],
+                &[1.0, -1.076, 0.6268],
+            ],
+        );
+        DiscreteTf::try_new(num, den, 1e-3).expect("finite printed coefficients")
+    }
+
+    /// G_d2 of eq 43 (table 2) with the printed gain 1.8497e-4 NEGATED: as printed the factor
+    /// (z - 10.9) makes its DC gain -1.026 (NOTES.md); negated it is +1.026 and agrees with G_d
+    /// below about 30 Hz. p = 3.
+    pub fn g_d2() -> DiscreteTf {
+        let num = expand(
+            -1.8497e-4,
+            &[
+                &[1.0, -10.9],
+                &[1.0, 0.5198],
+                &[1.0, -1.265, 0.5542],
+                &[1.0, 1.681, 1.98],
+            ],
+        );
+        let den = expand(
+            1.0,
+            &[
+                &[1.0, 0.7768],
+                &[1.0, -0.7411],
+                &[1.0, -1.859, 0.8713],
+                &[1.0, -1.079, 0.725],
+            ],
+        );
+        DiscreteTf::try_new(num, den, 1e-3).expect("finite printed coefficients")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Frequencies of the issue's check, 0.1 to 100 Hz.
+    const CHECK_HZ: [f64; 9] = [0.1, 0.5, 1.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0];
+
+    /// Golden expansion of eq 44 by numpy.polymul of the printed factors
+    /// (`tools/golden/tracking_eq44.py`).
+    const GOLDEN: &str = include_str!("../../tests/data/tracking_eq44.json");
+
+    fn golden(model: &str, key: &str) -> Vec<f64> {
+        // Minimal extraction without a JSON dependency in the library: the arrays are flat.
+        let start = GOLDEN.find(&format!("\"{model}\"")).unwrap();
+        let rest = &GOLDEN[start..];
+        let k = rest.find(&format!("\"{key}\"")).unwrap();
+        let rest = &rest[k..];
+        let open = rest.find('[').unwrap();
+        let close = rest.find(']').unwrap();
+        rest[open + 1..close]
+            .split(',')
+            .map(|s| s.trim().parse().unwrap())
+            .collect()
+    }
+
+    fn assert_4_significant(got: &[f64], want: &[f64]) {
+        assert_eq!(got.len(), want.len(), "{got:?} vs {want:?}");
+        let scale = want.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+        for (g, w) in got.iter().zip(want) {
+            assert!(
+                (g - w).abs() <= 5e-5 * w.abs() + 1e-12 * scale,
+                "{g} vs {w} (4 significant digits)"
+            );
+        }
+    }
+
+    #[test]
+    fn gd_inverse_reproduces_eq44_expansion() {
+        let z = Zpetc::design(&paper::g_d()).unwrap();
+        assert_eq!(z.unstable_count(), 4);
+        assert_eq!(z.preview_samples(), 4);
+        assert_4_significant(z.inverse_tf().num.coeffs(), &golden("paper-gd", "inverse_num"));
+        assert_4_significant(z.inverse_tf().den.coeffs(), &golden("paper-gd", "inverse_den"));
+        // |z| of the unstable pairs, NOTES.md: 1.169 and 2.723 (sqrt of 1.366 and 7.417).
+        let mut mods: Vec<f64> = z.unstable_zeros().iter().map(|z| z.norm()).collect();
+        mods.sort_by(f64::total_cmp);
+        assert!((mods[0] - 1.366f64.sqrt()).abs() < 1e-9 && (mods[3] - 7.417f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn gd2_inverse_reproduces_eq44_expansion_with_corrected_gain_sign() {
+        let g = paper::g_d2();
+        // NOTES.md: with the gain negated the DC gain is +1.026.
+        assert!((g.dc_gain() - 1.026).abs() < 5e-4, "{}", g.dc_gain());
+        let z = Zpetc::design(&g).unwrap();
+        assert_eq!(z.unstable_count(), 3);
+        assert_4_significant(z.inverse_tf().num.coeffs(), &golden("paper-gd2", "inverse_num"));
+        assert_4_significant(z.inverse_tf().den.coeffs(), &golden("paper-gd2", "inverse_den"));
+    }
+
+    #[test]
+    fn check_phase_is_minus_p_w_t_and_magnitude_is_eq30() {
+        for (g, p) in [(paper::g_d(), 4.0), (paper::g_d2(), 3.0)] {
+            let z = Zpetc::design(&g).unwrap();
+            for f in CHECK_HZ {
+                let (mag, phase) = z.check(f);
+                let want_phase = wrap_deg(-p * 2.0 * PI * f * 1e-3 * 180.0 / PI);
+                assert!(
+                    (phase - want_phase).abs() < 0.5,
+                    "{f} Hz: {phase} vs {want_phase}"
+                );
+                let want_mag = z.eq30_magnitude(f);
+                assert!((mag / want_mag - 1.0).abs() < 1e-3, "{f} Hz: {mag} vs {want_mag}");
+                let (pmag, pphase) = z.check_preview(f);
+                assert!(pphase.abs() < 0.5 && (pmag / want_mag - 1.0).abs() < 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn eq30_for_real_zero_matches_the_printed_formula() {
+        // One real unstable zero z = -a: eq 30 (a^2 + 2 a cos wT + 1)/(a^2 + 2a + 1), as printed.
+        let a = -2.5; // zero at z = 2.5
+        let g = DiscreteTf::from_coeffs(vec![1.0, a], vec![1.0, -0.5, 0.0], 1e-3).unwrap();
+        let z = Zpetc::design(&g).unwrap();
+        assert_eq!(z.unstable_count(), 1);
+        assert_eq!(z.relative_degree(), 1);
+        for f in [1.0, 50.0, 200.0] {
+            let wt = 2.0 * PI * f * 1e-3;
+            let want = (a * a + 2.0 * a * wt.cos() + 1.0) / (a * a + 2.0 * a + 1.0);
+            assert!((z.eq30_magnitude(f) - want).abs() < 1e-12);
+            let (mag, _) = z.check(f);
+            assert!((mag - want).abs() < 1e-9);
+        }
+    }
+
+    /// Steady-state sine through inverse then model: y = eq30 * r delayed by `lag` samples.
+    fn sine_through(z: &Zpetc, preview: bool, f: f64) -> (Vec<f64>, Vec<f64>) {
+        let n = 3000;
+        let r: Vec<f64> = (0..n).map(|k| (2.0 * PI * f * k as f64 * 1e-3).sin()).collect();
+        let u = if preview {
+            z.apply_preview(&r)
+        } else {
+            z.causal_inverse().filter_all(&r)
+        };
+        let y = TfFilter::new(z.model()).unwrap().filter_slice(&u);
+        (r, y)
+    }
+
+    trait FilterAll {
+        fn filter_all(self, x: &[f64]) -> Vec<f64>;
+    }
+    impl FilterAll for CausalInverse {
+        fn filter_all(mut self, x: &[f64]) -> Vec<f64> {
+            x.iter().map(|&v| self.step(v)).collect()
+        }
+    }
+
+    #[test]
+    fn causal_inverse_tracks_with_p_sample_lag_and_preview_with_none() {
+        let z = Zpetc::design(&paper::g_d()).unwrap();
+        let f = 20.0;
+        let mag = z.eq30_magnitude(f);
+        let (r, y) = sine_through(&z, false, f);
+        for k in 2000..2900 {
+            assert!((y[k] - mag * r[k - 4]).abs() < 1e-6, "causal k={k}");
+        }
+        let (r, y) = sine_through(&z, true, f);
+        for k in 2000..2900 {
+            assert!((y[k] - mag * r[k]).abs() < 1e-6, "preview k={k}");
+        }
+    }
+
+    #[test]
+    fn live_preview_block_equals_offline_preview() {
+        let z = Zpetc::design(&paper::g_d2()).unwrap();
+        let r: Vec<f64> = (0..400).map(|k| ((k * 37) % 17) as f64 * 0.1).collect();
+        let offline = z.apply_preview(&r);
+        let mut live = z.preview_inverse();
+        let p = live.preview();
+        live.prime(&r[..p]);
+        for k in 0..r.len() - p {
+            assert!((live.step(r[k + p]) - offline[k]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn on_circle_zero_is_unstable_and_zero_at_one_is_an_error() {
+        // zero at z = -1 (on the circle) counts as unstable.
+        let g = DiscreteTf::from_coeffs(vec![0.5, 0.5], vec![1.0, -0.5], 1e-3).unwrap();
+        assert_eq!(Zpetc::design(&g).unwrap().unstable_count(), 1);
+        let g = DiscreteTf::from_coeffs(vec![1.0, -1.0], vec![1.0, -0.5], 1e-3).unwrap();
+        assert_eq!(Zpetc::design(&g).unwrap_err(), ZpetcError::ZeroAtOne);
+        let g = DiscreteTf::from_coeffs(vec![1.0, 0.0, 0.0], vec![1.0, -0.5], 1e-3).unwrap();
+        assert!(matches!(
+            Zpetc::design(&g),
+            Err(ZpetcError::Improper { num: 2, den: 1 })
+        ));
+    }
+}
