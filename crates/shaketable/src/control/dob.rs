@@ -1,1 +1,384 @@
 //! Disturbance observer with the Q filter of eq 37, in the simplified form of Fig. 12.
+//!
+//! # Q filter (eq 37)
+//! As printed, eq 37 is `(tau s + 1) / (tau s + 1)^3` with `tau = 1/(2 pi f_q)`, i.e.
+//! `Q(s) = 1/(tau s + 1)^2` ([`QFilterKind::Eq37`]): its -3 dB point is
+//! `sqrt(sqrt 2 - 1) f_q = 0.6436 f_q` (30.9 Hz for f_q = 48 Hz), not f_q. The usual binomial
+//! DOB filter `(3 tau s + 1)/(tau s + 1)^3` ([`QFilterKind::Binomial`]) is offered too. Both are
+//! discretized by Tustin (no pre-warp) at the controller period.
+//!
+//! # Observer (Fig. 12, eq 38)
+//! With the feed-forward inverse F and the closed-loop plant P (so `P F = 1 + Delta`, where
+//! `1 + Delta = (1 + Delta_hat)(1 + Delta_G)` of eqs 32-33) and an output disturbance d,
+//! the correction c is added to the reference ahead of the inverse:
+//!
+//! ```text
+//!   u = F (r + c),   c = Q/(1 - Q) (r - y)   <=>   c_k = Q[(r - y) + c]_k
+//!   y = (1 + Delta)(r + c) + d
+//!   => y (1 + Q Delta) = (1 + Delta) r + (1 - Q) d            (eq 38 without n and u_d)
+//!   => e = r - y = (Q - 1)(Delta r + d) / (1 + Q Delta)        (eq 39)
+//! ```
+//!
+//! (Multiply `y = (1+Delta)(r + c) + d` by `1 - Q` and substitute `(1 - Q) c = Q (r - y)`.)
+//! Because the Tustin Q has direct feed-through q0, `c_k = q0 (e_k + c_k) + s_k` is an algebraic
+//! loop inside the observer; it is solved exactly, `c_k = (q0 e_k + s_k)/(1 - q0)`, so no extra
+//! delay is introduced.
+//!
+//! # Known delay (extension)
+//! The same observer written as Fig. 11 with a nominal model is `d_hat = Q (y - P_n u')`,
+//! `u' = v - d_hat`; with `P_n = 1` this is exactly the Fig. 12 form above (`u' = r + c`). When
+//! the caller knows `P F` contains a pure delay of L samples (the causal ZPETC lag p, a
+//! measurement delay), [`DobParams::nominal_delay`] = L uses `P_n = z^-L`: then with an exact
+//! model `y = z^-L v + (1 - z^-L Q) d`, so feeding `v = r` advanced by L (the preview inverse)
+//! tracks r and rejects a step d. L = 0 is the paper's observer.
+
+use std::f64::consts::PI;
+
+use crate::Block;
+use crate::dsp::c2d::ContinuousTf;
+use crate::dsp::poly::Poly;
+use crate::dsp::tf::{DiscreteTf, TfError, TfFilter};
+
+/// Errors building the observer; each names the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DobError {
+    /// A parameter is out of range.
+    #[error("{field} = {value}: {reason}")]
+    Range {
+        /// Field name.
+        field: &'static str,
+        /// Value given.
+        value: f64,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// Discretization failed.
+    #[error(transparent)]
+    Tf(#[from] TfError),
+}
+
+/// Which low-pass Q filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QFilterKind {
+    /// Eq 37 as printed, which reduces to `1/(tau s + 1)^2` (-3 dB at 0.644 f_q).
+    #[default]
+    Eq37,
+    /// Binomial `(3 tau s + 1)/(tau s + 1)^3` (unit DC gain, relative degree 2).
+    Binomial,
+}
+
+/// Validated observer parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobParams {
+    /// Q-filter frequency f_q of eq 37 in Hz (the paper uses 48 Hz); `tau = 1/(2 pi f_q)`.
+    pub f_q_hz: f64,
+    /// Q filter form.
+    pub kind: QFilterKind,
+    /// Controller period in seconds.
+    pub dt: f64,
+    /// Known pure delay L (samples) of `P F` used as the nominal model; 0 = the paper's Fig. 12.
+    pub nominal_delay: usize,
+}
+
+impl DobParams {
+    /// Validated parameters (f_q positive and below Nyquist, dt positive, L at most 1000).
+    pub fn try_new(f_q_hz: f64, kind: QFilterKind, dt: f64, nominal_delay: usize) -> Result<Self, DobError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(DobError::Range {
+                field: "dt",
+                value: dt,
+                reason: "must be positive and finite",
+            });
+        }
+        if !(f_q_hz.is_finite() && f_q_hz > 0.0 && f_q_hz < 0.5 / dt) {
+            return Err(DobError::Range {
+                field: "f_q_hz",
+                value: f_q_hz,
+                reason: "must be positive and below the Nyquist frequency",
+            });
+        }
+        if nominal_delay > 1000 {
+            return Err(DobError::Range {
+                field: "nominal_delay",
+                value: nominal_delay as f64,
+                reason: "must be at most 1000 samples",
+            });
+        }
+        Ok(Self {
+            f_q_hz,
+            kind,
+            dt,
+            nominal_delay,
+        })
+    }
+
+    /// The continuous Q filter (eq 37 reduced, or the binomial form).
+    pub fn q_continuous(&self) -> ContinuousTf {
+        let tau = 1.0 / (2.0 * PI * self.f_q_hz);
+        let lag = Poly::new(vec![tau, 1.0]);
+        let (num, den) = match self.kind {
+            QFilterKind::Eq37 => (Poly::constant(1.0), lag.mul(&lag)),
+            QFilterKind::Binomial => (Poly::new(vec![3.0 * tau, 1.0]), lag.mul(&lag).mul(&lag)),
+        };
+        ContinuousTf::try_new(num, den).expect("finite coefficients from a validated f_q")
+    }
+
+    /// Q discretized by Tustin at `dt`.
+    pub fn q_discrete(&self) -> Result<DiscreteTf, DobError> {
+        Ok(self.q_continuous().tustin(self.dt, None)?)
+    }
+}
+
+/// What the observer did on the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DobStatus {
+    /// Correction added to the reference, `c = u' - v`.
+    pub correction: f64,
+    /// Disturbance estimate `d_hat = -c` (in the units of the output).
+    pub disturbance_estimate: f64,
+    /// Tracking error seen, `v - y` (L = 0) or `y - z^-L u'` residual (L > 0).
+    pub error: f64,
+}
+
+/// The simplified disturbance observer of Fig. 12 (see the module docs).
+///
+/// Input `(v, y)`: the reference fed to the observer this tick (r, or r advanced by L when
+/// [`DobParams::nominal_delay`] = L) and the measured output. Output: the corrected reference
+/// `u' = v + c`, to feed the inverse. State preallocated; `step` does not allocate.
+#[derive(Debug, Clone)]
+pub struct DisturbanceObserver {
+    params: DobParams,
+    q: TfFilter,
+    /// Past corrected references `u'`, newest at `head`, for the nominal delay.
+    history: Vec<f64>,
+    head: usize,
+    status: DobStatus,
+}
+
+impl DisturbanceObserver {
+    /// Observer for validated parameters.
+    pub fn new(params: DobParams) -> Result<Self, DobError> {
+        let q = TfFilter::new(&params.q_discrete()?)?;
+        if params.nominal_delay == 0 && (1.0 - q.feedthrough()).abs() < 1e-9 {
+            return Err(DobError::Range {
+                field: "f_q_hz",
+                value: params.f_q_hz,
+                reason: "Q has unit feed-through: the observer loop cannot be solved",
+            });
+        }
+        Ok(Self {
+            params,
+            q,
+            history: vec![0.0; params.nominal_delay.max(1)],
+            head: 0,
+            status: DobStatus::default(),
+        })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &DobParams {
+        &self.params
+    }
+
+    /// Contributions of the last step.
+    pub fn status(&self) -> DobStatus {
+        self.status
+    }
+}
+
+impl Block for DisturbanceObserver {
+    type Input = (f64, f64);
+    type Output = f64;
+
+    fn step(&mut self, (v, y): (f64, f64)) -> f64 {
+        if !(v.is_finite() && y.is_finite()) {
+            // Hold the last correction on bad samples; never propagate NaN into the drive.
+            return v + self.status.correction;
+        }
+        let l = self.params.nominal_delay;
+        let d_hat = if l == 0 {
+            // d_hat = Q (y - u'), u' = v - d_hat: solve d_hat = q0 (y - v + d_hat) + s exactly.
+            let q0 = self.q.feedthrough();
+            let d_hat = (q0 * (y - v) + self.q.pending_output()) / (1.0 - q0);
+            let residual = y - (v - d_hat);
+            self.q.step(residual);
+            self.status.error = v - y;
+            d_hat
+        } else {
+            // u'_{k-L} is the oldest entry of the ring.
+            let oldest = self.history[(self.head + 1) % l];
+            let residual = y - oldest;
+            self.status.error = residual;
+            self.q.step(residual)
+        };
+        let u = v - d_hat;
+        if l > 0 {
+            self.head = (self.head + 1) % l;
+            self.history[self.head] = u;
+        }
+        self.status.correction = -d_hat;
+        self.status.disturbance_estimate = d_hat;
+        u
+    }
+
+    fn reset(&mut self) {
+        self.q.reset();
+        self.history.iter_mut().for_each(|h| *h = 0.0);
+        self.head = 0;
+        self.status = DobStatus::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1e-3;
+
+    fn params(kind: QFilterKind, l: usize) -> DobParams {
+        DobParams::try_new(48.0, kind, DT, l).unwrap()
+    }
+
+    #[test]
+    fn eq37_q_is_minus_3_db_at_30_9_hz() {
+        // NOTES.md: |Q(j w)| = 1/(1 + (w tau)^2) = 1/sqrt 2 at w tau = sqrt(sqrt2 - 1): 30.89 Hz.
+        let f3 = (2f64.sqrt() - 1.0).sqrt() * 48.0;
+        assert!((f3 - 30.9).abs() < 0.01);
+        let p = params(QFilterKind::Eq37, 0);
+        let qc = p.q_continuous().freq_response(f3).norm();
+        assert!((20.0 * qc.log10() + 3.0103).abs() < 1e-3, "{qc}");
+        // Tustin at 1 kHz warps the frequency axis by about 0.3 % here: within 0.05 dB.
+        let qd = p.q_discrete().unwrap();
+        let db = 20.0 * qd.freq_response(f3).norm().log10();
+        assert!((db + 3.0103).abs() < 0.05, "{db} dB");
+        assert!((qd.dc_gain() - 1.0).abs() < 1e-12);
+        // ... and not -3 dB at f_q = 48 Hz: |Q| = 1/2 (-6.02 dB) there.
+        let at48 = 20.0 * p.q_continuous().freq_response(48.0).norm().log10();
+        assert!((at48 + 6.0206).abs() < 1e-3);
+    }
+
+    #[test]
+    fn binomial_q_has_unit_dc_gain_and_closed_form_magnitude() {
+        // |Q(jw)|^2 = (1 + 9 x^2)/(1 + x^2)^3, x = w tau (closed form).
+        let p = params(QFilterKind::Binomial, 0);
+        for f in [5.0f64, 48.0, 100.0] {
+            let x = f / 48.0;
+            let want = ((1.0 + 9.0 * x * x) / (1.0 + x * x).powi(3)).sqrt();
+            assert!((p.q_continuous().freq_response(f).norm() - want).abs() < 1e-12);
+        }
+        assert!((p.q_discrete().unwrap().dc_gain() - 1.0).abs() < 1e-12);
+    }
+
+    /// Linear loop: inverse then plant with F = 1/P exactly (P minimum phase, biproper); the
+    /// measurement of tick k is the plant output of tick k-1, so the loop seen by the observer is
+    /// `1 + Delta = z^-1`.
+    fn plant_and_inverse() -> (TfFilter, TfFilter) {
+        let p = DiscreteTf::from_coeffs(vec![0.1, -0.05], vec![1.0, -0.9], DT).unwrap();
+        let f = DiscreteTf::from_coeffs(vec![1.0, -0.9], vec![0.1, -0.05], DT).unwrap();
+        (TfFilter::new(&p).unwrap(), TfFilter::new(&f).unwrap())
+    }
+
+    #[test]
+    fn fig12_loop_matches_the_eq38_closed_form() {
+        // Closed form (module docs) with 1 + Delta = z^-1 and Q = nq/dq:
+        //   y = [dq r + z (dq - nq) d] / (z dq + nq (1 - z)).
+        let p = params(QFilterKind::Eq37, 0);
+        let q = p.q_discrete().unwrap();
+        let (nq, dq) = (q.num.clone(), q.den.clone());
+        let z = Poly::new(vec![1.0, 0.0]);
+        let one_minus_z = Poly::new(vec![-1.0, 1.0]);
+        let den = z.mul(&dq).add(&nq.mul(&one_minus_z));
+        let y_r = DiscreteTf::try_new(dq.clone(), den.clone(), DT).unwrap();
+        let y_d = DiscreteTf::try_new(z.mul(&dq.sub(&nq)), den, DT).unwrap();
+
+        let n = 600;
+        let r: Vec<f64> = (0..n).map(|k| (2.0 * PI * 5.0 * k as f64 * DT).sin()).collect();
+        let d: Vec<f64> = (0..n).map(|k| if k >= 100 { 0.3 } else { 0.0 }).collect();
+        let want_r = TfFilter::new(&y_r).unwrap().filter_slice(&r);
+        let want_d = TfFilter::new(&y_d).unwrap().filter_slice(&d);
+
+        let (mut plant, mut inverse) = plant_and_inverse();
+        let mut dob = DisturbanceObserver::new(p).unwrap();
+        let mut u_prev_out = 0.0; // plant output from last tick's drive (one-sample delay)
+        for k in 0..n {
+            let y = u_prev_out + d[k];
+            let want = want_r[k] + want_d[k];
+            assert!((y - want).abs() < 1e-9, "k={k}: {y} vs {want}");
+            let corrected = dob.step((r[k], y));
+            let u = inverse.step(corrected);
+            u_prev_out = plant.step(u);
+        }
+        // Q(1) = 1: the step disturbance is rejected in steady state (error -> 0).
+        assert!(want_d[n - 1].abs() < 1e-6);
+    }
+
+    #[test]
+    fn with_known_delay_and_exact_model_error_is_one_minus_delayed_q_times_d() {
+        // Nominal delay L = 1 equals the loop's P F = z^-1. Feeding v = r[k+1]:
+        // y = r + (1 - z^-1 Q) d, so e = r - y = -(1 - s_{k-1-k0}) d for a step at k0, with s the
+        // step response of Q_d, here computed by a difference equation written out in the test.
+        let p = params(QFilterKind::Eq37, 1);
+        let q = p.q_discrete().unwrap();
+        let (b, a) = (q.num.coeffs().to_vec(), q.den.coeffs().to_vec());
+        let n = 400;
+        let k0 = 50;
+        let mut s = vec![0.0; n];
+        for k in 0..n {
+            let x = |j: usize| if k >= j { 1.0 } else { 0.0 };
+            let mut acc = b[0] * x(0) + b[1] * x(1) + b[2] * x(2);
+            if k >= 1 {
+                acc -= a[1] * s[k - 1];
+            }
+            if k >= 2 {
+                acc -= a[2] * s[k - 2];
+            }
+            s[k] = acc / a[0];
+        }
+        let r = |k: usize| 0.5 * (2.0 * PI * 3.0 * k as f64 * DT).sin();
+        let d0 = -0.2;
+        let (mut plant, mut inverse) = plant_and_inverse();
+        let mut dob = DisturbanceObserver::new(p).unwrap();
+        let mut prev = 0.0;
+        for k in 0..n {
+            let d = if k >= k0 { d0 } else { 0.0 };
+            let y = prev + d;
+            let e = r(k) - y;
+            let want = if k < k0 {
+                0.0
+            } else if k == k0 {
+                -d0
+            } else {
+                -(1.0 - s[k - 1 - k0]) * d0
+            };
+            // r(k) - y has the tracking part exactly zero only after the inverse's start-up.
+            if k > 5 {
+                assert!((e - want).abs() < 1e-9, "k={k}: {e} vs {want}");
+            }
+            let u = inverse.step(dob.step((r(k + 1), y)));
+            prev = plant.step(u);
+        }
+        // The continuous closed form (1 + t/tau) e^{-t/tau} of the error decay: close to it.
+        let tau = 1.0 / (2.0 * PI * 48.0);
+        let t = 0.02;
+        let disc = 1.0 - s[(t / DT) as usize - 1];
+        let cont = (1.0 + t / tau) * (-t / tau).exp();
+        assert!((disc - cont).abs() < 0.01, "{disc} vs {cont}");
+        assert!(dob.status().disturbance_estimate.abs() > 0.99 * d0.abs());
+    }
+
+    #[test]
+    fn bad_parameters_name_the_field() {
+        let err = DobParams::try_new(600.0, QFilterKind::Eq37, DT, 0).unwrap_err();
+        assert!(err.to_string().starts_with("f_q_hz"));
+        let err = DobParams::try_new(48.0, QFilterKind::Eq37, 0.0, 0).unwrap_err();
+        assert!(err.to_string().starts_with("dt"));
+    }
+
+    #[test]
+    fn nan_measurement_holds_the_last_correction() {
+        let mut dob = DisturbanceObserver::new(params(QFilterKind::Eq37, 0)).unwrap();
+        dob.step((1.0, 0.5));
+        let c = dob.status().correction;
+        assert_eq!(dob.step((1.0, f64::NAN)), 1.0 + c);
+    }
+}
