@@ -4,9 +4,12 @@
 
 pub mod base;
 pub mod dob;
+pub mod dof_state;
+pub mod first_order;
 pub mod gbc;
 pub mod ifs;
 pub mod interlock;
+pub mod param_error;
 pub mod sync;
 pub mod tvc;
 pub mod zpetc;
