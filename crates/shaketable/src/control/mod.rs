@@ -2,6 +2,7 @@
 //! (SMC/ASMC, eqs 14-19), the ZPETC feed-forward inverse (eqs 24-31), the disturbance
 //! observer (eqs 32-39), and the safety interlocks.
 
+pub mod actuator_force;
 pub mod base;
 pub mod dob;
 pub mod dof_state;
