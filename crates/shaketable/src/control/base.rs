@@ -1,1 +1,351 @@
-//! The base DOF loop of one table (paper Fig. 8): TVC in DOF space, H_f to actuators, IFS, GBC.
+//! The base DOF loop of one table (paper Fig. 8): estimation, TVC in DOF space, H_f to
+//! actuators, IFS, GBC, valve saturation.
+//!
+//! ```text
+//!  reference ─(+)─► TVC ─► H_f ─(+)──(+)─► sat[-1,1] ─► 8 valve commands
+//!  sync corr ─┘ ▲           delta-P ┘    ▲ u_ifs = -H_if K f_in   (IFS, if enabled)
+//!               │ x, v, a (DofEstimator: H_h lvdt, H_h accel, complementary velocity)
+//!  balance pressures ─► GBC (if enabled) ─► 4 balance-valve commands
+//! ```
+//!
+//! The synchronization correction (eqs 14-19, [`crate::control::sync`]) is added to the
+//! reference position, "to the reference input port of the fundamental close-loop control"
+//! (section 3, Fig. 9). [`BaseMode::ActuatorP`] replaces TVC/IFS by a plain proportional
+//! loop per actuator on `H_f r` for plant smoke tests.
+
+use crate::control::dof_state::{DofEstimator, DofEstimatorParams, DofState};
+use crate::control::gbc::{GbcParams, GbcStatus, GravityBalance};
+use crate::control::ifs::{IfsParams, IfsStatus, InnerForceSuppression};
+use crate::control::param_error::{ControlParamError, check_non_negative};
+use crate::control::tvc::{Tvc, TvcParams, TvcStatus, saturate_valve_commands};
+use crate::kinematics::DofMatrices;
+use crate::plant::{TableCommand, TableMeasurement};
+use crate::types::{ActVec, BalanceVec, DofVec, N_ACT};
+
+/// Which loop drives the actuator valves.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "mode")]
+pub enum BaseMode {
+    /// Fig. 8: TVC in DOF space (+ IFS when enabled).
+    Dof,
+    /// Smoke-test mode: `u_i = gain (H_f r - lvdt)_i` per actuator, no TVC, no IFS.
+    ActuatorP {
+        /// Command per metre of actuator error.
+        gain: f64,
+    },
+}
+
+/// Parameters of [`BaseLoop`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseLoopParams {
+    /// DOF matrices of the table (kinematics).
+    pub matrices: DofMatrices,
+    /// State estimation.
+    pub estimator: DofEstimatorParams,
+    /// Three-variable control.
+    pub tvc: TvcParams,
+    /// Inner-force suppression.
+    pub ifs: IfsParams,
+    /// Gravity-balance control.
+    pub gbc: GbcParams,
+    /// IFS on/off (paper Tables 2-3 phases).
+    pub ifs_enabled: bool,
+    /// GBC on/off; when off the balance valves get 0.
+    pub gbc_enabled: bool,
+    /// Which loop drives the valves.
+    pub mode: BaseMode,
+}
+
+impl BaseLoopParams {
+    /// The documented defaults of every part, IFS and GBC on, at period `ts`.
+    pub fn paper_defaults(ts: f64) -> Self {
+        Self {
+            matrices: DofMatrices::default(),
+            estimator: DofEstimatorParams::new(ts),
+            tvc: TvcParams::paper_defaults(ts),
+            ifs: IfsParams::paper_defaults(ts),
+            gbc: GbcParams::default(),
+            ifs_enabled: true,
+            gbc_enabled: true,
+            mode: BaseMode::Dof,
+        }
+    }
+
+    /// Check every part.
+    pub fn validate(&self) -> Result<(), ControlParamError> {
+        self.estimator.validate()?;
+        self.tvc.validate()?;
+        self.ifs.validate()?;
+        self.gbc.validate()?;
+        if let BaseMode::ActuatorP { gain } = self.mode {
+            check_non_negative("mode.gain", gain)?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything the base loop did on the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BaseLoopStatus {
+    /// State estimate (same as [`BaseLoop::dof_state`]).
+    pub estimate: DofState,
+    /// Reference position after adding the sync correction.
+    pub corrected_reference: DofVec,
+    /// TVC terms (zero in `ActuatorP` mode).
+    pub tvc: TvcStatus,
+    /// IFS terms (zero when disabled).
+    pub ifs: IfsStatus,
+    /// GBC terms (zero when disabled).
+    pub gbc: GbcStatus,
+    /// Actuator command before saturation.
+    pub unsaturated: ActVec,
+    /// Valves clipped to [-1, 1] (or NaN replaced by 0).
+    pub saturated: [bool; N_ACT],
+    /// The measurement was not finite: the step sent zero commands and kept its state.
+    pub measurement_fault: bool,
+}
+
+/// The base loop of one table.
+#[derive(Debug, Clone)]
+pub struct BaseLoop {
+    params: BaseLoopParams,
+    estimator: DofEstimator,
+    tvc: Tvc,
+    ifs: InnerForceSuppression,
+    gbc: GravityBalance,
+    status: BaseLoopStatus,
+}
+
+impl BaseLoop {
+    /// Build from validated parameters.
+    pub fn try_new(params: BaseLoopParams) -> Result<Self, ControlParamError> {
+        params.validate()?;
+        Ok(Self {
+            estimator: DofEstimator::try_new(params.estimator)?,
+            tvc: Tvc::try_new(params.tvc, &params.matrices)?,
+            ifs: InnerForceSuppression::try_new(params.ifs)?,
+            gbc: GravityBalance::try_new(params.gbc)?,
+            status: BaseLoopStatus::default(),
+            params,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &BaseLoopParams {
+        &self.params
+    }
+
+    /// Switch IFS (its integral restarts from zero when switched on).
+    pub fn set_ifs_enabled(&mut self, on: bool) {
+        if on && !self.params.ifs_enabled {
+            self.ifs.reset();
+        }
+        self.params.ifs_enabled = on;
+    }
+
+    /// Switch GBC.
+    pub fn set_gbc_enabled(&mut self, on: bool) {
+        self.params.gbc_enabled = on;
+    }
+
+    /// One controller period: reference (pos/vel/acc), sync correction (added to the reference
+    /// position), measurement in; valve and balance-valve commands out.
+    pub fn step(
+        &mut self,
+        reference: &DofState,
+        sync_correction: &DofVec,
+        meas: &TableMeasurement,
+    ) -> TableCommand {
+        let reference_ok = reference.is_finite() && sync_correction.iter().all(|v| v.is_finite());
+        if !meas.is_finite() || !reference_ok {
+            self.status.measurement_fault = true;
+            self.status.unsaturated = ActVec::zeros();
+            self.status.saturated = [false; N_ACT];
+            return TableCommand::default();
+        }
+        let m = &self.params.matrices;
+        let estimate = self.estimator.step(m, meas);
+        let corrected = DofState {
+            pos: reference.pos + sync_correction,
+            ..*reference
+        };
+        let (unsaturated, tvc_status, ifs_status) = match self.params.mode {
+            BaseMode::Dof => {
+                let load = self
+                    .params
+                    .ifs
+                    .areas
+                    .load_pressures(&meas.pressure_a, &meas.pressure_b);
+                let mut u = self.tvc.step(m, &corrected, &estimate, &load);
+                let ifs_status = if self.params.ifs_enabled {
+                    u += self.ifs.step(m, &meas.pressure_a, &meas.pressure_b);
+                    *self.ifs.status()
+                } else {
+                    IfsStatus::default()
+                };
+                (u, *self.tvc.status(), ifs_status)
+            }
+            BaseMode::ActuatorP { gain } => (
+                (m.to_actuators(&corrected.pos) - meas.lvdt) * gain,
+                TvcStatus::default(),
+                IfsStatus::default(),
+            ),
+        };
+        let (valve, saturated) = saturate_valve_commands(&unsaturated);
+        let (balance_valve, gbc_status) = if self.params.gbc_enabled {
+            (self.gbc.step(&meas.balance_pressure), *self.gbc.status())
+        } else {
+            (BalanceVec::zeros(), GbcStatus::default())
+        };
+        self.status = BaseLoopStatus {
+            estimate,
+            corrected_reference: corrected.pos,
+            tvc: tvc_status,
+            ifs: ifs_status,
+            gbc: gbc_status,
+            unsaturated,
+            saturated,
+            measurement_fault: false,
+        };
+        TableCommand { valve, balance_valve }
+    }
+
+    /// The latest DOF state estimate (input to the sync controller).
+    pub fn dof_state(&self) -> &DofState {
+        self.estimator.state()
+    }
+
+    /// Everything the last step did.
+    pub fn status(&self) -> &BaseLoopStatus {
+        &self.status
+    }
+
+    /// All states back to initial, parameters kept.
+    pub fn reset(&mut self) {
+        self.estimator.reset();
+        self.tvc.reset();
+        self.ifs.reset();
+        self.status = BaseLoopStatus::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::gbc::balance_chamber_area;
+    use approx::assert_relative_eq;
+
+    const TS: f64 = 1e-3;
+
+    fn at_rest_with_weight() -> TableMeasurement {
+        let mut meas = TableMeasurement::default();
+        let areas = crate::control::actuator_force::CylinderAreas::default();
+        // Horizontal actuators balanced (p_a A_a = p_b A_b), vertical equal pressures.
+        for i in 0..8 {
+            meas.pressure_b[i] = 12.5e6;
+            meas.pressure_a[i] = 12.5e6 * areas.b[i] / areas.a[i];
+        }
+        meas.balance_pressure = BalanceVec::repeat(19600.0 / balance_chamber_area());
+        meas
+    }
+
+    #[test]
+    fn at_rest_on_target_every_command_is_zero() {
+        let mut base = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
+        let cmd = base.step(&DofState::default(), &DofVec::zeros(), &at_rest_with_weight());
+        assert!(cmd.valve.amax() < 1e-12, "{}", cmd.valve);
+        assert!(cmd.balance_valve.amax() < 1e-9, "{}", cmd.balance_valve);
+    }
+
+    #[test]
+    fn sync_correction_acts_like_a_reference_offset() {
+        // Same command from (r = 0, correction = c) as from (r = c, correction = 0).
+        let c = DofVec::from_row_slice(&[1e-4, -2e-4, 3e-4, 1e-5, -1e-5, 2e-5]);
+        let meas = at_rest_with_weight();
+        let mut a = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
+        let mut b = a.clone();
+        let ua = a.step(&DofState::default(), &c, &meas);
+        let ub = b.step(&DofState::at_rest(c), &DofVec::zeros(), &meas);
+        assert_relative_eq!(ua.valve, ub.valve, epsilon = 1e-15);
+        // And the z part is Kp_z * 3e-4 on each vertical valve (hand value via H_f's z column = 1
+        // plus the rx/ry lever-arm terms of the rotation corrections).
+        let p = TvcParams::paper_defaults(TS);
+        let expected = DofMatrices::default().h_f * p.kp.component_mul(&c);
+        assert_relative_eq!(ua.valve, expected, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn ifs_switch_changes_only_the_inner_force_part() {
+        let mut meas = at_rest_with_weight();
+        // Horizontal squeeze of 5 kN per actuator added on chamber A.
+        let areas = crate::control::actuator_force::CylinderAreas::default();
+        for i in 0..4 {
+            meas.pressure_a[i] += 5e3 / areas.a[i];
+        }
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.ifs_enabled = false;
+        let mut off = BaseLoop::try_new(params.clone()).unwrap();
+        params.ifs_enabled = true;
+        let mut on = BaseLoop::try_new(params).unwrap();
+        let r = DofState::at_rest(DofVec::from_row_slice(&[1e-3, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        let u_off = off.step(&r, &DofVec::zeros(), &meas).valve;
+        let u_on = on.step(&r, &DofVec::zeros(), &meas).valve;
+        let m = DofMatrices::default();
+        assert_relative_eq!(m.h_h * u_on, m.h_h * u_off, epsilon = 1e-15);
+        assert!((u_on - u_off).amax() > 1e-3);
+    }
+
+    #[test]
+    fn gbc_off_sends_zero_balance_commands() {
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.gbc_enabled = false;
+        let mut base = BaseLoop::try_new(params).unwrap();
+        let mut meas = at_rest_with_weight();
+        meas.balance_pressure = BalanceVec::zeros();
+        assert_eq!(
+            base.step(&DofState::default(), &DofVec::zeros(), &meas)
+                .balance_valve,
+            BalanceVec::zeros()
+        );
+        base.set_gbc_enabled(true);
+        let u = base
+            .step(&DofState::default(), &DofVec::zeros(), &meas)
+            .balance_valve;
+        // 19600 N short * 1e-5 /N = 0.196.
+        assert_relative_eq!(u[0], 0.196, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn actuator_p_mode_is_a_per_actuator_proportional_loop() {
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.mode = BaseMode::ActuatorP { gain: 100.0 };
+        let mut base = BaseLoop::try_new(params).unwrap();
+        let mut meas = at_rest_with_weight();
+        meas.lvdt[4] = 1e-3;
+        let r = DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, 2e-3, 0.0, 0.0, 0.0]));
+        let u = base.step(&r, &DofVec::zeros(), &meas).valve;
+        assert_relative_eq!(u[4], 0.1, epsilon = 1e-12);
+        assert_relative_eq!(u[5], 0.2, epsilon = 1e-12);
+        assert!(u[0].abs() < 1e-15);
+    }
+
+    #[test]
+    fn large_errors_saturate_and_are_flagged() {
+        let mut base = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
+        let r = DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, 0.05, 0.0, 0.0, 0.0]));
+        let u = base.step(&r, &DofVec::zeros(), &at_rest_with_weight()).valve;
+        assert_eq!(u[6], 1.0);
+        assert_eq!(base.status().saturated[4..], [true; 4]);
+        assert!(!base.status().saturated[0]);
+    }
+
+    #[test]
+    fn a_nan_measurement_gives_zero_commands_and_a_fault_flag() {
+        let mut base = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
+        let mut meas = at_rest_with_weight();
+        meas.accel[2] = f64::NAN;
+        let r = DofState::at_rest(DofVec::repeat(1e-3));
+        assert_eq!(base.step(&r, &DofVec::zeros(), &meas), TableCommand::default());
+        assert!(base.status().measurement_fault);
+    }
+}
