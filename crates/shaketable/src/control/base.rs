@@ -348,4 +348,49 @@ mod tests {
         assert_eq!(base.step(&r, &DofVec::zeros(), &meas), TableCommand::default());
         assert!(base.status().measurement_fault);
     }
+
+    /// Ideal valve-cylinder actuators (velocity = Kq u, no oil column) under the base loop.
+    /// Returns the DOF position after `steps` periods tracking the reference `r`.
+    fn run_on_integrator_actuators(params: BaseLoopParams, r: DofVec, steps: usize) -> Vec<DofVec> {
+        let kq = params.ifs.areas.paper_velocity_gains_for_test();
+        let m = params.matrices.clone();
+        let mut base = BaseLoop::try_new(params).unwrap();
+        let mut meas = at_rest_with_weight();
+        let mut vel = ActVec::zeros();
+        let mut out = Vec::with_capacity(steps);
+        let reference = DofState::at_rest(r);
+        for _ in 0..steps {
+            let cmd = base.step(&reference, &DofVec::zeros(), &meas);
+            let new_vel = cmd.valve.component_mul(&kq);
+            meas.accel = (new_vel - vel) / TS;
+            vel = new_vel;
+            meas.lvdt += vel * TS;
+            out.push(m.to_dof(&meas.lvdt));
+        }
+        out
+    }
+
+    #[test]
+    fn on_integrator_actuators_every_dof_closes_with_time_constant_one_over_kq_kp() {
+        // Closed form: an integrator Kq under Kp closes as 1/(1 + s/(Kq Kp)), with time constant
+        // tau = 1/(2 pi f_c) = 10.6 ms at f_c = 15 Hz, for translations and rotations alike
+        // (H_h H_f = I). Sampled with the command held for one period (the integrator is then
+        // exact forward Euler) the step response is x_k = 1 - (1 - T/tau)^k exactly.
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.tvc.ka = DofVec::zeros();
+        params.ifs_enabled = false;
+        let tau = 1.0 / (std::f64::consts::TAU * crate::control::tvc::DEFAULT_CROSSOVER_HZ);
+        for dof in 0..6 {
+            let mut r = DofVec::zeros();
+            r[dof] = 1e-4;
+            let x = run_on_integrator_actuators(params.clone(), r, 200);
+            for (k, xk) in x.iter().enumerate() {
+                let expected = 1.0 - (1.0 - TS / tau).powi(k as i32 + 1);
+                assert!((xk[dof] / 1e-4 - expected).abs() < 1e-9, "dof {dof} k {k}");
+            }
+            for other in (0..6).filter(|o| *o != dof) {
+                assert!(x[199][other].abs() < 1e-12, "dof {dof} leaks into {other}");
+            }
+        }
+    }
 }

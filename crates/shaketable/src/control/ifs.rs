@@ -248,4 +248,35 @@ mod tests {
             epsilon = 1e-12
         );
     }
+
+    /// Blocked inner modes under valve null offsets: `F_{k+1} = F_k + T G H_if (u_k + offset)`
+    /// with the module doc's force-rate gain G = 5e7 N/s. Returns the final inner force.
+    fn settle_with_offsets(params: IfsParams, offset: &ActVec, steps: usize) -> ActVec {
+        let m = DofMatrices::default();
+        let g = 5e7;
+        let mut ifs = InnerForceSuppression::try_new(params).unwrap();
+        let mut f = ActVec::zeros();
+        for _ in 0..steps {
+            let (pa, pb) = pressures_for_forces(&params.areas, &f);
+            let u = ifs.step(&m, &pa, &pb);
+            f += m.inner(&(u + offset)) * (g * TS);
+        }
+        m.inner(&f)
+    }
+
+    #[test]
+    fn proportional_ifs_leaves_offset_over_gain_and_pi_removes_it() {
+        // Offsets of +-1 % on the horizontal valves (inner part 0.5 % along the squeeze mode).
+        let offset = ActVec::from_row_slice(&[0.01, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let inner_offset = DofMatrices::default().inner(&offset);
+        let mut p = IfsParams::paper_defaults(TS);
+        p.integral_gain = ActVec::zeros();
+        // Closed form of the P loop's steady state: K f = H_if offset -> f = inner_offset / K.
+        let f = settle_with_offsets(p, &offset, 2000);
+        assert_relative_eq!(f, inner_offset / DEFAULT_IFS_PROPORTIONAL_GAIN, epsilon = 1e-3);
+        assert!(f.amax() > 4000.0, "P-only leaves kN: {f}");
+        // With the integral term the inner force goes to zero (5 s of PI at a 1 Hz corner).
+        let f = settle_with_offsets(IfsParams::paper_defaults(TS), &offset, 5000);
+        assert!(f.amax() < 50.0, "PI leaves {f}");
+    }
 }

@@ -356,7 +356,7 @@ impl SyncController {
             });
         }
         let p = self.params;
-        for i in 0..n {
+        for (i, correction) in corrections.iter_mut().enumerate() {
             let sync_error = self.sync_error(states, i);
             let surface = normalised_surface(&sync_error, &p.lambda);
             let mut st = SyncTableStatus {
@@ -379,7 +379,7 @@ impl SyncController {
                     raw.clamp(-limit, limit)
                 };
             }
-            corrections[i] = st.correction;
+            *correction = st.correction;
             self.status[i] = st;
         }
         Ok(())
