@@ -1,5 +1,27 @@
 //! The simulated plant: actuators, 6-DOF tables, gravity balance, specimen, sensors, assembly.
+//!
+//! Entry point: [`MultiTablePlant`] built from [`PlantParams`], implementing
+//! [`crate::Plant`]`<Command = TableCommand, Measurement = TableMeasurement>`.
 
+pub mod assembly;
+pub mod balance;
+pub mod body;
+pub mod params;
+pub mod sensors;
 pub mod signals_io;
+pub mod specimen;
+pub mod spreads;
+pub mod table;
 
+pub use assembly::{MultiTablePlant, PlantError, TABLE_STATES, TableTruth};
+pub use balance::BalanceParams;
+pub use body::RigidMass;
+pub use params::PlantParams;
+pub use sensors::{ChannelParams, SensorParams};
 pub use signals_io::{TableCommand, TableMeasurement};
+pub use specimen::SpecimenParams;
+pub use spreads::SpreadParams;
+pub use table::TableParams;
+
+#[cfg(test)]
+mod validation;

@@ -1,0 +1,125 @@
+//! Two-stage gas accumulator group of the gravity-balance system (paper section 2.4, eqs 5-8).
+//!
+//! Each stage is a gas bladder of volume `V_0` pre-charged at `p_0`; above `p_0` the gas obeys
+//! the polytropic law `p V_g^n = p_0 V_0^n`, so the oil it holds is
+//! `V_oil(p) = V_0 (1 - (p_0/p)^{1/n})` and its hydraulic capacitance is
+//! `dV_oil/dp = V_0 p_0^{1/n} p^{-1/n-1} / n` (zero below pre-charge: the poppet is shut).
+//! The group pressure obeys `ṗ = Q_in / (Σ_k dV_oil,k/dp + V_line/β)`.
+
+use super::error::{ParamError, positive};
+
+/// One accumulator stage.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AccumulatorStage {
+    /// Total gas volume V_0, m^3.
+    pub volume: f64,
+    /// Gas pre-charge pressure p_0, Pa.
+    pub precharge: f64,
+}
+
+impl Default for AccumulatorStage {
+    fn default() -> Self {
+        AccumulatorGroupParams::default().first
+    }
+}
+
+/// Parameters of the accumulator group of one table.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AccumulatorGroupParams {
+    /// First stage ("pre-charged with low pressure only to balance the mass of the table"):
+    /// V_b1t = 10 L (paper, after eq 8); p_10 = 0.85 P_1min = 0.85 x 0.88 x 1.56 MPa = 1.167 MPa
+    /// (eqs 5 and 8, ±12 % fluctuation, NOTES.md).
+    pub first: AccumulatorStage,
+    /// Second stage (table + full 10 t load): V_b2t = 6.3 L (paper); pre-charge by the same rule
+    /// from eq 6: 0.85 x 0.88 x 4.68 MPa = 3.50 MPa.
+    pub second: AccumulatorStage,
+    /// Polytropic exponent n. Default 1.4 (adiabatic: balance-pressure fluctuations during
+    /// shaking are fast; the paper uses the isothermal n = 1 only to size for slow leakage, eq 8).
+    pub polytropic_exponent: f64,
+    /// Oil volume of the manifold and lines of the group, m^3 (gives a finite capacitance
+    /// below pre-charge). Default 2 L.
+    pub line_volume: f64,
+}
+
+impl Default for AccumulatorGroupParams {
+    fn default() -> Self {
+        Self {
+            first: AccumulatorStage {
+                volume: 10e-3,
+                precharge: 0.85 * 0.88 * 1.56e6,
+            },
+            second: AccumulatorStage {
+                volume: 6.3e-3,
+                precharge: 0.85 * 0.88 * 4.68e6,
+            },
+            polytropic_exponent: 1.4,
+            line_volume: 2e-3,
+        }
+    }
+}
+
+impl AccumulatorGroupParams {
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("first.volume", self.first.volume)?;
+        positive("first.precharge", self.first.precharge)?;
+        positive("second.volume", self.second.volume)?;
+        positive("second.precharge", self.second.precharge)?;
+        positive("polytropic_exponent", self.polytropic_exponent)?;
+        positive("line_volume", self.line_volume)
+    }
+
+    /// Oil held by the group at pressure `p`, m^3.
+    pub fn oil_volume(&self, p: f64) -> f64 {
+        let n = self.polytropic_exponent;
+        [self.first, self.second]
+            .iter()
+            .map(|s| {
+                if p > s.precharge {
+                    s.volume * (1.0 - (s.precharge / p).powf(1.0 / n))
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+
+    /// Hydraulic capacitance `dV/dp` of the group at pressure `p` (gas + line oil), m^3/Pa.
+    #[inline]
+    pub fn capacitance(&self, p: f64, bulk_modulus: f64) -> f64 {
+        let n = self.polytropic_exponent;
+        let mut c = self.line_volume / bulk_modulus;
+        for s in [self.first, self.second] {
+            if p > s.precharge {
+                c += s.volume * (s.precharge / p).powf(1.0 / n) / (n * p);
+            }
+        }
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn capacitance_is_the_derivative_of_the_oil_volume() {
+        // Central difference of the closed-form V_oil(p) vs the analytic capacitance.
+        let g = AccumulatorGroupParams::default();
+        for p in [2.0e6, 2.5e6, 4.0e6] {
+            let h = 10.0;
+            let numeric = (g.oil_volume(p + h) - g.oil_volume(p - h)) / (2.0 * h);
+            let analytic = g.capacitance(p, f64::INFINITY);
+            assert!((numeric - analytic).abs() < 1e-6 * analytic, "{p}");
+        }
+    }
+
+    #[test]
+    fn precharges_follow_eqs_5_to_8() {
+        // Paper: P_1min = 1.373 MPa, p_10 = 0.85 P_1min.
+        let g = AccumulatorGroupParams::default();
+        assert!((g.first.precharge - 0.85 * 1.373e6).abs() < 1e3);
+    }
+}

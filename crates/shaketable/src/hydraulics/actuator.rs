@@ -1,0 +1,206 @@
+//! One valve-controlled cylinder: [`ValveParams`] + [`CylinderParams`], state
+//! `[x_p, x_m, c_f, p_a, p_b]`.
+//!
+//! Valve flows (critically lapped metering lands plus laminar null leakage per land, opening
+//! `x_v ∈ [-1, 1]`, A-port land gain `K_a`, B-port `K_b`, see [`super::regularised_sqrt`]):
+//!
+//! `Q_a = K_a (x_v⁺ √(p_s - p_a) - x_v⁻ √(p_a - p_r)) + C_n (p_s - p_a) - C_n (p_a - p_r)`
+//! `Q_b = K_b (x_v⁻ √(p_s - p_b) - x_v⁺ √(p_b - p_r)) + C_n k (p_s - p_b) - C_n k (p_b - p_r)`
+//!
+//! For the asymmetric horizontal valve the B-port null leakage is split `k/(1+k)`-style so the
+//! null pressures balance the piston (`p_a A_a = p_b A_b`, the point of "asymmetric to match the
+//! asymmetric cylinder"): the A port leaks `C_n r_a` from supply and `C_n` to return with
+//! `r_a = A_b/A_a`, the B port `C_n` from supply and `C_n r_a` to return. For the symmetric valve
+//! `r_a = 1` and both null pressures are `(p_s + p_r)/2`.
+
+use super::cylinder::CylinderParams;
+use super::error::ParamError;
+use super::oil::SupplyParams;
+use super::orifice::regularised_sqrt;
+use super::valve::{VALVE_STATES, ValveParams};
+
+/// Number of continuous states of one actuator.
+pub const ACTUATOR_STATES: usize = VALVE_STATES + 2;
+
+/// Valve + cylinder of one actuator.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorParams {
+    /// The servo valve.
+    pub valve: ValveParams,
+    /// The cylinder.
+    pub cylinder: CylinderParams,
+}
+
+impl Default for ActuatorParams {
+    fn default() -> Self {
+        Self::horizontal()
+    }
+}
+
+impl ActuatorParams {
+    /// Horizontal actuator (400 L/min asymmetric valve, 140/100 mm single-rod cylinder).
+    pub fn horizontal() -> Self {
+        Self {
+            valve: ValveParams::horizontal(),
+            cylinder: CylinderParams::horizontal(),
+        }
+    }
+
+    /// Vertical actuator (250 L/min symmetric valve, 140/100 mm double-rod cylinder).
+    pub fn vertical() -> Self {
+        Self {
+            valve: ValveParams::vertical(),
+            cylinder: CylinderParams::vertical(),
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.valve.validate().map_err(|e| e.within("valve"))?;
+        self.cylinder.validate().map_err(|e| e.within("cylinder"))
+    }
+
+    /// Null-leakage ratio `r_a = A_b/A_a` (1 for a symmetric cylinder), module documentation.
+    #[inline]
+    pub fn null_ratio(&self) -> f64 {
+        self.cylinder.area_b / self.cylinder.area_a
+    }
+
+    /// Chamber pressures at valve null, at rest, without cylinder leakage:
+    /// `p_a = p_r + (p_s - p_r) r_a/(1 + r_a)`, `p_b = p_r + (p_s - p_r)/(1 + r_a)`.
+    pub fn null_pressures(&self, supply: &SupplyParams) -> (f64, f64) {
+        let r = self.null_ratio();
+        let span = supply.supply_pressure - supply.return_pressure;
+        (
+            supply.return_pressure + span * r / (1.0 + r),
+            supply.return_pressure + span / (1.0 + r),
+        )
+    }
+
+    /// Valve flows `(Q_a, Q_b)` into the chambers at opening `xv` (m^3/s).
+    #[inline]
+    pub fn valve_flows(&self, xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
+        let v = &self.valve;
+        let pt = v.laminar_transition;
+        let (ka, kb) = (v.gain_a(), v.gain_b());
+        let r = self.null_ratio();
+        let cn = v.null_leakage;
+        let (open_p, open_n) = (xv.max(0.0), (-xv).max(0.0));
+        let qa = ka * (open_p * regularised_sqrt(ps - pa, pt) - open_n * regularised_sqrt(pa - pr, pt))
+            + cn * (r * (ps - pa) - (pa - pr));
+        let qb = kb * (open_n * regularised_sqrt(ps - pb, pt) - open_p * regularised_sqrt(pb - pr, pt))
+            + cn * ((ps - pb) - r * (pb - pr));
+        (qa, qb)
+    }
+}
+
+/// Derivatives of one actuator and the forces it produces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActuatorRates {
+    /// d/dt of `[x_p, x_m, c_f, p_a, p_b]`.
+    pub d_state: [f64; ACTUATOR_STATES],
+    /// Pressure force `p_a A_a - p_b A_b`, N.
+    pub pressure_force: f64,
+    /// Force delivered along the actuator line: pressure force - friction + end stop, N.
+    pub output_force: f64,
+    /// Valve flow into chamber A, m^3/s.
+    pub flow_a: f64,
+    /// Valve flow into chamber B, m^3/s.
+    pub flow_b: f64,
+}
+
+impl ActuatorParams {
+    /// Right-hand side at piston `motion = [x, v]` (position from mid stroke, velocity; m, m/s)
+    /// and valve command `command`.
+    /// `stuck_opening`: when `Some`, the valve is stuck at that opening (fault injection).
+    #[inline]
+    pub fn rates(
+        &self,
+        state: &[f64; ACTUATOR_STATES],
+        command: f64,
+        motion: [f64; 2],
+        supply: &SupplyParams,
+        bulk_modulus: f64,
+        stuck_opening: Option<f64>,
+    ) -> ActuatorRates {
+        let [x, v] = motion;
+        let valve_state = [state[0], state[1], state[2]];
+        let dv = self.valve.derivatives(&valve_state, command);
+        let xv = match stuck_opening {
+            Some(o) => o.clamp(-1.0, 1.0),
+            None => self.valve.opening(&valve_state),
+        };
+        let (pa, pb) = (state[3], state[4]);
+        let ps = supply.supply_pressure;
+        let pr = supply.return_pressure;
+        let (qa, qb) = self.valve_flows(xv, pa, pb, ps, pr);
+        let c = &self.cylinder;
+        let (va, vb) = c.volumes(x);
+        let leak_i = c.internal_leakage * (pa - pb);
+        let mut dpa = bulk_modulus / va * (qa - c.area_a * v - leak_i - c.external_leakage * pa);
+        let mut dpb = bulk_modulus / vb * (qb + c.area_b * v + leak_i - c.external_leakage * pb);
+        // Pressures live between cavitation and relief: at a bound, only inward rates survive.
+        if (pa <= supply.cavitation_pressure && dpa < 0.0) || (pa >= supply.relief_pressure && dpa > 0.0) {
+            dpa = 0.0;
+        }
+        if (pb <= supply.cavitation_pressure && dpb < 0.0) || (pb >= supply.relief_pressure && dpb > 0.0) {
+            dpb = 0.0;
+        }
+        let pressure_force = c.pressure_force(pa, pb);
+        ActuatorRates {
+            d_state: [dv[0], dv[1], dv[2], dpa, dpb],
+            pressure_force,
+            output_force: pressure_force - c.friction(v) + c.end_stop(x, v),
+            flow_a: qa,
+            flow_b: qb,
+        }
+    }
+
+    /// Clamp the states to their physical ranges after an integration step.
+    #[inline]
+    pub fn clamp_state(&self, state: &mut [f64], supply: &SupplyParams) {
+        state[1] = state[1].clamp(-1.0, 1.0);
+        state[3] = state[3].clamp(supply.cavitation_pressure, supply.relief_pressure);
+        state[4] = state[4].clamp(supply.cavitation_pressure, supply.relief_pressure);
+    }
+
+    /// Rest state: spool centred, chambers at the null pressures.
+    pub fn rest_state(&self, supply: &SupplyParams) -> [f64; ACTUATOR_STATES] {
+        let (pa, pb) = self.null_pressures(supply);
+        [0.0, 0.0, 0.0, pa, pb]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn null_pressures_balance_the_asymmetric_piston() {
+        // Module doc: with r_a = A_b/A_a the null pressures give p_a A_a = p_b A_b.
+        let a = ActuatorParams::horizontal();
+        let s = SupplyParams::default();
+        let (pa, pb) = a.null_pressures(&s);
+        // the flows at null vanish exactly at these pressures
+        let (qa, qb) = a.valve_flows(0.0, pa, pb, s.supply_pressure, s.return_pressure);
+        assert!(qa.abs() < 1e-15 && qb.abs() < 1e-15);
+        let f = a.cylinder.pressure_force(pa, pb);
+        // F = p_r (A_a - A_b) + span (r A_a - A_b)/(1+r) = p_r (A_a - A_b): only the return
+        // pressure acting on the rod area remains.
+        let expected = s.return_pressure * (a.cylinder.area_a - a.cylinder.area_b);
+        assert!((f - expected).abs() < 1e-6 * pa * a.cylinder.area_a);
+    }
+
+    #[test]
+    fn rated_opening_passes_rated_flow_at_rated_drop() {
+        // Paper section 2.3: 400 L/min at the rated 7 MPa (3.5 MPa per land).
+        let a = ActuatorParams::horizontal();
+        let (qa, _) = a.valve_flows(1.0, 21.5e6, 3.5e6, 25e6, 0.0);
+        let cn = a.valve.null_leakage * (a.null_ratio() * 3.5e6 - 21.5e6);
+        let q_orifice = qa - cn;
+        // regularisation: sqrt(3.5e6) vs 3.5e6/sqrt(3.8e6)
+        let expected = 400e-3 / 60.0 * (3.5e6 / (3.5e6 + 0.3e6)) / (3.5e6f64 / (3.5e6 + 0.3e6)).sqrt() / 1.0;
+        assert!((q_orifice - expected).abs() < 1e-9, "{q_orifice} vs {expected}");
+    }
+}

@@ -1,0 +1,791 @@
+//! The assembly: N tables, M specimens, fixed-step RK4 sub-stepped inside the controller period.
+//!
+//! ```text
+//!  TableCommand[t] ─► D/A (offset, 16 bit) ─► 8 valves ─► chambers ─► forces along the actual
+//!  hinge lines ─► 6-DOF table t ◄─► spring-damper links ◄─► specimen body(s) ◄─► other tables
+//!                  ▲ balance chambers (accumulator group + balance valves) on Z1..Z4
+//!  sensors (LVDT, accel, pressures; offset, noise, 16 bit) ─► TableMeasurement[t]
+//! ```
+//!
+//! State layout per table (61 values): pose q (6), velocity q̇ (6), 8 actuators x
+//! `[x_p, x_m, c_f, p_a, p_b]`, 4 balance pressures, 4 balance-valve spools, accumulator
+//! pressure; then 12 per specimen (position, rotation, velocity, angular velocity).
+//!
+//! Geometry is evaluated exactly at the start of every sub-step (rotation, hinge positions,
+//! line directions and leg lengths) and held for the four RK4 stages, in which leg extensions
+//! are advanced to first order `l = l_0 + J (q - q_0)`: the error is `O(|Δq|²/L)` ≈ 1e-8 m per
+//! sub-step at 1 m/s, and it saves three rotation evaluations per sub-step.
+
+use nalgebra::{Matrix6, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::balance::BalanceParams;
+use super::body::RigidMass;
+use super::params::PlantParams;
+use super::signals_io::{TableCommand, TableMeasurement};
+use super::spreads::SpreadSampler;
+use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
+use crate::hydraulics::{ACTUATOR_STATES, ActuatorParams, ParamError, SupplyParams, ValveTuning};
+use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
+use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
+use crate::units::G;
+
+/// Number of states of one table.
+pub const TABLE_STATES: usize = 61;
+const Q: usize = 0;
+const QD: usize = 6;
+const ACT: usize = 12;
+const BAL_P: usize = ACT + N_ACT * ACTUATOR_STATES;
+const BAL_X: usize = BAL_P + N_BALANCE;
+const ACC: usize = BAL_X + N_BALANCE;
+const SPECIMEN_STATES: usize = 12;
+
+/// Errors of the simulated plant.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// Parameters rejected.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// `commands` / `measurements` slices do not have one entry per table.
+    #[error("expected {expected} per-table entries, got {got}")]
+    WrongTableCount {
+        /// Number of tables.
+        expected: usize,
+        /// Length passed in.
+        got: usize,
+    },
+    /// A command contained NaN or infinity.
+    #[error("non-finite command for table {table}")]
+    NonFiniteCommand {
+        /// Table index.
+        table: usize,
+    },
+    /// The state became non-finite (should not happen with valid parameters).
+    #[error("simulation diverged on table {table} at t = {time} s")]
+    Diverged {
+        /// Table index.
+        table: usize,
+        /// Simulated time.
+        time: f64,
+    },
+    /// Index out of range in a fault/tuning call.
+    #[error("no table {table} / actuator {actuator}")]
+    BadIndex {
+        /// Table index.
+        table: usize,
+        /// Actuator index.
+        actuator: usize,
+    },
+}
+
+/// True (noise-free) state of one table at the end of the last period, for metrics and logs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TableTruth {
+    /// DOF pose `[x, y, z, rx, ry, rz]`, m / rad.
+    pub pose: DofVec,
+    /// DOF velocity.
+    pub velocity: DofVec,
+    /// DOF acceleration.
+    pub acceleration: DofVec,
+    /// Exact leg extension of each actuator from mid stroke, m.
+    pub extension: ActVec,
+    /// Piston force from the chamber pressures `p_a A_a - p_b A_b`, N (the paper's "output force").
+    pub piston_force: ActVec,
+    /// Gravity-balance force on Z1..Z4, N.
+    pub balance_force: BalanceVec,
+    /// Main-spool position of each valve, normalised.
+    pub spool: ActVec,
+    /// Chamber A pressures, Pa.
+    pub pressure_a: ActVec,
+    /// Chamber B pressures, Pa.
+    pub pressure_b: ActVec,
+    /// Balance-chamber pressures, Pa.
+    pub balance_pressure: BalanceVec,
+    /// Accumulator-group pressure, Pa.
+    pub accumulator_pressure: f64,
+}
+
+/// Realised (spread-applied) model of one table.
+#[derive(Debug, Clone)]
+struct TableModel {
+    actuators: [ActuatorParams; N_ACT],
+    geometry: TableGeometry,
+    rest_length: [f64; N_ACT],
+    body: RigidMass,
+    mass_inv: Matrix6<f64>,
+    supply: SupplyParams,
+    balance_valve_gain: f64,
+    initial_balance_pressure: f64,
+    dac_offset: [f64; N_ACT + N_BALANCE],
+    lvdt_offset: [f64; N_ACT],
+    accel_offset: [f64; N_ACT],
+    pa_offset: [f64; N_ACT],
+    pb_offset: [f64; N_ACT],
+    balance_offset: [f64; N_BALANCE],
+}
+
+/// Geometry frozen over one sub-step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Frozen {
+    dir: [Vector3<f64>; N_ACT],
+    arm: [Vector3<f64>; N_ACT],
+    ext0: [f64; N_ACT],
+    q0: DofVec,
+    gravity_arm: Vector3<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    table: usize,
+    r_t: Vector3<f64>,
+    r_s: Vector3<f64>,
+    f0: Vector3<f64>,
+    tau0: Vector3<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct SpecimenModel {
+    mass: f64,
+    inertia_inv: Vector3<f64>,
+    links: [Link; 2],
+    k_t: f64,
+    c_t: f64,
+    k_r: f64,
+    c_r: f64,
+}
+
+/// Per-table quantities computed with the derivatives (read after the last evaluation).
+#[derive(Debug, Clone, Copy, Default)]
+struct TableOutputs {
+    acceleration: DofVec,
+    extension: ActVec,
+    piston_force: ActVec,
+    balance_force: BalanceVec,
+}
+
+/// Everything the right-hand side reads.
+#[derive(Debug, Clone)]
+struct Model {
+    tables: Vec<TableModel>,
+    specimens: Vec<SpecimenModel>,
+    bulk_modulus: f64,
+    balance: BalanceParams,
+    commands: Vec<TableCommand>,
+    stuck: Vec<[Option<f64>; N_ACT]>,
+}
+
+/// The simulated multi-table electro-hydraulic plant.
+#[derive(Debug, Clone)]
+pub struct MultiTablePlant {
+    params: PlantParams,
+    model: Model,
+    dof: DofMatrices,
+    state: Vec<f64>,
+    initial_state: Vec<f64>,
+    k: [Vec<f64>; 4],
+    stage: Vec<f64>,
+    frozen: Vec<Frozen>,
+    outputs: Vec<TableOutputs>,
+    link_wrench: Vec<[f64; 6]>,
+    truth: Vec<TableTruth>,
+    noise: ChaCha8Rng,
+    time: f64,
+}
+
+impl MultiTablePlant {
+    /// Build and validate.
+    pub fn try_new(params: PlantParams) -> Result<Self, PlantError> {
+        params.validate()?;
+        let n = params.num_tables;
+        let mut sampler = SpreadSampler::new(params.seed);
+        let spreads = params.spreads;
+        let sensors = params.sensors;
+        let geometry = TableGeometry::from_layout(&params.table.layout);
+        let rest_length: [f64; N_ACT] =
+            std::array::from_fn(|i| (geometry.table_hinge[i] - geometry.base_hinge[i]).norm());
+        let mut tables = Vec::with_capacity(n);
+        for _ in 0..n {
+            let factors = sampler.table_factors(&spreads);
+            let actuators: [ActuatorParams; N_ACT] = std::array::from_fn(|i| {
+                let mut a = if i < 4 { params.horizontal } else { params.vertical };
+                sampler.perturb_actuator(&mut a, &spreads, factors);
+                a
+            });
+            let mut table = params.table;
+            if table.payload.mass > 0.0 {
+                table.payload.com += sampler.planar_offset(spreads.payload_eccentricity);
+            }
+            let body = table.body();
+            let mass_inv = body.mass_matrix().try_inverse().ok_or_else(|| ParamError {
+                field: "table.platform.inertia".into(),
+                value: 0.0,
+                reason: "mass matrix is singular",
+            })?;
+            let dac_offset = std::array::from_fn(|_| sampler.offset(spreads.da_offset));
+            let lvdt_offset = std::array::from_fn(|_| sampler.offset(sensors.lvdt.offset_rms));
+            let accel_offset = std::array::from_fn(|_| sampler.offset(sensors.accel.offset_rms));
+            let pa_offset = std::array::from_fn(|_| sampler.offset(sensors.pressure.offset_rms));
+            let pb_offset = std::array::from_fn(|_| sampler.offset(sensors.pressure.offset_rms));
+            let balance_offset = std::array::from_fn(|_| sampler.offset(sensors.balance_pressure.offset_rms));
+            tables.push(TableModel {
+                actuators,
+                geometry: geometry.clone(),
+                rest_length,
+                body,
+                mass_inv,
+                supply: params.supply,
+                balance_valve_gain: land_gain(params.balance.valve_rated_flow, 7e6),
+                initial_balance_pressure: 0.0,
+                dac_offset,
+                lvdt_offset,
+                accel_offset,
+                pa_offset,
+                pb_offset,
+                balance_offset,
+            });
+        }
+        // Specimens and their static preloads.
+        let origin = |t: usize| {
+            Vector3::new(
+                (t as f64 - (n as f64 - 1.0) / 2.0) * params.table_spacing,
+                0.0,
+                0.0,
+            )
+        };
+        let top = Vector3::new(0.0, 0.0, params.table.top_height);
+        let mut table_load = vec![0.0; n];
+        let mut specimens = Vec::with_capacity(params.specimens.len());
+        for s in &params.specimens {
+            let body = s.body_about_plate_base();
+            let centre = (origin(s.table_a) + origin(s.table_b)) / 2.0 + top;
+            let com_world = centre + body.com;
+            let r_sa = origin(s.table_a) + top - com_world;
+            let r_sb = origin(s.table_b) + top - com_world;
+            let w = body.mass * G;
+            // Lever rule along the line joining the attachments: f_a + f_b = W, f_a r_a + f_b r_b = 0.
+            let axis = (r_sb - r_sa).normalize();
+            let (la, lb) = (r_sa.dot(&axis), r_sb.dot(&axis));
+            let f_a = w * lb / (lb - la);
+            let f_b = w - f_a;
+            let f0a = Vector3::new(0.0, 0.0, f_a);
+            let f0b = Vector3::new(0.0, 0.0, f_b);
+            let residual = r_sa.cross(&f0a) + r_sb.cross(&f0b);
+            let tau0 = -residual / 2.0;
+            table_load[s.table_a] += f_a;
+            table_load[s.table_b] += f_b;
+            specimens.push(SpecimenModel {
+                mass: body.mass,
+                inertia_inv: body.inertia.map(|i| 1.0 / i.max(1e-9)),
+                links: [
+                    Link {
+                        table: s.table_a,
+                        r_t: top,
+                        r_s: r_sa,
+                        f0: f0a,
+                        tau0,
+                    },
+                    Link {
+                        table: s.table_b,
+                        r_t: top,
+                        r_s: r_sb,
+                        f0: f0b,
+                        tau0,
+                    },
+                ],
+                k_t: s.link_stiffness,
+                c_t: s.link_damping,
+                k_r: s.link_rotational_stiffness,
+                c_r: s.link_rotational_damping,
+            });
+        }
+        for (t, table) in tables.iter_mut().enumerate() {
+            let weight = table.body.mass * G + table_load[t];
+            table.initial_balance_pressure = weight / (N_BALANCE as f64 * params.balance.area);
+        }
+        let total = n * TABLE_STATES + specimens.len() * SPECIMEN_STATES;
+        let model = Model {
+            tables,
+            specimens,
+            bulk_modulus: params.oil.bulk_modulus,
+            balance: params.balance,
+            commands: vec![TableCommand::default(); n],
+            stuck: vec![[None; N_ACT]; n],
+        };
+        let mut plant = Self {
+            dof: DofMatrices::from_geometry(&geometry),
+            model,
+            state: vec![0.0; total],
+            initial_state: vec![0.0; total],
+            k: std::array::from_fn(|_| vec![0.0; total]),
+            stage: vec![0.0; total],
+            frozen: vec![Frozen::default(); n],
+            outputs: vec![TableOutputs::default(); n],
+            link_wrench: vec![[0.0; 6]; n],
+            truth: vec![TableTruth::default(); n],
+            noise: ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed_5eed),
+            time: 0.0,
+            params,
+        };
+        plant.build_initial_state();
+        plant.reset();
+        Ok(plant)
+    }
+
+    fn build_initial_state(&mut self) {
+        let y = &mut self.initial_state;
+        y.fill(0.0);
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            for (i, a) in table.actuators.iter().enumerate() {
+                let rest = a.rest_state(&table.supply);
+                let o = base + ACT + i * ACTUATOR_STATES;
+                y[o..o + ACTUATOR_STATES].copy_from_slice(&rest);
+            }
+            for j in 0..N_BALANCE {
+                y[base + BAL_P + j] = table.initial_balance_pressure;
+            }
+            y[base + ACC] = table.initial_balance_pressure;
+        }
+    }
+
+    /// Back to the initial state (home pose, valves at null, balance charged); parameters,
+    /// faults and tunings are kept; the noise generator restarts from the seed.
+    pub fn reset(&mut self) {
+        self.state.copy_from_slice(&self.initial_state);
+        self.time = 0.0;
+        self.noise = ChaCha8Rng::seed_from_u64(self.params.seed ^ 0x5eed_5eed);
+        for c in self.model.commands.iter_mut() {
+            *c = TableCommand::default();
+        }
+        self.refresh_outputs();
+    }
+
+    /// The parameters the plant was built from.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+    /// DOF matrices of the (common) table geometry.
+    pub fn dof_matrices(&self) -> &DofMatrices {
+        &self.dof
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// True state of table `t` at the end of the last period.
+    pub fn truth(&self, t: usize) -> &TableTruth {
+        &self.truth[t]
+    }
+    /// Realised actuator parameters (spreads applied) of table `t`, actuator `i`.
+    pub fn actuator(&self, t: usize, i: usize) -> Option<&ActuatorParams> {
+        self.model.tables.get(t).and_then(|tb| tb.actuators.get(i))
+    }
+    /// Valve tuning of table `t`, actuator `i`.
+    pub fn valve_tuning(&self, t: usize, i: usize) -> Option<ValveTuning> {
+        self.actuator(t, i).map(|a| a.valve.tuning)
+    }
+    /// Replace the valve tuning of table `t`, actuator `i`.
+    pub fn set_valve_tuning(&mut self, t: usize, i: usize, tuning: ValveTuning) -> Result<(), PlantError> {
+        tuning.validate().map_err(|e| e.within("tuning"))?;
+        let a = self.actuator_mut(t, i)?;
+        a.valve.tuning = tuning;
+        Ok(())
+    }
+    fn actuator_mut(&mut self, t: usize, i: usize) -> Result<&mut ActuatorParams, PlantError> {
+        self.model
+            .tables
+            .get_mut(t)
+            .and_then(|tb| tb.actuators.get_mut(i))
+            .ok_or(PlantError::BadIndex {
+                table: t,
+                actuator: i,
+            })
+    }
+    /// Fault: valve of table `t`, actuator `i` stuck at `opening` (normalised), or freed with `None`.
+    pub fn set_valve_stuck(&mut self, t: usize, i: usize, opening: Option<f64>) -> Result<(), PlantError> {
+        self.actuator_mut(t, i)?;
+        self.model.stuck[t][i] = opening;
+        Ok(())
+    }
+    /// Fault: change the supply pressure of table `t`, Pa.
+    pub fn set_supply_pressure(&mut self, t: usize, pressure: f64) -> Result<(), PlantError> {
+        let table = self.model.tables.get_mut(t).ok_or(PlantError::BadIndex {
+            table: t,
+            actuator: 0,
+        })?;
+        let mut s = table.supply;
+        s.supply_pressure = pressure;
+        s.relief_pressure = s.relief_pressure.max(pressure);
+        s.validate().map_err(|e| e.within("supply"))?;
+        table.supply = s;
+        Ok(())
+    }
+    /// Pose of specimen `k` (position of its centre of mass from rest, rotation vector).
+    pub fn specimen_pose(&self, k: usize) -> Option<DofVec> {
+        if k >= self.model.specimens.len() {
+            return None;
+        }
+        let o = self.model.tables.len() * TABLE_STATES + k * SPECIMEN_STATES;
+        Some(DofVec::from_column_slice(&self.state[o..o + 6]))
+    }
+    /// Sum over tables of the vertical static load carried at rest (table + specimen share), N.
+    pub fn static_vertical_load(&self, t: usize) -> f64 {
+        self.model.tables[t].initial_balance_pressure * N_BALANCE as f64 * self.params.balance.area
+    }
+
+    fn freeze_geometry(&mut self) {
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let q = DofVec::from_column_slice(&self.state[base + Q..base + Q + 6]);
+            let rot = pose_rotation(&q);
+            let p = Vector3::new(q[0], q[1], q[2]);
+            let f = &mut self.frozen[t];
+            for i in 0..N_ACT {
+                let r = rot * table.geometry.table_hinge[i];
+                let line = r + p - table.geometry.base_hinge[i];
+                let len = line.norm();
+                let dir = line / len;
+                f.dir[i] = dir;
+                f.arm[i] = r.cross(&dir);
+                f.ext0[i] = len - table.rest_length[i];
+            }
+            f.q0 = q;
+            f.gravity_arm = rot * table.body.com;
+        }
+    }
+
+    fn refresh_outputs(&mut self) {
+        self.freeze_geometry();
+        eval(
+            &self.model,
+            &self.frozen,
+            &self.state,
+            &mut self.k[0],
+            &mut self.outputs,
+            &mut self.link_wrench,
+        );
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let s = &self.state[base..base + TABLE_STATES];
+            let out = &self.outputs[t];
+            let tr = &mut self.truth[t];
+            tr.pose = DofVec::from_column_slice(&s[Q..Q + 6]);
+            tr.velocity = DofVec::from_column_slice(&s[QD..QD + 6]);
+            tr.acceleration = out.acceleration;
+            tr.extension = out.extension;
+            tr.piston_force = out.piston_force;
+            tr.balance_force = out.balance_force;
+            for i in 0..N_ACT {
+                let o = ACT + i * ACTUATOR_STATES;
+                tr.spool[i] = s[o + 1];
+                tr.pressure_a[i] = s[o + 3];
+                tr.pressure_b[i] = s[o + 4];
+            }
+            for j in 0..N_BALANCE {
+                tr.balance_pressure[j] = s[BAL_P + j];
+            }
+            tr.accumulator_pressure = s[ACC];
+            let _ = table;
+        }
+    }
+
+    fn measure(&mut self, t: usize, m: &mut TableMeasurement) {
+        let sensors = &self.params.sensors;
+        let table = &self.model.tables[t];
+        let tr = &self.truth[t];
+        let f = &self.frozen[t];
+        for i in 0..N_ACT {
+            let j = [
+                f.dir[i].x, f.dir[i].y, f.dir[i].z, f.arm[i].x, f.arm[i].y, f.arm[i].z,
+            ];
+            let a_line: f64 = (0..6).map(|k| j[k] * tr.acceleration[k]).sum();
+            m.lvdt[i] = sensors
+                .lvdt
+                .sample(tr.extension[i], table.lvdt_offset[i], &mut self.noise);
+            m.accel[i] = sensors
+                .accel
+                .sample(a_line, table.accel_offset[i], &mut self.noise);
+            m.pressure_a[i] = sensors
+                .pressure
+                .sample(tr.pressure_a[i], table.pa_offset[i], &mut self.noise);
+            m.pressure_b[i] = sensors
+                .pressure
+                .sample(tr.pressure_b[i], table.pb_offset[i], &mut self.noise);
+        }
+        for j in 0..N_BALANCE {
+            m.balance_pressure[j] = sensors.balance_pressure.sample(
+                tr.balance_pressure[j],
+                table.balance_offset[j],
+                &mut self.noise,
+            );
+        }
+    }
+
+    fn rk4_substep(&mut self, h: f64) {
+        self.freeze_geometry();
+        let n = self.state.len();
+        let [k1, k2, k3, k4] = &mut self.k;
+        let y = &self.state;
+        let stage = &mut self.stage;
+        eval(
+            &self.model,
+            &self.frozen,
+            y,
+            k1,
+            &mut self.outputs,
+            &mut self.link_wrench,
+        );
+        for i in 0..n {
+            stage[i] = y[i] + 0.5 * h * k1[i];
+        }
+        eval(
+            &self.model,
+            &self.frozen,
+            stage,
+            k2,
+            &mut self.outputs,
+            &mut self.link_wrench,
+        );
+        for i in 0..n {
+            stage[i] = y[i] + 0.5 * h * k2[i];
+        }
+        eval(
+            &self.model,
+            &self.frozen,
+            stage,
+            k3,
+            &mut self.outputs,
+            &mut self.link_wrench,
+        );
+        for i in 0..n {
+            stage[i] = y[i] + h * k3[i];
+        }
+        eval(
+            &self.model,
+            &self.frozen,
+            stage,
+            k4,
+            &mut self.outputs,
+            &mut self.link_wrench,
+        );
+        let y = &mut self.state;
+        for i in 0..n {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            for (i, a) in table.actuators.iter().enumerate() {
+                let o = base + ACT + i * ACTUATOR_STATES;
+                a.clamp_state(&mut y[o..o + ACTUATOR_STATES], &table.supply);
+            }
+            for j in 0..N_BALANCE {
+                let p = &mut y[base + BAL_P + j];
+                *p = p.clamp(table.supply.cavitation_pressure, table.supply.relief_pressure);
+                let x = &mut y[base + BAL_X + j];
+                *x = x.clamp(-1.0, 1.0);
+            }
+        }
+    }
+}
+
+/// Right-hand side of the whole assembly.
+fn eval(
+    model: &Model,
+    frozen: &[Frozen],
+    y: &[f64],
+    dy: &mut [f64],
+    outputs: &mut [TableOutputs],
+    link_wrench: &mut [[f64; 6]],
+) {
+    let n_tables = model.tables.len();
+    for w in link_wrench.iter_mut() {
+        *w = [0.0; 6];
+    }
+    // Specimens and their links.
+    for (k, s) in model.specimens.iter().enumerate() {
+        let o = n_tables * TABLE_STATES + k * SPECIMEN_STATES;
+        let ps = Vector3::new(y[o], y[o + 1], y[o + 2]);
+        let ths = Vector3::new(y[o + 3], y[o + 4], y[o + 5]);
+        let vs = Vector3::new(y[o + 6], y[o + 7], y[o + 8]);
+        let ws = Vector3::new(y[o + 9], y[o + 10], y[o + 11]);
+        let mut force = Vector3::new(0.0, 0.0, -s.mass * G);
+        let mut moment = Vector3::zeros();
+        for l in &s.links {
+            let b = l.table * TABLE_STATES;
+            let pt = Vector3::new(y[b], y[b + 1], y[b + 2]);
+            let tht = Vector3::new(y[b + 3], y[b + 4], y[b + 5]);
+            let vt = Vector3::new(y[b + 6], y[b + 7], y[b + 8]);
+            let wt = Vector3::new(y[b + 9], y[b + 10], y[b + 11]);
+            let d = (ps + ths.cross(&l.r_s)) - (pt + tht.cross(&l.r_t));
+            let dd = (vs + ws.cross(&l.r_s)) - (vt + wt.cross(&l.r_t));
+            let f = l.f0 - d * s.k_t - dd * s.c_t;
+            let tau = l.tau0 - (ths - tht) * s.k_r - (ws - wt) * s.c_r;
+            force += f;
+            moment += l.r_s.cross(&f) + tau;
+            let mt = l.r_t.cross(&(-f)) - tau;
+            let w = &mut link_wrench[l.table];
+            for a in 0..3 {
+                w[a] -= f[a];
+                w[3 + a] += mt[a];
+            }
+        }
+        dy[o..o + 6].copy_from_slice(&y[o + 6..o + 12]);
+        for a in 0..3 {
+            dy[o + 6 + a] = force[a] / s.mass;
+            dy[o + 9 + a] = moment[a] * s.inertia_inv[a];
+        }
+    }
+    let bal = &model.balance;
+    for (t, table) in model.tables.iter().enumerate() {
+        let base = t * TABLE_STATES;
+        let ys = &y[base..base + TABLE_STATES];
+        let f = &frozen[t];
+        let mut dq = [0.0; 6];
+        let mut qd = [0.0; 6];
+        for k in 0..6 {
+            dq[k] = ys[Q + k] - f.q0[k];
+            qd[k] = ys[QD + k];
+        }
+        let mut wrench = link_wrench[t];
+        let weight = Vector3::new(0.0, 0.0, -table.body.mass * G);
+        let gm = f.gravity_arm.cross(&weight);
+        wrench[2] += weight.z;
+        for a in 0..3 {
+            wrench[3 + a] += gm[a];
+        }
+        let cmd = &model.commands[t];
+        let out = &mut outputs[t];
+        let mut q_line_total = 0.0;
+        let p_acc = ys[ACC];
+        for i in 0..N_ACT {
+            let (u, m) = (f.dir[i], f.arm[i]);
+            let ext =
+                f.ext0[i] + u.x * dq[0] + u.y * dq[1] + u.z * dq[2] + m.x * dq[3] + m.y * dq[4] + m.z * dq[5];
+            let vel = u.x * qd[0] + u.y * qd[1] + u.z * qd[2] + m.x * qd[3] + m.y * qd[4] + m.z * qd[5];
+            let o = ACT + i * ACTUATOR_STATES;
+            let st: [f64; ACTUATOR_STATES] = [ys[o], ys[o + 1], ys[o + 2], ys[o + 3], ys[o + 4]];
+            let a = &table.actuators[i];
+            let r = a.rates(
+                &st,
+                cmd.valve[i],
+                [ext, vel],
+                &table.supply,
+                model.bulk_modulus,
+                model.stuck[t][i],
+            );
+            dy[base + o..base + o + ACTUATOR_STATES].copy_from_slice(&r.d_state);
+            let mut line_force = r.output_force;
+            if i >= 4 {
+                let j = i - 4;
+                let pb = ys[BAL_P + j];
+                let xb = ys[BAL_X + j];
+                let vol = bal.dead_volume
+                    + bal.area
+                        * (a.cylinder.half_stroke
+                            + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
+                let q_line = (p_acc - pb) / bal.line_resistance;
+                let (sp, sr, pt) = (table.supply.supply_pressure, table.supply.return_pressure, 0.3e6);
+                let q_valve = table.balance_valve_gain
+                    * (xb.max(0.0) * regularised_sqrt(sp - pb, pt)
+                        - (-xb).max(0.0) * regularised_sqrt(pb - sr, pt));
+                let mut dpb = model.bulk_modulus / vol
+                    * (q_line + q_valve - bal.area * vel - bal.external_leakage * pb);
+                if pb <= table.supply.cavitation_pressure && dpb < 0.0 {
+                    dpb = 0.0;
+                }
+                dy[base + BAL_P + j] = dpb;
+                dy[base + BAL_X + j] = (cmd.balance_valve[j].clamp(-1.0, 1.0) - xb) / bal.valve_time_constant;
+                q_line_total += q_line;
+                let fb = pb * bal.area;
+                out.balance_force[j] = fb;
+                line_force += fb;
+            }
+            out.extension[i] = ext;
+            out.piston_force[i] = r.pressure_force;
+            for k in 0..3 {
+                wrench[k] += line_force * u[k];
+                wrench[3 + k] += line_force * m[k];
+            }
+        }
+        dy[base + ACC] = -q_line_total / bal.accumulators.capacitance(p_acc.max(1.0), model.bulk_modulus);
+        let w = nalgebra::Vector6::from_column_slice(&wrench);
+        let acc = table.mass_inv * w;
+        for k in 0..6 {
+            dy[base + Q + k] = qd[k];
+            dy[base + QD + k] = acc[k];
+        }
+        out.acceleration = acc;
+    }
+}
+
+impl crate::Plant for MultiTablePlant {
+    type Command = TableCommand;
+    type Measurement = TableMeasurement;
+    type Error = PlantError;
+
+    fn num_tables(&self) -> usize {
+        self.model.tables.len()
+    }
+
+    fn period(&self) -> f64 {
+        self.params.period
+    }
+
+    fn step(
+        &mut self,
+        commands: &[TableCommand],
+        measurements: &mut [TableMeasurement],
+    ) -> Result<(), PlantError> {
+        let n = self.model.tables.len();
+        if commands.len() != n {
+            return Err(PlantError::WrongTableCount {
+                expected: n,
+                got: commands.len(),
+            });
+        }
+        if measurements.len() != n {
+            return Err(PlantError::WrongTableCount {
+                expected: n,
+                got: measurements.len(),
+            });
+        }
+        let dac = self.params.sensors.dac;
+        for (t, c) in commands.iter().enumerate() {
+            if !c.is_finite() {
+                return Err(PlantError::NonFiniteCommand { table: t });
+            }
+            let table = &self.model.tables[t];
+            let eff = &mut self.model.commands[t];
+            for i in 0..N_ACT {
+                eff.valve[i] = dac.sample(c.valve[i], table.dac_offset[i], &mut self.noise);
+            }
+            for j in 0..N_BALANCE {
+                eff.balance_valve[j] =
+                    dac.sample(c.balance_valve[j], table.dac_offset[N_ACT + j], &mut self.noise);
+            }
+        }
+        let h = self.params.substep();
+        for _ in 0..self.params.substeps {
+            self.rk4_substep(h);
+        }
+        self.time += self.params.period;
+        for t in 0..n {
+            let base = t * TABLE_STATES;
+            if self.state[base..base + TABLE_STATES]
+                .iter()
+                .any(|v| !v.is_finite())
+            {
+                return Err(PlantError::Diverged {
+                    table: t,
+                    time: self.time,
+                });
+            }
+        }
+        self.refresh_outputs();
+        for (t, m) in measurements.iter_mut().enumerate() {
+            self.measure(t, m);
+        }
+        Ok(())
+    }
+}
