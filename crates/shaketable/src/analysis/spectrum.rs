@@ -309,4 +309,46 @@ mod tests {
                 .contains("dt")
         );
     }
+
+    /// El Centro 1940 NS, Peknold version (`tests/data/analysis_elcentro.dat`), in g: 1559 values.
+    pub(crate) fn elcentro_g() -> Vec<f64> {
+        let text = include_str!("../../tests/data/analysis_elcentro.dat");
+        let v: Vec<f64> = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .flat_map(|l| l.split_whitespace().map(|x| x.parse::<f64>().unwrap()))
+            .collect();
+        v[..1559].to_vec()
+    }
+
+    #[test]
+    fn elcentro_spectra_match_lsim_and_pyrotd_golden_data() {
+        // Independent sources (tools/golden/analysis_spectrum.py): scipy.signal.lsim (matrix
+        // exponential, same piecewise-linear input model) within 0.1 % for SD, PSA and SA at every
+        // period 0.03-3 s; pyrotd (frequency domain, band-limited interpolation) within 1 % for
+        // T >= 0.35 s (17 dt). Below that the record's content near Nyquist is interpolated
+        // differently (piecewise linear vs sinc) and pyrotd is up to 36 % higher at 2-5 % damping,
+        // so only a loose bound is checked there.
+        let acc: Vec<f64> = elcentro_g().iter().map(|a| a * crate::units::G).collect();
+        let golden = include_str!("../../tests/data/analysis_spectrum_golden.txt");
+        let mut n = 0;
+        for line in golden.lines().filter(|l| !l.starts_with('#')) {
+            let v: Vec<f64> = line.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            let (z, t, psa_lsim, sa_lsim, sd_lsim, psa_rotd) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+            let p = spectrum_point(&acc, 0.02, t, z).unwrap();
+            let g = crate::units::G;
+            let rel = |a: f64, b: f64| (a - b).abs() / b;
+            assert!(rel(p.sd, sd_lsim) < 1e-3, "SD z={z} T={t}: {} vs {sd_lsim}", p.sd);
+            assert!(rel(p.psa / g, psa_lsim) < 1e-3, "PSA z={z} T={t}");
+            assert!(rel(p.sa / g, sa_lsim) < 1e-3, "SA z={z} T={t}");
+            let tol = if t >= 0.35 { 0.01 } else { 0.40 };
+            assert!(
+                rel(p.psa / g, psa_rotd) < tol,
+                "pyrotd z={z} T={t}: {} vs {psa_rotd}",
+                p.psa / g
+            );
+            n += 1;
+        }
+        assert_eq!(n, 80);
+    }
 }
