@@ -220,4 +220,17 @@ mod tests {
         assert!((p.pga - amp * w * w).abs() < 1e-6 * amp * w * w);
         assert!((p.pgv - 2.0 * amp * w).abs() < 1e-4 * amp * w, "{}", p.pgv);
     }
+
+    #[test]
+    fn elcentro_peaks_match_the_shared_data_readme() {
+        // Independent source: /work/shared/data/README.md (computed with numpy): elcentro.dat with
+        // the mean removed and trapezoidal integration has PGV 0.361 m/s and PGD 0.214 m; PGA
+        // 0.3188 g.
+        let text = include_str!("../../tests/data/analysis_elcentro.dat");
+        let rec = crate::signals::record::parse_record(text, "analysis_elcentro.dat", None).unwrap();
+        let p = ground_motion_peaks(&rec.accel_ms2(), rec.dt).unwrap();
+        assert!((p.pga / crate::units::G - 0.3188).abs() < 5e-5, "{}", p.pga);
+        assert!((p.pgv - 0.361).abs() < 0.0015, "PGV {}", p.pgv);
+        assert!((p.pgd - 0.214).abs() < 0.0015, "PGD {}", p.pgd);
+    }
 }
