@@ -1,0 +1,164 @@
+//! Offline runs: the closed loop of [`ClosedLoop`] against the simulated plant, recorded.
+
+use crate::Plant;
+use crate::control::dof_state::DofState;
+use crate::plant::{MultiTablePlant, PlantError, TableCommand, TableMeasurement};
+use crate::types::DofVec;
+
+use super::closed_loop::ClosedLoop;
+use super::metrics::{DofErrorStats, ForceMaxima, TableTracking};
+use super::recording::Recording;
+
+/// Errors of an offline run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("plant: {0}")]
+    Plant(#[from] PlantError),
+    #[error("the controller has {controller} tables but the plant has {plant}")]
+    TableMismatch { controller: usize, plant: usize },
+}
+
+/// Metrics of one run (the JSON contract of `shaketable run`, per variant).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunMetrics {
+    /// Tracking error per table (reference minus true pose).
+    pub tracking: Vec<TableTracking>,
+    /// Synchronization error `q2 - q1` between tables 1 and 2 (for N > 2: the largest over
+    /// neighbouring pairs, per DOF).
+    pub sync: DofErrorStats,
+    /// Maximum actuator output and inner forces over all tables.
+    pub forces: ForceMaxima,
+}
+
+/// Run `controller` on `plant` for `samples` controller periods (the reference length when
+/// `None`), calling `progress(k)` every 1000 samples. Metrics leave out the first `skip` samples.
+pub fn run(
+    plant: &mut MultiTablePlant,
+    controller: &mut ClosedLoop,
+    samples: Option<usize>,
+    skip: usize,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Recording, RunMetrics), RunError> {
+    let n_tables = plant.num_tables();
+    if controller.num_tables() != n_tables {
+        return Err(RunError::TableMismatch { controller: controller.num_tables(), plant: n_tables });
+    }
+    let n = samples.unwrap_or(controller.len());
+    let dt = plant.period();
+    let mut rec = Recording::with_capacity(n_tables, n, dt);
+    let mut commands = vec![TableCommand::default(); n_tables];
+    let mut measurements = vec![TableMeasurement::default(); n_tables];
+    let mut forces = ForceMaxima::default();
+    let reference: Vec<DofState> = controller.reference().to_vec();
+    let last = reference.len() - 1;
+    // The first measurement: the plant at rest before any command.
+    plant.step(&commands, &mut measurements)?;
+    let h_if = plant.dof_matrices().h_if;
+    for k in 0..n {
+        controller.tick(k, &measurements, &mut commands);
+        plant.step(&commands, &mut measurements)?;
+        rec.time.push(k as f64 * dt);
+        rec.reference.push(reference[k.min(last)].pos);
+        for (t, table) in rec.tables.iter_mut().enumerate() {
+            let truth = plant.truth(t);
+            let base = controller.base(t);
+            let inner = h_if * truth.piston_force;
+            table.pose.push(truth.pose);
+            table.measured.push(base.dof_state().pos);
+            table.loop_reference.push(base.status().corrected_reference);
+            table.sync_correction.push(*controller.sync_correction(t));
+            table.actuator_force.push(truth.piston_force);
+            table.inner_force.push(inner);
+            table.valve_command.push(commands[t].valve);
+            if k >= skip {
+                forces.update(&truth.piston_force, &inner);
+            }
+        }
+        if k % 1000 == 999 {
+            progress(k + 1);
+        }
+    }
+    let metrics = metrics_of(&rec, skip, forces);
+    Ok((rec, metrics))
+}
+
+/// Tracking and synchronization metrics of a recording.
+pub fn metrics_of(rec: &Recording, skip: usize, forces: ForceMaxima) -> RunMetrics {
+    let tracking = rec
+        .tables
+        .iter()
+        .enumerate()
+        .map(|(t, table)| {
+            let stats = DofErrorStats::of(&table.tracking_error(&rec.reference), skip);
+            TableTracking { table: t + 1, rms: stats.rms, max: stats.max }
+        })
+        .collect();
+    let sync = if rec.tables.len() >= 2 {
+        // Pairs of neighbours; for two tables this is exactly q2 - q1.
+        let mut worst = DofErrorStats::default();
+        for a in 0..rec.tables.len() - 1 {
+            let s = DofErrorStats::of(&rec.sync_error(a, a + 1), skip);
+            worst = if a == 0 { s } else { max_stats(&worst, &s) };
+        }
+        worst
+    } else {
+        DofErrorStats::of(&vec![DofVec::zeros(); 1], 0)
+    };
+    RunMetrics { tracking, sync, forces }
+}
+
+fn max_stats(a: &DofErrorStats, b: &DofErrorStats) -> DofErrorStats {
+    let pick = |x: DofVec, y: DofVec| x.zip_map(&y, f64::max);
+    DofErrorStats {
+        rms: pick(a.rms.into(), b.rms.into()).into(),
+        max: pick(a.max.into(), b.max.into()).into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::base::BaseLoopParams;
+    use crate::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    use crate::plant::PlantParams;
+
+    fn step_reference(n: usize, dt: f64, amplitude: f64) -> Vec<DofState> {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let mut pos = DofVec::zeros();
+                // 50 ms cosine ramp to the step, from t = 0.1 s.
+                let s = ((t - 0.1) / 0.05).clamp(0.0, 1.0);
+                pos[2] = amplitude * 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
+                DofState::at_rest(pos)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_base_loop_holds_a_2_mm_z_step_on_both_tables() {
+        let params = PlantParams::default();
+        let dt = params.period;
+        let mut plant = MultiTablePlant::try_new(params).unwrap();
+        let setup = ClosedLoopSetup {
+            base: vec![BaseLoopParams::paper_defaults(dt); 2],
+            sync: None,
+            tracking: TrackingSetup::default(),
+            ts: dt,
+        };
+        let n = 1500;
+        let mut ctl = ClosedLoop::try_new(&setup, step_reference(n, dt, 2e-3)).unwrap();
+        let (rec, metrics) = run(&mut plant, &mut ctl, None, 0, &mut |_| {}).unwrap();
+        for t in 0..2 {
+            let z_end = rec.tables[t].pose[n - 1][2];
+            eprintln!("table {t}: z end {z_end}, metrics {:?}", metrics.tracking[t]);
+            for k in (0..n).step_by(100) {
+                let q = rec.tables[t].pose[k];
+                eprintln!("k {k} x {:.3e} y {:.3e} z {:.3e} rx {:.3e} ry {:.3e} rz {:.3e} F {:.0?}", q[0], q[1], q[2], q[3], q[4], q[5], rec.tables[t].actuator_force[k].as_slice());
+            }
+            // Settled within 5 % of the 2 mm step after 1.35 s (the loop's crossover is ~15 Hz).
+            assert!((z_end - 2e-3).abs() < 0.1e-3, "table {t}: z = {z_end}");
+        }
+        eprintln!("forces {:?}", metrics.forces);
+    }
+}
