@@ -333,6 +333,27 @@ mod tests {
     }
 
     #[test]
+    fn full_bore_flow_matches_the_notes_144_l_min_and_the_nga_record_the_papers_458() {
+        // NOTES.md (numpy, independent): the 31 s record at 1.0 m/s peak gives 144 L/min average
+        // per horizontal cylinder with the full-bore area; the 54 s NGA version 93 L/min.
+        let mut spec = DesignSpec::paper();
+        let bore = std::f64::consts::PI / 4.0 * 0.14f64.powi(2);
+        spec.horizontal_flow_areas_m2 = Some((bore, bore));
+        let p = paper_design(&spec, &elcentro());
+        let q = m3s_to_lpm(p.horizontal_average_flow_per_cylinder_m3_s);
+        assert!((q / 144.0 - 1.0).abs() < 0.01, "{q}");
+        let nga = parse_record(
+            include_str!("../../tests/data/RSN6_IMPVALL.I_I-ELC180.AT2"),
+            "RSN6",
+            None,
+        )
+        .unwrap();
+        let p = paper_design(&spec, &nga);
+        let q = m3s_to_lpm(p.horizontal_average_flow_per_cylinder_m3_s);
+        assert!((q / 93.0 - 1.0).abs() < 0.01, "{q}");
+    }
+
+    #[test]
     fn working_volume_is_the_range_and_bounds_hold() {
         let mut spec = DesignSpec::paper();
         spec.pump_flow_m3_s = Some(lpm_to_m3s(500.0));

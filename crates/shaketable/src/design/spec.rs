@@ -260,7 +260,7 @@ fn positive(field: &str, v: f64) -> Result<(), DesignError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, &format!("must be positive and finite, got {v}")))
+        Err(invalid(field, "must be positive and finite"))
     }
 }
 
@@ -268,7 +268,7 @@ fn non_negative(field: &str, v: f64) -> Result<(), DesignError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, &format!("must be zero or positive, got {v}")))
+        Err(invalid(field, "must be zero or positive (and finite)"))
     }
 }
 
