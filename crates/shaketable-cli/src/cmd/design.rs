@@ -334,3 +334,48 @@ fn accumulator_panels(report: &DesignReport) -> Vec<Panel> {
         .with(Series::new("pump Q_B", &s.time_s, &pump)),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(spec: Option<PathBuf>, out: Option<PathBuf>) -> Args {
+        Args {
+            spec,
+            record: None,
+            dt: None,
+            format: Format::Json,
+            out,
+        }
+    }
+
+    #[test]
+    fn default_run_writes_the_report_and_all_plots() {
+        let dir = std::env::temp_dir().join(format!("shaketable-design-{}", std::process::id()));
+        run(args(None, Some(dir.clone()))).unwrap();
+        for name in [
+            "design.md",
+            "capability.png",
+            "load_matching.svg",
+            "record.png",
+            "accumulator.svg",
+        ] {
+            assert!(dir.join(name).exists(), "{name}");
+        }
+        let md = std::fs::read_to_string(dir.join("design.md")).unwrap();
+        assert!(md.contains("| 2.2 | horizontal max dynamic force | eq. 1 |"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn bad_spec_file_error_names_the_file_and_field() {
+        let path = std::env::temp_dir().join(format!("shaketable-bad-{}.toml", std::process::id()));
+        std::fs::write(&path, "[gravity_balance]\nvertical_stroke_mm = 0\n").unwrap();
+        let err = run(args(Some(path.clone()), None)).unwrap_err().to_string();
+        assert!(
+            err.contains("gravity_balance.vertical_stroke_mm") && err.contains(".toml"),
+            "{err}"
+        );
+        let _ = std::fs::remove_file(&path);
+    }
+}
