@@ -270,8 +270,8 @@ mod tests {
         x[0] = 1.0;
         let h = f.filter_slice(&x);
         assert_eq!(h[0], 0.0);
-        for k in 1..20 {
-            assert!((h[k] - (1.0 - a) * a.powi(k as i32 - 1)).abs() < 1e-15);
+        for (k, hk) in h.iter().enumerate().skip(1) {
+            assert!((hk - (1.0 - a) * a.powi(k as i32 - 1)).abs() < 1e-15);
         }
     }
 

@@ -27,7 +27,7 @@ pub fn batch_least_squares(orders: ArxOrders, u: &[f64], y: &[f64]) -> Result<Ar
     let svd = phi_mat.svd(true, true);
     let smax = svd.singular_values.max();
     let smin = svd.singular_values.min();
-    if !(smin > 1e-12 * smax) {
+    if smin.is_nan() || smin <= 1e-12 * smax {
         return Err(ArxError::RankDeficient(n));
     }
     let theta = svd.solve(&rhs, 0.0).map_err(|_| ArxError::RankDeficient(n))?;

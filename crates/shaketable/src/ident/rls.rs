@@ -156,7 +156,7 @@ impl Rls {
             self.updates += 1;
             let reset = match self.params.reset {
                 CovarianceReset::Never => false,
-                CovarianceReset::Periodic(n) => self.updates % n == 0,
+                CovarianceReset::Periodic(n) => self.updates.is_multiple_of(n),
                 CovarianceReset::TraceAbove(t) => self.p.trace() > t,
             };
             if reset {
