@@ -9,9 +9,10 @@
 //!   s_i   = q''_ise + 2 lambda q'_ise + lambda^2 q_ise = (d/dt + lambda)^2 q_ise  eq (16)
 //!   s~_i  = s_i / lambda^2            (our normalisation: s~ is in reference units, m or rad;
 //!                                      for a pure position error s~ = q_ise)
-//!   σ     = s~_i / unit               (dimensionless, unit = 1 mm / 1 mrad by default)
-//!   u_i   = -unit [ k (1 + eps |σ|^(1/tau)) σ + beta (1 + |σ|^tau / eps) sw(σ) ]   eq (19)
-//!   u_i   = -unit [ k σ + beta sw(σ) ]          when eps = 0 (classical, eq 17 form)
+//!   σ     = s~_i / surface_unit       (dimensionless; default surface_unit = 1 mm / 1 mrad)
+//!   u_i   = -output_unit [ k (1 + eps |σ|^(1/tau)) σ + beta (1 + |σ|^tau / eps) sw(σ) ]  eq (19)
+//!   u_i   = -output_unit [ k σ + beta sw(σ) ]   when eps = 0 (classical, eq 17 form)
+//!                                     (default output_unit = 0.1 mm / 0.1 mrad)
 //! ```
 //!
 //! Mapping of symbols: eq 19's (k_s, beta_s, epsilon, tau) = eq 18's (k_s, beta_s, c, gamma) =
@@ -27,11 +28,19 @@
 //! exactly `u_2 = -u_1`.
 //!
 //! ## Units of Table 4
-//! The paper never states the units of s or u. We read Table 4 as acting on millimetres
-//! (every error in the paper is reported in mm): `unit` = 1e-3 m, so k = 8.6 means 8.6 mm of
-//! correction per mm of (normalised) surface and beta = 1.2 means 1.2 mm. Other readings are a
-//! change of `unit`. lambda, phi and the limits are never given: ours (defaults
-//! [`DEFAULT_LAMBDA`], [`DEFAULT_BOUNDARY_LAYER`], [`DEFAULT_OUTPUT_LIMIT`]).
+//! The paper never states the units of s or u. We read σ in millimetres (every error in the
+//! paper is in mm) and scale the output by 0.1 mm, so Table 4's k = 6.4 means 0.64 mm of
+//! correction per mm of normalised surface and beta = 0.95 a 0.095 mm switching amplitude.
+//! The factor 0.1 is ours: with the output in mm too (`output_unit` = 1 mm) the sync loop's
+//! gain `2 k` (both tables move) is far above what a base loop of ~20 Hz bandwidth with an
+//! oil column tolerates, and the loop limit-cycles at the output limit (measured in
+//! `tests/sync_on_oil_column_actuators.rs`: with output_unit 1 mm and lambda = 2 pi 50 Hz the
+//! sync error grows from 0.31 mm to 0.77 mm max; with the defaults it falls to 0.061 mm (SMC)
+//! and 0.048 mm (ASMC)). Other readings are a change of `surface_unit` / `output_unit`.
+//! lambda, phi and the limits are never given: ours (defaults [`DEFAULT_LAMBDA`],
+//! [`DEFAULT_BOUNDARY_LAYER`], [`DEFAULT_OUTPUT_LIMIT`]). The second-order surface matters:
+//! the lead of its double zero at lambda = 2 pi 20 Hz offsets the oil column's lag (relative
+//! degree 3 plant); with lambda = 2 pi 100 Hz the same gains go unstable on that bench.
 //!
 //! ## N > 2 tables
 //! Eq 15 generalises as `q_ise = q_i - q_ref,i`, with `q_ref,i` the mean of all other tables
@@ -42,11 +51,13 @@ use crate::control::dof_state::DofState;
 use crate::control::param_error::{ControlParamError, check_non_negative_all, check_positive};
 use crate::types::{DofVec, N_DOF};
 
-/// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, the base loop's
-/// bandwidth (phase lead where G_d lags).
+/// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, near the base loop's
+/// bandwidth (phase lead where G_d and the oil column lag).
 pub const DEFAULT_LAMBDA: f64 = std::f64::consts::TAU * 20.0;
-/// Default reference unit of σ and u: 1 mm (1 mrad for rotations).
-pub const DEFAULT_UNIT: f64 = 1e-3;
+/// Default unit of σ: 1 mm (1 mrad for rotations).
+pub const DEFAULT_SURFACE_UNIT: f64 = 1e-3;
+/// Default unit of the correction: 0.1 mm (0.1 mrad).
+pub const DEFAULT_OUTPUT_UNIT: f64 = 1e-4;
 /// Default boundary-layer width, in units of σ (0.1 mm).
 pub const DEFAULT_BOUNDARY_LAYER: f64 = 0.1;
 /// Default output limit per DOF, m (rad).
@@ -117,7 +128,7 @@ pub enum Coupling {
     Neighbours,
 }
 
-/// The two parts of the reaching law's value for one σ (before the `-unit` factor).
+/// The two parts of the reaching law's value for one σ (before the `-output_unit` factor).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReachingTerms {
     /// k (1 + eps |σ|^(1/tau)) σ  (or k σ).
@@ -165,8 +176,10 @@ pub struct SyncParams {
     pub eps: DofVec,
     /// tau (= gamma) per DOF.
     pub tau: DofVec,
-    /// Reference unit of σ and u per DOF, m (rad).
-    pub unit: DofVec,
+    /// Unit of σ per DOF: σ = s~ / surface_unit, m (rad).
+    pub surface_unit: DofVec,
+    /// Unit of the correction per DOF: u = -output_unit * law(σ), m (rad).
+    pub output_unit: DofVec,
     /// sign() or boundary layer.
     pub switching: Switching,
     /// Largest |u| per DOF, m (rad).
@@ -184,7 +197,8 @@ impl SyncParams {
             beta: DofVec::repeat(gains.beta),
             eps: DofVec::repeat(gains.eps),
             tau: DofVec::repeat(gains.tau),
-            unit: DofVec::repeat(DEFAULT_UNIT),
+            surface_unit: DofVec::repeat(DEFAULT_SURFACE_UNIT),
+            output_unit: DofVec::repeat(DEFAULT_OUTPUT_UNIT),
             switching: Switching::BoundaryLayer {
                 width: DEFAULT_BOUNDARY_LAYER,
             },
@@ -222,7 +236,8 @@ impl SyncParams {
             Ok::<(), ControlParamError>(())
         };
         positive_all("lambda", &self.lambda)?;
-        positive_all("unit", &self.unit)?;
+        positive_all("surface_unit", &self.surface_unit)?;
+        positive_all("output_unit", &self.output_unit)?;
         positive_all("output_limit", &self.output_limit)?;
         check_non_negative_all("k", self.k.as_slice())?;
         check_non_negative_all("beta", self.beta.as_slice())?;
@@ -264,9 +279,9 @@ pub struct SyncTableStatus {
     pub sync_error: DofState,
     /// Normalised surface s / lambda^2, m (rad).
     pub surface: DofVec,
-    /// -unit * exponential term.
+    /// -output_unit * exponential term, m (rad).
     pub exponential: DofVec,
-    /// -unit * switching term.
+    /// -output_unit * switching term, m (rad).
     pub switching: DofVec,
     /// Correction after the output limit, m (rad).
     pub correction: DofVec,
@@ -365,10 +380,10 @@ impl SyncController {
                 ..SyncTableStatus::default()
             };
             for j in 0..N_DOF {
-                let sigma = surface[j] / p.unit[j];
+                let sigma = surface[j] / p.surface_unit[j];
                 let terms = reaching_terms(&p.gains(j), p.switching, sigma);
-                st.exponential[j] = -p.unit[j] * terms.exponential;
-                st.switching[j] = -p.unit[j] * terms.switching;
+                st.exponential[j] = -p.output_unit[j] * terms.exponential;
+                st.switching[j] = -p.output_unit[j] * terms.switching;
                 let raw = st.exponential[j] + st.switching[j];
                 let limit = p.output_limit[j];
                 st.limited[j] = raw.abs() > limit;
@@ -494,19 +509,18 @@ mod tests {
     #[test]
     fn the_leading_table_is_pulled_back_and_u2_is_minus_u1() {
         // Table 1 is 0.3 mm ahead: q_1se = -(q2 - q1) = +0.3 mm, so u_1 < 0 and u_2 = -u_1.
-        // SMC, sign switching, lambda large so s~ = q_se: u_1 = -1 mm (6.4 * 0.3 + 0.95) = -2.87 mm,
-        // limited to the 2 mm output limit; with limit 5 mm it is -2.87 mm.
-        let mut p = sign_law(SyncParams::paper_smc());
-        p.output_limit = DofVec::repeat(5e-3);
-        let mut c = SyncController::try_new(p, 2).unwrap();
+        // SMC, sign switching, at rest so s~ = q_se, σ = 0.3 (surface unit 1 mm):
+        // u_1 = -0.1 mm (6.4 * 0.3 + 0.95) = -0.287 mm (output unit 0.1 mm).
+        let mut c = SyncController::try_new(sign_law(SyncParams::paper_smc()), 2).unwrap();
         let mut out = [DofVec::zeros(); 2];
         c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
-        assert_relative_eq!(out[0][0], -2.87e-3, epsilon = 1e-15);
+        assert_relative_eq!(out[0][0], -0.287e-3, epsilon = 1e-15);
         assert_eq!(out[1], -out[0]);
         assert!(c.status()[0].sync_error.pos[0] > 0.0);
+        assert!(!c.status()[0].limited[0]);
 
-        let mut c = SyncController::try_new(sign_law(SyncParams::paper_smc()), 2).unwrap();
-        c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
+        // 5 mm ahead: -0.1 mm (6.4 * 5 + 0.95) = -3.295 mm, limited to -2 mm.
+        c.step(&[pos_state(5e-3), pos_state(0.0)], &mut out).unwrap();
         assert_eq!(out[0][3], -DEFAULT_OUTPUT_LIMIT);
         assert!(c.status()[0].limited[3]);
     }
@@ -527,9 +541,9 @@ mod tests {
             assert_eq!(c.status()[1].sync_error.acc, b.acc - a.acc);
             // The direct eq 16/19 value for table 1.
             let e = DofState::new(a.pos - b.pos, a.vel - b.vel, a.acc - b.acc);
-            let sigma = normalised_surface(&e, &p.lambda)[0] / p.unit[0];
+            let sigma = normalised_surface(&e, &p.lambda)[0] / p.surface_unit[0];
             let t = reaching_terms(&PAPER_ASMC, p.switching, sigma);
-            let direct = (-(t.exponential + t.switching) * p.unit[0]).clamp(-2e-3, 2e-3);
+            let direct = (-(t.exponential + t.switching) * p.output_unit[0]).clamp(-2e-3, 2e-3);
             assert_relative_eq!(out[0][0], direct, epsilon = 1e-18);
             assert_eq!(out[1], -out[0]);
             results.push(out);
