@@ -13,4 +13,5 @@ pub mod interlock;
 pub mod param_error;
 pub mod sync;
 pub mod tvc;
+pub mod valve_tuning;
 pub mod zpetc;
