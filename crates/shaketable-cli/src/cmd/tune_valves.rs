@@ -1,10 +1,340 @@
-//! `shaketable tune-valves`.
+//! `shaketable tune-valves`: the servo-valve tuning of paper section 4.1 on the simulated plant's
+//! realised valves (spreads and null biases included), with each valve's -3 dB bandwidth before
+//! and after.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use serde::Serialize;
+use shaketable::control::valve_tuning::{
+    ValveMeasurement, ValveTuningReport, ValveTuningSettings, recorded_step_response, target_step_response,
+    tune_valve,
+};
+use shaketable::hydraulics::{ValveParams, ValveTuning};
+use shaketable::plant::{MultiTablePlant, PlantParams};
+use shaketable::types::{ACT_NAMES, N_ACT};
+
+use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
+use crate::plot::{self, Panel, Series};
+use crate::progress;
 
 /// Arguments of `shaketable tune-valves`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Plant parameters: a TOML file with a `[plant]` table (a scenario file works; other
+    /// tables are ignored). Default: the paper's dual table with its default spreads.
+    pub plant: Option<PathBuf>,
+    /// Output format of the report on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Directory for `valve-tuning.toml` (the tuned settings per valve) and the step-response
+    /// plots `valve-steps-table<N>.svg/.png`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Start from the valves' tuning in the plant file instead of the factory setting
+    /// (`ValveTuning::untuned`, about 60 Hz).
+    #[arg(long)]
+    pub from_current: bool,
+    /// Natural frequency of the common target step response, Hz.
+    #[arg(long, default_value_t = 125.0)]
+    pub target_hz: f64,
+    /// Damping ratio of the common target step response.
+    #[arg(long, default_value_t = 0.7)]
+    pub target_damping: f64,
+    /// Tune only this table (0-based); default: every table.
+    #[arg(long)]
+    pub table: Option<usize>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Default, serde::Deserialize)]
+struct PlantFile {
+    #[serde(default)]
+    plant: PlantParams,
+}
+
+#[derive(Debug, Serialize)]
+struct ValveRow {
+    table: usize,
+    actuator: &'static str,
+    before: ValveMeasurement,
+    after: ValveMeasurement,
+    initial: ValveTuning,
+    tuned: ValveTuning,
+    evaluations: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Range {
+    min: f64,
+    max: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct TableSummary {
+    table: usize,
+    bandwidth_before_hz: Range,
+    bandwidth_after_hz: Range,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    target_natural_frequency_hz: f64,
+    target_damping: f64,
+    tables: Vec<TableSummary>,
+    valves: Vec<ValveRow>,
+}
 
 /// Run `shaketable tune-valves`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable tune-valves` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let params = match &args.plant {
+        Some(path) => {
+            let text = read_text(path)?;
+            toml::from_str::<PlantFile>(&text)
+                .with_context(|| format!("invalid plant file {}", path.display()))?
+                .plant
+        }
+        None => PlantFile::default().plant,
+    };
+    let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
+    let num_tables = plant.params().num_tables;
+    let tables: Vec<usize> = match args.table {
+        Some(t) if t >= num_tables => {
+            anyhow::bail!(
+                "--table {t}: the plant has {num_tables} tables (0..{})",
+                num_tables - 1
+            )
+        }
+        Some(t) => vec![t],
+        None => (0..num_tables).collect(),
+    };
+    let settings = ValveTuningSettings {
+        target_natural_frequency_hz: args.target_hz,
+        target_damping: args.target_damping,
+        ..ValveTuningSettings::default()
+    };
+    settings
+        .validate()
+        .context("invalid target (--target-hz / --target-damping)")?;
+
+    let bar = progress::bar((tables.len() * N_ACT) as u64, "tuning valves", args.quiet);
+    let mut valves = Vec::new();
+    let mut realised: Vec<(usize, usize, ValveParams)> = Vec::new();
+    for &t in &tables {
+        for (i, &name) in ACT_NAMES.iter().enumerate() {
+            let mut valve = plant
+                .actuator(t, i)
+                .with_context(|| format!("table {t} has no actuator {i}"))?
+                .valve;
+            if !args.from_current {
+                valve.tuning = ValveTuning::untuned();
+            }
+            let r: ValveTuningReport =
+                tune_valve(&valve, &settings).with_context(|| format!("tuning table {t} valve {name}"))?;
+            valves.push(ValveRow {
+                table: t,
+                actuator: name,
+                before: r.before,
+                after: r.after,
+                initial: r.initial,
+                tuned: r.tuned,
+                evaluations: r.evaluations,
+            });
+            realised.push((t, i, valve));
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+
+    let range = |t: usize, f: &dyn Fn(&ValveRow) -> f64| {
+        let v: Vec<f64> = valves.iter().filter(|r| r.table == t).map(f).collect();
+        Range {
+            min: v.iter().cloned().fold(f64::INFINITY, f64::min),
+            max: v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        }
+    };
+    let summaries = tables
+        .iter()
+        .map(|&t| TableSummary {
+            table: t,
+            bandwidth_before_hz: range(t, &|r| r.before.bandwidth_hz),
+            bandwidth_after_hz: range(t, &|r| r.after.bandwidth_hz),
+        })
+        .collect();
+    let report = Report {
+        target_natural_frequency_hz: settings.target_natural_frequency_hz,
+        target_damping: settings.target_damping,
+        tables: summaries,
+        valves,
+    };
+
+    if let Some(dir) = &args.out {
+        ensure_dir(dir)?;
+        write_text(&dir.join("valve-tuning.toml"), &tuning_toml(&report))?;
+        for &t in &tables {
+            let panels = step_panels(t, &realised, &report, &settings)?;
+            plot::save(&panels, &dir.join(format!("valve-steps-table{t}")))?;
+        }
+    }
+    print_report(&report, args.format)
+}
+
+fn tuning_toml(report: &Report) -> String {
+    let mut s =
+        String::from("# Valve-controller settings from `shaketable tune-valves` (paper section 4.1).\n");
+    for v in &report.valves {
+        let t = &v.tuned;
+        s.push_str(&format!(
+            "\n[[valve]]\ntable = {}\nactuator = \"{}\"\npilot_offset = {:e}\nmain_offset = {:e}\n\
+             displacement_gain = {:e}\nvelocity_gain = {:e}\nfeedforward_gain = {:e}\n",
+            v.table,
+            v.actuator,
+            t.pilot_offset,
+            t.main_offset,
+            t.displacement_gain,
+            t.velocity_gain,
+            t.feedforward_gain
+        ));
+    }
+    s
+}
+
+fn step_panels(
+    table: usize,
+    realised: &[(usize, usize, ValveParams)],
+    report: &Report,
+    settings: &ValveTuningSettings,
+) -> anyhow::Result<Vec<Panel>> {
+    let n = (settings.step_duration / settings.sample_period).round() as usize;
+    let t_ms: Vec<f64> = (1..=n).map(|k| k as f64 * settings.sample_period * 1e3).collect();
+    let mut before = Panel::new(
+        &format!("table {table}: valve step responses before tuning"),
+        "time (ms)",
+        "opening / step",
+    );
+    let mut after = Panel::new(
+        &format!("table {table}: after tuning"),
+        "time (ms)",
+        "opening / step",
+    );
+    for (row, (_, i, params)) in report
+        .valves
+        .iter()
+        .zip(realised)
+        .filter(|(r, _)| r.table == table)
+    {
+        for (panel, tuning) in [(&mut before, row.initial), (&mut after, row.tuned)] {
+            let y: Vec<f64> = recorded_step_response(params, tuning, settings)?
+                .iter()
+                .map(|v| v / settings.step_amplitude)
+                .collect();
+            *panel = std::mem::take(panel).with(Series::new(ACT_NAMES[*i], &t_ms, &y));
+        }
+    }
+    let target: Vec<f64> = target_step_response(settings, n)
+        .iter()
+        .map(|v| v / settings.step_amplitude)
+        .collect();
+    after = after.with(Series::new("target", &t_ms, &target));
+    Ok(vec![before, after])
+}
+
+fn print_report(report: &Report, format: Format) -> anyhow::Result<()> {
+    match format {
+        Format::Json => print_json(report),
+        Format::Csv => {
+            println!(
+                "table,actuator,offset_before,offset_after,bandwidth_before_hz,bandwidth_after_hz,\
+                 rise_time_before_s,rise_time_after_s,overshoot_before,overshoot_after,step_error_after"
+            );
+            for v in &report.valves {
+                println!(
+                    "{},{},{:e},{:e},{:.2},{:.2},{:e},{:e},{:.4},{:.4},{:.5}",
+                    v.table,
+                    v.actuator,
+                    v.before.static_offset,
+                    v.after.static_offset,
+                    v.before.bandwidth_hz,
+                    v.after.bandwidth_hz,
+                    v.before.rise_time,
+                    v.after.rise_time,
+                    v.before.overshoot,
+                    v.after.overshoot,
+                    v.after.step_error
+                );
+            }
+            Ok(())
+        }
+        Format::Text | Format::Md => {
+            let md = format == Format::Md;
+            println!(
+                "Valve tuning (paper 4.1), target step: {} Hz, zeta {}",
+                report.target_natural_frequency_hz, report.target_damping
+            );
+            if md {
+                println!();
+                println!(
+                    "| table | valve | offset before (%) | offset after (%) | bandwidth before (Hz) | bandwidth after (Hz) | rise before (ms) | rise after (ms) | overshoot after (%) |"
+                );
+                println!("|---|---|---|---|---|---|---|---|---|");
+            } else {
+                println!(
+                    "{:<5} {:<5} {:>11} {:>11} {:>9} {:>9} {:>9} {:>9} {:>8}",
+                    "table",
+                    "valve",
+                    "offset0 %",
+                    "offset1 %",
+                    "bw0 Hz",
+                    "bw1 Hz",
+                    "rise0 ms",
+                    "rise1 ms",
+                    "os1 %"
+                );
+            }
+            for v in &report.valves {
+                let cells = [
+                    format!("{:.4}", v.before.static_offset * 100.0),
+                    format!("{:.4}", v.after.static_offset * 100.0),
+                    format!("{:.1}", v.before.bandwidth_hz),
+                    format!("{:.1}", v.after.bandwidth_hz),
+                    format!("{:.2}", v.before.rise_time * 1e3),
+                    format!("{:.2}", v.after.rise_time * 1e3),
+                    format!("{:.1}", v.after.overshoot * 100.0),
+                ];
+                if md {
+                    println!("| {} | {} | {} |", v.table, v.actuator, cells.join(" | "));
+                } else {
+                    println!(
+                        "{:<5} {:<5} {:>11} {:>11} {:>9} {:>9} {:>9} {:>9} {:>8}",
+                        v.table,
+                        v.actuator,
+                        cells[0],
+                        cells[1],
+                        cells[2],
+                        cells[3],
+                        cells[4],
+                        cells[5],
+                        cells[6]
+                    );
+                }
+            }
+            if !md {
+                println!();
+            }
+            for t in &report.tables {
+                println!(
+                    "{}table {}: bandwidth {:.1}-{:.1} Hz before, {:.1}-{:.1} Hz after",
+                    if md { "\n" } else { "" },
+                    t.table,
+                    t.bandwidth_before_hz.min,
+                    t.bandwidth_before_hz.max,
+                    t.bandwidth_after_hz.min,
+                    t.bandwidth_after_hz.max
+                );
+            }
+            Ok(())
+        }
+    }
 }

@@ -280,6 +280,19 @@ pub fn measure_valve(
     })
 }
 
+/// The bench's step response (opening minus its rest value) of a valve with `tuning`, sampled at
+/// `settings.sample_period` over `settings.step_duration` (for plots and reports).
+pub fn recorded_step_response(
+    params: &ValveParams,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+) -> Result<Vec<f64>, ValveTuningError> {
+    settings.validate()?;
+    let mut valve = bench(params, tuning, settings.substep)?;
+    let n = (settings.step_duration / settings.sample_period).round() as usize;
+    Ok(step_response(&mut valve, settings, n))
+}
+
 /// Step 1 and 3 of the procedure: null the offsets of `tuning` on this valve.
 pub fn null_offsets(
     params: &ValveParams,
