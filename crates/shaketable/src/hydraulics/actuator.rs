@@ -86,11 +86,23 @@ impl ActuatorParams {
         let (ka, kb) = (v.gain_a(), v.gain_b());
         let r = self.null_ratio();
         let cn = v.null_leakage;
-        let (open_p, open_n) = (xv.max(0.0), (-xv).max(0.0));
-        let qa = ka * (open_p * regularised_sqrt(ps - pa, pt) - open_n * regularised_sqrt(pa - pr, pt))
-            + cn * (r * (ps - pa) - (pa - pr));
-        let qb = kb * (open_n * regularised_sqrt(ps - pb, pt) - open_p * regularised_sqrt(pb - pr, pt))
-            + cn * ((ps - pb) - r * (pb - pr));
+        let leak_a = cn * (r * (ps - pa) - (pa - pr));
+        let leak_b = cn * ((ps - pb) - r * (pb - pr));
+        // Only the lands that are open carry orifice flow (critically lapped spool).
+        let (qa, qb) = if xv > 0.0 {
+            (
+                ka * xv * regularised_sqrt(ps - pa, pt),
+                -kb * xv * regularised_sqrt(pb - pr, pt),
+            )
+        } else if xv < 0.0 {
+            (
+                ka * xv * regularised_sqrt(pa - pr, pt),
+                -kb * xv * regularised_sqrt(ps - pb, pt),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let (qa, qb) = (qa + leak_a, qb + leak_b);
         (qa, qb)
     }
 }

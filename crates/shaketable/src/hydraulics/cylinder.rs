@@ -33,7 +33,7 @@ pub struct CylinderParams {
     pub viscous_friction: f64,
     /// Coulomb friction (hydrostatic bearing residue), N. Default 200.
     pub coulomb_friction: f64,
-    /// Velocity over which the Coulomb term turns on (`F_c tanh(v / v_c)`), m/s. Default 0.01.
+    /// Velocity over which the Coulomb term turns on (`F_c v / sqrt(v² + v_c²)`), m/s. Default 0.01.
     pub coulomb_velocity: f64,
     /// Stiffness of the end-stop cushion beyond ±S, N/m. Default 1e9 (steel stop + oil cushion).
     pub end_stop_stiffness: f64,
@@ -111,11 +111,13 @@ impl CylinderParams {
         pa * self.area_a - pb * self.area_b
     }
 
-    /// Seal friction `b v + F_c tanh(v / v_c)` opposing motion, N (returned as the force that
-    /// resists, i.e. to be subtracted).
+    /// Seal friction `b v + F_c v / sqrt(v² + v_c²)` opposing motion, N (returned as the force
+    /// that resists, i.e. to be subtracted). The smooth sign (slope `F_c / v_c` at rest) costs one
+    /// square root instead of a `tanh`.
     #[inline]
     pub fn friction(&self, v: f64) -> f64 {
-        self.viscous_friction * v + self.coulomb_friction * (v / self.coulomb_velocity).tanh()
+        let vc = self.coulomb_velocity;
+        self.viscous_friction * v + self.coulomb_friction * v / (v * v + vc * vc).sqrt()
     }
 
     /// End-stop force beyond ±S (spring + damper while penetrated), N, opposing penetration.
