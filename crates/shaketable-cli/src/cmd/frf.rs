@@ -1,10 +1,178 @@
-//! `shaketable frf`.
+//! `shaketable frf`: Welch H1 frequency response with coherence from two CSV columns.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use shaketable::analysis::frf::{FrfEstimate, welch_h1};
+
+use crate::csv_input::Table;
+use crate::output::{self, Format};
+use crate::plot::{self, Panel, Series};
 
 /// Arguments of `shaketable frf`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// CSV file with a header row (e.g. a DAQ export or a `shaketable run` log).
+    pub data: PathBuf,
+    /// Column holding the input (excitation) signal.
+    #[arg(long)]
+    pub input: String,
+    /// Column holding the output (response) signal.
+    #[arg(long)]
+    pub output: String,
+    /// Sample rate in Hz (required unless --time is given).
+    #[arg(long)]
+    pub fs: Option<f64>,
+    /// Time column in s: checked for uniform sampling (and against --fs when both are given).
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Welch segment length in samples (Hann window, 50 % overlap).
+    #[arg(long, default_value_t = 1024)]
+    pub nperseg: usize,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Directory for the Bode plot with coherence (frf.svg/png) and the full table (frf.csv).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(serde::Serialize)]
+struct PointJson {
+    freq_hz: f64,
+    re: f64,
+    im: f64,
+    magnitude: f64,
+    magnitude_db: f64,
+    phase_deg: f64,
+    coherence: f64,
+}
+
+#[derive(serde::Serialize)]
+struct FrfJson<'a> {
+    data: &'a str,
+    input: &'a str,
+    output: &'a str,
+    fs_hz: f64,
+    nperseg: usize,
+    segments: usize,
+    points: &'a [PointJson],
+}
+
+fn points(est: &FrfEstimate) -> Vec<PointJson> {
+    (1..est.freq_hz.len())
+        .map(|k| PointJson {
+            freq_hz: est.freq_hz[k],
+            re: est.h[k].re,
+            im: est.h[k].im,
+            magnitude: est.h[k].norm(),
+            magnitude_db: est.magnitude_db(k),
+            phase_deg: est.phase_deg(k),
+            coherence: est.coherence[k],
+        })
+        .collect()
+}
+
+fn csv_table(points: &[PointJson]) -> String {
+    let mut s = String::from("freq_hz,magnitude,magnitude_db,phase_deg,coherence\n");
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{:.6},{:.6e},{:.4},{:.3},{:.6}",
+            p.freq_hz, p.magnitude, p.magnitude_db, p.phase_deg, p.coherence
+        );
+    }
+    s
+}
 
 /// Run `shaketable frf`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable frf` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let table = Table::read(&args.data)?;
+    let source = args.data.display().to_string();
+    let fs = match (&args.time, args.fs) {
+        (Some(tcol), fs) => {
+            let dt = table.uniform_step(tcol).with_context(|| source.clone())?;
+            let fs_t = 1.0 / dt;
+            if let Some(fs) = fs
+                && (fs - fs_t).abs() > 1e-6 * fs
+            {
+                bail!("{source}: --fs {fs} Hz disagrees with column '{tcol}' (step {dt} s = {fs_t} Hz)");
+            }
+            fs.unwrap_or(fs_t)
+        }
+        (None, Some(fs)) => fs,
+        (None, None) => bail!("give the sample rate with --fs HZ, or a time column with --time COL"),
+    };
+    let x = table.column(&args.input).with_context(|| source.clone())?;
+    let y = table.column(&args.output).with_context(|| source.clone())?;
+    let est = welch_h1(x, y, fs, args.nperseg).with_context(|| format!("FRF of {source}"))?;
+    let pts = points(&est);
+    match args.format {
+        Format::Json => output::print_json(&FrfJson {
+            data: &source,
+            input: &args.input,
+            output: &args.output,
+            fs_hz: fs,
+            nperseg: args.nperseg,
+            segments: est.segments,
+            points: &pts,
+        })?,
+        Format::Csv => print!("{}", csv_table(&pts)),
+        Format::Text | Format::Md => {
+            println!(
+                "H1 FRF {} -> {} from {source}: fs {fs} Hz, nperseg {} ({:.4} Hz bins), {} segments (Hann, 50 % overlap)",
+                args.input,
+                args.output,
+                args.nperseg,
+                fs / args.nperseg as f64,
+                est.segments
+            );
+            println!("| freq [Hz] | |H| [dB] | phase [deg] | coherence |");
+            println!("|---|---|---|---|");
+            // About 30 log-spaced rows; the full table is in --format csv or --out.
+            let n = pts.len();
+            let mut last = usize::MAX;
+            for j in 0..30 {
+                let k = ((n as f64).powf(j as f64 / 29.0) as usize).clamp(1, n) - 1;
+                if k == last {
+                    continue;
+                }
+                last = k;
+                let p = &pts[k];
+                println!(
+                    "| {:.3} | {:.2} | {:.1} | {:.4} |",
+                    p.freq_hz, p.magnitude_db, p.phase_deg, p.coherence
+                );
+            }
+        }
+    }
+    if let Some(dir) = &args.out {
+        output::ensure_dir(dir)?;
+        output::write_text(&dir.join("frf.csv"), &csv_table(&pts))?;
+        let f: Vec<f64> = pts.iter().map(|p| p.freq_hz).collect();
+        let col = |g: fn(&PointJson) -> f64| pts.iter().map(g).collect::<Vec<f64>>();
+        let title = format!("H1: {} -> {}", args.input, args.output);
+        let panels = [
+            Panel::new(&title, "frequency [Hz]", "|H| [dB]")
+                .log_x()
+                .with(Series::new("magnitude", &f, &col(|p| p.magnitude_db))),
+            Panel::new("Phase", "frequency [Hz]", "phase [deg]")
+                .log_x()
+                .with(Series::new("phase", &f, &col(|p| p.phase_deg))),
+            Panel::new("Coherence", "frequency [Hz]", "gamma^2")
+                .log_x()
+                .with(Series::new("coherence", &f, &col(|p| p.coherence))),
+        ];
+        let [svg, png] = plot::save(&panels, &dir.join("frf"))?;
+        if args.format == Format::Text {
+            println!(
+                "wrote {}, {}, {}",
+                dir.join("frf.csv").display(),
+                svg.display(),
+                png.display()
+            );
+        }
+    }
+    Ok(())
 }

@@ -1,7 +1,8 @@
 //! Drive generation: an acceleration record -> a displacement drive the table can play.
 //!
 //! ```text
-//!  a_g (m/s^2) ─► scale ─► baseline: subtract LS polynomial (order p) ─► double integration
+//!  a_g (m/s^2) ─► scale ─► baseline: subtract LS polynomial (order p) ─► zero pads (rest)
+//!  ─► double integration
 //!     (central difference: d_{i+1} = 2 d_i - d_{i-1} + dt^2 a_i, from rest)
 //!  ─► zero-phase Butterworth high-pass on d (order n, forward-backward) ─► cosine taper on d
 //!  ─► v, a re-derived from d by central differences ─► limit check (stroke, velocity, accel)
@@ -83,6 +84,10 @@ pub struct DriveParams {
     pub highpass_order: usize,
     /// Cosine taper at both ends of the displacement, in s.
     pub taper_s: f64,
+    /// Zero padding (rest) added before and after the record, in s: the high-pass's transients
+    /// and the taper then fall in the pads instead of on the record. The drive is `2 pad_s`
+    /// longer than the record and the record starts at `t = pad_s`.
+    pub pad_s: f64,
     /// Table limits.
     pub limits: TableLimits,
     /// Scale the drive down to fit the limits instead of refusing.
@@ -101,6 +106,7 @@ impl DriveParams {
             highpass_hz: 0.1,
             highpass_order: 4,
             taper_s: 1.0,
+            pad_s: 5.0,
             limits: TableLimits::paper(axis),
             fit: false,
             spectrum_damping: 0.05,
@@ -133,6 +139,9 @@ impl DriveParams {
         }
         if !(self.taper_s.is_finite() && self.taper_s >= 0.0) {
             return bad("taper_s", format!("{} s is negative", self.taper_s));
+        }
+        if !(self.pad_s.is_finite() && self.pad_s >= 0.0) {
+            return bad("pad_s", format!("{} s is negative", self.pad_s));
         }
         let l = self.limits;
         for (field, v) in [
@@ -214,7 +223,7 @@ pub struct SpectrumError {
     pub rms_rel: f64,
 }
 
-/// What drive generation did.
+/// What drive generation did (the requested record is zero-padded like the drive).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DriveReport {
     /// Scale applied to the record before processing (factor or from the target PGA).
@@ -316,7 +325,7 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
             ),
         });
     }
-    let duration = accel.len().saturating_sub(1) as f64 * dt;
+    let duration = (accel.len() as f64 + 2.0 * (params.pad_s / dt).round()).max(1.0) * dt - dt;
     if 2.0 * params.taper_s >= duration {
         return Err(DriveError::InvalidParameter {
             field: "taper_s",
@@ -334,10 +343,19 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
         Scaling::Factor(k) => k,
         Scaling::TargetPga(a) => a / pga0,
     };
-    let scaled: Vec<f64> = accel.iter().map(|a| a * scale).collect();
-    let mut base = scaled.clone();
+    let pad = (params.pad_s / dt).round() as usize;
+    let mut base: Vec<f64> = accel.iter().map(|a| a * scale).collect();
     remove_polynomial(&mut base, params.baseline_order);
-    let raw_disp = double_integrate_central(&base, dt);
+    let mut padded = vec![0.0; accel.len() + 2 * pad];
+    padded[pad..pad + accel.len()].copy_from_slice(&base);
+    let scaled: Vec<f64> = {
+        let mut s = vec![0.0; padded.len()];
+        for (o, a) in s[pad..pad + accel.len()].iter_mut().zip(accel) {
+            *o = a * scale;
+        }
+        s
+    };
+    let raw_disp = double_integrate_central(&padded, dt);
     let hp = Butterworth::design(
         params.highpass_order,
         BandType::HighPass {
@@ -501,9 +519,12 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(worst < 1e-9, "acceleration differs from d'' by {worst}");
-        // The high-pass at 0.1 Hz barely touches PGA and the short-period spectrum.
-        assert!((r.achieved.pga / r.requested.pga - 1.0).abs() < 0.05, "{r:?}");
-        assert!(r.spectrum_error.rms_rel < 0.05, "{:?}", r.spectrum_error);
+        // The high-pass at 0.1 Hz barely touches PGA and the 0.03-3 s spectrum (measured:
+        // RMS 0.36 %, max 1.7 % with the default 5 s pads; 3 % / 9 % without pads).
+        assert!((r.achieved.pga / r.requested.pga - 1.0).abs() < 0.01, "{r:?}");
+        assert!(r.spectrum_error.rms_rel < 0.01, "{:?}", r.spectrum_error);
+        assert!(r.spectrum_error.max_abs_rel < 0.03, "{:?}", r.spectrum_error);
+        assert_eq!(tr.len(), a.len() + 2 * 250);
     }
 
     #[test]
