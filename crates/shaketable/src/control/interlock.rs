@@ -9,8 +9,8 @@
 //!  measurements ─┐
 //!  commands     ─┤   ┌───────────── Interlock::check (every tick, no allocation) ──────────────┐
 //!  DOF estimates ─┼──►│ sensor faults: NaN, out of range, stuck (no change for N samples while  │
-//!  link flags   ─┤   │   the actuator is commanded) ─► limits: actuator stroke/velocity/accel,  │──► Option<Trip>
-//!  timing flags ─┘   │   DOF position/velocity/accel, sync error, chamber/balance pressure ─►   │   (latched)
+//!  link flags   ─┤   │   the actuator is commanded) ─► chamber/balance pressure ─► limits:      │──► Option<Trip>
+//!  timing flags ─┘   │   actuator stroke/velocity/accel, DOF position/velocity/accel, sync ─►   │   (latched)
 //!                    │   link loss, late frames, controller overruns                           │
 //!                    └──────────────────────────────────────────────────────────────────────────┘
 //!  on a trip:  RampDown  r_j(t) = q_j(t0) * (1 + cos(pi (t - t0) / T_r)) / 2   for every table j
@@ -22,8 +22,8 @@
 //!
 //! The first trip latches: later calls to [`Interlock::check`] return the same [`Trip`] until
 //! [`Interlock::reset`]. Checks run in a fixed order (sensor faults first, because a faulty
-//! sensor makes every limit computed from it meaningless; then motion limits, sync, pressures,
-//! link and timing); within one tick the first violated check is the one reported.
+//! sensor makes every limit computed from it meaningless; then pressures, because a lost supply
+//! is the cause of the motion that follows; then motion limits, sync, link and timing); within one tick the first violated check is the one reported.
 
 use serde::{Deserialize, Serialize};
 
@@ -538,6 +538,48 @@ impl Interlock {
                 }
             }
             for i in 0..N_ACT {
+                for (side, pressure) in [(0, m.pressure_a[i]), (N_ACT, m.pressure_b[i])] {
+                    if pressure < p.chamber_pressure_min_pa {
+                        return trip(
+                            TripCause::ChamberPressureLow,
+                            Some(j),
+                            Some(i + side),
+                            pressure,
+                            p.chamber_pressure_min_pa,
+                        );
+                    }
+                    if pressure > p.chamber_pressure_max_pa {
+                        return trip(
+                            TripCause::ChamberPressureHigh,
+                            Some(j),
+                            Some(i + side),
+                            pressure,
+                            p.chamber_pressure_max_pa,
+                        );
+                    }
+                }
+            }
+            for (i, &pressure) in m.balance_pressure.iter().enumerate() {
+                if pressure < p.balance_pressure_min_pa {
+                    return trip(
+                        TripCause::BalancePressureLow,
+                        Some(j),
+                        Some(i),
+                        pressure,
+                        p.balance_pressure_min_pa,
+                    );
+                }
+                if pressure > p.balance_pressure_max_pa {
+                    return trip(
+                        TripCause::BalancePressureHigh,
+                        Some(j),
+                        Some(i),
+                        pressure,
+                        p.balance_pressure_max_pa,
+                    );
+                }
+            }
+            for i in 0..N_ACT {
                 let x = m.lvdt[i];
                 if x.abs() > p.actuator_stroke_m[i] {
                     return trip(
@@ -591,48 +633,6 @@ impl Interlock {
                     if exceeds(e, p.sync_error[k]) {
                         return trip(TripCause::SyncError, Some(j), Some(k), e, p.sync_error[k]);
                     }
-                }
-            }
-            for i in 0..N_ACT {
-                for (side, pressure) in [(0, m.pressure_a[i]), (N_ACT, m.pressure_b[i])] {
-                    if pressure < p.chamber_pressure_min_pa {
-                        return trip(
-                            TripCause::ChamberPressureLow,
-                            Some(j),
-                            Some(i + side),
-                            pressure,
-                            p.chamber_pressure_min_pa,
-                        );
-                    }
-                    if pressure > p.chamber_pressure_max_pa {
-                        return trip(
-                            TripCause::ChamberPressureHigh,
-                            Some(j),
-                            Some(i + side),
-                            pressure,
-                            p.chamber_pressure_max_pa,
-                        );
-                    }
-                }
-            }
-            for (i, &pressure) in m.balance_pressure.iter().enumerate() {
-                if pressure < p.balance_pressure_min_pa {
-                    return trip(
-                        TripCause::BalancePressureLow,
-                        Some(j),
-                        Some(i),
-                        pressure,
-                        p.balance_pressure_min_pa,
-                    );
-                }
-                if pressure > p.balance_pressure_max_pa {
-                    return trip(
-                        TripCause::BalancePressureHigh,
-                        Some(j),
-                        Some(i),
-                        pressure,
-                        p.balance_pressure_max_pa,
-                    );
                 }
             }
         }

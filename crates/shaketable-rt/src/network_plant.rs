@@ -1,0 +1,400 @@
+//! `NetworkPlant`: the client end of the link, a [`shaketable::Plant`] whose table is far away.
+//!
+//! ```text
+//!  step(commands):  send Command n ─► wait for Measurement n until now + reply_timeout
+//!                   fresh  ─► copy it out, consecutive_stale = 0
+//!                   timeout ─► copy the last good measurement out (held), consecutive_stale += 1,
+//!                              Ok(()) so the controller keeps its rhythm; the interlock trips on
+//!                              `link_flags().consecutive_stale`; after `fail_after_consecutive_stale`
+//!                              the step returns `RtError::LinkLost`.
+//! ```
+//!
+//! Older answers arriving later are counted as late (and reordered if a newer one was already
+//! in), repeats as duplicates, undecodable datagrams as malformed; none of them stop the loop.
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::Duration;
+
+use shaketable::Plant;
+use shaketable::control::interlock::LinkFlags;
+use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
+use shaketable::plant::{TableCommand, TableMeasurement};
+
+use crate::RtError;
+use crate::clock::monotonic_ns;
+use crate::fault::{FaultAction, FaultPlan, corrupt};
+use crate::link_stats::{Arrival, LinkStats, SequenceWindow};
+use crate::protocol::{self, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
+use crate::server::is_timeout;
+
+/// Configuration of a [`NetworkPlant`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NetworkPlantConfig {
+    /// Number of tables expected behind the link (checked against the server's HelloAck).
+    pub num_tables: usize,
+    /// How long a step waits for its measurement (default 800 µs: inside one 1 ms tick).
+    pub reply_timeout: Duration,
+    /// How long `connect` waits for the server's HelloAck (Hello is resent every 100 ms).
+    pub handshake_timeout: Duration,
+    /// Return `RtError::LinkLost` after this many consecutive stale steps (None: never, hold the
+    /// last measurement for ever and let the interlock decide).
+    pub fail_after_consecutive_stale: Option<u32>,
+    /// Faults to inject into the command frames sent (tests only; `delay` is ignored here).
+    pub faults: FaultPlan,
+}
+
+impl Default for NetworkPlantConfig {
+    fn default() -> Self {
+        Self {
+            num_tables: 2,
+            reply_timeout: Duration::from_micros(800),
+            handshake_timeout: Duration::from_secs(2),
+            fail_after_consecutive_stale: Some(1_000),
+            faults: FaultPlan::default(),
+        }
+    }
+}
+
+/// Whether the last step's measurement came fresh over the link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Freshness {
+    /// The answer to this step's command.
+    Fresh,
+    /// No answer in time: the last good measurement, held.
+    Stale,
+}
+
+/// The plant at the other end of the link. All buffers are allocated in `connect`.
+pub struct NetworkPlant {
+    socket: UdpSocket,
+    config: NetworkPlantConfig,
+    period_s: f64,
+    next_seq: u64,
+    tx: Vec<u8>,
+    rx: Box<[u8]>,
+    payload_out: Vec<f64>,
+    payload_in: Vec<f64>,
+    last: Vec<TableMeasurement>,
+    window: SequenceWindow,
+    stats: LinkStats,
+    consecutive_stale: u32,
+    freshness: Freshness,
+    command_status: u32,
+}
+
+impl NetworkPlant {
+    /// Connect to a plant server and shake hands (learns the period and checks the table count).
+    pub fn connect(server: impl ToSocketAddrs, config: NetworkPlantConfig) -> Result<Self, RtError> {
+        if config.num_tables == 0 || config.num_tables > MAX_TABLES {
+            return Err(RtError::Config {
+                field: "num_tables",
+                reason: format!("must be 1..={MAX_TABLES}, got {}", config.num_tables),
+            });
+        }
+        if config.reply_timeout.is_zero() {
+            return Err(RtError::Config {
+                field: "reply_timeout",
+                reason: "must be > 0".into(),
+            });
+        }
+        let server: SocketAddr = server
+            .to_socket_addrs()
+            .map_err(RtError::io("resolving the plant server address"))?
+            .next()
+            .ok_or_else(|| RtError::Config {
+                field: "server",
+                reason: "address resolves to nothing".into(),
+            })?;
+        let local: SocketAddr = if server.is_ipv4() {
+            "0.0.0.0:0".parse().expect("literal address")
+        } else {
+            "[::]:0".parse().expect("literal address")
+        };
+        let socket = UdpSocket::bind(local).map_err(RtError::io("binding the client socket"))?;
+        socket
+            .connect(server)
+            .map_err(RtError::io("connecting to the plant server"))?;
+        let n = config.num_tables;
+        let mut plant = Self {
+            socket,
+            period_s: 0.0,
+            next_seq: 1,
+            tx: Vec::with_capacity(protocol::frame_len(FrameKind::Command, n)),
+            rx: vec![0u8; MAX_DATAGRAM + 1].into_boxed_slice(),
+            payload_out: vec![0.0; COMMAND_CHANNELS * n],
+            payload_in: vec![0.0; MEASUREMENT_CHANNELS * n],
+            last: vec![TableMeasurement::default(); n],
+            window: SequenceWindow::new(),
+            stats: LinkStats::default(),
+            consecutive_stale: 0,
+            freshness: Freshness::Fresh,
+            command_status: 0,
+            config,
+        };
+        plant.handshake(server)?;
+        Ok(plant)
+    }
+
+    fn handshake(&mut self, server: SocketAddr) -> Result<(), RtError> {
+        let hello = FrameHeader {
+            kind: FrameKind::Hello,
+            num_tables: self.config.num_tables as u8,
+            sequence: 0,
+            timestamp_ns: monotonic_ns(),
+            status: 0,
+        };
+        let start = monotonic_ns();
+        let limit = self.config.handshake_timeout.as_nanos() as u64;
+        while monotonic_ns() - start < limit {
+            protocol::encode(&hello, &[], &mut self.tx)?;
+            self.send_tx()?;
+            let resend_at = monotonic_ns() + 100_000_000;
+            loop {
+                let now = monotonic_ns();
+                if now >= resend_at {
+                    break;
+                }
+                let Some(len) = self.recv_until(resend_at)? else {
+                    break;
+                };
+                let Ok(h) = protocol::decode_header(&self.rx[..len]) else {
+                    self.stats.frames_malformed += 1;
+                    continue;
+                };
+                if h.kind != FrameKind::HelloAck {
+                    continue;
+                }
+                self.stats.frames_received += 1;
+                let got = usize::from(h.num_tables);
+                if got != self.config.num_tables {
+                    return Err(RtError::TableCount {
+                        what: "plant server",
+                        got,
+                        expected: self.config.num_tables,
+                    });
+                }
+                let mut period = [0.0];
+                protocol::payload(&self.rx[..len], &mut period)?;
+                if !(period[0].is_finite() && period[0] > 0.0) {
+                    return Err(RtError::Config {
+                        field: "period (from the server)",
+                        reason: format!("must be > 0, got {}", period[0]),
+                    });
+                }
+                self.period_s = period[0];
+                return Ok(());
+            }
+        }
+        Err(RtError::HandshakeTimeout {
+            addr: server.to_string(),
+            timeout_ms: self.config.handshake_timeout.as_millis(),
+        })
+    }
+
+    /// Receive one datagram before `deadline_ns`; None on timeout. Connection-refused (no server
+    /// yet) counts as nothing received.
+    fn recv_until(&mut self, deadline_ns: u64) -> Result<Option<usize>, RtError> {
+        let now = monotonic_ns();
+        if now >= deadline_ns {
+            return Ok(None);
+        }
+        self.socket
+            .set_read_timeout(Some(Duration::from_nanos((deadline_ns - now).max(1_000))))
+            .map_err(RtError::io("setting the client read timeout"))?;
+        match self.socket.recv(&mut self.rx) {
+            Ok(len) => Ok(Some(len)),
+            Err(e) if is_timeout(&e) => Ok(None),
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
+                // Nobody listens yet: wait out the rest of the slot rather than spin.
+                crate::clock::sleep_until(deadline_ns.min(monotonic_ns() + 100_000));
+                Ok(None)
+            }
+            Err(e) => Err(RtError::io("receiving a frame")(e)),
+        }
+    }
+
+    fn send_tx(&mut self) -> Result<(), RtError> {
+        self.stats.frames_sent += 1;
+        match self.socket.send(&self.tx) {
+            Ok(_) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => Ok(()),
+            Err(e) => Err(RtError::io("sending a command frame")(e)),
+        }
+    }
+
+    /// Link counters; `frames_lost` = stale steps whose answer never came.
+    pub fn stats(&self) -> LinkStats {
+        let mut s = self.stats;
+        s.frames_lost = s.stale_steps.saturating_sub(s.frames_late);
+        s
+    }
+
+    /// Link health for the interlock.
+    pub fn link_flags(&self) -> LinkFlags {
+        LinkFlags {
+            consecutive_stale: self.consecutive_stale,
+            late_frames: self.stats.frames_late,
+        }
+    }
+
+    /// Freshness of the last step's measurement.
+    pub fn freshness(&self) -> Freshness {
+        self.freshness
+    }
+
+    /// Status bits sent with the next command frames (e.g. `status::TRIPPED` during ramp-down).
+    pub fn set_command_status(&mut self, bits: u32) {
+        self.command_status = bits;
+    }
+
+    /// Tell the server to stop serving.
+    pub fn shutdown(&mut self) -> Result<(), RtError> {
+        let header = FrameHeader {
+            kind: FrameKind::Shutdown,
+            num_tables: self.config.num_tables as u8,
+            sequence: self.next_seq,
+            timestamp_ns: monotonic_ns(),
+            status: self.command_status,
+        };
+        protocol::encode(&header, &[], &mut self.tx)?;
+        self.send_tx()
+    }
+
+    fn send_command(&mut self, sequence: u64) -> Result<(), RtError> {
+        let mut flags = self.command_status;
+        if self.freshness == Freshness::Stale {
+            flags |= status::STALE_INPUT;
+        }
+        let header = FrameHeader {
+            kind: FrameKind::Command,
+            num_tables: self.config.num_tables as u8,
+            sequence,
+            timestamp_ns: monotonic_ns(),
+            status: flags,
+        };
+        protocol::encode(&header, &self.payload_out, &mut self.tx)?;
+        match self.config.faults.action(sequence) {
+            FaultAction::Send | FaultAction::Delay(_) => self.send_tx(),
+            FaultAction::Drop => Ok(()),
+            FaultAction::Duplicate => {
+                self.send_tx()?;
+                self.send_tx()
+            }
+            FaultAction::Corrupt => {
+                corrupt(&mut self.tx);
+                self.send_tx()
+            }
+        }
+    }
+}
+
+impl Plant for NetworkPlant {
+    type Command = TableCommand;
+    type Measurement = TableMeasurement;
+    type Error = RtError;
+
+    fn num_tables(&self) -> usize {
+        self.config.num_tables
+    }
+
+    fn period(&self) -> f64 {
+        self.period_s
+    }
+
+    fn step(
+        &mut self,
+        commands: &[TableCommand],
+        measurements: &mut [TableMeasurement],
+    ) -> Result<(), RtError> {
+        let n = self.config.num_tables;
+        for (what, got) in [("commands", commands.len()), ("measurements", measurements.len())] {
+            if got != n {
+                return Err(RtError::TableCount {
+                    what,
+                    got,
+                    expected: n,
+                });
+            }
+        }
+        for (j, c) in commands.iter().enumerate() {
+            let mut ch = [0.0; COMMAND_CHANNELS];
+            c.to_channels(&mut ch);
+            self.payload_out[j * COMMAND_CHANNELS..(j + 1) * COMMAND_CHANNELS].copy_from_slice(&ch);
+        }
+        let sequence = self.next_seq;
+        self.next_seq += 1;
+        let sent_at = monotonic_ns();
+        self.send_command(sequence)?;
+        let deadline = sent_at + self.config.reply_timeout.as_nanos() as u64;
+        let mut remote_error = false;
+        let fresh = loop {
+            let Some(len) = self.recv_until(deadline)? else {
+                break false;
+            };
+            let header = match protocol::decode_into(&self.rx[..len], n, &mut self.payload_in) {
+                Ok(h) if h.kind == FrameKind::Measurement => h,
+                Ok(_) => continue, // e.g. a late HelloAck: harmless
+                Err(_) => {
+                    self.stats.frames_malformed += 1;
+                    continue;
+                }
+            };
+            self.stats.frames_received += 1;
+            let arrival = self.window.record(header.sequence);
+            if header.sequence > sequence {
+                // Never sent: a confused peer.
+                self.stats.frames_received -= 1;
+                self.stats.frames_malformed += 1;
+                continue;
+            }
+            match arrival {
+                Arrival::Duplicate => {
+                    self.stats.frames_duplicated += 1;
+                    continue;
+                }
+                Arrival::Reordered | Arrival::TooOld => {
+                    self.stats.frames_reordered += 1;
+                }
+                Arrival::InOrder | Arrival::Gap { .. } => {}
+            }
+            if header.sequence < sequence {
+                self.stats.frames_late += 1;
+                continue;
+            }
+            remote_error = header.status & status::PLANT_ERROR != 0;
+            break true;
+        };
+        if fresh {
+            let rtt = monotonic_ns() - sent_at;
+            self.stats.rtt_last_ns = rtt;
+            self.stats.rtt_max_ns = self.stats.rtt_max_ns.max(rtt);
+            self.stats.rtt_sum_ns += rtt;
+            for (j, m) in self.last.iter_mut().enumerate() {
+                let mut ch = [0.0; MEASUREMENT_CHANNELS];
+                ch.copy_from_slice(
+                    &self.payload_in[j * MEASUREMENT_CHANNELS..(j + 1) * MEASUREMENT_CHANNELS],
+                );
+                *m = TableMeasurement::from_channels(&ch);
+            }
+            self.consecutive_stale = 0;
+            self.freshness = Freshness::Fresh;
+        } else {
+            self.stats.stale_steps += 1;
+            self.consecutive_stale += 1;
+            self.stats.max_consecutive_stale = self.stats.max_consecutive_stale.max(self.consecutive_stale);
+            self.freshness = Freshness::Stale;
+        }
+        measurements.copy_from_slice(&self.last);
+        if remote_error {
+            return Err(RtError::RemotePlant { sequence });
+        }
+        if let Some(limit) = self.config.fail_after_consecutive_stale
+            && self.consecutive_stale >= limit
+        {
+            return Err(RtError::LinkLost {
+                consecutive_stale: self.consecutive_stale,
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,349 @@
+//! `PlantServer`: a plant behind the UDP link (hardware in the loop).
+//!
+//! ```text
+//!  controller ── Command n ──► PlantServer ── plant.step(one period) ──► Measurement n ──► controller
+//!             ── Hello ──────►             ── HelloAck [period_s] ─────────────────────►
+//!             ── Shutdown ───►  stop (also after `idle_timeout` without any frame)
+//! ```
+//!
+//! Each accepted command frame advances the plant by exactly one controller period, so plant time
+//! is tied to the controller's ticks, not to the server's clock. Duplicates of the last command
+//! are answered again from the cache (status `REPLAY`) without stepping; older commands
+//! (reordered) are dropped, never applied (the plant cannot step backwards); skipped sequence
+//! numbers are counted as lost commands. Malformed datagrams are counted and dropped.
+
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::Duration;
+
+use serde::Serialize;
+use shaketable::Plant;
+use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
+use shaketable::plant::{TableCommand, TableMeasurement};
+
+use crate::RtError;
+use crate::clock::monotonic_ns;
+use crate::fault::{FaultAction, FaultPlan, corrupt};
+use crate::link_stats::{Arrival, LinkStats, SequenceWindow};
+use crate::protocol::{self, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
+
+/// Configuration of a [`PlantServer`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServerConfig {
+    /// Stop when no frame has arrived for this long.
+    pub idle_timeout: Duration,
+    /// Faults to inject into the measurement frames sent (tests only; empty by default).
+    pub faults: FaultPlan,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        Self {
+            idle_timeout: Duration::from_secs(10),
+            faults: FaultPlan::default(),
+        }
+    }
+}
+
+/// Why [`PlantServer::serve`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// A shutdown frame arrived.
+    Shutdown,
+    /// No frame for `idle_timeout`.
+    IdleTimeout,
+}
+
+/// What a serve session did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ServeSummary {
+    /// Plant steps taken (accepted command frames).
+    pub steps: u64,
+    /// Steps on which the plant returned an error.
+    pub plant_errors: u64,
+    /// Hello frames answered.
+    pub sessions: u64,
+    /// Why it stopped.
+    pub stop_reason: StopReason,
+    /// Server-side link counters (`frames_lost` = command sequence numbers skipped).
+    pub link: LinkStats,
+}
+
+/// A plant served over UDP. All buffers are allocated in [`PlantServer::new`].
+pub struct PlantServer<P>
+where
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
+{
+    plant: P,
+    socket: UdpSocket,
+    config: ServerConfig,
+    num_tables: usize,
+    commands: Vec<TableCommand>,
+    measurements: Vec<TableMeasurement>,
+    last_good: Vec<TableMeasurement>,
+    rx: Box<[u8]>,
+    tx: Vec<u8>,
+    payload_in: Vec<f64>,
+    payload_out: Vec<f64>,
+    window: SequenceWindow,
+    stats: LinkStats,
+    last_reply_seq: Option<u64>,
+    last_reply_status: u32,
+    delayed: Vec<u8>,
+    delayed_until: Option<(u64, SocketAddr)>,
+    steps: u64,
+    plant_errors: u64,
+    sessions: u64,
+}
+
+impl<P> PlantServer<P>
+where
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
+{
+    /// Bind `bind` (e.g. `127.0.0.1:0` for any free port) and get ready to serve `plant`.
+    pub fn new(plant: P, bind: impl ToSocketAddrs, config: ServerConfig) -> Result<Self, RtError> {
+        let num_tables = plant.num_tables();
+        if num_tables == 0 || num_tables > MAX_TABLES {
+            return Err(RtError::TableCount {
+                what: "plant",
+                got: num_tables,
+                expected: MAX_TABLES,
+            });
+        }
+        if config.idle_timeout.is_zero() {
+            return Err(RtError::Config {
+                field: "idle_timeout",
+                reason: "must be > 0".into(),
+            });
+        }
+        let socket = UdpSocket::bind(bind).map_err(RtError::io("binding the plant server socket"))?;
+        let measurement_len = protocol::frame_len(FrameKind::Measurement, num_tables);
+        Ok(Self {
+            plant,
+            socket,
+            config,
+            num_tables,
+            commands: vec![TableCommand::default(); num_tables],
+            measurements: vec![TableMeasurement::default(); num_tables],
+            last_good: vec![TableMeasurement::default(); num_tables],
+            rx: vec![0u8; MAX_DATAGRAM + 1].into_boxed_slice(),
+            tx: Vec::with_capacity(measurement_len),
+            payload_in: vec![0.0; COMMAND_CHANNELS * num_tables],
+            payload_out: vec![0.0; MEASUREMENT_CHANNELS * num_tables],
+            window: SequenceWindow::new(),
+            stats: LinkStats::default(),
+            last_reply_seq: None,
+            last_reply_status: 0,
+            delayed: Vec::with_capacity(measurement_len),
+            delayed_until: None,
+            steps: 0,
+            plant_errors: 0,
+            sessions: 0,
+        })
+    }
+
+    /// The bound address (with the actual port when bound to port 0).
+    pub fn local_addr(&self) -> Result<SocketAddr, RtError> {
+        self.socket
+            .local_addr()
+            .map_err(RtError::io("reading the server address"))
+    }
+
+    /// The served plant.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// Give the plant back.
+    pub fn into_plant(self) -> P {
+        self.plant
+    }
+
+    /// Serve until a shutdown frame or the idle timeout. Malformed frames never stop it.
+    pub fn serve(&mut self) -> Result<ServeSummary, RtError> {
+        let idle_ns = self.config.idle_timeout.as_nanos().min(u128::from(u64::MAX)) as u64;
+        let mut last_activity = monotonic_ns();
+        loop {
+            let now = monotonic_ns();
+            self.release_delayed(now)?;
+            let mut wait = idle_ns.saturating_sub(now - last_activity);
+            if let Some((release, _)) = self.delayed_until {
+                wait = wait.min(release.saturating_sub(now));
+            }
+            if wait == 0 && self.delayed_until.is_none() {
+                return Ok(self.summary(StopReason::IdleTimeout));
+            }
+            self.socket
+                .set_read_timeout(Some(Duration::from_nanos(wait.max(1_000))))
+                .map_err(RtError::io("setting the server read timeout"))?;
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((len, from)) => {
+                    last_activity = monotonic_ns();
+                    if self.handle(len, from)? == Handled::Shutdown {
+                        return Ok(self.summary(StopReason::Shutdown));
+                    }
+                }
+                Err(e) if is_timeout(&e) || e.kind() == std::io::ErrorKind::ConnectionRefused => {}
+                Err(e) => return Err(RtError::io("receiving a frame")(e)),
+            }
+        }
+    }
+
+    fn summary(&self, stop_reason: StopReason) -> ServeSummary {
+        ServeSummary {
+            steps: self.steps,
+            plant_errors: self.plant_errors,
+            sessions: self.sessions,
+            stop_reason,
+            link: self.stats,
+        }
+    }
+
+    fn handle(&mut self, len: usize, from: SocketAddr) -> Result<Handled, RtError> {
+        let Some(frame) = self.rx.get(..len) else {
+            self.stats.frames_malformed += 1;
+            return Ok(Handled::Continue);
+        };
+        let header = match protocol::decode_into(frame, self.num_tables, &mut self.payload_in) {
+            Ok(h) => h,
+            Err(_) => {
+                self.stats.frames_malformed += 1;
+                return Ok(Handled::Continue);
+            }
+        };
+        self.stats.frames_received += 1;
+        match header.kind {
+            FrameKind::Hello => {
+                self.window.reset();
+                self.last_reply_seq = None;
+                self.sessions += 1;
+                let reply = FrameHeader {
+                    kind: FrameKind::HelloAck,
+                    num_tables: self.num_tables as u8,
+                    sequence: header.sequence,
+                    timestamp_ns: monotonic_ns(),
+                    status: 0,
+                };
+                protocol::encode(&reply, &[self.plant.period()], &mut self.tx)?;
+                self.send_tx(from)?;
+            }
+            FrameKind::Shutdown => return Ok(Handled::Shutdown),
+            FrameKind::Command => match self.window.record(header.sequence) {
+                Arrival::InOrder => self.step_and_reply(header.sequence, 0, from)?,
+                Arrival::Gap { missing } => {
+                    self.stats.frames_lost += missing;
+                    self.step_and_reply(header.sequence, status::GAP_BEFORE, from)?;
+                }
+                Arrival::Duplicate => {
+                    self.stats.frames_duplicated += 1;
+                    if self.last_reply_seq == Some(header.sequence) {
+                        self.reply(header.sequence, self.last_reply_status | status::REPLAY, from)?;
+                    }
+                }
+                Arrival::Reordered | Arrival::TooOld => self.stats.frames_reordered += 1,
+            },
+            // Frames a server should never receive.
+            FrameKind::Measurement | FrameKind::HelloAck => {
+                self.stats.frames_received -= 1;
+                self.stats.frames_malformed += 1;
+            }
+        }
+        Ok(Handled::Continue)
+    }
+
+    fn step_and_reply(&mut self, sequence: u64, mut flags: u32, from: SocketAddr) -> Result<(), RtError> {
+        for (j, c) in self.commands.iter_mut().enumerate() {
+            let mut ch = [0.0; COMMAND_CHANNELS];
+            ch.copy_from_slice(&self.payload_in[j * COMMAND_CHANNELS..(j + 1) * COMMAND_CHANNELS]);
+            *c = TableCommand::from_channels(&ch);
+        }
+        self.steps += 1;
+        match self.plant.step(&self.commands, &mut self.measurements) {
+            Ok(()) => self.last_good.copy_from_slice(&self.measurements),
+            Err(_) => {
+                self.plant_errors += 1;
+                flags |= status::PLANT_ERROR;
+            }
+        }
+        for (j, m) in self.last_good.iter().enumerate() {
+            let mut ch = [0.0; MEASUREMENT_CHANNELS];
+            m.to_channels(&mut ch);
+            self.payload_out[j * MEASUREMENT_CHANNELS..(j + 1) * MEASUREMENT_CHANNELS].copy_from_slice(&ch);
+        }
+        self.last_reply_seq = Some(sequence);
+        self.last_reply_status = flags;
+        self.reply(sequence, flags, from)
+    }
+
+    fn reply(&mut self, sequence: u64, flags: u32, to: SocketAddr) -> Result<(), RtError> {
+        let header = FrameHeader {
+            kind: FrameKind::Measurement,
+            num_tables: self.num_tables as u8,
+            sequence,
+            timestamp_ns: monotonic_ns(),
+            status: flags,
+        };
+        protocol::encode(&header, &self.payload_out, &mut self.tx)?;
+        match self.config.faults.action(sequence) {
+            FaultAction::Send => self.send_tx(to),
+            FaultAction::Drop => Ok(()),
+            FaultAction::Duplicate => {
+                self.send_tx(to)?;
+                self.send_tx(to)
+            }
+            FaultAction::Corrupt => {
+                corrupt(&mut self.tx);
+                self.send_tx(to)
+            }
+            FaultAction::Delay(ns) => {
+                // One delayed frame at a time; a newer delay flushes the older one first.
+                if let Some((_, addr)) = self.delayed_until.take() {
+                    self.stats.frames_sent += 1;
+                    let _ = self.socket.send_to(&self.delayed, addr);
+                }
+                self.delayed.clear();
+                self.delayed.extend_from_slice(&self.tx);
+                self.delayed_until = Some((monotonic_ns() + ns, to));
+                Ok(())
+            }
+        }
+    }
+
+    fn release_delayed(&mut self, now: u64) -> Result<(), RtError> {
+        if let Some((release, addr)) = self.delayed_until
+            && now >= release
+        {
+            self.delayed_until = None;
+            self.stats.frames_sent += 1;
+            send_ignoring_refused(&self.socket, &self.delayed, addr)?;
+        }
+        Ok(())
+    }
+
+    fn send_tx(&mut self, to: SocketAddr) -> Result<(), RtError> {
+        self.stats.frames_sent += 1;
+        send_ignoring_refused(&self.socket, &self.tx, to)
+    }
+}
+
+#[derive(Debug, PartialEq, Eq)]
+enum Handled {
+    Continue,
+    Shutdown,
+}
+
+/// A client that went away makes the kernel report ECONNREFUSED on a later call: not our error.
+fn send_ignoring_refused(socket: &UdpSocket, bytes: &[u8], to: SocketAddr) -> Result<(), RtError> {
+    match socket.send_to(bytes, to) {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => Ok(()),
+        Err(e) => Err(RtError::io("sending a measurement frame")(e)),
+    }
+}
+
+pub(crate) fn is_timeout(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+    )
+}
