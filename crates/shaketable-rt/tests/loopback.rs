@@ -1,0 +1,236 @@
+//! The same closed loop offline and over the loopback link gives bit-identical samples (f64
+//! payload), and the link runs inside the 1 kHz fixed-rate loop.
+
+mod common;
+
+use std::net::UdpSocket;
+use std::ops::ControlFlow;
+use std::time::Duration;
+
+use common::LagPlant;
+use shaketable::Plant;
+use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::types::ActVec;
+use shaketable_rt::protocol::{self, FrameHeader, FrameKind};
+use shaketable_rt::{
+    FixedRateLoop, Freshness, LoopConfig, NetworkPlant, NetworkPlantConfig, PlantServer, RtError,
+    ServerConfig, StopReason,
+};
+
+const STEPS: usize = 1_000;
+
+/// Run the fixture controller for `STEPS` steps on any plant and record every measurement.
+fn closed_loop<P>(plant: &mut P) -> Vec<[TableMeasurement; 2]>
+where
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
+    P::Error: std::fmt::Debug,
+{
+    let mut reference = [ActVec::zeros(); 2];
+    let mut commands = [TableCommand::default(); 2];
+    let mut measurements = [TableMeasurement::default(); 2];
+    let mut out = Vec::with_capacity(STEPS);
+    for k in 0..STEPS {
+        common::reference(k as f64 * common::T, 5e-3, &mut reference);
+        common::control(&reference, &measurements, &mut commands);
+        plant.step(&commands, &mut measurements).unwrap();
+        out.push(measurements);
+    }
+    out
+}
+
+fn start_server(
+    plant: LagPlant,
+) -> (
+    std::net::SocketAddr,
+    std::thread::JoinHandle<shaketable_rt::ServeSummary>,
+) {
+    let config = ServerConfig {
+        idle_timeout: Duration::from_secs(5),
+        ..Default::default()
+    };
+    let mut server = PlantServer::new(plant, "127.0.0.1:0", config).unwrap();
+    let addr = server.local_addr().unwrap();
+    (addr, std::thread::spawn(move || server.serve().unwrap()))
+}
+
+fn generous_client(addr: std::net::SocketAddr) -> NetworkPlant {
+    NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            num_tables: 2,
+            // Identity needs every answer: wait up to 1 s for each (the VM is shared).
+            reply_timeout: Duration::from_secs(1),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_loop_over_the_link_matches_the_offline_loop_bit_for_bit() {
+    let offline = closed_loop(&mut LagPlant::dual());
+
+    let (addr, server) = start_server(LagPlant::dual());
+    let mut net = generous_client(addr);
+    assert_eq!(net.period(), common::T, "period learned from the HelloAck");
+    assert_eq!(net.num_tables(), 2);
+    let remote = closed_loop(&mut net);
+    net.shutdown().unwrap();
+    let summary = server.join().unwrap();
+
+    assert_eq!(net.stats().stale_steps, 0);
+    assert_eq!(summary.steps, STEPS as u64);
+    assert_eq!(summary.stop_reason, StopReason::Shutdown);
+    for (k, (a, b)) in offline.iter().zip(&remote).enumerate() {
+        for j in 0..2 {
+            let (mut ca, mut cb) = ([0.0; 36], [0.0; 36]);
+            a[j].to_channels(&mut ca);
+            b[j].to_channels(&mut cb);
+            for (i, (x, y)) in ca.iter().zip(&cb).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "step {k} table {j} channel {i}");
+            }
+        }
+    }
+    // The run did move the tables (not a trivially equal all-zero record).
+    assert!(offline.iter().any(|m| m[0].lvdt[0].abs() > 4e-3));
+}
+
+#[test]
+fn the_link_runs_inside_the_1_khz_fixed_rate_loop() {
+    let (addr, server) = start_server(LagPlant::dual());
+    let mut net = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            num_tables: 2,
+            fail_after_consecutive_stale: None,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut lp = FixedRateLoop::new(LoopConfig {
+        max_ticks: Some(300),
+        ..Default::default()
+    })
+    .unwrap();
+    let mut reference = [ActVec::zeros(); 2];
+    let mut commands = [TableCommand::default(); 2];
+    let mut measurements = [TableMeasurement::default(); 2];
+    let mut fresh = 0u64;
+    let report = lp.run(|tick| {
+        common::reference(tick.time_s(), 5e-3, &mut reference);
+        common::control(&reference, &measurements, &mut commands);
+        net.step(&commands, &mut measurements).unwrap();
+        fresh += u64::from(net.freshness() == Freshness::Fresh);
+        ControlFlow::Continue(())
+    });
+    net.shutdown().unwrap();
+    let summary = server.join().unwrap();
+    let stats = net.stats();
+    let timing = report.timing.with_link(&stats);
+    // Counts are exact; timing is reported, never asserted (shared 2-core VM).
+    assert_eq!(timing.ticks, 300);
+    assert_eq!(stats.frames_sent, 302, "Hello, one command per tick, Shutdown");
+    assert_eq!(fresh + stats.stale_steps, 300);
+    assert_eq!(summary.steps, 300);
+    assert_eq!(timing.frames_lost, stats.stale_steps - stats.frames_late);
+    eprintln!(
+        "1 kHz loopback, 300 ticks: {timing:?}, rtt mean {:.1} us",
+        stats.rtt_mean_us()
+    );
+}
+
+#[test]
+fn garbage_datagrams_are_counted_and_never_stop_the_server() {
+    let (addr, server) = start_server(LagPlant::dual());
+    let raw = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut bytes = Vec::new();
+    protocol::encode(
+        &FrameHeader {
+            kind: FrameKind::Command,
+            num_tables: 1, // wrong table count for a dual-table server
+            sequence: 1,
+            timestamp_ns: 0,
+            status: 0,
+        },
+        &[0.0; 12],
+        &mut bytes,
+    )
+    .unwrap();
+    let garbage: [&[u8]; 5] = [b"", b"STBL", &[0xFF; 700], &bytes, &bytes[..bytes.len() - 3]];
+    for g in garbage {
+        raw.send_to(g, addr).unwrap();
+    }
+    // A proper session afterwards works.
+    let mut net = generous_client(addr);
+    let mut m = [TableMeasurement::default(); 2];
+    net.step(&[TableCommand::default(); 2], &mut m).unwrap();
+    assert_eq!(net.freshness(), Freshness::Fresh);
+    net.shutdown().unwrap();
+    let summary = server.join().unwrap();
+    assert_eq!(summary.link.frames_malformed, 5);
+    assert_eq!(summary.steps, 1);
+}
+
+#[test]
+fn a_table_count_mismatch_is_refused_at_the_handshake() {
+    let (addr, server) = start_server(LagPlant::new(&[0.01]));
+    let err = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            num_tables: 2,
+            ..Default::default()
+        },
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(
+            err,
+            RtError::TableCount {
+                got: 1,
+                expected: 2,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let raw = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut bytes = Vec::new();
+    let shutdown = FrameHeader {
+        kind: FrameKind::Shutdown,
+        num_tables: 1,
+        sequence: 0,
+        timestamp_ns: 0,
+        status: 0,
+    };
+    protocol::encode(&shutdown, &[], &mut bytes).unwrap();
+    raw.send_to(&bytes, addr).unwrap();
+    assert_eq!(server.join().unwrap().stop_reason, StopReason::Shutdown);
+}
+
+#[test]
+fn no_server_means_a_handshake_timeout_and_an_idle_server_stops() {
+    // A port nobody listens on: bind one, note it, drop it.
+    let port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap();
+    let err = NetworkPlant::connect(
+        port,
+        NetworkPlantConfig {
+            handshake_timeout: Duration::from_millis(250),
+            ..Default::default()
+        },
+    )
+    .err()
+    .unwrap();
+    assert!(matches!(err, RtError::HandshakeTimeout { .. }), "{err}");
+
+    let mut server = PlantServer::new(
+        LagPlant::dual(),
+        "127.0.0.1:0",
+        ServerConfig {
+            idle_timeout: Duration::from_millis(50),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(server.serve().unwrap().stop_reason, StopReason::IdleTimeout);
+}
