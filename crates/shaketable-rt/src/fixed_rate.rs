@@ -180,49 +180,60 @@ impl FixedRateLoop {
     }
 
     fn apply_os_settings(&mut self) {
-        if self.config.lock_memory {
-            // SAFETY: plain syscall with constant flags.
-            let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
-            if rc != 0 {
-                self.warn(format!("mlockall refused: {}", std::io::Error::last_os_error()));
-            }
-        }
-        if let Some(cpu) = self.config.cpu {
-            // SAFETY: cpu_set_t is plain data; CPU_SET indexes within it (checked below).
-            let rc = unsafe {
-                let mut set: libc::cpu_set_t = std::mem::zeroed();
-                if cpu < 8 * std::mem::size_of::<libc::cpu_set_t>() {
-                    libc::CPU_SET(cpu, &mut set);
-                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
-                } else {
-                    -1
-                }
-            };
-            if rc != 0 {
-                self.warn(format!(
-                    "pinning to CPU {cpu} refused: {}",
-                    std::io::Error::last_os_error()
-                ));
-            }
-        }
-        if let Some(priority) = self.config.realtime_priority {
-            let param = libc::sched_param {
-                sched_priority: priority,
-            };
-            // SAFETY: valid sched_param; pid 0 is the calling thread.
-            let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-            if rc != 0 {
-                self.warn(format!(
-                    "SCHED_FIFO priority {priority} refused: {}",
-                    std::io::Error::last_os_error()
-                ));
-            }
-        }
+        let c = &self.config;
+        let warnings = apply_realtime_settings(c.realtime_priority, c.cpu, c.lock_memory);
+        self.warnings.extend(warnings);
     }
+}
 
-    fn warn(&mut self, message: String) {
-        self.warnings.push(message);
+/// Request, for the calling thread, SCHED_FIFO at `priority`, pinning to `cpu`, and (process
+/// wide) mlockall. Returns one warning per request the OS refused; never fails. Used by
+/// [`FixedRateLoop::run`] and by a plant-server thread that wants the same treatment.
+pub fn apply_realtime_settings(priority: Option<i32>, cpu: Option<usize>, lock_memory: bool) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if lock_memory {
+        // SAFETY: plain syscall with constant flags.
+        let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        if rc != 0 {
+            warnings.push(format!("mlockall refused: {}", std::io::Error::last_os_error()));
+        }
     }
+    if let Some(cpu) = cpu {
+        let set_bits = 8 * std::mem::size_of::<libc::cpu_set_t>();
+        let rc = if cpu < set_bits {
+            // SAFETY: cpu_set_t is plain data; CPU_SET indexes within it (checked above); pid 0
+            // is the calling thread.
+            unsafe {
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(cpu, &mut set);
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+            }
+        } else {
+            -1
+        };
+        if rc != 0 {
+            let why = if cpu < set_bits {
+                std::io::Error::last_os_error().to_string()
+            } else {
+                format!("beyond the {set_bits} CPUs a cpu_set_t holds")
+            };
+            warnings.push(format!("pinning to CPU {cpu} refused: {why}"));
+        }
+    }
+    if let Some(priority) = priority {
+        let param = libc::sched_param {
+            sched_priority: priority,
+        };
+        // SAFETY: valid sched_param; pid 0 is the calling thread.
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if rc != 0 {
+            warnings.push(format!(
+                "SCHED_FIFO priority {priority} refused: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    warnings
 }
 
 #[cfg(test)]

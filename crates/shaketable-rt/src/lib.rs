@@ -33,7 +33,7 @@ pub mod timing;
 
 pub use error::RtError;
 pub use fault::{FaultAction, FaultPlan};
-pub use fixed_rate::{FixedRateLoop, LoopConfig, LoopReport, Tick};
+pub use fixed_rate::{FixedRateLoop, LoopConfig, LoopReport, Tick, apply_realtime_settings};
 pub use link_stats::{Arrival, LinkStats, SequenceWindow};
 pub use network_plant::{Freshness, NetworkPlant, NetworkPlantConfig};
 pub use server::{PlantServer, ServeSummary, ServerConfig, StopReason};

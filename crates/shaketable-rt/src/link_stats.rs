@@ -93,6 +93,8 @@ pub struct LinkStats {
     pub frames_reordered: u64,
     /// Client: answers that arrived after their step's deadline. Server: unused (0).
     pub frames_late: u64,
+    /// Client: steps answered in time.
+    pub fresh_steps: u64,
     /// Client: steps that returned a held (stale) measurement.
     pub stale_steps: u64,
     /// Client: longest run of consecutive stale steps.

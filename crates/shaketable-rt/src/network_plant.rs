@@ -369,6 +369,7 @@ impl Plant for NetworkPlant {
             self.stats.rtt_last_ns = rtt;
             self.stats.rtt_max_ns = self.stats.rtt_max_ns.max(rtt);
             self.stats.rtt_sum_ns += rtt;
+            self.stats.fresh_steps += 1;
             for (j, m) in self.last.iter_mut().enumerate() {
                 let mut ch = [0.0; MEASUREMENT_CHANNELS];
                 ch.copy_from_slice(

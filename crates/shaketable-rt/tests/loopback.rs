@@ -131,6 +131,7 @@ fn the_link_runs_inside_the_1_khz_fixed_rate_loop() {
     assert_eq!(timing.ticks, 300);
     assert_eq!(stats.frames_sent, 302, "Hello, one command per tick, Shutdown");
     assert_eq!(fresh + stats.stale_steps, 300);
+    assert_eq!(stats.fresh_steps, fresh);
     assert_eq!(summary.steps, 300);
     assert_eq!(timing.frames_lost, stats.stale_steps - stats.frames_late);
     eprintln!(
