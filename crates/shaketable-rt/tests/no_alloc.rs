@@ -1,0 +1,125 @@
+//! The per-tick paths allocate nothing: a counting global allocator, armed on the test thread only,
+//! watches the interlock check, frame encode/decode into reused buffers, the timing record, and a
+//! steady-state `NetworkPlant::step` (the server runs on another thread and is not watched).
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use shaketable::Plant;
+use shaketable::control::interlock::{DofState, Interlock, InterlockInput, LinkFlags, TimingFlags};
+use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::types::{ActVec, BalanceVec};
+use shaketable_rt::protocol::{self, FrameHeader, FrameKind};
+use shaketable_rt::{NetworkPlant, NetworkPlantConfig, PlantServer, ServerConfig, TimingStats};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.with(|a| a.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count_allocations(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+#[test]
+fn the_per_tick_paths_do_not_allocate() {
+    // Sanity: the counter does see an allocation.
+    assert_eq!(count_allocations(|| drop(vec![1u8; 10])), 1);
+
+    let mut interlock = Interlock::new(common::params(), 2).unwrap();
+    let m = [TableMeasurement {
+        pressure_a: ActVec::repeat(10e6),
+        pressure_b: ActVec::repeat(10e6),
+        balance_pressure: BalanceVec::repeat(1.56e6),
+        ..Default::default()
+    }; 2];
+    let c = [TableCommand::default(); 2];
+    let d = [DofState::default(); 2];
+    let mut timing = TimingStats::new();
+    let mut bytes = Vec::with_capacity(1024);
+    let payload = vec![0.25; 72];
+    let mut decoded = vec![0.0; 72];
+    let header = FrameHeader {
+        kind: FrameKind::Measurement,
+        num_tables: 2,
+        sequence: 1,
+        timestamp_ns: 0,
+        status: 0,
+    };
+    let n = count_allocations(|| {
+        for k in 0..1_000 {
+            let input = InterlockInput {
+                time_s: k as f64 * common::T,
+                measurements: &m,
+                commands: &c,
+                dof: &d,
+                link: LinkFlags::default(),
+                timing: TimingFlags::default(),
+            };
+            interlock.check(&input).unwrap();
+            protocol::encode(&header, &payload, &mut bytes).unwrap();
+            protocol::decode_into(&bytes, 2, &mut decoded).unwrap();
+            timing.record(k * 1_000, 500, false);
+        }
+    });
+    assert_eq!(n, 0, "interlock / frames / timing allocated {n} times");
+
+    let mut server = PlantServer::new(
+        common::LagPlant::dual(),
+        "127.0.0.1:0",
+        ServerConfig {
+            idle_timeout: Duration::from_secs(5),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let addr = server.local_addr().unwrap();
+    let handle = std::thread::spawn(move || server.serve().unwrap());
+    let mut net = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            reply_timeout: Duration::from_secs(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let commands = [TableCommand::default(); 2];
+    let mut measurements = [TableMeasurement::default(); 2];
+    net.step(&commands, &mut measurements).unwrap(); // warm-up
+    let n = count_allocations(|| {
+        for _ in 0..200 {
+            net.step(&commands, &mut measurements).unwrap();
+        }
+    });
+    net.shutdown().unwrap();
+    handle.join().unwrap();
+    assert_eq!(n, 0, "NetworkPlant::step allocated {n} times");
+}
