@@ -19,7 +19,8 @@ use std::time::Duration;
 use common::{LagPlant, PlantFaults, T};
 use shaketable::Plant;
 use shaketable::control::interlock::{
-    Interlock, InterlockInput, InterlockParams, LinkFlags, RampDown, TimingFlags, Trip, TripCause,
+    InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, SupervisorMode, TimingFlags, Trip,
+    TripCause,
 };
 use shaketable::kinematics::DofMatrices;
 use shaketable::plant::{TableCommand, TableMeasurement};
@@ -48,7 +49,7 @@ struct Outcome {
     ramp_done_step: Option<usize>,
 }
 
-/// The closed loop: fixture controller, interlock, ramp-down; generic over any plant.
+/// The closed loop: fixture controller under the safety supervisor; generic over any plant.
 fn run<P>(
     plant: &mut P,
     params: InterlockParams,
@@ -59,8 +60,7 @@ where
     P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
 {
     let h = DofMatrices::default();
-    let mut interlock = Interlock::new(params, 2).unwrap();
-    let mut ramp = RampDown::new(RAMP_S, 2).unwrap();
+    let mut supervisor = SafetySupervisor::new(params, RAMP_S, 2).unwrap();
     let mut reference = [ActVec::zeros(); 2];
     let mut dof_reference = [DofVec::zeros(); 2];
     let mut commands = [TableCommand::default(); 2];
@@ -71,13 +71,20 @@ where
     let mut ramp_done_step = None;
     for k in 0..MAX_STEPS {
         let t = k as f64 * T;
-        if ramp.is_active() {
-            ramp.reference(t, &mut dof_reference).unwrap();
-            for (r, q) in reference.iter_mut().zip(&dof_reference) {
-                *r = h.to_actuators(q);
+        common::reference(t, AMPLITUDE_M * drive_gain(k), &mut reference);
+        for (q, r) in dof_reference.iter_mut().zip(&reference) {
+            *q = h.to_dof(r);
+        }
+        match supervisor.reference(t, &mut dof_reference).unwrap() {
+            SupervisorMode::Running => {}
+            SupervisorMode::RampingDown | SupervisorMode::AtRest => {
+                for (r, q) in reference.iter_mut().zip(&dof_reference) {
+                    *r = h.to_actuators(q);
+                }
+                if supervisor.ramp().is_done(t) && ramp_done_step.is_none() {
+                    ramp_done_step = Some(k);
+                }
             }
-        } else {
-            common::reference(t, AMPLITUDE_M * drive_gain(k), &mut reference);
         }
         common::control(&reference, &measurements, &mut commands);
         if plant.step(&commands, &mut measurements).is_err() {
@@ -102,20 +109,15 @@ where
             link: flags,
             timing: TimingFlags::default(),
         };
-        if interlock.check(&input).unwrap().is_some() && trip_step.is_none() {
+        if supervisor.check(&input, &dof_reference).unwrap().is_some() && trip_step.is_none() {
             trip_step = Some(k);
-            let from = [h.to_dof(&reference[0]), h.to_dof(&reference[1])];
-            ramp.start(t, &from).unwrap();
-        }
-        if ramp.is_done(t) && ramp_done_step.is_none() {
-            ramp_done_step = Some(k);
         }
         if ramp_done_step.is_some_and(|d| k >= d + 20) {
             break;
         }
     }
     Outcome {
-        trip: *interlock.trip().expect("the fault must trip the interlock"),
+        trip: *supervisor.trip().expect("the fault must trip the interlock"),
         trip_step: trip_step.unwrap(),
         recording,
         ramp_done_step,

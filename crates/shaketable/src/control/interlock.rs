@@ -817,6 +817,91 @@ impl RampDown {
     }
 }
 
+/// What the supervised loop should do this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupervisorMode {
+    /// No trip: follow the test reference.
+    Running,
+    /// Tripped: follow the ramp-down reference (sync control stays on).
+    RampingDown,
+    /// The ramp has reached rest: hold zero; the run may end.
+    AtRest,
+}
+
+/// The interlock and the ramp-down wired together, for any loop (offline or real time):
+///
+/// ```text
+///   every tick:  mode = supervisor.reference(t, &mut reference)   // ramp overrides after a trip
+///                controller(reference) -> commands -> plant -> measurements
+///                supervisor.check(&input, &reference)             // a first trip starts the ramp
+/// ```
+///
+/// The ramp starts from the DOF reference in force at the tripping tick, for every table at once.
+#[derive(Debug, Clone)]
+pub struct SafetySupervisor {
+    interlock: Interlock,
+    ramp: RampDown,
+}
+
+impl SafetySupervisor {
+    /// Validate `params`, build the ramp of `ramp_duration_s` for `num_tables` tables.
+    pub fn new(
+        params: InterlockParams,
+        ramp_duration_s: f64,
+        num_tables: usize,
+    ) -> Result<Self, InterlockError> {
+        Ok(Self {
+            interlock: Interlock::new(params, num_tables)?,
+            ramp: RampDown::new(ramp_duration_s, num_tables)?,
+        })
+    }
+
+    /// The mode at `time_s`; when ramping (or at rest) `reference` is overwritten with the ramp.
+    pub fn reference(&self, time_s: f64, reference: &mut [DofVec]) -> Result<SupervisorMode, InterlockError> {
+        if !self.ramp.is_active() {
+            return Ok(SupervisorMode::Running);
+        }
+        self.ramp.reference(time_s, reference)?;
+        Ok(if self.ramp.is_done(time_s) {
+            SupervisorMode::AtRest
+        } else {
+            SupervisorMode::RampingDown
+        })
+    }
+
+    /// Check this tick; on the first trip start the ramp from `reference_in_force` (one DOF
+    /// reference per table). Returns the latched trip.
+    pub fn check(
+        &mut self,
+        input: &InterlockInput<'_>,
+        reference_in_force: &[DofVec],
+    ) -> Result<Option<Trip>, InterlockError> {
+        let trip = self.interlock.check(input)?;
+        if let Some(t) = trip
+            && !self.ramp.is_active()
+        {
+            self.ramp.start(t.time_s, reference_in_force)?;
+        }
+        Ok(trip)
+    }
+
+    /// The latched trip.
+    pub fn trip(&self) -> Option<&Trip> {
+        self.interlock.trip()
+    }
+
+    /// The interlock.
+    pub fn interlock(&self) -> &Interlock {
+        &self.interlock
+    }
+
+    /// The ramp.
+    pub fn ramp(&self) -> &RampDown {
+        &self.ramp
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1128,5 +1213,39 @@ mod tests {
         assert!(RampDown::new(f64::INFINITY, 2).is_err());
         let mut ramp = RampDown::new(1.0, 2).unwrap();
         assert!(ramp.start(0.0, &[DofVec::zeros()]).is_err());
+    }
+    #[test]
+    fn the_supervisor_starts_the_ramp_from_the_reference_in_force_at_the_trip() {
+        let mut sup = SafetySupervisor::new(InterlockParams::paper_defaults(T), 0.1, 2).unwrap();
+        let mut m = [healthy(); 2];
+        let c = [TableCommand::default(); 2];
+        let d = [DofState::default(); 2];
+        let mut reference = [DofVec::repeat(0.01); 2];
+        fn input<'a>(
+            m: &'a [TableMeasurement],
+            c: &'a [TableCommand],
+            d: &'a [DofState],
+            time_s: f64,
+        ) -> InterlockInput<'a> {
+            InterlockInput {
+                time_s,
+                measurements: m,
+                commands: c,
+                dof: d,
+                link: LinkFlags::default(),
+                timing: TimingFlags::default(),
+            }
+        }
+        assert_eq!(sup.reference(0.0, &mut reference), Ok(SupervisorMode::Running));
+        assert_eq!(sup.check(&input(&m, &c, &d, 0.0), &reference).unwrap(), None);
+        m[0].pressure_a[0] = 0.0;
+        let trip = sup.check(&input(&m, &c, &d, 0.05), &reference).unwrap().unwrap();
+        assert_eq!(trip.cause, TripCause::ChamberPressureLow);
+        let mut r = [DofVec::zeros(); 2];
+        // Half-way through the 0.1 s ramp the reference is half the one in force at the trip.
+        assert_eq!(sup.reference(0.1, &mut r), Ok(SupervisorMode::RampingDown));
+        assert!((r[1][3] - 0.005).abs() < 1e-15);
+        assert_eq!(sup.reference(0.16, &mut r), Ok(SupervisorMode::AtRest));
+        assert_eq!(r[0], DofVec::zeros());
     }
 }
