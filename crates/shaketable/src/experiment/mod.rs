@@ -2,6 +2,8 @@
 
 pub mod closed_loop;
 pub mod metrics;
+pub mod params_file;
 pub mod recording;
+pub mod reference;
 pub mod runner;
 pub mod scenario;
