@@ -40,7 +40,7 @@
 //! lambda, phi and the limits are never given: ours (defaults [`DEFAULT_LAMBDA`],
 //! [`DEFAULT_BOUNDARY_LAYER`], [`DEFAULT_OUTPUT_LIMIT`]). The second-order surface matters:
 //! the lead of its double zero at lambda = 2 pi 20 Hz offsets the oil column's lag (relative
-//! degree 3 plant); with lambda = 2 pi 100 Hz the same gains go unstable on that bench.
+//! degree 3 plant); with lambda = 2 pi 50 or 100 Hz the same gains go unstable on that bench.
 //!
 //! ## N > 2 tables
 //! Eq 15 generalises as `q_ise = q_i - q_ref,i`, with `q_ref,i` the mean of all other tables

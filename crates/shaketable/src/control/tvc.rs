@@ -31,9 +31,16 @@
 //! phase towards the paper's G_d (-3 dB near 20 Hz, -120 deg at 20 Hz). Acceleration feedback
 //! adds oil-column damping: for a plant `Kq / (s (s^2/w_h^2 + 2 zeta s/w_h + 1))`,
 //! `u = -Ka s^2 x` raises zeta by `Ka Kq w_h / 2`, so the default `Ka = 2 dzeta / (w_h Kq)` with
-//! dzeta = 0.3 at an assumed w_h = 2 pi 30 Hz. Velocity feedback and both feed-forwards default
-//! to zero: the paper's experiments run the TVC "in the displacement control" (section 4).
-//! Full velocity feed-forward would be `Kv_ff = 1/Kq`.
+//! dzeta = 0.15 at an assumed w_h = 2 pi 30 Hz. Delta-P adds damping the same way a flow-pressure
+//! coefficient does: `u = -K_dp p_L` adds `K_ce = Q_r K_dp`, i.e.
+//! `dzeta = (Q_r K_dp / A) sqrt(beta m / V_t)`; the default K_dp = 1e-8 /Pa (1 % command per
+//! MPa) is about dzeta = 0.2 on a vertical actuator, projected with `H_f H_h` and high-passed at
+//! 2 Hz. These two values were chosen on the simulated plant (branch `plant`, commit 2dced54,
+//! `tests/base_loop_on_plant.rs`): at f_c = 15 Hz, without delta-P, or with dzeta = 0.3, the
+//! tables limit-cycle at rest with piston forces at the cylinders' limit; with the defaults they
+//! hold within 0.04 mm with 4.4 kN peak piston force and 0.15 kN inner force. Velocity feedback
+//! and both feed-forwards default to zero: the paper's experiments run the TVC "in the
+//! displacement control" (section 4). Full velocity feed-forward would be `Kv_ff = 1/Kq`.
 //!
 //! [`DofEstimator`]: crate::control::dof_state::DofEstimator
 //! [`ReferenceGenerator`]: crate::control::dof_state::ReferenceGenerator
@@ -57,7 +64,9 @@ pub const VERTICAL_RATED_FLOW_LPM: f64 = 250.0;
 /// Oil-column frequency assumed for the default acceleration gain, Hz.
 pub const ASSUMED_OIL_COLUMN_HZ: f64 = 30.0;
 /// Damping added by the default acceleration feedback.
-pub const DEFAULT_ADDED_DAMPING: f64 = 0.3;
+pub const DEFAULT_ADDED_DAMPING: f64 = 0.15;
+/// Default delta-P gain, command per Pa of load pressure (all actuators).
+pub const DEFAULT_DELTA_P_GAIN: f64 = 1e-8;
 /// Default high-pass corner of the delta-P term, Hz.
 pub const DEFAULT_DELTA_P_HIGH_PASS_HZ: f64 = 2.0;
 
@@ -123,7 +132,7 @@ impl TvcParams {
             kv: DofVec::zeros(),
             ka_ff: DofVec::zeros(),
             ka: kq.map(|k| 2.0 * DEFAULT_ADDED_DAMPING / (w_h * k)),
-            delta_p_gain: ActVec::zeros(),
+            delta_p_gain: ActVec::repeat(DEFAULT_DELTA_P_GAIN),
             delta_p_high_pass_hz: DEFAULT_DELTA_P_HIGH_PASS_HZ,
             delta_p_mode: DeltaPMode::DofProjected,
         }
