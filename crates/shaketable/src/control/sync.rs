@@ -32,11 +32,12 @@
 //! paper is in mm) and scale the output by 0.1 mm, so Table 4's k = 6.4 means 0.64 mm of
 //! correction per mm of normalised surface and beta = 0.95 a 0.095 mm switching amplitude.
 //! The factor 0.1 is ours: with the output in mm too (`output_unit` = 1 mm) the sync loop's
-//! gain `2 k` (both tables move) is far above what a base loop of ~20 Hz bandwidth with an
-//! oil column tolerates, and the loop limit-cycles at the output limit (measured in
-//! `tests/sync_on_oil_column_actuators.rs`: with output_unit 1 mm and lambda = 2 pi 50 Hz the
-//! sync error grows from 0.31 mm to 0.77 mm max; with the defaults it falls to 0.061 mm (SMC)
-//! and 0.048 mm (ASMC)). Other readings are a change of `surface_unit` / `output_unit`.
+//! gain `2 k` (both tables move) is far above what a base loop of ~15 Hz bandwidth with an
+//! oil column tolerates and the sync loop goes unstable (measured in
+//! `tests/sync_on_oil_column_actuators.rs`, run with `-- --ignored --nocapture`: with
+//! output_unit 1 mm the max sync error of a 12 Hz sine grows from 1.95 mm to 24 mm; with the
+//! defaults it falls to 0.057 mm (SMC) and 0.045 mm (ASMC)). Other readings are a change of
+//! `surface_unit` / `output_unit`.
 //! lambda, phi and the limits are never given: ours (defaults [`DEFAULT_LAMBDA`],
 //! [`DEFAULT_BOUNDARY_LAYER`], [`DEFAULT_OUTPUT_LIMIT`]). The second-order surface matters:
 //! the lead of its double zero at lambda = 2 pi 20 Hz offsets the oil column's lag (relative
