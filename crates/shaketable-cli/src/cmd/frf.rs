@@ -121,9 +121,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Format::Csv => print!("{}", csv_table(&pts)),
         Format::Text | Format::Md => {
             println!(
-                "H1 FRF {} -> {} from {source}: fs {fs} Hz, nperseg {} ({:.4} Hz bins), {} segments (Hann, 50 % overlap)",
+                "H1 FRF {} -> {} from {source} ({} rows): fs {fs} Hz, nperseg {} ({:.4} Hz bins), {} segments (Hann, 50 % overlap)",
                 args.input,
                 args.output,
+                table.rows(),
                 args.nperseg,
                 fs / args.nperseg as f64,
                 est.segments

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use shaketable::analysis::spectrum::{ResponseSpectrum, parse_periods, response_spectrum};
+use shaketable::analysis::spectrum::{ResponseSpectrum, parse_periods, spectrum_point};
 use shaketable::analysis::trs::{ToleranceBand, TrsComparison, compare_spectra};
 use shaketable::signals::record::{Record, parse_record};
 use shaketable::units::G;
@@ -39,6 +39,9 @@ pub struct Args {
     /// Directory for the plot (spectrum.svg/png) and the CSV table.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Read an acceleration record (units g) from a file, with the file name in errors.
@@ -76,22 +79,31 @@ struct ComparisonJson<'a> {
     points: &'a [shaketable::analysis::trs::TrsPoint],
 }
 
-fn spectrum_of(rec: &Record, periods: &[f64], damping: f64) -> anyhow::Result<ResponseSpectrum> {
+fn spectrum_of(rec: &Record, periods: &[f64], damping: f64, quiet: bool) -> anyhow::Result<ResponseSpectrum> {
     let acc: Vec<f64> = rec.accel_g.iter().map(|a| a * G).collect();
-    response_spectrum(&acc, rec.dt, periods, damping)
-        .with_context(|| format!("response spectrum of {}", rec.name))
+    let pb = crate::progress::bar(periods.len() as u64, "response spectrum", quiet);
+    let mut points = Vec::with_capacity(periods.len());
+    for &t in periods {
+        points.push(
+            spectrum_point(&acc, rec.dt, t, damping)
+                .with_context(|| format!("response spectrum of {}", rec.name))?,
+        );
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    Ok(ResponseSpectrum { damping, points })
 }
 
 /// Run `shaketable spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let periods = parse_periods(&args.periods)?;
     let rec = read_record(&args.record, args.dt)?;
-    let spec = spectrum_of(&rec, &periods, args.damping)?;
+    let spec = spectrum_of(&rec, &periods, args.damping, args.quiet)?;
     let band = ToleranceBand::parse_percent(&args.band)?;
     let required = match &args.compare {
         Some(path) => {
             let other = read_record(path, args.dt)?;
-            let rrs = spectrum_of(&other, &periods, args.damping)?;
+            let rrs = spectrum_of(&other, &periods, args.damping, args.quiet)?;
             let cmp = compare_spectra(&spec, &rrs, band)?;
             Some((path.display().to_string(), rrs, cmp))
         }
@@ -191,6 +203,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         panels.push(
             Panel::new("Spectral displacement", "period [s]", "SD [m]")
                 .log_x()
+                .log_y()
                 .with(Series::new(
                     "SD",
                     &spec.periods(),
