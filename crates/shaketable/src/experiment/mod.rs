@@ -7,3 +7,4 @@ pub mod recording;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod variant;

@@ -1,0 +1,184 @@
+//! From a scenario's variant specification (plus the controller parameter file) to the
+//! [`ClosedLoopSetup`] that `run`, `tune-sync`, `commission` and `control` all build the same way.
+//!
+//! Precedence of every synchronization gain: the variant's own value in the scenario, then the
+//! tuned value in the parameter file, then the library default (the paper's Table 4).
+
+use crate::control::base::{BaseLoopParams, BaseMode as LoopMode};
+use crate::control::dob::{DobParams, QFilterKind};
+use crate::control::sync::{Switching, SyncParams};
+use crate::plant::PlantParams;
+use crate::types::{DofVec, N_DOF};
+
+use super::closed_loop::{ClosedLoopSetup, TrackingSetup};
+use super::params_file::{ControllerParamsFile, ParamsFileError, SyncGains};
+use super::scenario::{BaseMode, SyncLaw, SyncSpec, VariantSpec};
+
+/// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
+pub const DEFAULT_F_Q_HZ: f64 = 48.0;
+/// Gain of the per-actuator proportional smoke-test loop, valve command per metre of error
+/// (a 2 mm error opens the valve 34 %; crossover about 15 Hz with the vertical Kq of 0.55 m/s).
+pub const ACTUATOR_P_GAIN: f64 = 170.0;
+
+/// Errors building a variant, naming the variant and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum VariantError {
+    #[error("variant `{variant}`: {reason}")]
+    Invalid { variant: String, reason: String },
+    #[error("variant `{variant}`: parameter file: {source}")]
+    Params {
+        variant: String,
+        #[source]
+        source: ParamsFileError,
+    },
+}
+
+fn overlay(base: &mut SyncParams, g: &SyncGains) {
+    if let Some(k) = g.k {
+        base.k = DofVec::repeat(k);
+    }
+    if let Some(b) = g.beta {
+        base.beta = DofVec::repeat(b);
+    }
+    if let Some(e) = g.eps {
+        base.eps = DofVec::repeat(e);
+    }
+    if let Some(t) = g.tau {
+        base.tau = DofVec::repeat(t);
+    }
+    if let Some(l) = g.lambda {
+        base.lambda = DofVec::repeat(l);
+    }
+    if let Some(w) = g.boundary_layer {
+        base.switching = Switching::BoundaryLayer { width: w };
+    }
+}
+
+/// The synchronization parameters of a variant (None: no sync control).
+pub fn sync_params(spec: &SyncSpec, params: &ControllerParamsFile) -> Option<SyncParams> {
+    let (mut p, tuned) = match spec.law {
+        SyncLaw::None => return None,
+        SyncLaw::Smc => (SyncParams::paper_smc(), params.sync.smc),
+        SyncLaw::Asmc => (SyncParams::paper_asmc(), params.sync.asmc),
+    };
+    if let Some(t) = tuned {
+        overlay(&mut p, &t);
+    }
+    let own = SyncGains {
+        k: spec.k,
+        beta: spec.beta,
+        eps: spec.eps,
+        tau: spec.tau,
+        lambda: spec.lambda,
+        boundary_layer: spec.boundary_layer,
+    };
+    overlay(&mut p, &own);
+    if spec.law == SyncLaw::Smc {
+        // The classical law of eq 17 (NOTES.md: c = gamma = 0 means eq 17).
+        p.eps = DofVec::zeros();
+        p.tau = DofVec::zeros();
+    }
+    Some(p)
+}
+
+/// Build the closed-loop setup of one variant for a plant; `tracked` marks the DOFs that have
+/// a reference (they get the tracking chain when the variant asks for one).
+pub fn setup_for(
+    spec: &VariantSpec,
+    params: &ControllerParamsFile,
+    plant: &PlantParams,
+    tracked: [bool; N_DOF],
+) -> Result<ClosedLoopSetup, VariantError> {
+    let ts = plant.period;
+    let invalid = |reason: String| VariantError::Invalid {
+        variant: spec.name.clone(),
+        reason,
+    };
+    let mut base = BaseLoopParams::paper_defaults(ts);
+    base.ifs_enabled = spec.base.ifs;
+    base.gbc_enabled = spec.base.gbc;
+    base.mode = match spec.base.mode {
+        BaseMode::Dof => LoopMode::Dof,
+        BaseMode::ActuatorP => LoopMode::ActuatorP {
+            gain: ACTUATOR_P_GAIN,
+        },
+    };
+    base.validate().map_err(|e| invalid(e.to_string()))?;
+    let sync = sync_params(&spec.sync, params);
+    if let Some(s) = &sync {
+        s.validate().map_err(|e| invalid(format!("sync: {e}")))?;
+    }
+    let observer = if spec.tracking.dob {
+        let f_q = spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ);
+        Some(
+            DobParams::try_new(f_q, QFilterKind::Eq37, ts, 0)
+                .map_err(|e| invalid(format!("tracking: {e}")))?,
+        )
+    } else {
+        None
+    };
+    let models = params
+        .model_table(plant.num_tables)
+        .map_err(|source| VariantError::Params {
+            variant: spec.name.clone(),
+            source,
+        })?;
+    Ok(ClosedLoopSetup {
+        base: vec![base; plant.num_tables],
+        sync,
+        tracking: TrackingSetup {
+            feedforward: spec.tracking.feedforward,
+            observer,
+            models,
+            tracked,
+        },
+        ts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::scenario::ScenarioSpec;
+
+    fn variant(text: &str) -> VariantSpec {
+        let s = format!("name = \"t\"\nduration_s = 1.0\n[[variant]]\nname = \"v\"\n{text}");
+        ScenarioSpec::from_toml(&s).unwrap().variants.remove(0)
+    }
+
+    #[test]
+    fn sync_gains_take_the_variant_then_the_file_then_table_4() {
+        let mut file = ControllerParamsFile::default();
+        file.sync.asmc = Some(SyncGains {
+            k: Some(3.0),
+            beta: Some(0.5),
+            ..Default::default()
+        });
+        let v = variant("sync = { law = \"asmc\", beta = 0.7 }");
+        let p = sync_params(&v.sync, &file).unwrap();
+        assert_eq!(p.k[2], 3.0); // from the file
+        assert_eq!(p.beta[2], 0.7); // from the variant
+        assert_eq!(p.eps[2], 4.0); // Table 4
+        assert_eq!(p.tau[2], 0.6);
+    }
+
+    #[test]
+    fn smc_is_the_classical_law() {
+        let v = variant("sync = { law = \"smc\" }");
+        let p = sync_params(&v.sync, &ControllerParamsFile::default()).unwrap();
+        assert_eq!((p.k[0], p.beta[0], p.eps[0]), (6.4, 0.95, 0.0));
+        assert!(sync_params(&variant("").sync, &ControllerParamsFile::default()).is_none());
+    }
+
+    #[test]
+    fn feed_forward_without_a_model_is_refused_when_the_loop_is_built() {
+        let v = variant("tracking = { feedforward = \"causal\" }");
+        let plant = PlantParams::default();
+        let mut tracked = [false; N_DOF];
+        tracked[2] = true;
+        let setup = setup_for(&v, &ControllerParamsFile::default(), &plant, tracked).unwrap();
+        let reference = vec![crate::control::dof_state::DofState::default(); 10];
+        let err = crate::experiment::closed_loop::ClosedLoop::try_new(&setup, reference).unwrap_err();
+        assert!(err.to_string().contains("commission"), "{err}");
+    }
+}
