@@ -5,6 +5,8 @@ mod csv_input;
 mod output;
 mod plot;
 mod progress;
+mod report;
+mod scenario_io;
 
 use clap::{Parser, Subcommand};
 

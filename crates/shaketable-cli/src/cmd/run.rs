@@ -1,10 +1,154 @@
-//! `shaketable run`.
+//! `shaketable run`: a scenario on the simulated plant, every controller variant on the same
+//! reference, with metrics (text or JSON), all channels as CSV, plots and a Markdown report.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::Serialize;
+use shaketable::experiment::closed_loop::ClosedLoop;
+use shaketable::experiment::recording::Recording;
+use shaketable::experiment::runner::{RunMetrics, run as run_loop};
+use shaketable::experiment::variant::setup_for;
+use shaketable::plant::MultiTablePlant;
+
+use crate::output::{Format, ensure_dir, print_json};
+use crate::progress;
+use crate::report;
+use crate::scenario_io::{LoadedScenario, Overrides, load};
 
 /// Arguments of `shaketable run`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario file (TOML): plant, reference, controller variants. See `examples/`.
+    pub scenario: PathBuf,
+    /// Output directory for the CSV of every channel, plots and `report.md`
+    /// (default: `out/<scenario name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Output format of the metrics on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Override the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Override the scenario's seed (plant spreads, noise, random references).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Controller parameter file (tuned sync gains, identified models) instead of the scenario's.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Do not write the CSV files (metrics, plots and report only).
+    #[arg(long)]
+    pub no_csv: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The JSON document printed by `run --format json` (a contract: add keys, rename none).
+#[derive(Debug, Serialize)]
+pub struct RunReport {
+    pub scenario: String,
+    pub simulated_time_s: f64,
+    pub wall_time_s: f64,
+    pub variants: Vec<VariantReport>,
+}
+
+/// One variant's metrics.
+#[derive(Debug, Serialize)]
+pub struct VariantReport {
+    pub name: String,
+    #[serde(flatten)]
+    pub metrics: RunMetrics,
+    pub wall_time_s: f64,
+}
+
+/// One variant's run: its recording and metrics.
+pub struct VariantRun {
+    pub name: String,
+    pub recording: Recording,
+    pub metrics: RunMetrics,
+    pub wall_time_s: f64,
+}
+
+/// Run every variant of a loaded scenario (two at a time, one per core).
+pub fn run_scenario(scn: &LoadedScenario, quiet: bool) -> anyhow::Result<Vec<VariantRun>> {
+    let n = scn.reference.len();
+    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
+    let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
+    let mut runs: Vec<Option<anyhow::Result<VariantRun>>> = (0..scn.spec.variants.len()).map(|_| None).collect();
+    let workers = std::thread::available_parallelism().map_or(1, |p| p.get()).clamp(1, 2);
+    for chunk in (0..scn.spec.variants.len()).collect::<Vec<_>>().chunks(workers) {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = chunk
+                .iter()
+                .map(|&v| {
+                    let bar = bar.clone();
+                    s.spawn(move || run_variant(scn, v, skip, &mut |_| bar.inc(1000)))
+                })
+                .collect();
+            for (&v, h) in chunk.iter().zip(handles) {
+                runs[v] = Some(h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("variant thread panicked"))));
+            }
+        });
+    }
+    bar.finish_and_clear();
+    runs.into_iter().map(|r| r.expect("every variant ran")).collect()
+}
+
+fn run_variant(
+    scn: &LoadedScenario,
+    v: usize,
+    skip: usize,
+    progress: &mut dyn FnMut(usize),
+) -> anyhow::Result<VariantRun> {
+    let spec = &scn.spec.variants[v];
+    let start = Instant::now();
+    let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
+    let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())
+        .with_context(|| format!("variant `{}`", spec.name))?;
+    let mut plant = MultiTablePlant::try_new(scn.plant.clone()).context("invalid plant parameters")?;
+    let (recording, metrics) = run_loop(&mut plant, &mut controller, None, skip, progress)
+        .with_context(|| format!("variant `{}`", spec.name))?;
+    Ok(VariantRun { name: spec.name.clone(), recording, metrics, wall_time_s: start.elapsed().as_secs_f64() })
+}
+
+/// Build the JSON report of a set of runs.
+pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunReport {
+    RunReport {
+        scenario: scn.spec.name.clone(),
+        simulated_time_s: scn.reference.len() as f64 * scn.plant.period,
+        wall_time_s: wall,
+        variants: runs
+            .iter()
+            .map(|r| VariantReport { name: r.name.clone(), metrics: r.metrics.clone(), wall_time_s: r.wall_time_s })
+            .collect(),
+    }
+}
 
 /// Run `shaketable run`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable run` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let overrides = Overrides { duration_s: args.duration, seed: args.seed, params: args.params.clone() };
+    let scn = load(&args.scenario, &overrides)?;
+    let start = Instant::now();
+    let runs = run_scenario(&scn, args.quiet)?;
+    let wall = start.elapsed().as_secs_f64();
+    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&scn.spec.name));
+    ensure_dir(&out)?;
+    if !args.no_csv {
+        for r in &runs {
+            report::write_recording_csv(&out.join(format!("{}.csv", report::slug(&r.name))), &r.recording)?;
+        }
+    }
+    let doc = report_of(&scn, &runs, wall);
+    report::write_run_report(&out, &scn, &runs, &doc)?;
+    match args.format {
+        Format::Json => print_json(&doc)?,
+        _ => {
+            print!("{}", report::metrics_text(&doc));
+            println!("wrote {}", out.display());
+        }
+    }
+    Ok(())
 }

@@ -2,6 +2,7 @@
 
 pub mod frf;
 pub mod metrics;
+pub mod psd;
 pub mod spectrum;
 pub mod thd;
 pub mod trs;

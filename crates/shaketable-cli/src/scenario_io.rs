@@ -1,0 +1,115 @@
+//! Loading a scenario file: TOML -> validated spec, plant parameters with overrides, the
+//! controller parameter file, records and the reference, with errors that name file and field.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use shaketable::control::dof_state::DofState;
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec};
+use shaketable::plant::PlantParams;
+use shaketable::signals::record::{Record, parse_record};
+use shaketable::types::N_DOF;
+
+use crate::output::read_text;
+
+/// A scenario ready to run.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    /// The spec as read (after flag overrides).
+    pub spec: ScenarioSpec,
+    /// Where the scenario came from (for messages); `<built-in>` for embedded ones.
+    pub source: String,
+    /// Plant parameters: defaults, then the scenario's `[plant]` table, then the seed.
+    pub plant: PlantParams,
+    /// Tuned gains and identified models (empty when the scenario names no file).
+    pub params: ControllerParamsFile,
+    /// One reference sample per controller period.
+    pub reference: Vec<DofState>,
+    /// DOFs with a reference.
+    pub tracked: [bool; N_DOF],
+    /// Records loaded for `signal = "record"` references, by DOF index.
+    pub records: Vec<(usize, Record)>,
+}
+
+/// Flag overrides of a scenario (`--duration`, `--seed`, `--params`).
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub duration_s: Option<f64>,
+    pub seed: Option<u64>,
+    pub params: Option<PathBuf>,
+}
+
+/// Read and prepare a scenario file.
+pub fn load(path: &Path, overrides: &Overrides) -> anyhow::Result<LoadedScenario> {
+    let text = read_text(path)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    from_text(&text, &path.display().to_string(), &dir, overrides)
+}
+
+/// Prepare a scenario from TOML text; relative paths resolve against `dir`.
+pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &Overrides) -> anyhow::Result<LoadedScenario> {
+    let mut spec = ScenarioSpec::from_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
+    if let Some(d) = overrides.duration_s {
+        spec.duration_s = d;
+    }
+    if let Some(s) = overrides.seed {
+        spec.seed = s;
+    }
+    spec.validate().with_context(|| format!("{source}: invalid scenario"))?;
+    let mut plant = match &spec.plant {
+        Some(table) => toml::Value::Table(table.clone())
+            .try_into::<PlantParams>().with_context(|| format!("{source}: invalid [plant] table"))?,
+        None => PlantParams::default(),
+    };
+    if overrides.seed.is_some() || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
+        plant.seed = spec.seed;
+    }
+    plant.validate().map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+    let params = match (&overrides.params, &spec.params) {
+        (Some(p), _) => load_params(p)?,
+        (None, Some(rel)) => load_params(&dir.join(rel))?,
+        (None, None) => ControllerParamsFile::default(),
+    };
+    let dt = plant.period;
+    let n = (spec.duration_s / dt).round() as usize;
+    if n < 2 {
+        bail!("{source}: duration_s = {} s is shorter than two controller periods", spec.duration_s);
+    }
+    let mut trajectories = Vec::new();
+    let mut records = Vec::new();
+    let mut tracked = [false; N_DOF];
+    for (dof, signal) in spec.references() {
+        let record = match &signal {
+            SignalSpec::Record { file, .. } => {
+                let path = dir.join(file);
+                let text = read_text(&path).with_context(|| format!("{source}: reference.{}", dof.name()))?;
+                let record = parse_record(&text, &path.display().to_string(), None)?;
+                Some(record)
+            }
+            _ => None,
+        };
+        let t = signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())
+            .with_context(|| format!("{source}: cannot build the reference"))?;
+        tracked[dof.index()] = true;
+        if let Some(r) = record {
+            records.push((dof.index(), r));
+        }
+        trajectories.push((dof, t));
+    }
+    let reference = assemble(n, &trajectories);
+    Ok(LoadedScenario { spec, source: source.to_string(), plant, params, reference, tracked, records })
+}
+
+/// Read a controller parameter file.
+pub fn load_params(path: &Path) -> anyhow::Result<ControllerParamsFile> {
+    let text = read_text(path)?;
+    toml::from_str(&text).with_context(|| format!("{}: invalid parameter file", path.display()))
+}
+
+/// Write a controller parameter file.
+pub fn save_params(path: &Path, params: &ControllerParamsFile) -> anyhow::Result<()> {
+    let text = toml::to_string_pretty(params).context("cannot serialize the parameter file")?;
+    crate::output::write_text(path, &text)
+}
