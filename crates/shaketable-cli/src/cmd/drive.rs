@@ -147,14 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with(Series::new("pos", &t, &tr.pos)),
         Panel::new("Velocity", "time [s]", "velocity [m/s]").with(Series::new("vel", &t, &tr.vel)),
         Panel::new("Acceleration", "time [s]", "acceleration [g]")
-            .with(Series::new(
-                "record (scaled)",
-                &t,
-                &rec.accel_g
-                    .iter()
-                    .map(|a| a * drive.report.scale * drive.report.fit_scale)
-                    .collect::<Vec<_>>(),
-            ))
+            .with(Series::new("record (scaled)", &t, &padded_record_g))
             .with(Series::new(
                 "drive",
                 &t,
