@@ -144,9 +144,9 @@ fn spectrum_json_matches_the_lsim_golden_data() {
     assert_eq!(pts.len(), rows.len());
     for (p, r) in pts.iter().zip(&rows) {
         assert!((p["period_s"].as_f64().unwrap() / r[1] - 1.0).abs() < 1e-9);
-        assert!((p["psa_g"].as_f64().unwrap() / r[2] - 1.0).abs() < 1e-3);
-        assert!((p["sa_g"].as_f64().unwrap() / r[3] - 1.0).abs() < 1e-3);
-        assert!((p["sd_m"].as_f64().unwrap() / r[4] - 1.0).abs() < 1e-3);
+        assert!((p["psa_g"].as_f64().unwrap() / r[2] - 1.0).abs() < 1e-9);
+        assert!((p["sa_g"].as_f64().unwrap() / r[3] - 1.0).abs() < 1e-9);
+        assert!((p["sd_m"].as_f64().unwrap() / r[4] - 1.0).abs() < 1e-9);
     }
 }
 

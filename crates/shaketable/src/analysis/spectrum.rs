@@ -324,7 +324,8 @@ mod tests {
     #[test]
     fn elcentro_spectra_match_lsim_and_pyrotd_golden_data() {
         // Independent sources (tools/golden/analysis_spectrum.py): scipy.signal.lsim (matrix
-        // exponential, same piecewise-linear input model) within 0.1 % for SD, PSA and SA at every
+        // exponential, same piecewise-linear input model) within 1e-9 relative (measured 1e-13) for SD,
+        // PSA and SA at every
         // period 0.03-3 s; pyrotd (frequency domain, band-limited interpolation) within 1 % for
         // T >= 0.35 s (17 dt). Below that the record's content near Nyquist is interpolated
         // differently (piecewise linear vs sinc) and pyrotd is up to 36 % higher at 2-5 % damping,
@@ -338,9 +339,9 @@ mod tests {
             let p = spectrum_point(&acc, 0.02, t, z).unwrap();
             let g = crate::units::G;
             let rel = |a: f64, b: f64| (a - b).abs() / b;
-            assert!(rel(p.sd, sd_lsim) < 1e-3, "SD z={z} T={t}: {} vs {sd_lsim}", p.sd);
-            assert!(rel(p.psa / g, psa_lsim) < 1e-3, "PSA z={z} T={t}");
-            assert!(rel(p.sa / g, sa_lsim) < 1e-3, "SA z={z} T={t}");
+            assert!(rel(p.sd, sd_lsim) < 1e-9, "SD z={z} T={t}: {} vs {sd_lsim}", p.sd);
+            assert!(rel(p.psa / g, psa_lsim) < 1e-9, "PSA z={z} T={t}");
+            assert!(rel(p.sa / g, sa_lsim) < 1e-9, "SA z={z} T={t}");
             let tol = if t >= 0.35 { 0.01 } else { 0.40 };
             assert!(
                 rel(p.psa / g, psa_rotd) < tol,
