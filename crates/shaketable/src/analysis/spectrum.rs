@@ -352,4 +352,23 @@ mod tests {
         }
         assert_eq!(n, 80);
     }
+
+    proptest::proptest! {
+        #[test]
+        fn period_parser_never_panics(text in "\\PC{0,40}") {
+            let _ = parse_periods(&text);
+        }
+
+        #[test]
+        fn log_spaced_lists_are_increasing_and_hit_both_ends(
+            start in 0.001f64..1.0, ratio in 1.5f64..1000.0, count in 2usize..400
+        ) {
+            let stop = start * ratio;
+            let p = parse_periods(&format!("{start}:{stop}:{count}")).unwrap();
+            proptest::prop_assert_eq!(p.len(), count);
+            proptest::prop_assert!((p[0] / start - 1.0).abs() < 1e-12);
+            proptest::prop_assert!((p[count - 1] / stop - 1.0).abs() < 1e-9);
+            proptest::prop_assert!(p.windows(2).all(|w| w[1] > w[0]));
+        }
+    }
 }
