@@ -1,12 +1,13 @@
 //! Linear and logarithmic swept sines.
 //!
-//! `x = A sin(theta(t))` for `0 <= t <= duration`, instantaneous frequency
+//! `x = A sin(theta(t))`; for `0 <= t <= duration` the instantaneous frequency is
 //! `f(t) = f0 + (f1 - f0) t / T` (linear) or `f0 (f1/f0)^(t/T)` (log), so
 //! `theta = 2 pi (f0 t + (f1 - f0) t^2 / (2T))` or `2 pi f0 T (k^(t/T) - 1) / ln k` with `k = f1/f0`.
 //! Velocity `A theta' cos(theta)` and acceleration `A (theta'' cos(theta) - theta'^2 sin(theta))`
-//! are analytic.
+//! are analytic. After `duration` the sweep holds f1 (phase continues at constant rate), so any
+//! number of samples can be asked without a step.
 
-use super::trajectory::{SignalError, Trajectory, check_value, invalid};
+use super::trajectory::{SignalError, Trajectory, check_grid, check_value, invalid};
 
 /// A swept sine.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,8 +33,12 @@ impl Chirp {
         check_value("amplitude", self.amplitude, false)
     }
 
-    /// Phase, its rate and its second derivative at time t.
+    /// Phase, its rate and its second derivative at time t (f1 held after `duration`).
     fn phase(&self, t: f64) -> (f64, f64, f64) {
+        if t > self.duration {
+            let (th, dth, _) = self.phase(self.duration);
+            return (th + dth * (t - self.duration), dth, 0.0);
+        }
         let two_pi = 2.0 * std::f64::consts::PI;
         let (f0, f1, tt) = (self.f0, self.f1, self.duration);
         if self.log && (f1 - f0).abs() > 1e-12 * f0 {
@@ -59,12 +64,15 @@ impl Chirp {
         self.phase(t).1 / (2.0 * std::f64::consts::PI)
     }
 
-    /// The sweep sampled at `dt` from 0 to `duration` (floor(duration/dt) + 1 samples).
-    pub fn trajectory(&self, dt: f64) -> Result<Trajectory, SignalError> {
+    /// Number of samples that cover the sweep exactly: floor(duration/dt) + 1.
+    pub fn sweep_len(&self, dt: f64) -> usize {
+        (self.duration / dt + 1e-9).floor() as usize + 1
+    }
+
+    /// `n` samples of position, velocity and acceleration at step `dt` (t = i dt).
+    pub fn trajectory(&self, n: usize, dt: f64) -> Result<Trajectory, SignalError> {
         self.validate()?;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(invalid("dt", format!("{dt} s is not a positive sample step")));
-        }
+        check_grid(n, dt)?;
         let nyq = 0.5 / dt;
         if self.f0.max(self.f1) >= nyq {
             return Err(invalid(
@@ -72,7 +80,6 @@ impl Chirp {
                 format!("sweep reaches the Nyquist frequency {nyq} Hz"),
             ));
         }
-        let n = (self.duration / dt + 1e-9).floor() as usize + 1;
         let (mut pos, mut vel, mut acc) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
@@ -88,9 +95,9 @@ impl Chirp {
         Ok(Trajectory { dt, pos, vel, acc })
     }
 
-    /// Position samples.
-    pub fn samples(&self, dt: f64) -> Result<Vec<f64>, SignalError> {
-        Ok(self.trajectory(dt)?.pos)
+    /// `n` position samples at step `dt`.
+    pub fn samples(&self, n: usize, dt: f64) -> Result<Vec<f64>, SignalError> {
+        Ok(self.trajectory(n, dt)?.pos)
     }
 }
 
@@ -113,11 +120,12 @@ mod tests {
             assert!((c.frequency_at(0.0) - 0.5).abs() < 1e-12);
             assert!((c.frequency_at(10.0) - 20.0).abs() < 1e-9);
             let dt = 1e-4;
-            let tr = c.trajectory(dt).unwrap();
-            assert_eq!(tr.len(), 100_001);
+            assert_eq!(c.sweep_len(dt), 100_001);
+            let tr = c.trajectory(c.sweep_len(dt) + 5000, dt).unwrap();
             let num = Trajectory::from_position(tr.pos.clone(), dt);
             let peak_a = 1e-3 * (2.0 * std::f64::consts::PI * 20.0_f64).powi(2);
-            for i in (1..100_000).step_by(7) {
+            // Through the end of the sweep and 0.5 s of held f1 after it.
+            for i in (1..105_000).step_by(7) {
                 assert!((num.acc[i] - tr.acc[i]).abs() < 2e-3 * peak_a, "log={log} i={i}");
             }
         }
@@ -128,6 +136,6 @@ mod tests {
             amplitude: 1.0,
             log: false,
         };
-        assert!(bad.samples(1e-3).unwrap_err().to_string().contains("f1"));
+        assert!(bad.samples(1000, 1e-3).unwrap_err().to_string().contains("f1"));
     }
 }
