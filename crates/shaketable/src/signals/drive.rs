@@ -223,14 +223,15 @@ pub struct SpectrumError {
     pub rms_rel: f64,
 }
 
-/// What drive generation did (the requested record is zero-padded like the drive).
+/// What drive generation did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DriveReport {
     /// Scale applied to the record before processing (factor or from the target PGA).
     pub scale: f64,
     /// Extra factor applied to fit the limits (1 when none).
     pub fit_scale: f64,
-    /// Peaks of the scaled record (times `fit_scale`), mean removed, trapezoidal integration.
+    /// Peaks of the scaled record (times `fit_scale`, without pads), mean removed, trapezoidal
+    /// integration.
     pub requested: GroundMotionPeaks,
     /// Peaks of the drive.
     pub achieved: GroundMotionPeaks,
@@ -408,8 +409,9 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
     };
     traj.scale(fit_scale);
     let requested_accel: Vec<f64> = scaled.iter().map(|a| a * fit_scale).collect();
-    let requested =
-        ground_motion_peaks(&requested_accel, dt).map_err(|e| DriveError::BadRecord(e.to_string()))?;
+    // Peaks of the record itself (without the pads, whose zeros would shift its mean).
+    let requested = ground_motion_peaks(&requested_accel[pad..pad + accel.len()], dt)
+        .map_err(|e| DriveError::BadRecord(e.to_string()))?;
     let achieved = motion_peaks(&traj.acc, &traj.vel, &traj.pos);
     let periods = log_spaced(0.03, 3.0, 60);
     let z = params.spectrum_damping;
@@ -503,6 +505,9 @@ mod tests {
         let d = generate_drive(&a, dt, &p).unwrap();
         let r = &d.report;
         assert!(r.fit_scale < 1.0);
+        // Independent source: shared data README, PGV 0.361 m/s and PGD 0.214 m at scale 1.
+        assert!((r.requested.pgv / r.fit_scale - 0.361).abs() < 0.0015, "{r:?}");
+        assert!((r.requested.pgd / r.fit_scale - 0.214).abs() < 0.0015, "{r:?}");
         let u = r.limit_use;
         assert!(u.stroke <= 1.0 + 1e-9 && u.velocity <= 1.0 + 1e-9 && u.acceleration <= 1.0 + 1e-9);
         assert!((u.stroke.max(u.velocity).max(u.acceleration) - 1.0).abs() < 1e-9);
