@@ -82,7 +82,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut commands = [TableCommand::default(); 2];
     let mut measurements = [TableMeasurement::default(); 2];
     let mut before = measurements;
-    let mut trips = 0u64;
     let report = lp.run(|tick| {
         common::reference(tick.time_s(), 5e-3, &mut reference);
         common::control(&reference, &measurements, &mut commands);
@@ -104,9 +103,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 consecutive_overruns: tick.consecutive_overruns,
             },
         };
-        if let Ok(Some(_)) = interlock.check(&input) {
-            trips += 1;
-        }
+        // The first trip is latched and reported; the run goes on (it measures timing).
+        let _ = interlock.check(&input);
         ControlFlow::Continue(())
     });
     net.shutdown()?;
@@ -121,7 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "link": link,
         "rtt_mean_us": link.rtt_mean_us(),
         "server": served,
-        "interlock_tripped": trips > 0,
+        "trip": interlock.trip(),
     });
     println!("{}", serde_json::to_string_pretty(&summary)?);
     Ok(())
