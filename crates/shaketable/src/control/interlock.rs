@@ -115,7 +115,8 @@ pub struct InterlockParams {
     pub period_s: f64,
     /// Piston stroke from mid-position per actuator, m.
     pub actuator_stroke_m: ActVec,
-    /// Piston velocity per actuator, m/s (finite difference of the LVDT).
+    /// Piston velocity per actuator, m/s (finite difference of the LVDT over the ticks since the
+    /// last fresh sample: held measurements during link staleness are skipped).
     pub actuator_velocity_ms: ActVec,
     /// Platform acceleration along each actuator (accelerometer channel), m/s^2.
     pub actuator_acceleration_ms2: ActVec,
@@ -398,6 +399,8 @@ struct TableMemory {
     previous: [f64; MEASUREMENT_CHANNELS],
     unchanged: [u32; MEASUREMENT_CHANNELS],
     has_previous: bool,
+    /// Ticks between `previous` and the current tick (> 1 after stale ticks).
+    elapsed_ticks: u32,
 }
 
 impl Default for TableMemory {
@@ -406,6 +409,7 @@ impl Default for TableMemory {
             previous: [0.0; MEASUREMENT_CHANNELS],
             unchanged: [0; MEASUREMENT_CHANNELS],
             has_previous: false,
+            elapsed_ticks: 1,
         }
     }
 }
@@ -518,7 +522,9 @@ impl Interlock {
                     return trip(TripCause::SensorOutOfRange, Some(j), Some(k), v, limit);
                 }
             }
-            if p.stuck_samples > 0 {
+            // A held (stale) measurement is not a new sample: no stuck or velocity check on it.
+            let stale = input.link.consecutive_stale > 0;
+            if p.stuck_samples > 0 && !stale {
                 let memory = &self.memory[j];
                 for (k, &v) in ch.iter().enumerate() {
                     let Some(act) = actuator_of_channel(k) else {
@@ -590,8 +596,11 @@ impl Interlock {
                         p.actuator_stroke_m[i],
                     );
                 }
-                if self.memory[j].has_previous {
-                    let v = (x - self.memory[j].previous[i]) / p.period_s;
+                let memory = &self.memory[j];
+                if memory.has_previous && !stale {
+                    // Over the ticks since the last fresh sample (1 unless the link was stale).
+                    let elapsed = p.period_s * f64::from(memory.elapsed_ticks);
+                    let v = (x - memory.previous[i]) / elapsed;
                     if v.abs() > p.actuator_velocity_ms[i] {
                         return trip(
                             TripCause::ActuatorVelocity,
@@ -670,6 +679,12 @@ impl Interlock {
 
     fn update_memory(&mut self, input: &InterlockInput<'_>) {
         let threshold = self.params.stuck_command_min;
+        if input.link.consecutive_stale > 0 {
+            for memory in &mut self.memory {
+                memory.elapsed_ticks = memory.elapsed_ticks.saturating_add(1);
+            }
+            return;
+        }
         for ((memory, m), c) in self.memory.iter_mut().zip(input.measurements).zip(input.commands) {
             let mut ch = [0.0; MEASUREMENT_CHANNELS];
             m.to_channels(&mut ch);
@@ -686,6 +701,7 @@ impl Interlock {
             }
             memory.previous = ch;
             memory.has_previous = true;
+            memory.elapsed_ticks = 1;
         }
     }
 
@@ -1059,6 +1075,31 @@ mod tests {
         let trip = rig.tick().unwrap();
         assert_eq!(trip.cause, TripCause::ActuatorVelocity);
         assert!((trip.value - 0.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn stale_ticks_are_not_samples_for_velocity_or_stuck_checks() {
+        let mut rig = Rig::new();
+        let mut p = InterlockParams::paper_defaults(T);
+        p.max_consecutive_stale = 0; // link loss is not what this test is about
+        rig.interlock = Interlock::new(p, 2).unwrap();
+        rig.c[0].valve[0] = 0.5; // commanded, so a held LVDT could look stuck
+        rig.tick();
+        // 60 stale ticks (more than stuck_samples = 50): the held, bit-identical measurement
+        // would look stuck if stale ticks counted as samples.
+        rig.link.consecutive_stale = 1;
+        for _ in 0..60 {
+            assert_eq!(rig.tick(), None);
+            rig.link.consecutive_stale += 1;
+        }
+        // Fresh again: the table moved 2 mm over the 61 ticks since the last fresh sample,
+        // 0.033 m/s, not 2 m/s (what 2 mm in one tick would be).
+        rig.link.consecutive_stale = 0;
+        rig.m[0].lvdt[0] = 2e-3;
+        assert_eq!(rig.tick(), None);
+        // One tick later a 1 mm jump is 1 m/s again: trips.
+        rig.m[0].lvdt[0] = 3e-3;
+        assert_eq!(rig.tick().unwrap().cause, TripCause::ActuatorVelocity);
     }
 
     #[test]
