@@ -34,9 +34,6 @@ pub enum RtError {
     /// The remote plant reported an error on this step (status bit PLANT_ERROR).
     #[error("remote plant failed on step {sequence}")]
     RemotePlant { sequence: u64 },
-    /// The served plant returned an error.
-    #[error("plant: {0}")]
-    Plant(#[source] Box<dyn std::error::Error + Send + Sync>),
 }
 
 impl RtError {

@@ -235,3 +235,128 @@ fn no_server_means_a_handshake_timeout_and_an_idle_server_stops() {
     .unwrap();
     assert_eq!(server.serve().unwrap().stop_reason, StopReason::IdleTimeout);
 }
+
+/// Run `steps` steps of zero commands over a link whose client applies `faults` to its commands.
+fn run_with_command_faults(
+    faults: shaketable_rt::FaultPlan,
+    steps: usize,
+) -> (NetworkPlant, shaketable_rt::ServeSummary) {
+    let (addr, server) = start_server(LagPlant::dual());
+    let mut net = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            num_tables: 2,
+            reply_timeout: Duration::from_millis(100),
+            fail_after_consecutive_stale: None,
+            faults,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let commands = [TableCommand::default(); 2];
+    let mut m = [TableMeasurement::default(); 2];
+    for _ in 0..steps {
+        net.step(&commands, &mut m).unwrap();
+    }
+    net.shutdown().unwrap();
+    let summary = server.join().unwrap();
+    (net, summary)
+}
+
+#[test]
+#[allow(clippy::single_range_in_vec_init)] // one range of sequence numbers is what is meant
+fn duplicated_commands_are_answered_again_without_stepping_the_plant() {
+    let faults = shaketable_rt::FaultPlan {
+        duplicate: vec![10..20],
+        ..Default::default()
+    };
+    let (net, summary) = run_with_command_faults(faults, 50);
+    assert_eq!(summary.steps, 50, "each command stepped the plant once");
+    assert_eq!(summary.link.frames_duplicated, 10);
+    // The replays reach the client, which counts and ignores them.
+    assert_eq!(net.stats().frames_duplicated, 10, "{:?}", net.stats());
+    assert_eq!(net.stats().stale_steps, 0);
+}
+
+#[test]
+#[allow(clippy::single_range_in_vec_init)] // one range of sequence numbers is what is meant
+fn lost_commands_show_as_a_gap_at_the_server_and_stale_steps_at_the_client() {
+    let faults = shaketable_rt::FaultPlan {
+        drop: vec![30..33],
+        ..Default::default()
+    };
+    let (net, summary) = run_with_command_faults(faults, 50);
+    assert_eq!(summary.steps, 47);
+    assert_eq!(summary.link.frames_lost, 3);
+    let stats = net.stats();
+    assert_eq!(stats.stale_steps, 3);
+    assert_eq!(stats.frames_lost, 3);
+    assert_eq!(stats.max_consecutive_stale, 3);
+}
+
+/// A plant that fails from a given step on (as a simulated plant does when its state is NaN).
+struct FailingPlant {
+    steps: u64,
+    fail_from: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("state is not finite")]
+struct Diverged;
+
+impl Plant for FailingPlant {
+    type Command = TableCommand;
+    type Measurement = TableMeasurement;
+    type Error = Diverged;
+    fn num_tables(&self) -> usize {
+        1
+    }
+    fn period(&self) -> f64 {
+        1e-3
+    }
+    fn step(&mut self, _: &[TableCommand], out: &mut [TableMeasurement]) -> Result<(), Diverged> {
+        self.steps += 1;
+        if self.steps > self.fail_from {
+            return Err(Diverged);
+        }
+        out[0].lvdt[0] = self.steps as f64;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_remote_plant_error_reaches_the_client_with_the_last_good_measurement() {
+    let mut server = PlantServer::new(
+        FailingPlant {
+            steps: 0,
+            fail_from: 3,
+        },
+        "127.0.0.1:0",
+        ServerConfig {
+            idle_timeout: Duration::from_secs(5),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let addr = server.local_addr().unwrap();
+    let handle = std::thread::spawn(move || server.serve().unwrap());
+    let mut net = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            num_tables: 1,
+            reply_timeout: Duration::from_secs(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut m = [TableMeasurement::default()];
+    for _ in 0..3 {
+        net.step(&[TableCommand::default()], &mut m).unwrap();
+    }
+    let err = net.step(&[TableCommand::default()], &mut m).unwrap_err();
+    assert!(matches!(err, RtError::RemotePlant { sequence: 4 }), "{err}");
+    assert_eq!(m[0].lvdt[0], 3.0, "last good measurement");
+    net.shutdown().unwrap();
+    let summary = handle.join().unwrap();
+    assert_eq!((summary.steps, summary.plant_errors), (4, 1));
+}
