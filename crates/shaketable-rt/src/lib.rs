@@ -10,6 +10,56 @@
 //!              interlock ◄── link_flags(), tick.consecutive_overruns
 //! ```
 //!
+//! A supervised real-time run against a plant server (what `shaketable control` does), with the
+//! controller left as a closure:
+//!
+//! ```no_run
+//! use std::ops::ControlFlow;
+//! use shaketable::Plant;
+//! use shaketable::control::interlock::{
+//!     DofState, InterlockInput, InterlockParams, SafetySupervisor, SupervisorMode, TimingFlags,
+//! };
+//! use shaketable::plant::{TableCommand, TableMeasurement};
+//! use shaketable::types::DofVec;
+//! use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig, protocol::status};
+//!
+//! # fn controller(_: &[DofVec], _: &[TableMeasurement], _: &mut [TableCommand], _: &mut [DofState]) {}
+//! # fn test_reference(_: f64, _: &mut [DofVec]) {}
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let mut net = NetworkPlant::connect("127.0.0.1:9000", NetworkPlantConfig::default())?;
+//! let mut supervisor = SafetySupervisor::new(InterlockParams::paper_defaults(net.period()), 2.0, 2)?;
+//! let mut lp = FixedRateLoop::new(LoopConfig { max_ticks: Some(60_000), ..Default::default() })?;
+//! let (mut reference, mut dof) = ([DofVec::zeros(); 2], [DofState::default(); 2]);
+//! let mut commands = [TableCommand::default(); 2];
+//! let mut measurements = [TableMeasurement::default(); 2];
+//! let report = lp.run(|tick| {
+//!     let t = tick.time_s();
+//!     test_reference(t, &mut reference);
+//!     let mode = supervisor.reference(t, &mut reference).unwrap();
+//!     controller(&reference, &measurements, &mut commands, &mut dof);
+//!     if net.step(&commands, &mut measurements).is_err() {
+//!         return ControlFlow::Break(());
+//!     }
+//!     let input = InterlockInput {
+//!         time_s: t,
+//!         measurements: &measurements,
+//!         commands: &commands,
+//!         dof: &dof,
+//!         link: net.link_flags(),
+//!         timing: TimingFlags { consecutive_overruns: tick.consecutive_overruns },
+//!     };
+//!     if supervisor.check(&input, &reference).unwrap().is_some() {
+//!         net.set_command_status(status::TRIPPED);
+//!     }
+//!     if mode == SupervisorMode::AtRest { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+//! });
+//! net.shutdown()?;
+//! let timing = report.timing.with_link(&net.stats()); // the `timing` JSON object
+//! # let _ = timing;
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! | module | what |
 //! |---|---|
 //! | [`fixed_rate`] | the loop, OS real-time settings, per-tick timing |
