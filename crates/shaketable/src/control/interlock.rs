@@ -127,7 +127,8 @@ pub struct InterlockParams {
     /// DOF acceleration, m/s^2 and rad/s^2.
     pub dof_acceleration: DofVec,
     /// Synchronization error |q_j - q_0| between every table j and table 0, per DOF (specimen
-    /// protection; eq. (15)'s attitude sync error e_s = q_2 - q_1 for two tables), m and rad.
+    /// protection; the attitude sync error of eq. (15), q_ise = (-1)^i (q_2 - q_1), for two tables),
+    /// m and rad.
     pub sync_error: DofVec,
     /// Lowest admissible chamber pressure (A and B), Pa: below it the supply is lost or the
     /// chamber cavitates.
