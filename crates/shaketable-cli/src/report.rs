@@ -19,14 +19,24 @@ use crate::scenario_io::LoadedScenario;
 pub fn slug(name: &str) -> String {
     let s: String = name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '-' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
         .collect();
     s.trim_matches('-').to_string()
 }
 
 /// Unit label and scale to display a DOF (mm for translations, mrad for rotations).
 fn display_unit(dof: usize) -> (&'static str, f64) {
-    if Dof::ALL[dof].is_rotation() { ("mrad", 1e3) } else { ("mm", 1e3) }
+    if Dof::ALL[dof].is_rotation() {
+        ("mrad", 1e3)
+    } else {
+        ("mm", 1e3)
+    }
 }
 
 /// Write every channel of a recording as CSV (SI units): time, reference, then per table the
@@ -40,7 +50,11 @@ pub fn write_recording_csv(path: &Path, rec: &Recording) -> anyhow::Result<()> {
     }
     for (t, table) in rec.tables.iter().enumerate() {
         let n = t + 1;
-        let dof_groups = [("pose", &table.pose), ("meas", &table.measured), ("sync", &table.sync_correction)];
+        let dof_groups = [
+            ("pose", &table.pose),
+            ("meas", &table.measured),
+            ("sync", &table.sync_correction),
+        ];
         for (label, data) in dof_groups {
             for (j, name) in DOF_NAMES.iter().enumerate() {
                 headers.push(format!("t{n}_{label}_{name}"));
@@ -74,7 +88,11 @@ pub fn metrics_text(doc: &RunReport) -> String {
     );
     for v in &doc.variants {
         let _ = writeln!(s, "\n[{}]", v.name);
-        let _ = writeln!(s, "  {:<22} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}", "(mm / mrad)", "x", "y", "z", "rx", "ry", "rz");
+        let _ = writeln!(
+            s,
+            "  {:<22} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+            "(mm / mrad)", "x", "y", "z", "rx", "ry", "rz"
+        );
         let row = |label: String, vals: [f64; N_DOF]| {
             format!(
                 "  {label:<22} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4}\n",
@@ -97,7 +115,10 @@ pub fn metrics_text(doc: &RunReport) -> String {
         let _ = writeln!(
             s,
             "  forces max [N]: horizontal output {:.0}, inner {:.0}; vertical output {:.0}, inner {:.0}",
-            f.horizontal_output_max_n, f.horizontal_inner_max_n, f.vertical_output_max_n, f.vertical_inner_max_n
+            f.horizontal_output_max_n,
+            f.horizontal_inner_max_n,
+            f.vertical_output_max_n,
+            f.vertical_inner_max_n
         );
     }
     s
@@ -111,7 +132,12 @@ fn window(rec: &Recording, max_s: f64) -> std::ops::Range<usize> {
 }
 
 /// Write the comparison plots and `report.md` of a run.
-pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], doc: &RunReport) -> anyhow::Result<()> {
+pub fn write_run_report(
+    out: &Path,
+    scn: &LoadedScenario,
+    runs: &[VariantRun],
+    doc: &RunReport,
+) -> anyhow::Result<()> {
     let mut md = String::new();
     let _ = writeln!(md, "# Run report: {}\n", scn.spec.name);
     if !scn.spec.description.is_empty() {
@@ -127,7 +153,10 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
         scn.plant.num_tables,
         doc.wall_time_s
     );
-    let _ = writeln!(md, "## Metrics\n\nErrors in mm (translations) and mrad (rotations); tracking = reference - true pose, sync = table 2 - table 1.\n");
+    let _ = writeln!(
+        md,
+        "## Metrics\n\nErrors in mm (translations) and mrad (rotations); tracking = reference - true pose, sync = table 2 - table 1.\n"
+    );
     let _ = writeln!(md, "```text\n{}```\n", metrics_text(doc));
     let tracked: Vec<usize> = (0..N_DOF).filter(|&j| scn.tracked[j]).collect();
     let dofs = if tracked.is_empty() { vec![2] } else { tracked };
@@ -141,8 +170,19 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
             let rec = &r.recording;
             let w = window(rec, 1.0);
             let t = &rec.time[w.clone()];
-            let mut p = Panel::new(&format!("{} — {name} response", r.name), "t [s]", &format!("{name} [{unit}]"))
-                .with(Series::new("reference", t, &rec.reference[w.clone()].iter().map(|v| v[j] * k).collect::<Vec<_>>()));
+            let mut p = Panel::new(
+                &format!("{} — {name} response", r.name),
+                "t [s]",
+                &format!("{name} [{unit}]"),
+            )
+            .with(Series::new(
+                "reference",
+                t,
+                &rec.reference[w.clone()]
+                    .iter()
+                    .map(|v| v[j] * k)
+                    .collect::<Vec<_>>(),
+            ));
             for (ti, table) in rec.tables.iter().enumerate() {
                 let y: Vec<f64> = table.pose[w.clone()].iter().map(|v| v[j] * k).collect();
                 p = p.with(Series::new(format!("table {}", ti + 1), t, &y));
@@ -155,10 +195,19 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
         let n_tables = runs.first().map_or(0, |r| r.recording.tables.len());
         let mut panels = Vec::new();
         for ti in 0..n_tables {
-            let mut p = Panel::new(&format!("tracking error {name}, table {}", ti + 1), "t [s]", &format!("error [{unit}]"));
+            let mut p = Panel::new(
+                &format!("tracking error {name}, table {}", ti + 1),
+                "t [s]",
+                &format!("error [{unit}]"),
+            );
             for r in runs {
                 let rec = &r.recording;
-                let e: Vec<f64> = rec.reference.iter().zip(&rec.tables[ti].pose).map(|(a, b)| (a[j] - b[j]) * k).collect();
+                let e: Vec<f64> = rec
+                    .reference
+                    .iter()
+                    .zip(&rec.tables[ti].pose)
+                    .map(|(a, b)| (a[j] - b[j]) * k)
+                    .collect();
                 p = p.with(Series::new(r.name.clone(), &rec.time, &e));
             }
             panels.push(p);
@@ -166,39 +215,71 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
         save(&panels, &out.join(format!("tracking-error-{name}")))?;
         let _ = writeln!(md, "![tracking error {name}](tracking-error-{name}.png)\n");
         if n_tables >= 2 {
-            let mut p = Panel::new(&format!("synchronization error {name} (table 2 - table 1)"), "t [s]", &format!("error [{unit}]"));
-            let mut spectrum = Panel::new(&format!("synchronization error spectrum {name}"), "f [Hz]", &format!("ASD [{unit}/√Hz]"))
-                .log_x()
-                .log_y();
+            let mut p = Panel::new(
+                &format!("synchronization error {name} (table 2 - table 1)"),
+                "t [s]",
+                &format!("error [{unit}]"),
+            );
+            let mut spectrum = Panel::new(
+                &format!("synchronization error spectrum {name}"),
+                "f [Hz]",
+                &format!("ASD [{unit}/√Hz]"),
+            )
+            .log_x()
+            .log_y();
             for r in runs {
                 let rec = &r.recording;
                 let e: Vec<f64> = rec.sync_error(0, 1).iter().map(|v| v[j] * k).collect();
                 p = p.with(Series::new(r.name.clone(), &rec.time, &e));
                 if let Ok(psd) = welch_psd(&e, 1.0 / rec.dt, 2048) {
-                    spectrum = spectrum.with(Series::new(r.name.clone(), &psd.freq_hz[1..], &psd.amplitude()[1..]));
+                    spectrum = spectrum.with(Series::new(
+                        r.name.clone(),
+                        &psd.freq_hz[1..],
+                        &psd.amplitude()[1..],
+                    ));
                 }
             }
             save(&[p, spectrum], &out.join(format!("sync-error-{name}")))?;
             let _ = writeln!(md, "![sync error {name}](sync-error-{name}.png)\n");
         }
         // Tracking error spectra of table 1 and FRF (reference -> true pose) per table.
-        let mut spec = Panel::new(&format!("tracking error spectrum {name}, table 1"), "f [Hz]", &format!("ASD [{unit}/√Hz]"))
-            .log_x()
-            .log_y();
-        let mut mag = Panel::new(&format!("frequency response {name} (reference -> table)"), "f [Hz]", "|H| [dB]").log_x();
+        let mut spec = Panel::new(
+            &format!("tracking error spectrum {name}, table 1"),
+            "f [Hz]",
+            &format!("ASD [{unit}/√Hz]"),
+        )
+        .log_x()
+        .log_y();
+        let mut mag = Panel::new(
+            &format!("frequency response {name} (reference -> table)"),
+            "f [Hz]",
+            "|H| [dB]",
+        )
+        .log_x();
         let mut phase = Panel::new("phase", "f [Hz]", "phase [deg]").log_x();
         for r in runs {
             let rec = &r.recording;
             let fs = 1.0 / rec.dt;
-            let e: Vec<f64> = rec.reference.iter().zip(&rec.tables[0].pose).map(|(a, b)| (a[j] - b[j]) * k).collect();
+            let e: Vec<f64> = rec
+                .reference
+                .iter()
+                .zip(&rec.tables[0].pose)
+                .map(|(a, b)| (a[j] - b[j]) * k)
+                .collect();
             if let Ok(psd) = welch_psd(&e, fs, 2048) {
-                spec = spec.with(Series::new(r.name.clone(), &psd.freq_hz[1..], &psd.amplitude()[1..]));
+                spec = spec.with(Series::new(
+                    r.name.clone(),
+                    &psd.freq_hz[1..],
+                    &psd.amplitude()[1..],
+                ));
             }
             let x: Vec<f64> = rec.reference.iter().map(|v| v[j]).collect();
             for (ti, table) in rec.tables.iter().enumerate() {
                 let y: Vec<f64> = table.pose.iter().map(|v| v[j]).collect();
                 if let Ok(h) = welch_h1(&x, &y, fs, 2048.min(x.len())) {
-                    let keep: Vec<usize> = (1..h.freq_hz.len()).filter(|&b| h.coherence[b] > 0.9 && h.freq_hz[b] <= 120.0).collect();
+                    let keep: Vec<usize> = (1..h.freq_hz.len())
+                        .filter(|&b| h.coherence[b] > 0.9 && h.freq_hz[b] <= 120.0)
+                        .collect();
                     if keep.is_empty() {
                         continue;
                     }
@@ -223,12 +304,21 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
         let j = *j;
         let name = DOF_NAMES[j];
         let periods = log_spaced(0.03, 3.0, 60);
-        let mut p = Panel::new(&format!("response spectrum {name}, 5 % damping"), "T [s]", "PSA [g]").log_x();
+        let mut p = Panel::new(
+            &format!("response spectrum {name}, 5 % damping"),
+            "T [s]",
+            "PSA [g]",
+        )
+        .log_x();
         if let Some(r) = runs.first() {
             let rec = &r.recording;
             let acc_ref: Vec<f64> = scn.reference.iter().map(|s| s.acc[j]).collect();
             if let Ok(rs) = response_spectrum(&acc_ref, rec.dt, &periods, 0.05) {
-                p = p.with(Series::new("reference", &rs.periods(), &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>()));
+                p = p.with(Series::new(
+                    "reference",
+                    &rs.periods(),
+                    &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
+                ));
             }
         }
         for r in runs {
@@ -236,12 +326,19 @@ pub fn write_run_report(out: &Path, scn: &LoadedScenario, runs: &[VariantRun], d
             let pos: Vec<f64> = rec.tables[0].pose.iter().map(|v| v[j]).collect();
             let acc = shaketable::signals::trajectory::Trajectory::from_position(pos, rec.dt).acc;
             if let Ok(rs) = response_spectrum(&acc, rec.dt, &periods, 0.05) {
-                p = p.with(Series::new(format!("{} t1", r.name), &rs.periods(), &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>()));
+                p = p.with(Series::new(
+                    format!("{} t1", r.name),
+                    &rs.periods(),
+                    &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
+                ));
             }
         }
         save(&[p], &out.join(format!("response-spectrum-{name}")))?;
         let _ = writeln!(md, "![response spectrum {name}](response-spectrum-{name}.png)\n");
     }
-    let _ = writeln!(md, "## Files\n\nEvery channel of each variant is in `<variant>.csv` (SI units: m, rad, N, normalised valve commands).");
+    let _ = writeln!(
+        md,
+        "## Files\n\nEvery channel of each variant is in `<variant>.csv` (SI units: m, rad, N, normalised valve commands)."
+    );
     write_text(&out.join("report.md"), &md)
 }

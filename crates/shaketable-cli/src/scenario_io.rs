@@ -49,7 +49,12 @@ pub fn load(path: &Path, overrides: &Overrides) -> anyhow::Result<LoadedScenario
 }
 
 /// Prepare a scenario from TOML text; relative paths resolve against `dir`.
-pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &Overrides) -> anyhow::Result<LoadedScenario> {
+pub fn from_text(
+    text: &str,
+    source: &str,
+    dir: &Path,
+    overrides: &Overrides,
+) -> anyhow::Result<LoadedScenario> {
     let mut spec = ScenarioSpec::from_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
     if let Some(d) = overrides.duration_s {
         spec.duration_s = d;
@@ -57,16 +62,20 @@ pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &Overrides) ->
     if let Some(s) = overrides.seed {
         spec.seed = s;
     }
-    spec.validate().with_context(|| format!("{source}: invalid scenario"))?;
+    spec.validate()
+        .with_context(|| format!("{source}: invalid scenario"))?;
     let mut plant = match &spec.plant {
         Some(table) => toml::Value::Table(table.clone())
-            .try_into::<PlantParams>().with_context(|| format!("{source}: invalid [plant] table"))?,
+            .try_into::<PlantParams>()
+            .with_context(|| format!("{source}: invalid [plant] table"))?,
         None => PlantParams::default(),
     };
     if overrides.seed.is_some() || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
         plant.seed = spec.seed;
     }
-    plant.validate().map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+    plant
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
     let params = match (&overrides.params, &spec.params) {
         (Some(p), _) => load_params(p)?,
         (None, Some(rel)) => load_params(&dir.join(rel))?,
@@ -75,7 +84,10 @@ pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &Overrides) ->
     let dt = plant.period;
     let n = (spec.duration_s / dt).round() as usize;
     if n < 2 {
-        bail!("{source}: duration_s = {} s is shorter than two controller periods", spec.duration_s);
+        bail!(
+            "{source}: duration_s = {} s is shorter than two controller periods",
+            spec.duration_s
+        );
     }
     let mut trajectories = Vec::new();
     let mut records = Vec::new();
@@ -99,7 +111,15 @@ pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &Overrides) ->
         trajectories.push((dof, t));
     }
     let reference = assemble(n, &trajectories);
-    Ok(LoadedScenario { spec, source: source.to_string(), plant, params, reference, tracked, records })
+    Ok(LoadedScenario {
+        spec,
+        source: source.to_string(),
+        plant,
+        params,
+        reference,
+        tracked,
+        records,
+    })
 }
 
 /// Read a controller parameter file.

@@ -77,8 +77,11 @@ pub fn run_scenario(scn: &LoadedScenario, quiet: bool) -> anyhow::Result<Vec<Var
     let n = scn.reference.len();
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
-    let mut runs: Vec<Option<anyhow::Result<VariantRun>>> = (0..scn.spec.variants.len()).map(|_| None).collect();
-    let workers = std::thread::available_parallelism().map_or(1, |p| p.get()).clamp(1, 2);
+    let mut runs: Vec<Option<anyhow::Result<VariantRun>>> =
+        (0..scn.spec.variants.len()).map(|_| None).collect();
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |p| p.get())
+        .clamp(1, 2);
     for chunk in (0..scn.spec.variants.len()).collect::<Vec<_>>().chunks(workers) {
         std::thread::scope(|s| {
             let handles: Vec<_> = chunk
@@ -89,7 +92,10 @@ pub fn run_scenario(scn: &LoadedScenario, quiet: bool) -> anyhow::Result<Vec<Var
                 })
                 .collect();
             for (&v, h) in chunk.iter().zip(handles) {
-                runs[v] = Some(h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("variant thread panicked"))));
+                runs[v] = Some(
+                    h.join()
+                        .unwrap_or_else(|_| Err(anyhow::anyhow!("variant thread panicked"))),
+                );
             }
         });
     }
@@ -111,7 +117,12 @@ fn run_variant(
     let mut plant = MultiTablePlant::try_new(scn.plant.clone()).context("invalid plant parameters")?;
     let (recording, metrics) = run_loop(&mut plant, &mut controller, None, skip, progress)
         .with_context(|| format!("variant `{}`", spec.name))?;
-    Ok(VariantRun { name: spec.name.clone(), recording, metrics, wall_time_s: start.elapsed().as_secs_f64() })
+    Ok(VariantRun {
+        name: spec.name.clone(),
+        recording,
+        metrics,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// Build the JSON report of a set of runs.
@@ -122,19 +133,30 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
         wall_time_s: wall,
         variants: runs
             .iter()
-            .map(|r| VariantReport { name: r.name.clone(), metrics: r.metrics.clone(), wall_time_s: r.wall_time_s })
+            .map(|r| VariantReport {
+                name: r.name.clone(),
+                metrics: r.metrics.clone(),
+                wall_time_s: r.wall_time_s,
+            })
             .collect(),
     }
 }
 
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let overrides = Overrides { duration_s: args.duration, seed: args.seed, params: args.params.clone() };
+    let overrides = Overrides {
+        duration_s: args.duration,
+        seed: args.seed,
+        params: args.params.clone(),
+    };
     let scn = load(&args.scenario, &overrides)?;
     let start = Instant::now();
     let runs = run_scenario(&scn, args.quiet)?;
     let wall = start.elapsed().as_secs_f64();
-    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&scn.spec.name));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&scn.spec.name));
     ensure_dir(&out)?;
     if !args.no_csv {
         for r in &runs {

@@ -66,7 +66,11 @@ pub fn welch_psd(x: &[f64], fs: f64, nperseg: usize) -> Result<Psd, AnalysisErro
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            let one_sided = if k == 0 || (n % 2 == 0 && k == bins - 1) { 1.0 } else { 2.0 };
+            let one_sided = if k == 0 || (n % 2 == 0 && k == bins - 1) {
+                1.0
+            } else {
+                2.0
+            };
             a * scale * one_sided
         })
         .collect();
@@ -87,7 +91,9 @@ mod tests {
         let fs = 1000.0;
         let sigma = 0.3;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let x: Vec<f64> = (0..200_000).map(|_| sigma * StandardNormal.sample(&mut rng) as f64).collect();
+        let x: Vec<f64> = (0..200_000)
+            .map(|_| sigma * StandardNormal.sample(&mut rng) as f64)
+            .collect();
         let p = welch_psd(&x, fs, 1024).unwrap();
         let inner = &p.density[10..500];
         let mean = inner.iter().sum::<f64>() / inner.len() as f64;
@@ -99,7 +105,9 @@ mod tests {
         // Parseval: a sine of amplitude A has variance A^2/2.
         let fs = 1000.0;
         let a = 2.0;
-        let x: Vec<f64> = (0..20_000).map(|k| a * (2.0 * std::f64::consts::PI * 50.0 * k as f64 / fs).sin()).collect();
+        let x: Vec<f64> = (0..20_000)
+            .map(|k| a * (2.0 * std::f64::consts::PI * 50.0 * k as f64 / fs).sin())
+            .collect();
         let p = welch_psd(&x, fs, 1000).unwrap();
         let df = fs / 1000.0;
         let total: f64 = p.density.iter().sum::<f64>() * df;

@@ -137,7 +137,7 @@ pub fn signal_trajectory(
             amplitude: amplitude * unit,
             log,
         }
-        .trajectory(dt)
+        .trajectory(n, dt)
         .map_err(|e| err(dof, e))?,
         SignalSpec::Record {
             scale,
