@@ -124,11 +124,17 @@ pub fn metrics_text(doc: &RunReport) -> String {
     s
 }
 
-/// A window of at most `max_s` seconds at the end of the run (where the loop has settled).
-fn window(rec: &Recording, max_s: f64) -> std::ops::Range<usize> {
+/// The samples of the plot window: the scenario's `plot_window_s`, else the last second.
+fn window(rec: &Recording, scn: &LoadedScenario) -> std::ops::Range<usize> {
     let n = rec.len();
-    let w = ((max_s / rec.dt) as usize).min(n);
-    n - w..n
+    match scn.spec.plot_window_s {
+        Some([t0, t1]) => {
+            let a = ((t0 / rec.dt).max(0.0) as usize).min(n.saturating_sub(1));
+            let b = ((t1 / rec.dt) as usize).clamp(a + 1, n);
+            a..b
+        }
+        None => n - (1.0 / rec.dt).min(n as f64) as usize..n,
+    }
 }
 
 /// Write the comparison plots and `report.md` of a run.
@@ -168,7 +174,7 @@ pub fn write_run_report(
         let mut panels = Vec::new();
         for r in runs {
             let rec = &r.recording;
-            let w = window(rec, 1.0);
+            let w = window(rec, scn);
             let t = &rec.time[w.clone()];
             let mut p = Panel::new(
                 &format!("{} — {name} response", r.name),

@@ -220,6 +220,9 @@ pub struct ScenarioSpec {
     /// Start-up time left out of the metrics, s.
     #[serde(default)]
     pub settle_s: f64,
+    /// Time window `[t0, t1]` of the response plots, s (default: the last second).
+    #[serde(default)]
+    pub plot_window_s: Option<[f64; 2]>,
     /// Reference per DOF (`x`, `y`, `z`, `rx`, `ry`, `rz`); DOFs not named stay at zero.
     #[serde(default)]
     pub reference: BTreeMap<String, SignalSpec>,

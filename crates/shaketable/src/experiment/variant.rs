@@ -19,8 +19,8 @@ pub const DEFAULT_F_Q_HZ: f64 = 48.0;
 /// Gain of the per-actuator proportional smoke-test loop, valve command per metre of error
 /// A P loop on a valve-cylinder has no damping of its own: it is stable only while
 /// Kq K < 2 zeta w_h of the oil column (about 35 Hz, zeta ~ 0.1 here), so the gain is low:
-/// crossover Kq K / (2 pi) = 3.5 Hz with the vertical Kq of 0.55 m/s.
-pub const ACTUATOR_P_GAIN: f64 = 40.0;
+/// crossover Kq K / (2 pi) = 1.8 Hz with the vertical Kq of 0.55 m/s.
+pub const ACTUATOR_P_GAIN: f64 = 20.0;
 
 /// Errors building a variant, naming the variant and the field.
 #[derive(Debug, thiserror::Error)]
