@@ -39,6 +39,8 @@ pub struct Overrides {
     pub duration_s: Option<f64>,
     pub seed: Option<u64>,
     pub params: Option<PathBuf>,
+    /// An already loaded parameter file (takes precedence over `params`).
+    pub params_file: Option<ControllerParamsFile>,
 }
 
 /// Read and prepare a scenario file.
@@ -77,6 +79,7 @@ pub fn from_text(
         .validate()
         .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
     let params = match (&overrides.params, &spec.params) {
+        _ if overrides.params_file.is_some() => overrides.params_file.clone().unwrap_or_default(),
         (Some(p), _) => load_params(p)?,
         (None, Some(rel)) => load_params(&dir.join(rel))?,
         (None, None) => ControllerParamsFile::default(),

@@ -64,7 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn load_record(path: Option<&Path>, dt: Option<f64>) -> anyhow::Result<Record> {
+pub(crate) fn load_record(path: Option<&Path>, dt: Option<f64>) -> anyhow::Result<Record> {
     match path {
         Some(path) => {
             let text = output::read_text(path)?;
@@ -195,7 +195,7 @@ fn csv_rows(lines: &[ReportLine]) -> anyhow::Result<String> {
     Ok(String::from_utf8(w.into_inner()?)?)
 }
 
-fn write_out(dir: &Path, report: &DesignReport, lines: &[ReportLine]) -> anyhow::Result<()> {
+pub(crate) fn write_out(dir: &Path, report: &DesignReport, lines: &[ReportLine]) -> anyhow::Result<()> {
     output::ensure_dir(dir)?;
     let mut md = markdown(report, lines);
     md.push_str(

@@ -56,39 +56,45 @@ struct PlantFile {
 }
 
 #[derive(Debug, Serialize)]
-struct ValveRow {
-    table: usize,
-    actuator: &'static str,
-    before: ValveMeasurement,
-    after: ValveMeasurement,
-    initial: ValveTuning,
-    tuned: ValveTuning,
-    evaluations: usize,
+pub(crate) struct ValveRow {
+    pub(crate) table: usize,
+    pub(crate) actuator: &'static str,
+    pub(crate) before: ValveMeasurement,
+    pub(crate) after: ValveMeasurement,
+    pub(crate) initial: ValveTuning,
+    pub(crate) tuned: ValveTuning,
+    pub(crate) evaluations: usize,
 }
 
 #[derive(Debug, Serialize)]
-struct Range {
-    min: f64,
-    max: f64,
+pub(crate) struct Range {
+    pub(crate) min: f64,
+    pub(crate) max: f64,
 }
 
 #[derive(Debug, Serialize)]
-struct TableSummary {
-    table: usize,
-    bandwidth_before_hz: Range,
-    bandwidth_after_hz: Range,
+pub(crate) struct TableSummary {
+    pub(crate) table: usize,
+    pub(crate) bandwidth_before_hz: Range,
+    pub(crate) bandwidth_after_hz: Range,
 }
 
 #[derive(Debug, Serialize)]
-struct Report {
-    target_natural_frequency_hz: f64,
-    target_damping: f64,
-    tables: Vec<TableSummary>,
-    valves: Vec<ValveRow>,
+pub(crate) struct Report {
+    pub(crate) target_natural_frequency_hz: f64,
+    pub(crate) target_damping: f64,
+    pub(crate) tables: Vec<TableSummary>,
+    pub(crate) valves: Vec<ValveRow>,
 }
 
 /// Run `shaketable tune-valves`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let report = tune_and_write(&args)?;
+    print_report(&report, args.format)
+}
+
+/// Tune every valve asked for and write the `--out` files; the report is returned, not printed.
+pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     let params = match &args.plant {
         Some(path) => {
             let text = read_text(path)?;
@@ -178,7 +184,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             plot::save(&panels, &dir.join(format!("valve-steps-table{t}")))?;
         }
     }
-    print_report(&report, args.format)
+    Ok(report)
 }
 
 fn tuning_toml(report: &Report) -> String {
