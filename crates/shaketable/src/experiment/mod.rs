@@ -1,5 +1,6 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
 
+pub mod base_defaults;
 pub mod closed_loop;
 pub mod metrics;
 pub mod params_file;

@@ -1,0 +1,313 @@
+//! Base-loop parameters designed for a given plant (`BaseLoopParams::for_plant`).
+//!
+//! The TVC gains of [`TvcParams::paper_defaults`] assume the valves deliver their rated flow
+//! (`Kq = Q_r / A`) and an oil column at 30 Hz. On a real (or simulated) table both depend on the
+//! plant: the valve's flow gain at null is set by the supply pressure, and the oil-column
+//! frequency by the cylinders, the oil and the mass each table carries (table + its share of
+//! the specimen). This module derives them from [`PlantParams`] and places the closed-loop poles
+//! of every DOF.
+//!
+//! ## Plant model per DOF
+//! ```text
+//!   Kq,i   = (Q_r / A_a) sqrt(Δp_land / (Δp_r / 2))        flow gain at null, m/s per command
+//!   k_i    = β (A_a²/V_a + A_b²/V_b)                        oil-column stiffness at mid stroke
+//!   K      = Jᵀ diag(k) J,   M = M_table + M_share           6x6, about the DOF origin
+//!   w_h,j  = sqrt(K_jj / M_jj),   Kq,j = (H_h diag(Kq) H_f)_jj
+//! ```
+//! `Δp_land` is the drop across the metering land at the null pressures of
+//! [`ActuatorParams::null_pressures`] (extending and retracting averaged: the horizontal
+//! cylinders are asymmetric); for the 25 MPa supply the vertical valves pass 1.88 x rated flow
+//! (12.4 MPa per land against the rated 3.5 MPa), which is why the rated-flow defaults cross
+//! over near twice their design frequency on the plant. `J` is the geometric Jacobian
+//! ([`TableGeometry::jacobian`], `= H_f`). The specimen share is the static vertical load the
+//! plant computes for the table (lever rule, [`MultiTablePlant::static_vertical_load`]) minus
+//! the table's own weight, taken as a point mass at the specimen's mid-height above the table
+//! top (it adds `m_s` to every translation and `m_s h²` to rx and ry; our approximation: the
+//! stiff links make the specimen move with the tables in translation).
+//!
+//! ## Pole placement (three-variable control)
+//! With the valve an integrator `Kq` and the oil column `w_h` (damping neglected), the DOF with
+//! `u = Kp (r - x) + Kv_ff v_r - Kv v - Ka a` closes as
+//! ```text
+//!   x/r = Kq (Kp + Kv_ff s) / (s³/w_h² + Kq Ka s² + (1 + Kq Kv) s + Kq Kp)
+//! ```
+//! We ask for a complex pair `(w_n, ζ)` and a real pole `p`, with `Kv = 0` (the valve's own
+//! integrator is the velocity term): matching coefficients of `(s + p)(s² + 2ζ w_n s + w_n²)/w_h²`
+//! gives
+//! ```text
+//!   p     = (w_h² - w_n²) / (2 ζ w_n)
+//!   Ka    = (p + 2 ζ w_n) / (w_h² Kq)
+//!   Kp    = p w_n² / (w_h² Kq)
+//!   Kv_ff = Kp / p            (the feed-forward zero cancels the real pole)
+//! ```
+//! so the reference sees the pair alone: `x/r = w_n²/(s² + 2ζ w_n s + w_n²)`, which with the
+//! valve, the sample-and-hold and the estimator lags gives the shape of the paper's G_d (eq 43):
+//! unity at low frequency, -3 dB near 20 Hz, about -120 deg at 20 Hz. `w_n < w_h` is required
+//! (p > 0). Defaults: [`DEFAULT_PAIR_HZ`], [`DEFAULT_PAIR_DAMPING`] for every DOF (the
+//! measurements behind them are in `docs/base-results.md`).
+//!
+//! ## Other parts
+//! IFS: the blocked-actuator force rate `G = k_i Kq,i` sets `K_if = 2π f_if / G` (f_if =
+//! [`DEFAULT_IFS_HZ`]) and the PI corner at 1 Hz. GBC: the target per chamber is the plant's
+//! static vertical load of the table over the four chambers, on the plant's chamber area.
+//!
+//! [`TvcParams::paper_defaults`]: crate::control::tvc::TvcParams::paper_defaults
+//! [`ActuatorParams::null_pressures`]: crate::hydraulics::ActuatorParams::null_pressures
+//! [`TableGeometry::jacobian`]: crate::kinematics::TableGeometry::jacobian
+//! [`MultiTablePlant::static_vertical_load`]: crate::plant::MultiTablePlant::static_vertical_load
+
+use nalgebra::{Matrix6, Vector3};
+
+use crate::control::actuator_force::CylinderAreas;
+use crate::control::base::BaseLoopParams;
+use crate::control::gbc::{DEFAULT_BALANCE_GAIN, GbcParams};
+use crate::control::param_error::ControlParamError;
+use crate::hydraulics::{ActuatorParams, SupplyParams};
+use crate::kinematics::{DofMatrices, TableGeometry};
+use crate::plant::{MultiTablePlant, PlantError, PlantParams, RigidMass};
+use crate::types::{ActActMat, ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};
+use crate::units::G;
+
+/// Default closed-loop pair frequency of every DOF, Hz.
+pub const DEFAULT_PAIR_HZ: f64 = 20.0;
+/// Default closed-loop pair damping of the translations x, y, z.
+pub const DEFAULT_PAIR_DAMPING: f64 = 0.7;
+/// Default closed-loop pair damping of the rotations rx, ry, rz (their oil columns sit higher
+/// and the specimen loads them: 0.7 left 12-20 % overshoot on rx and rz, docs/base-results.md).
+pub const DEFAULT_ROTATION_PAIR_DAMPING: f64 = 1.0;
+/// Default fraction of the pole-cancelling velocity feed-forward.
+pub const DEFAULT_FEEDFORWARD_FRACTION: f64 = 0.0;
+/// Default proportional bandwidth of the inner-force loop, Hz.
+pub const DEFAULT_IFS_HZ: f64 = 5.0;
+/// PI corner of the inner-force loop, Hz.
+pub const DEFAULT_IFS_PI_CORNER_HZ: f64 = 1.0;
+
+/// Errors designing the base loop for a plant.
+#[derive(Debug, thiserror::Error)]
+pub enum BaseDesignError {
+    #[error("plant: {0}")]
+    Plant(#[from] PlantError),
+    #[error("table {table} does not exist (the plant has {tables})")]
+    NoSuchTable { table: usize, tables: usize },
+    #[error("design field `{field}` = {value}: {reason}")]
+    Design {
+        field: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    #[error("{0}")]
+    Param(#[from] ControlParamError),
+}
+
+/// Closed-loop targets of the pole placement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseDesign {
+    /// Complex-pair frequency per DOF, Hz (must stay below the DOF's oil-column frequency).
+    pub pair_hz: DofVec,
+    /// Complex-pair damping per DOF.
+    pub pair_damping: DofVec,
+    /// Fraction of the pole-cancelling velocity feed-forward `Kp / p` applied (0..1).
+    pub feedforward_fraction: f64,
+    /// Delta-P gain per actuator, command per Pa (0 by default: the acceleration term damps).
+    pub delta_p_gain: f64,
+    /// Proportional IFS bandwidth, Hz.
+    pub ifs_hz: f64,
+}
+
+impl Default for BaseDesign {
+    fn default() -> Self {
+        Self {
+            pair_hz: DofVec::repeat(DEFAULT_PAIR_HZ),
+            pair_damping: DofVec::from_row_slice(&[
+                DEFAULT_PAIR_DAMPING,
+                DEFAULT_PAIR_DAMPING,
+                DEFAULT_PAIR_DAMPING,
+                DEFAULT_ROTATION_PAIR_DAMPING,
+                DEFAULT_ROTATION_PAIR_DAMPING,
+                DEFAULT_ROTATION_PAIR_DAMPING,
+            ]),
+            feedforward_fraction: DEFAULT_FEEDFORWARD_FRACTION,
+            delta_p_gain: 0.0,
+            ifs_hz: DEFAULT_IFS_HZ,
+        }
+    }
+}
+
+/// What the design saw of one table (all SI, per DOF / per actuator).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TablePhysics {
+    /// Flow gain at null per actuator, m/s per unit command.
+    pub actuator_velocity_gain: ActVec,
+    /// Oil-column stiffness per actuator at mid stroke, N/m.
+    pub actuator_stiffness: ActVec,
+    /// Flow gain per DOF, m/s (rad/s) per unit DOF command.
+    pub dof_velocity_gain: DofVec,
+    /// Oil-column frequency per DOF, rad/s.
+    pub oil_column_rad_s: DofVec,
+    /// Mass (inertia) per DOF used for it, kg (kg m²).
+    pub dof_mass: DofVec,
+    /// Static vertical load of the table (table + specimen share), N.
+    pub static_load_n: f64,
+}
+
+/// Flow gain at null of one actuator: rated velocity scaled by the root of the land drop at the
+/// null pressures over the rated drop per land, extending and retracting averaged.
+pub fn null_velocity_gain(actuator: &ActuatorParams, supply: &SupplyParams) -> f64 {
+    let v = &actuator.valve;
+    let (pa, _) = actuator.null_pressures(supply);
+    let per_land = v.rated_pressure_drop / 2.0;
+    let rated_velocity = v.rated_flow / actuator.cylinder.area_a;
+    let extend = ((supply.supply_pressure - pa) / per_land).sqrt();
+    // Retracting: the A land meters out to return (the B side follows with its own ratio).
+    let retract = ((pa - supply.return_pressure) / per_land).sqrt();
+    rated_velocity * 0.5 * (extend + retract)
+}
+
+/// Mass matrix of a point mass `m` at `r` about the DOF origin.
+fn point_mass(m: f64, r: Vector3<f64>) -> Matrix6<f64> {
+    RigidMass {
+        mass: m,
+        com: r,
+        inertia: Vector3::zeros(),
+    }
+    .mass_matrix()
+}
+
+impl TablePhysics {
+    /// Physics of table `table` of the plant `plant` (built from its parameters).
+    pub fn of(plant: &MultiTablePlant, table: usize) -> Result<Self, BaseDesignError> {
+        let params = plant.params();
+        if table >= params.num_tables {
+            return Err(BaseDesignError::NoSuchTable {
+                table,
+                tables: params.num_tables,
+            });
+        }
+        let beta = params.oil.bulk_modulus;
+        let mut kq = ActVec::zeros();
+        let mut stiffness = ActVec::zeros();
+        for i in 0..N_ACT {
+            let a = if i < 4 { &params.horizontal } else { &params.vertical };
+            kq[i] = null_velocity_gain(a, &params.supply);
+            stiffness[i] = a.cylinder.oil_column_stiffness(beta, 0.0);
+        }
+        let geometry = TableGeometry::from_layout(&params.table.layout);
+        let matrices = DofMatrices::from_geometry(&geometry);
+        let j = geometry.jacobian();
+        let k = j.transpose() * ActActMat::from_diagonal(&stiffness) * j;
+        let body = params.table.body();
+        let static_load_n = plant.static_vertical_load(table);
+        let share = (static_load_n / G - body.mass).max(0.0);
+        let share_height = params.table.top_height
+            + params
+                .specimens
+                .iter()
+                .find(|s| s.table_a == table || s.table_b == table)
+                .map_or(0.0, |s| s.plate_size.z / 2.0);
+        let m = body.mass_matrix() + point_mass(share, Vector3::new(0.0, 0.0, share_height));
+        let kq_mat = matrices.h_h * ActActMat::from_diagonal(&kq) * matrices.h_f;
+        let mut dof_velocity_gain = DofVec::zeros();
+        let mut w_h = DofVec::zeros();
+        let mut dof_mass = DofVec::zeros();
+        for d in 0..N_DOF {
+            dof_velocity_gain[d] = kq_mat[(d, d)];
+            dof_mass[d] = m[(d, d)];
+            w_h[d] = (k[(d, d)] / m[(d, d)]).sqrt();
+        }
+        Ok(Self {
+            actuator_velocity_gain: kq,
+            actuator_stiffness: stiffness,
+            dof_velocity_gain,
+            oil_column_rad_s: w_h,
+            dof_mass,
+            static_load_n,
+        })
+    }
+}
+
+/// TVC gains of one DOF from the pole placement of the module doc: `(Kp, Kv_ff, Ka)`.
+pub fn place_poles(
+    kq: f64,
+    w_h: f64,
+    pair_rad_s: f64,
+    damping: f64,
+) -> Result<(f64, f64, f64), BaseDesignError> {
+    let bad = |field, value, reason| BaseDesignError::Design { field, value, reason };
+    if !(kq.is_finite() && kq > 0.0) {
+        return Err(bad("velocity_gain", kq, "must be finite and > 0"));
+    }
+    if !(damping.is_finite() && damping > 0.0) {
+        return Err(bad("pair_damping", damping, "must be finite and > 0"));
+    }
+    if !(pair_rad_s.is_finite() && pair_rad_s > 0.0 && pair_rad_s < w_h) {
+        return Err(bad(
+            "pair_hz",
+            pair_rad_s / std::f64::consts::TAU,
+            "must be positive and below the oil-column frequency",
+        ));
+    }
+    let (wn, wh2) = (pair_rad_s, w_h * w_h);
+    let p = (wh2 - wn * wn) / (2.0 * damping * wn);
+    let ka = (p + 2.0 * damping * wn) / (wh2 * kq);
+    let kp = p * wn * wn / (wh2 * kq);
+    Ok((kp, kp / p, ka))
+}
+
+impl BaseLoopParams {
+    /// Base-loop parameters for table `table` of a plant built from `params`, with the default
+    /// [`BaseDesign`] (module doc). Builds the plant once to read its static load.
+    pub fn for_plant(params: &PlantParams, table: usize) -> Result<Self, BaseDesignError> {
+        let plant = MultiTablePlant::try_new(params.clone())?;
+        Self::for_built_plant(&plant, table, &BaseDesign::default())
+    }
+
+    /// As [`BaseLoopParams::for_plant`] on an existing plant, with explicit design targets.
+    pub fn for_built_plant(
+        plant: &MultiTablePlant,
+        table: usize,
+        design: &BaseDesign,
+    ) -> Result<Self, BaseDesignError> {
+        let physics = TablePhysics::of(plant, table)?;
+        let params = plant.params();
+        let ts = params.period;
+        let mut out = BaseLoopParams::paper_defaults(ts);
+        out.matrices = plant.dof_matrices().clone();
+        let mut kp = DofVec::zeros();
+        let mut kv_ff = DofVec::zeros();
+        let mut ka = DofVec::zeros();
+        for d in 0..N_DOF {
+            let (p, v, a) = place_poles(
+                physics.dof_velocity_gain[d],
+                physics.oil_column_rad_s[d],
+                std::f64::consts::TAU * design.pair_hz[d],
+                design.pair_damping[d],
+            )?;
+            kp[d] = p;
+            kv_ff[d] = v * design.feedforward_fraction;
+            ka[d] = a;
+        }
+        out.tvc.kp = kp;
+        out.tvc.kv_ff = kv_ff;
+        out.tvc.kv = DofVec::zeros();
+        out.tvc.ka_ff = DofVec::zeros();
+        out.tvc.ka = ka;
+        out.tvc.delta_p_gain = ActVec::repeat(design.delta_p_gain);
+        let mut areas = CylinderAreas::default();
+        for i in 0..N_ACT {
+            let c = if i < 4 { &params.horizontal.cylinder } else { &params.vertical.cylinder };
+            areas.a[i] = c.area_a;
+            areas.b[i] = c.area_b;
+        }
+        out.ifs.areas = areas;
+        let force_rate = physics.actuator_stiffness.component_mul(&physics.actuator_velocity_gain);
+        out.ifs.proportional_gain = force_rate.map(|g| std::f64::consts::TAU * design.ifs_hz / g);
+        out.ifs.integral_gain = out.ifs.proportional_gain * (std::f64::consts::TAU * DEFAULT_IFS_PI_CORNER_HZ);
+        out.gbc = GbcParams {
+            gain: DEFAULT_BALANCE_GAIN,
+            chamber_area: params.balance.area,
+            target_force: BalanceVec::repeat(physics.static_load_n / N_BALANCE as f64),
+        };
+        out.validate()?;
+        Ok(out)
+    }
+}
