@@ -18,7 +18,12 @@ fn setup(plant: &MultiTablePlant, design: &BaseDesign) -> ClosedLoopSetup {
     let base = (0..plant.num_tables())
         .map(|t| BaseLoopParams::for_built_plant(plant, t, design).unwrap())
         .collect();
-    ClosedLoopSetup { base, sync: None, tracking: TrackingSetup::default(), ts: plant.period() }
+    ClosedLoopSetup {
+        base,
+        sync: None,
+        tracking: TrackingSetup::default(),
+        ts: plant.period(),
+    }
 }
 
 fn main() {
@@ -45,6 +50,9 @@ fn main() {
     if let Some(a) = args.get(2) {
         design.feedforward_fraction = *a;
     }
+    if let Ok(v) = std::env::var("KA_SCALE") {
+        design.acceleration_scale = v.parse().unwrap();
+    }
     if let Some(dp) = args.get(3) {
         design.delta_p_gain = *dp;
     }
@@ -60,12 +68,26 @@ fn main() {
     for t in 0..2 {
         let ph = TablePhysics::of(&plant, t).unwrap();
         println!("table {t}: Kq {:.3?}", ph.dof_velocity_gain.as_slice());
-        println!("  w_h Hz {:.1?}", ph.oil_column_rad_s.map(|w| w / std::f64::consts::TAU).as_slice());
-        println!("  mass {:.0?} load {:.0}", ph.dof_mass.as_slice(), ph.static_load_n);
+        println!(
+            "  w_h Hz {:.1?}",
+            ph.oil_column_rad_s.map(|w| w / std::f64::consts::TAU).as_slice()
+        );
+        println!(
+            "  mass {:.0?} load {:.0}",
+            ph.dof_mass.as_slice(),
+            ph.static_load_n
+        );
     }
-    if std::env::var("SPREADS").is_ok() { spreads(&plant); }
+    if std::env::var("SPREADS").is_ok() {
+        spreads(&plant);
+    }
     let s = setup(&plant, &design);
-    println!("Kp {:.2?}\nKv_ff {:.4?}\nKa {:.5?}", s.base[0].tvc.kp.as_slice(), s.base[0].tvc.kv_ff.as_slice(), s.base[0].tvc.ka.as_slice());
+    println!(
+        "Kp {:.2?}\nKv_ff {:.4?}\nKa {:.5?}",
+        s.base[0].tvc.kp.as_slice(),
+        s.base[0].tvc.kv_ff.as_slice(),
+        s.base[0].tvc.ka.as_slice()
+    );
     // Steps per DOF: 1 mm / 1 mrad at 0.2 s, held 0.8 s.
     for d in 0..6 {
         let n = 2000;
@@ -99,13 +121,27 @@ fn main() {
             let rise = y.iter().position(|v| *v > 0.9).unwrap_or(9999);
             println!(
                 "step {:>2} table {t}: overshoot {:5.1} %, 90 % rise {rise} ms, pre {:.3} at 0.1 s {:.3} 0.4 s {:.3} final {:.3}, vout {:.0} N",
-                DOF_NAMES[d], (peak - 1.0) * 100.0, baseline.tables[t].pose[199][d] / amp, y[100], y[400], y[y.len() - 1], m.forces.vertical_output_max_n
+                DOF_NAMES[d],
+                (peak - 1.0) * 100.0,
+                baseline.tables[t].pose[199][d] / amp,
+                y[100],
+                y[400],
+                y[y.len() - 1],
+                m.forces.vertical_output_max_n
             );
         }
     }
     // Random z: +-1 mm, 0.1-100 Hz, 16 s.
     let n = 16384 + 1000;
-    let r = BandLimitedRandom { f1: 0.1, f2: 100.0, peak: 1e-3, seed: 4, fade_s: 0.2 }.samples(n, dt).unwrap();
+    let r = BandLimitedRandom {
+        f1: 0.1,
+        f2: 100.0,
+        peak: 1e-3,
+        seed: 4,
+        fade_s: 0.2,
+    }
+    .samples(n, dt)
+    .unwrap();
     let reference: Vec<DofState> = r
         .iter()
         .map(|z| DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, *z, 0.0, 0.0, 0.0])))
@@ -118,7 +154,9 @@ fn main() {
         let y: Vec<f64> = rec.tables[t].pose.iter().map(|q| q[2]).collect();
         let est = welch_h1(&r[500..], &y[500..], 1.0 / dt, 1024).unwrap();
         let (mut worst_db, mut worst_deg) = (0.0f64, 0.0f64);
-        for f in [1.0, 2.0, 5.0, 8.0, 10.0, 12.0, 15.0, 18.0, 20.0, 22.0, 25.0, 30.0, 40.0] {
+        for f in [
+            1.0, 2.0, 5.0, 8.0, 10.0, 12.0, 15.0, 18.0, 20.0, 22.0, 25.0, 30.0, 40.0,
+        ] {
             let k = (f * 1024.0 * dt).round() as usize;
             let g = gd.freq_response(est.freq_hz[k]);
             let (mdb, ph) = (est.magnitude_db(k), est.phase_deg(k));
@@ -144,7 +182,10 @@ fn spreads(plant: &MultiTablePlant) {
             let a = plant.actuator(t, i).unwrap();
             println!(
                 "t{t} a{i}: Q_r {:.1} L/min, tau_p {:.2} ms, rate {:.0}, tuning {:?}",
-                a.valve.rated_flow * 60000.0, a.valve.pilot_time_constant * 1e3, a.valve.main_spool_rate, a.valve.tuning
+                a.valve.rated_flow * 60000.0,
+                a.valve.pilot_time_constant * 1e3,
+                a.valve.main_spool_rate,
+                a.valve.tuning
             );
         }
     }

@@ -69,12 +69,14 @@ use crate::types::{ActActMat, ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DO
 use crate::units::G;
 
 /// Default closed-loop pair frequency of every DOF, Hz.
-pub const DEFAULT_PAIR_HZ: f64 = 20.0;
+pub const DEFAULT_PAIR_HZ: f64 = 16.0;
 /// Default closed-loop pair damping of the translations x, y, z.
 pub const DEFAULT_PAIR_DAMPING: f64 = 0.7;
 /// Default closed-loop pair damping of the rotations rx, ry, rz (their oil columns sit higher
 /// and the specimen loads them: 0.7 left 12-20 % overshoot on rx and rz, docs/base-results.md).
 pub const DEFAULT_ROTATION_PAIR_DAMPING: f64 = 1.0;
+/// Default scale on the placed acceleration gain.
+pub const DEFAULT_ACCELERATION_SCALE: f64 = 0.5;
 /// Default fraction of the pole-cancelling velocity feed-forward.
 pub const DEFAULT_FEEDFORWARD_FRACTION: f64 = 0.0;
 /// Default proportional bandwidth of the inner-force loop, Hz.
@@ -106,6 +108,11 @@ pub struct BaseDesign {
     pub pair_hz: DofVec,
     /// Complex-pair damping per DOF.
     pub pair_damping: DofVec,
+    /// Scale on the placed acceleration gain Ka (1 = as placed). The loop delays (sample and
+    /// hold, valve, about 3 ms) and the rocking coupling of the translations make the full gain
+    /// ring at rest with the cylinders fighting (docs/base-results.md); default
+    /// [`DEFAULT_ACCELERATION_SCALE`].
+    pub acceleration_scale: f64,
     /// Fraction of the pole-cancelling velocity feed-forward `Kp / p` applied (0..1).
     pub feedforward_fraction: f64,
     /// Delta-P gain per actuator, command per Pa (0 by default: the acceleration term damps).
@@ -126,6 +133,7 @@ impl Default for BaseDesign {
                 DEFAULT_ROTATION_PAIR_DAMPING,
                 DEFAULT_ROTATION_PAIR_DAMPING,
             ]),
+            acceleration_scale: DEFAULT_ACCELERATION_SCALE,
             feedforward_fraction: DEFAULT_FEEDFORWARD_FRACTION,
             delta_p_gain: 0.0,
             ifs_hz: DEFAULT_IFS_HZ,
@@ -187,7 +195,11 @@ impl TablePhysics {
         let mut kq = ActVec::zeros();
         let mut stiffness = ActVec::zeros();
         for i in 0..N_ACT {
-            let a = if i < 4 { &params.horizontal } else { &params.vertical };
+            let a = if i < 4 {
+                &params.horizontal
+            } else {
+                &params.vertical
+            };
             kq[i] = null_velocity_gain(a, &params.supply);
             stiffness[i] = a.cylinder.oil_column_stiffness(beta, 0.0);
         }
@@ -284,7 +296,7 @@ impl BaseLoopParams {
             )?;
             kp[d] = p;
             kv_ff[d] = v * design.feedforward_fraction;
-            ka[d] = a;
+            ka[d] = a * design.acceleration_scale;
         }
         out.tvc.kp = kp;
         out.tvc.kv_ff = kv_ff;
@@ -294,14 +306,21 @@ impl BaseLoopParams {
         out.tvc.delta_p_gain = ActVec::repeat(design.delta_p_gain);
         let mut areas = CylinderAreas::default();
         for i in 0..N_ACT {
-            let c = if i < 4 { &params.horizontal.cylinder } else { &params.vertical.cylinder };
+            let c = if i < 4 {
+                &params.horizontal.cylinder
+            } else {
+                &params.vertical.cylinder
+            };
             areas.a[i] = c.area_a;
             areas.b[i] = c.area_b;
         }
         out.ifs.areas = areas;
-        let force_rate = physics.actuator_stiffness.component_mul(&physics.actuator_velocity_gain);
+        let force_rate = physics
+            .actuator_stiffness
+            .component_mul(&physics.actuator_velocity_gain);
         out.ifs.proportional_gain = force_rate.map(|g| std::f64::consts::TAU * design.ifs_hz / g);
-        out.ifs.integral_gain = out.ifs.proportional_gain * (std::f64::consts::TAU * DEFAULT_IFS_PI_CORNER_HZ);
+        out.ifs.integral_gain =
+            out.ifs.proportional_gain * (std::f64::consts::TAU * DEFAULT_IFS_PI_CORNER_HZ);
         out.gbc = GbcParams {
             gain: DEFAULT_BALANCE_GAIN,
             chamber_area: params.balance.area,
