@@ -96,16 +96,25 @@ pub fn setup_for(
         variant: spec.name.clone(),
         reason,
     };
-    let mut base = BaseLoopParams::paper_defaults(ts);
-    base.ifs_enabled = spec.base.ifs;
-    base.gbc_enabled = spec.base.gbc;
-    base.mode = match spec.base.mode {
-        BaseMode::Dof => LoopMode::Dof,
-        BaseMode::ActuatorP => LoopMode::ActuatorP {
-            gain: ACTUATOR_P_GAIN,
-        },
-    };
-    base.validate().map_err(|e| invalid(e.to_string()))?;
+    // Gains designed for this plant, per table (masses, payload share, real valve flow gains:
+    // `experiment::base_defaults`), then the variant's switches.
+    let mut base = Vec::with_capacity(plant.num_tables);
+    let built =
+        crate::plant::MultiTablePlant::try_new(plant.clone()).map_err(|e| invalid(format!("plant: {e}")))?;
+    for t in 0..plant.num_tables {
+        let mut b = BaseLoopParams::for_built_plant(&built, t, &super::base_defaults::BaseDesign::default())
+            .map_err(|e| invalid(format!("base loop of table {}: {e}", t + 1)))?;
+        b.ifs_enabled = spec.base.ifs;
+        b.gbc_enabled = spec.base.gbc;
+        b.mode = match spec.base.mode {
+            BaseMode::Dof => LoopMode::Dof,
+            BaseMode::ActuatorP => LoopMode::ActuatorP {
+                gain: ACTUATOR_P_GAIN,
+            },
+        };
+        b.validate().map_err(|e| invalid(e.to_string()))?;
+        base.push(b);
+    }
     let sync = sync_params(&spec.sync, params);
     if let Some(s) = &sync {
         s.validate().map_err(|e| invalid(format!("sync: {e}")))?;
@@ -126,7 +135,7 @@ pub fn setup_for(
             source,
         })?;
     Ok(ClosedLoopSetup {
-        base: vec![base; plant.num_tables],
+        base,
         sync,
         tracking: TrackingSetup {
             feedforward: spec.tracking.feedforward,
