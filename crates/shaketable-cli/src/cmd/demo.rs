@@ -59,13 +59,43 @@ struct Experiment {
     quick_s: f64,
 }
 
-const EXPERIMENTS: &[Experiment] = &[Experiment {
-    key: "plant-step",
-    title: "Plant smoke test: 2 mm z step, P loop vs base loop",
-    text: include_str!("../../../../examples/plant-step.toml"),
-    comparison: Comparison::None,
-    quick_s: 3.0,
-}];
+const EXPERIMENTS: &[Experiment] = &[
+    Experiment {
+        key: "plant-step",
+        title: "Plant smoke test: 2 mm z step, P loop vs base loop",
+        text: include_str!("../../../../examples/plant-step.toml"),
+        comparison: Comparison::None,
+        quick_s: 3.0,
+    },
+    Experiment {
+        key: "paper-ifs-gbc-static",
+        title: "Table 2: maximum forces at rest (none / IFS / IFS+GBC)",
+        text: include_str!("../../../../examples/paper-ifs-gbc-static.toml"),
+        comparison: Comparison::Forces {
+            paper: [
+                [2.8e4, 500.0, 500.0],
+                [2.6e4, 200.0, 200.0],
+                [4.8e4, 1.4e4, 1200.0],
+                [2.7e4, 2000.0, 1000.0],
+            ],
+        },
+        quick_s: 4.0,
+    },
+    Experiment {
+        key: "paper-ifs-gbc-random",
+        title: "Table 3: maximum forces under random motion (none / IFS / IFS+GBC)",
+        text: include_str!("../../../../examples/paper-ifs-gbc-random.toml"),
+        comparison: Comparison::Forces {
+            paper: [
+                [2.5e4, 3000.0, 3000.0],
+                [2.3e4, 600.0, 600.0],
+                [4.4e4, 1.4e4, 3000.0],
+                [2.2e4, 1000.0, 1000.0],
+            ],
+        },
+        quick_s: 4.0,
+    },
+];
 
 /// One printed comparison table.
 #[derive(Debug, serde::Serialize)]
