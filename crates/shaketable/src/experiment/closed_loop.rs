@@ -40,10 +40,16 @@ pub enum ClosedLoopError {
     },
     #[error("disturbance observer: {0}")]
     Observer(String),
-    #[error("feed-forward requested for table {table} DOF {dof} but no identified model is available (run `shaketable commission` first)")]
+    #[error(
+        "feed-forward requested for table {table} DOF {dof} but no identified model is available (run `shaketable commission` first)"
+    )]
     MissingModel { table: usize, dof: usize },
     #[error("{what}: expected {expected} tables, got {got}")]
-    TableCount { what: &'static str, expected: usize, got: usize },
+    TableCount {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
     #[error("the reference is empty")]
     EmptyReference,
 }
@@ -271,7 +277,9 @@ fn build_tracking(
                     } else {
                         let mut f = z.preview_inverse();
                         let p = f.preview();
-                        let first: Vec<f64> = (0..p).map(|k| reference[k.min(reference.len() - 1)].pos[j]).collect();
+                        let first: Vec<f64> = (0..p)
+                            .map(|k| reference[k.min(reference.len() - 1)].pos[j])
+                            .collect();
                         f.prime(&first);
                         (Some(Inverse::Preview(f, p)), p)
                     }

@@ -7,3 +7,5 @@ pub mod recording;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod sync_tuning;
+pub mod variant;
