@@ -1,1 +1,749 @@
-//! placeholder
+//! Tuning the synchronization law (paper section 4.2, Table 4) on the simulated plant.
+//!
+//! The paper tunes SMC and ASMC by hand: "the parameters are adjusted from zero, each one raised
+//! until the synchronization error stops falling". Two routines here, both on short closed-loop
+//! runs of the full Fig. 9 controller (built by [`setup_for`], run by [`runner::run`], exactly as
+//! `shaketable run` does):
+//!
+//! * [`tune_manual`]: that procedure, automated. Gains start at zero; each parameter in turn (k,
+//!   beta, then eps and tau for the ASMC, then lambda) is raised geometrically while the cost
+//!   keeps falling, and left at its best value.
+//! * [`tune_optimize`]: Nelder-Mead in log-gain space (tau through a logit), started from the
+//!   manual result, on the same cost.
+//!
+//! ## Cost and stability
+//! The cost of a gain set is the RMS synchronization error `q2 - q1` (true poses, the DOFs that
+//! have a reference; all translations when none has) after `skip` samples, multiplied by
+//! `1 + penalty`. A gain set is **rejected** (cost = [`REJECTED_COST`]) when the run diverges: a
+//! plant error, a non-finite pose, or a sync error above [`DIVERGENCE_FACTOR`] times the one
+//! without sync control. The penalty is the sum of:
+//!
+//! * valve saturation: 100 x the fraction of (sample, valve) pairs at |command| >= 0.999 above
+//!   [`SATURATION_ALLOWANCE`] (persistent saturation, not a single peak);
+//! * chattering of the sync correction: its high-frequency RMS, measured as the RMS of the
+//!   second difference `(u[k] - 2 u[k-1] + u[k-2]) / 4` (gain `sin^2(w T/2)`: 1 at Nyquist,
+//!   0.0089 at 30 Hz, so the reference band hardly counts), above [`CHATTER_LIMIT`] (m), as
+//!   `max(0, hf / limit - 1)`;
+//! * tracking: `10 max(0, e / e_0 - (1 + TRACKING_ALLOWANCE))` with `e` the mean tracking RMS of
+//!   the tables and `e_0` the one without sync control (synchronizing must not buy itself with
+//!   worse tracking).
+
+use crate::Plant;
+use crate::control::dof_state::DofState;
+use crate::control::sync::{Switching, SyncParams};
+use crate::plant::{MultiTablePlant, PlantParams};
+use crate::types::{N_ACT, N_DOF};
+
+use crate::signals::record::Record;
+use crate::types::Dof;
+
+use super::closed_loop::{ClosedLoop, ClosedLoopError};
+use super::metrics::DofErrorStats;
+use super::params_file::{ControllerParamsFile, SyncGains};
+use super::recording::Recording;
+use super::reference::{ReferenceError, assemble, signal_trajectory};
+use super::runner::{self, RunError, RunMetrics};
+use super::scenario::{BaseSpec, ScenarioSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
+use super::variant::{VariantError, setup_for, sync_params_for};
+
+/// Cost of a rejected (diverging) gain set.
+pub const REJECTED_COST: f64 = 1e6;
+/// A run whose sync RMS exceeds this multiple of the no-sync one has diverged.
+pub const DIVERGENCE_FACTOR: f64 = 3.0;
+/// Fraction of saturated valve samples tolerated before the penalty starts.
+pub const SATURATION_ALLOWANCE: f64 = 0.01;
+/// High-frequency RMS of the sync correction tolerated before the penalty starts, m.
+pub const CHATTER_LIMIT: f64 = 2e-6;
+/// Relative worsening of the tracking RMS tolerated before the penalty starts.
+pub const TRACKING_ALLOWANCE: f64 = 0.05;
+
+/// Errors of the tuning routines.
+#[derive(Debug, thiserror::Error)]
+pub enum SyncTuningError {
+    #[error("{0}")]
+    Variant(#[from] VariantError),
+    #[error("controller: {0}")]
+    Controller(#[from] ClosedLoopError),
+    #[error("run: {0}")]
+    Run(#[from] RunError),
+    #[error("the plant has {0} table(s): synchronization needs at least two")]
+    TooFewTables(usize),
+    #[error("law `none` has no gains to tune")]
+    NothingToTune,
+    #[error("scenario: {0}")]
+    Scenario(String),
+    #[error("{0}")]
+    Reference(#[from] ReferenceError),
+}
+
+/// Plant parameters of a scenario: the defaults with its `[plant]` overrides.
+pub fn scenario_plant(spec: &ScenarioSpec) -> Result<PlantParams, SyncTuningError> {
+    let plant: PlantParams = match &spec.plant {
+        Some(table) => table
+            .clone()
+            .try_into()
+            .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?,
+        None => PlantParams::default(),
+    };
+    plant
+        .validate()
+        .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?;
+    Ok(plant)
+}
+
+/// The reference of a scenario, `n` samples at `dt` (records are looked up in `records` by DOF).
+pub fn scenario_reference(
+    spec: &ScenarioSpec,
+    n: usize,
+    dt: f64,
+    records: &[(Dof, Record)],
+) -> Result<Vec<DofState>, SyncTuningError> {
+    let mut trajectories = Vec::new();
+    for (dof, signal) in spec.references() {
+        let record = records.iter().find(|(d, _)| *d == dof).map(|(_, r)| r);
+        trajectories.push((dof, signal_trajectory(dof, &signal, n, dt, spec.seed, record)?));
+    }
+    Ok(assemble(n, &trajectories))
+}
+
+/// The closed-loop experiment every gain set is judged on: plant, reference, base loop.
+#[derive(Debug, Clone)]
+pub struct SyncExperiment {
+    plant: PlantParams,
+    reference: Vec<DofState>,
+    base: BaseSpec,
+    tracking: TrackingSpec,
+    params: ControllerParamsFile,
+    tracked: [bool; N_DOF],
+    skip: usize,
+}
+
+/// What one closed-loop run measured.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SyncEvaluation {
+    /// Sync error `q2 - q1` per DOF (rms, max), m / rad.
+    pub sync: DofErrorStats,
+    /// RMS sync error over the scored DOFs, m.
+    pub sync_rms: f64,
+    /// Largest |sync error| over the scored DOFs, m.
+    pub sync_max: f64,
+    /// Mean over tables of the RMS tracking error of the scored DOFs, m.
+    pub tracking_rms: f64,
+    /// Fraction of (sample, valve) pairs at the command limit.
+    pub saturation_fraction: f64,
+    /// High-frequency RMS of the sync correction (second difference / 4), m.
+    pub correction_hf_rms: f64,
+    /// True when the run diverged (rejected).
+    pub diverged: bool,
+    /// The tuning cost (see the module doc).
+    pub cost: f64,
+}
+
+/// The result of one tuning routine for one law.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SyncTuningResult {
+    /// `smc` or `asmc`.
+    pub law: SyncLaw,
+    /// The tuned gains (every field set).
+    pub gains: SyncGains,
+    /// The run with the tuned gains.
+    pub tuned: SyncEvaluation,
+    /// Closed-loop runs used.
+    pub evaluations: usize,
+}
+
+impl SyncExperiment {
+    /// The experiment: `reference` (one state per controller period) played by the base loop
+    /// `base` on `plant`; metrics leave out the first `skip` samples. `params` supplies anything
+    /// else the variant needs (identified models when `tracking` uses feed-forward).
+    pub fn new(
+        plant: PlantParams,
+        reference: Vec<DofState>,
+        base: BaseSpec,
+        tracking: TrackingSpec,
+        params: ControllerParamsFile,
+        skip: usize,
+    ) -> Result<Self, SyncTuningError> {
+        if plant.num_tables < 2 {
+            return Err(SyncTuningError::TooFewTables(plant.num_tables));
+        }
+        if reference.is_empty() {
+            return Err(ClosedLoopError::EmptyReference.into());
+        }
+        let mut tracked = [false; N_DOF];
+        for s in &reference {
+            for (j, t) in tracked.iter_mut().enumerate() {
+                *t |= s.pos[j] != 0.0;
+            }
+        }
+        Ok(Self {
+            plant,
+            reference,
+            base,
+            tracking,
+            params,
+            tracked,
+            skip,
+        })
+    }
+
+    /// The experiment of a scenario: its plant and reference over `duration_s` (the scenario's
+    /// when None), the base and tracking settings of its first variant, `settle_s` skipped.
+    pub fn from_scenario(
+        spec: &ScenarioSpec,
+        params: ControllerParamsFile,
+        duration_s: Option<f64>,
+        records: &[(Dof, Record)],
+    ) -> Result<Self, SyncTuningError> {
+        spec.validate()
+            .map_err(|e| SyncTuningError::Scenario(e.to_string()))?;
+        let plant = scenario_plant(spec)?;
+        let dt = plant.period;
+        let duration = duration_s.unwrap_or(spec.duration_s);
+        if !(duration.is_finite() && duration > spec.settle_s) {
+            return Err(SyncTuningError::Scenario(format!(
+                "duration {duration} s must exceed settle_s = {} s",
+                spec.settle_s
+            )));
+        }
+        let n = (duration / dt).round() as usize;
+        let reference = scenario_reference(spec, n, dt, records)?;
+        let first = &spec.variants[0];
+        let skip = (spec.settle_s / dt).round() as usize;
+        Self::new(
+            plant,
+            reference,
+            first.base.clone(),
+            first.tracking.clone(),
+            params,
+            skip,
+        )
+    }
+
+    /// DOFs with a reference (the ones scored; all translations when none).
+    pub fn scored_dofs(&self) -> Vec<usize> {
+        let d: Vec<usize> = (0..N_DOF).filter(|&j| self.tracked[j]).collect();
+        if d.is_empty() { vec![0, 1, 2] } else { d }
+    }
+
+    /// Number of samples of a run.
+    pub fn len(&self) -> usize {
+        self.reference.len()
+    }
+
+    /// True when the reference is empty (never, by construction).
+    pub fn is_empty(&self) -> bool {
+        self.reference.is_empty()
+    }
+
+    /// The plant parameters.
+    pub fn plant(&self) -> &PlantParams {
+        &self.plant
+    }
+
+    /// The variant with law `law` and the given inline gains.
+    pub fn variant(&self, name: &str, sync: SyncSpec) -> VariantSpec {
+        VariantSpec {
+            name: name.to_string(),
+            base: self.base.clone(),
+            sync,
+            tracking: self.tracking.clone(),
+        }
+    }
+
+    /// Run a variant (gains: inline, then `params`, then Table 4) and return the recording.
+    pub fn run_variant(
+        &self,
+        variant: &VariantSpec,
+        params: &ControllerParamsFile,
+    ) -> Result<(Recording, RunMetrics), SyncTuningError> {
+        let mut file = self.params.clone();
+        file.sync = params.sync;
+        let setup = setup_for(variant, &file, &self.plant, self.tracked)?;
+        let mut plant = MultiTablePlant::try_new(self.plant.clone()).map_err(RunError::from)?;
+        debug_assert_eq!(plant.num_tables(), setup.base.len());
+        let mut ctl = ClosedLoop::try_new(&setup, self.reference.clone())?;
+        Ok(runner::run(&mut plant, &mut ctl, None, self.skip, &mut |_| {})?)
+    }
+
+    /// Run law `law` with `gains` (None: no sync control) and measure it. `baseline` is the
+    /// no-sync evaluation the divergence and tracking checks compare with (None: this is it).
+    pub fn evaluate(
+        &self,
+        law: SyncLaw,
+        gains: &SyncGains,
+        baseline: Option<&SyncEvaluation>,
+    ) -> Result<SyncEvaluation, SyncTuningError> {
+        let spec = SyncSpec {
+            law,
+            k: gains.k,
+            beta: gains.beta,
+            eps: gains.eps,
+            tau: gains.tau,
+            lambda: gains.lambda,
+            boundary_layer: gains.boundary_layer,
+        };
+        let variant = self.variant("candidate", spec);
+        match self.run_variant(&variant, &ControllerParamsFile::default()) {
+            Ok((rec, metrics)) => Ok(self.score(&rec, &metrics, baseline)),
+            // A plant that fails (e.g. pressures leave the model's range) has diverged.
+            Err(SyncTuningError::Run(RunError::Plant(_))) => Ok(SyncEvaluation::rejected()),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn score(
+        &self,
+        rec: &Recording,
+        metrics: &RunMetrics,
+        baseline: Option<&SyncEvaluation>,
+    ) -> SyncEvaluation {
+        let dofs = self.scored_dofs();
+        let quad = |v: &super::metrics::DofValues| {
+            (dofs.iter().map(|&j| v.get(j).powi(2)).sum::<f64>() / dofs.len() as f64).sqrt()
+        };
+        let sync_rms = quad(&metrics.sync.rms);
+        let sync_max = dofs.iter().map(|&j| metrics.sync.max.get(j)).fold(0.0, f64::max);
+        let tracking_rms =
+            metrics.tracking.iter().map(|t| quad(&t.rms)).sum::<f64>() / metrics.tracking.len().max(1) as f64;
+        let mut saturated = 0usize;
+        let mut total = 0usize;
+        let mut hf_sq = 0.0;
+        let mut hf_n = 0usize;
+        let mut finite = true;
+        for table in &rec.tables {
+            for (k, cmd) in table.valve_command.iter().enumerate().skip(self.skip) {
+                saturated += cmd.iter().filter(|u| u.abs() >= 0.999).count();
+                total += N_ACT;
+                finite &= table.pose[k].iter().all(|q| q.is_finite());
+                if k >= 2 {
+                    let u = &table.sync_correction;
+                    for &j in &dofs {
+                        let d = (u[k][j] - 2.0 * u[k - 1][j] + u[k - 2][j]) / 4.0;
+                        hf_sq += d * d;
+                        hf_n += 1;
+                    }
+                }
+            }
+        }
+        let saturation_fraction = saturated as f64 / total.max(1) as f64;
+        let correction_hf_rms = (hf_sq / hf_n.max(1) as f64).sqrt();
+        let diverged = !finite
+            || !sync_rms.is_finite()
+            || baseline.is_some_and(|b| sync_rms > DIVERGENCE_FACTOR * b.sync_rms);
+        let mut eval = SyncEvaluation {
+            sync: metrics.sync,
+            sync_rms,
+            sync_max,
+            tracking_rms,
+            saturation_fraction,
+            correction_hf_rms,
+            diverged,
+            cost: REJECTED_COST,
+        };
+        if !diverged {
+            let mut penalty = 100.0 * (saturation_fraction - SATURATION_ALLOWANCE).max(0.0)
+                + (correction_hf_rms / CHATTER_LIMIT - 1.0).max(0.0);
+            if let Some(b) = baseline {
+                penalty +=
+                    10.0 * (tracking_rms / b.tracking_rms.max(1e-12) - (1.0 + TRACKING_ALLOWANCE)).max(0.0);
+            }
+            eval.cost = sync_rms * (1.0 + penalty);
+        }
+        eval
+    }
+
+    /// The no-sync run (the baseline of the checks).
+    pub fn baseline(&self) -> Result<SyncEvaluation, SyncTuningError> {
+        self.evaluate(SyncLaw::None, &SyncGains::default(), None)
+    }
+}
+
+impl SyncEvaluation {
+    fn rejected() -> Self {
+        Self {
+            sync: DofErrorStats::default(),
+            sync_rms: f64::INFINITY,
+            sync_max: f64::INFINITY,
+            tracking_rms: f64::INFINITY,
+            saturation_fraction: 1.0,
+            correction_hf_rms: f64::INFINITY,
+            diverged: true,
+            cost: REJECTED_COST,
+        }
+    }
+}
+
+/// Every field of the gains of `law` as used by the controller (inline over Table 4).
+pub fn resolved_gains(law: SyncLaw, gains: &SyncGains) -> Result<SyncGains, SyncTuningError> {
+    let spec = VariantSpec {
+        name: "gains".into(),
+        base: BaseSpec::default(),
+        sync: SyncSpec {
+            law,
+            k: gains.k,
+            beta: gains.beta,
+            eps: gains.eps,
+            tau: gains.tau,
+            lambda: gains.lambda,
+            boundary_layer: gains.boundary_layer,
+        },
+        tracking: TrackingSpec::default(),
+    };
+    let p: SyncParams =
+        sync_params_for(&spec, &ControllerParamsFile::default())?.ok_or(SyncTuningError::NothingToTune)?;
+    Ok(SyncGains {
+        k: Some(p.k[0]),
+        beta: Some(p.beta[0]),
+        eps: Some(p.eps[0]),
+        tau: Some(p.tau[0]),
+        lambda: Some(p.lambda[0]),
+        boundary_layer: match p.switching {
+            Switching::BoundaryLayer { width } => Some(width),
+            Switching::Sign => None,
+        },
+    })
+}
+
+/// The tunable parameters of a law, in the paper's order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Knob {
+    K,
+    Beta,
+    Eps,
+    Tau,
+    Lambda,
+}
+
+fn knobs(law: SyncLaw) -> &'static [Knob] {
+    match law {
+        SyncLaw::Smc => &[Knob::K, Knob::Beta, Knob::Lambda],
+        SyncLaw::Asmc => &[Knob::K, Knob::Beta, Knob::Eps, Knob::Tau, Knob::Lambda],
+        SyncLaw::None => &[],
+    }
+}
+
+fn get(g: &SyncGains, knob: Knob) -> f64 {
+    match knob {
+        Knob::K => g.k,
+        Knob::Beta => g.beta,
+        Knob::Eps => g.eps,
+        Knob::Tau => g.tau,
+        Knob::Lambda => g.lambda,
+    }
+    .unwrap_or(0.0)
+}
+
+fn set(g: &mut SyncGains, knob: Knob, v: f64) {
+    let slot = match knob {
+        Knob::K => &mut g.k,
+        Knob::Beta => &mut g.beta,
+        Knob::Eps => &mut g.eps,
+        Knob::Tau => &mut g.tau,
+        Knob::Lambda => &mut g.lambda,
+    };
+    *slot = Some(v);
+}
+
+/// Settings of the tuning routines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TuningSettings {
+    /// Factor each raise multiplies a gain by (manual procedure).
+    pub raise_factor: f64,
+    /// Raises tried per parameter at most (manual procedure).
+    pub max_raises: usize,
+    /// Closed-loop runs the optimizer may use.
+    pub max_evaluations: usize,
+}
+
+impl Default for TuningSettings {
+    fn default() -> Self {
+        Self {
+            raise_factor: 1.6,
+            max_raises: 12,
+            max_evaluations: 60,
+        }
+    }
+}
+
+/// First nonzero value tried when a gain is raised from zero.
+fn first_value(knob: Knob) -> f64 {
+    match knob {
+        Knob::K => 0.05,
+        Knob::Beta => 0.01,
+        Knob::Eps => 0.05,
+        Knob::Tau => 0.5,
+        Knob::Lambda => crate::control::sync::DEFAULT_LAMBDA,
+    }
+}
+
+/// The paper's manual procedure, automated: all gains from zero (tau from 0.5, the middle of its
+/// range, and lambda from the default 2 pi 20 Hz, since neither can be zero), each raised in turn
+/// by `raise_factor` while the cost keeps falling. Tau and lambda are also tried downwards
+/// (dividing) when the first raise does not help. `progress` gets the evaluation count.
+pub fn tune_manual(
+    exp: &SyncExperiment,
+    law: SyncLaw,
+    baseline: &SyncEvaluation,
+    settings: &TuningSettings,
+    progress: &mut dyn FnMut(usize),
+) -> Result<SyncTuningResult, SyncTuningError> {
+    if law == SyncLaw::None {
+        return Err(SyncTuningError::NothingToTune);
+    }
+    let mut gains = SyncGains {
+        k: Some(0.0),
+        beta: Some(0.0),
+        eps: Some(0.0),
+        tau: Some(first_value(Knob::Tau)),
+        lambda: Some(first_value(Knob::Lambda)),
+        boundary_layer: None,
+    };
+    let mut evaluations = 0;
+    let mut eval = |g: &SyncGains, n: &mut usize| -> Result<SyncEvaluation, SyncTuningError> {
+        *n += 1;
+        progress(*n);
+        exp.evaluate(law, g, Some(baseline))
+    };
+    // With all gains zero the law is off: the baseline is the starting point.
+    let mut best = eval(&gains, &mut evaluations)?;
+    for &knob in knobs(law) {
+        let bounded = knob == Knob::Tau;
+        let directions: &[f64] = match knob {
+            Knob::Tau | Knob::Lambda => &[1.0, -1.0],
+            _ => &[1.0],
+        };
+        for &dir in directions {
+            let mut improved_any = false;
+            for _ in 0..settings.max_raises {
+                let current = get(&gains, knob);
+                let mut next = if current == 0.0 {
+                    first_value(knob)
+                } else if dir > 0.0 {
+                    current * settings.raise_factor
+                } else {
+                    current / settings.raise_factor
+                };
+                if bounded {
+                    // tau stays inside (0, 1): raise towards 1 by halving the gap.
+                    next = if dir > 0.0 {
+                        current + 0.5 * (1.0 - current)
+                    } else {
+                        0.5 * current
+                    };
+                }
+                let mut trial = gains;
+                set(&mut trial, knob, next);
+                let e = eval(&trial, &mut evaluations)?;
+                if e.cost < best.cost {
+                    best = e;
+                    gains = trial;
+                    improved_any = true;
+                } else {
+                    break;
+                }
+            }
+            if improved_any {
+                break;
+            }
+        }
+    }
+    Ok(SyncTuningResult {
+        law,
+        gains: resolved_gains(law, &gains)?,
+        tuned: best,
+        evaluations,
+    })
+}
+
+/// Map between gains and the optimizer's unconstrained coordinates: ln of k, beta, eps, lambda;
+/// logit of tau.
+fn to_coords(law: SyncLaw, g: &SyncGains) -> Vec<f64> {
+    knobs(law)
+        .iter()
+        .map(|&knob| {
+            let v = get(g, knob);
+            match knob {
+                Knob::Tau => (v / (1.0 - v)).ln(),
+                // A zero gain (switched off by the manual search) starts from a small value.
+                _ => v.max(first_value(knob) * 0.1).ln(),
+            }
+        })
+        .collect()
+}
+
+fn from_coords(law: SyncLaw, base: &SyncGains, x: &[f64]) -> SyncGains {
+    let mut g = *base;
+    for (&knob, &c) in knobs(law).iter().zip(x) {
+        let v = match knob {
+            Knob::Tau => 1.0 / (1.0 + (-c).exp()),
+            _ => c.exp(),
+        };
+        set(&mut g, knob, v);
+    }
+    g
+}
+
+/// Nelder-Mead in log-gain space from `start` (e.g. the manual result), at most
+/// `settings.max_evaluations` runs. Rejected gain sets cost [`REJECTED_COST`], so the simplex
+/// moves away from unstable regions.
+pub fn tune_optimize(
+    exp: &SyncExperiment,
+    law: SyncLaw,
+    start: &SyncGains,
+    baseline: &SyncEvaluation,
+    settings: &TuningSettings,
+    progress: &mut dyn FnMut(usize),
+) -> Result<SyncTuningResult, SyncTuningError> {
+    if law == SyncLaw::None {
+        return Err(SyncTuningError::NothingToTune);
+    }
+    let start = resolved_gains(law, start)?;
+    let x0 = to_coords(law, &start);
+    let mut evaluations = 0;
+    let mut error = None;
+    let mut best: Option<(f64, SyncEvaluation, SyncGains)> = None;
+    let mut f = |x: &[f64]| -> f64 {
+        let g = from_coords(law, &start, x);
+        evaluations += 1;
+        progress(evaluations);
+        match exp.evaluate(law, &g, Some(baseline)) {
+            Ok(e) => {
+                let c = e.cost;
+                if best.as_ref().is_none_or(|b| c < b.0) {
+                    best = Some((c, e, g));
+                }
+                c
+            }
+            Err(err) => {
+                error.get_or_insert(err);
+                REJECTED_COST
+            }
+        }
+    };
+    // Initial simplex: each gain x1.5 (tau: logit + 0.5).
+    let step = vec![0.4; x0.len()];
+    nelder_mead(&mut f, &x0, &step, settings.max_evaluations);
+    if let Some(e) = error {
+        return Err(e);
+    }
+    let (_, tuned, gains) = best.ok_or(SyncTuningError::NothingToTune)?;
+    Ok(SyncTuningResult {
+        law,
+        gains: resolved_gains(law, &gains)?,
+        tuned,
+        evaluations,
+    })
+}
+
+/// Nelder-Mead (coefficients 1, 2, 0.5, 0.5) in any dimension; returns the best point.
+fn nelder_mead(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    step: &[f64],
+    max_evaluations: usize,
+) -> Vec<f64> {
+    let n = x0.len();
+    let mut evals = 0;
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
+    let mut eval = |x: Vec<f64>, evals: &mut usize| {
+        *evals += 1;
+        let c = f(&x);
+        (x, c)
+    };
+    simplex.push(eval(x0.to_vec(), &mut evals));
+    for i in 0..n {
+        let mut x = x0.to_vec();
+        x[i] += step[i];
+        simplex.push(eval(x, &mut evals));
+    }
+    let lin = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> {
+        a.iter().zip(b).map(|(a, b)| a + t * (b - a)).collect()
+    };
+    while evals < max_evaluations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if (simplex[n].1 - simplex[0].1).abs() <= 1e-4 * simplex[0].1.abs() {
+            break;
+        }
+        let mut c = vec![0.0; n];
+        for (x, _) in &simplex[..n] {
+            for k in 0..n {
+                c[k] += x[k] / n as f64;
+            }
+        }
+        let worst = simplex[n].clone();
+        let reflected = eval(lin(&c, &worst.0, -1.0), &mut evals);
+        if reflected.1 < simplex[0].1 {
+            let expanded = eval(lin(&c, &worst.0, -2.0), &mut evals);
+            simplex[n] = if expanded.1 < reflected.1 {
+                expanded
+            } else {
+                reflected
+            };
+        } else if reflected.1 < simplex[n - 1].1 {
+            simplex[n] = reflected;
+        } else {
+            let contracted = if reflected.1 < worst.1 {
+                eval(lin(&c, &reflected.0, 0.5), &mut evals)
+            } else {
+                eval(lin(&c, &worst.0, 0.5), &mut evals)
+            };
+            if contracted.1 < worst.1.min(reflected.1) {
+                simplex[n] = contracted;
+            } else {
+                let best = simplex[0].0.clone();
+                for item in simplex.iter_mut().skip(1) {
+                    let x = lin(&best, &item.0, 0.5);
+                    *item = eval(x, &mut evals);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex.swap_remove(0).0
+}
+
+/// Store tuned gains in the parameter file (`[sync.smc]` / `[sync.asmc]`).
+pub fn store(file: &mut ControllerParamsFile, result: &SyncTuningResult) {
+    match result.law {
+        SyncLaw::Smc => file.sync.smc = Some(result.gains),
+        SyncLaw::Asmc => file.sync.asmc = Some(result.gains),
+        SyncLaw::None => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nelder_mead_finds_the_minimum_of_a_shifted_quadratic() {
+        // Closed form: the minimum of sum (x_i - i)^2 (1 + i) is at x_i = i.
+        let mut f = |x: &[f64]| {
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| (v - i as f64).powi(2) * (1.0 + i as f64))
+                .sum()
+        };
+        let x = nelder_mead(&mut f, &[3.0, -2.0, 0.5, 1.0], &[0.5; 4], 2000);
+        for (i, v) in x.iter().enumerate() {
+            assert!((v - i as f64).abs() < 1e-2, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn coordinates_round_trip() {
+        let g = SyncGains {
+            k: Some(8.6),
+            beta: Some(1.2),
+            eps: Some(4.0),
+            tau: Some(0.6),
+            lambda: Some(125.0),
+            boundary_layer: Some(0.1),
+        };
+        let back = from_coords(SyncLaw::Asmc, &g, &to_coords(SyncLaw::Asmc, &g));
+        for knob in knobs(SyncLaw::Asmc) {
+            assert!((get(&back, *knob) - get(&g, *knob)).abs() < 1e-12);
+        }
+    }
+}
