@@ -1,10 +1,224 @@
-//! `shaketable tune-sync`.
+//! `shaketable tune-sync`: tune the SMC / ASMC synchronization gains (paper section 4.2,
+//! Table 4) on the simulated plant with the scenario's reference, and save them to the
+//! controller parameter file that `shaketable run` reads (`[sync.smc]`, `[sync.asmc]`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Serialize;
+
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
+use shaketable::experiment::sync_tuning::{
+    SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, store, tune_manual, tune_optimize,
+};
+use shaketable::signals::record::{Record, parse_record};
+use shaketable::types::Dof;
+
+use crate::output::{Format, print_json, read_text, write_text};
+use crate::progress;
+
+/// Which tuning routine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// The paper's procedure: every gain from zero, raised in turn while the error falls.
+    Manual,
+    /// The manual procedure, then Nelder-Mead in log-gain space from its result.
+    Optimize,
+}
+
+/// Which law(s) to tune.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LawChoice {
+    /// Classical SMC (eq 17).
+    Smc,
+    /// Adaptive reaching law (eqs 18-19).
+    Asmc,
+    /// Both, by the same procedure (a fair comparison).
+    Both,
+}
 
 /// Arguments of `shaketable tune-sync`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario TOML (its `[plant]`, reference and first variant's base loop are used).
+    pub scenario: PathBuf,
+    /// Tuning routine.
+    #[arg(long, value_enum, default_value_t = Method::Optimize)]
+    pub method: Method,
+    /// Law(s) to tune.
+    #[arg(long, value_enum, default_value_t = LawChoice::Both)]
+    pub law: LawChoice,
+    /// Parameter file to write the gains to (created, or updated keeping its other entries).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Length of each tuning run, s (default 3 s; the scenario's settle_s is left out).
+    #[arg(long, default_value_t = 3.0)]
+    pub duration: f64,
+    /// Closed-loop runs the optimizer may use per law.
+    #[arg(long, default_value_t = 60)]
+    pub max_evaluations: usize,
+    /// Output format (text or json).
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct LawReport {
+    law: SyncLaw,
+    method: &'static str,
+    /// The result written to the file.
+    result: SyncTuningResult,
+    /// The manual procedure's result (the optimizer's start).
+    manual: SyncTuningResult,
+    /// Sync RMS with / without sync control.
+    rms_ratio_to_none: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    scenario: String,
+    duration_s: f64,
+    baseline: SyncEvaluation,
+    laws: Vec<LawReport>,
+    out: Option<String>,
+}
+
+fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, Record)>> {
+    let dir = scenario.parent().unwrap_or(Path::new("."));
+    let mut out = Vec::new();
+    for (dof, signal) in spec.references() {
+        if let SignalSpec::Record { file, .. } = &signal {
+            let path = dir.join(file);
+            let text = read_text(&path)?;
+            let rec = parse_record(&text, &path.display().to_string(), None)
+                .with_context(|| format!("reference.{}: record {}", dof.name(), path.display()))?;
+            out.push((dof, rec));
+        }
+    }
+    Ok(out)
+}
 
 /// Run `shaketable tune-sync`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable tune-sync` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.format, Format::Text | Format::Json) {
+        anyhow::bail!("--format: tune-sync prints text or json");
+    }
+    let text = read_text(&args.scenario)?;
+    let spec = ScenarioSpec::from_toml(&text)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    spec.validate()
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let mut file = match &args.out {
+        Some(p) if p.exists() => toml::from_str::<ControllerParamsFile>(&read_text(p)?)
+            .with_context(|| format!("invalid parameter file {}", p.display()))?,
+        _ => ControllerParamsFile::default(),
+    };
+    let records = load_records(&spec, &args.scenario)?;
+    let exp = SyncExperiment::from_scenario(&spec, file.clone(), Some(args.duration), &records)
+        .with_context(|| format!("scenario {}", args.scenario.display()))?;
+    let settings = TuningSettings {
+        max_evaluations: args.max_evaluations,
+        ..TuningSettings::default()
+    };
+    let laws: &[SyncLaw] = match args.law {
+        LawChoice::Smc => &[SyncLaw::Smc],
+        LawChoice::Asmc => &[SyncLaw::Asmc],
+        LawChoice::Both => &[SyncLaw::Smc, SyncLaw::Asmc],
+    };
+    let per_law = 30
+        + if args.method == Method::Optimize {
+            args.max_evaluations as u64 + 8
+        } else {
+            0
+        };
+    let bar = progress::bar(1 + per_law * laws.len() as u64, "tuning sync", args.quiet);
+    let baseline = exp.baseline()?;
+    bar.inc(1);
+    let mut reports = Vec::new();
+    for &law in laws {
+        let manual = tune_manual(&exp, law, &baseline, &settings, &mut |_| bar.inc(1))?;
+        let (result, method) = match args.method {
+            Method::Manual => (manual.clone(), "manual"),
+            Method::Optimize => {
+                let o = tune_optimize(&exp, law, &manual.gains, &baseline, &settings, &mut |_| {
+                    bar.inc(1)
+                })?;
+                // The optimizer's start is the manual result, so it is never worse; keep the
+                // better anyway in case the manual point was not re-evaluated identically.
+                if o.tuned.cost <= manual.tuned.cost {
+                    (o, "optimize")
+                } else {
+                    (manual.clone(), "manual")
+                }
+            }
+        };
+        store(&mut file, &result);
+        reports.push(LawReport {
+            law,
+            method,
+            rms_ratio_to_none: result.tuned.sync_rms / baseline.sync_rms,
+            result,
+            manual,
+        });
+    }
+    bar.finish_and_clear();
+    if let Some(p) = &args.out {
+        let text = toml::to_string(&file).context("cannot serialize the parameter file")?;
+        write_text(p, &text)?;
+    }
+    let report = Report {
+        scenario: spec.name.clone(),
+        duration_s: args.duration,
+        baseline,
+        laws: reports,
+        out: args.out.as_ref().map(|p| p.display().to_string()),
+    };
+    match args.format {
+        Format::Json => print_json(&report),
+        _ => {
+            print_text(&report);
+            Ok(())
+        }
+    }
+}
+
+fn mm(x: f64) -> f64 {
+    x * 1e3
+}
+
+fn print_text(r: &Report) {
+    println!("scenario {} ({} s runs)", r.scenario, r.duration_s);
+    println!(
+        "no sync control: sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm",
+        mm(r.baseline.sync_rms),
+        mm(r.baseline.sync_max),
+        mm(r.baseline.tracking_rms)
+    );
+    for l in &r.laws {
+        for (label, t) in [("manual", &l.manual), (l.method, &l.result)] {
+            let g = &t.gains;
+            let v = |x: Option<f64>| x.unwrap_or(0.0);
+            println!(
+                "{:?} {label:<8}: k {:.4} beta {:.4} eps {:.4} tau {:.3} lambda {:.1} -> sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm, {} runs",
+                l.law,
+                v(g.k),
+                v(g.beta),
+                v(g.eps),
+                v(g.tau),
+                v(g.lambda),
+                mm(t.tuned.sync_rms),
+                mm(t.tuned.sync_max),
+                mm(t.tuned.tracking_rms),
+                t.evaluations
+            );
+        }
+        println!("{:?}: rms ratio to no sync {:.3}", l.law, l.rms_ratio_to_none);
+    }
+    if let Some(o) = &r.out {
+        println!("gains written to {o}");
+    }
 }
