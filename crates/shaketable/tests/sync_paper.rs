@@ -1,0 +1,126 @@
+//! Synchronization on the simulated dual table (paper section 4.2, Table 5): short random runs of
+//! the full Fig. 9 controller, built with `experiment::variant::setup_for` exactly as `run` does.
+//!
+//! Independent sources: the no-sync run of the same plant and reference is the reference value
+//! for every ratio (direction of Table 5: ASMC below SMC below none); the tuning routine is
+//! checked against the zero-gain run it starts from; the file round-trip against the gains put in.
+
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
+use shaketable::experiment::sync_tuning::{
+    SyncExperiment, TuningSettings, store, tune_manual, tune_optimize,
+};
+use shaketable::experiment::variant::sync_params_for;
+
+/// The paper's random scenario (+-1 mm, 0.1-30 Hz z), cut to 2.5 s (0.5 s settling left out).
+fn short_random() -> SyncExperiment {
+    let text = include_str!("../../../examples/paper-sync-random.toml");
+    let mut spec = ScenarioSpec::from_toml(text).unwrap();
+    spec.settle_s = 0.5;
+    SyncExperiment::from_scenario(&spec, ControllerParamsFile::default(), Some(2.5), &[]).unwrap()
+}
+
+#[test]
+fn tuned_asmc_beats_smc_which_does_not_lose_to_none() {
+    let exp = short_random();
+    let none = exp.baseline().unwrap();
+    assert!(!none.diverged && none.sync_rms > 1e-6, "{none:?}");
+    let settings = TuningSettings {
+        max_evaluations: 30,
+        ..TuningSettings::default()
+    };
+    let mut rms = Vec::new();
+    for law in [SyncLaw::Smc, SyncLaw::Asmc] {
+        let manual = tune_manual(&exp, law, &none, &settings, &mut |_| {}).unwrap();
+        let tuned = tune_optimize(&exp, law, &manual.gains, &none, &settings, &mut |_| {}).unwrap();
+        eprintln!(
+            "{law:?}: {:?} -> rms {:.4} mm (none {:.4} mm)",
+            tuned.gains,
+            tuned.tuned.sync_rms * 1e3,
+            none.sync_rms * 1e3
+        );
+        assert!(!tuned.tuned.diverged);
+        rms.push(tuned.tuned.sync_rms);
+    }
+    let (smc, asmc) = (rms[0], rms[1]);
+    // Table 5's direction with margins (the base loop is being retuned; see docs/sync-results.md
+    // for why the paper's 10x is not reached on this plant): ASMC at least 10 % below both.
+    assert!(
+        smc <= 1.001 * none.sync_rms,
+        "SMC {smc} vs none {}",
+        none.sync_rms
+    );
+    assert!(
+        asmc < 0.9 * none.sync_rms,
+        "ASMC {asmc} vs none {}",
+        none.sync_rms
+    );
+    assert!(asmc < 0.9 * smc, "ASMC {asmc} vs SMC {smc}");
+}
+
+#[test]
+fn the_optimizer_reduces_the_error_of_zero_gains_and_rejects_table_4_on_this_plant() {
+    let exp = short_random();
+    let none = exp.baseline().unwrap();
+    let settings = TuningSettings {
+        max_evaluations: 40,
+        ..TuningSettings::default()
+    };
+    let zero = shaketable::experiment::params_file::SyncGains {
+        k: Some(0.0),
+        beta: Some(0.0),
+        eps: Some(0.0),
+        ..Default::default()
+    };
+    let at_zero = exp.evaluate(SyncLaw::Asmc, &zero, Some(&none)).unwrap();
+    // Zero gains are no control: exactly the no-sync run.
+    assert_eq!(at_zero.sync_rms, none.sync_rms);
+    let tuned = tune_optimize(&exp, SyncLaw::Asmc, &zero, &none, &settings, &mut |_| {}).unwrap();
+    assert!(
+        tuned.tuned.cost < at_zero.cost && tuned.tuned.sync_rms < 0.97 * none.sync_rms,
+        "{tuned:?}"
+    );
+    // Table 4's gains (k = 8.6 in 0.1 mm per mm) drive the differential mode unstable here: the
+    // stability check must reject them.
+    let table4 = exp
+        .evaluate(SyncLaw::Asmc, &Default::default(), Some(&none))
+        .unwrap();
+    assert!(table4.diverged, "{table4:?}");
+}
+
+#[test]
+fn tuned_gains_round_trip_through_the_parameter_file_into_the_controller() {
+    let exp = short_random();
+    let none = exp.baseline().unwrap();
+    let settings = TuningSettings {
+        max_evaluations: 6,
+        ..TuningSettings::default()
+    };
+    let start = shaketable::experiment::params_file::SyncGains {
+        k: Some(0.01),
+        beta: Some(0.002),
+        eps: Some(0.01),
+        tau: Some(0.5),
+        ..Default::default()
+    };
+    let tuned = tune_optimize(&exp, SyncLaw::Asmc, &start, &none, &settings, &mut |_| {}).unwrap();
+    let mut file = ControllerParamsFile::default();
+    store(&mut file, &tuned);
+    let text = toml::to_string(&file).unwrap();
+    let back: ControllerParamsFile = toml::from_str(&text).unwrap();
+    assert_eq!(back, file);
+    let variant = exp.variant(
+        "ASMC",
+        shaketable::experiment::scenario::SyncSpec {
+            law: SyncLaw::Asmc,
+            ..Default::default()
+        },
+    );
+    let p = sync_params_for(&variant, &back).unwrap().unwrap();
+    assert_eq!(p.k[2], tuned.gains.k.unwrap());
+    assert_eq!(p.eps[4], tuned.gains.eps.unwrap());
+    assert_eq!(p.lambda[0], tuned.gains.lambda.unwrap());
+    // Running from the file reproduces the tuned run exactly (same plant seed, same law).
+    let (_, m) = exp.run_variant(&variant, &back).unwrap();
+    assert_eq!(m.sync.rms.z, tuned.tuned.sync.rms.z);
+}
