@@ -83,6 +83,18 @@ pub fn sync_params(spec: &SyncSpec, params: &ControllerParamsFile) -> Option<Syn
     Some(p)
 }
 
+/// The synchronization parameters of a variant (None for `law = "none"`), validated.
+pub fn sync_params_for(
+    spec: &VariantSpec,
+    params: &ControllerParamsFile,
+) -> Result<Option<SyncParams>, VariantError> {
+    let p = sync_params(&spec.sync, params);
+    if let Some(s) = &p {
+        s.validate().map_err(|e| VariantError::Invalid { variant: spec.name.clone(), reason: format!("sync: {e}") })?;
+    }
+    Ok(p)
+}
+
 /// Build the closed-loop setup of one variant for a plant; `tracked` marks the DOFs that have
 /// a reference (they get the tracking chain when the variant asks for one).
 pub fn setup_for(
@@ -115,10 +127,7 @@ pub fn setup_for(
         b.validate().map_err(|e| invalid(e.to_string()))?;
         base.push(b);
     }
-    let sync = sync_params(&spec.sync, params);
-    if let Some(s) = &sync {
-        s.validate().map_err(|e| invalid(format!("sync: {e}")))?;
-    }
+    let sync = sync_params_for(spec, params)?;
     let observer = if spec.tracking.dob {
         let f_q = spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ);
         Some(
