@@ -48,6 +48,10 @@ pub enum ClosedLoopError {
     EmptyReference,
 }
 
+/// Ticks by which the DOF state the tracking chain reads (the base loop's estimate from the
+/// previous tick) lags the reference sample it processes.
+pub const OBSERVER_MEASUREMENT_LAG: usize = 1;
+
 /// The tracking chain of one DOF of one table.
 #[derive(Debug, Clone)]
 enum Inverse {
@@ -280,7 +284,10 @@ fn build_tracking(
             let observer = match setup.observer {
                 None => None,
                 Some(mut p) => {
-                    p.nominal_delay = preview;
+                    // Preview form: the observer's nominal model is the pure delay the loop
+                    // shows it, the inverse's preview plus the one tick by which the DOF state
+                    // it reads is older than the reference it feeds (see `tick`).
+                    p.nominal_delay = if preview > 0 { preview + OBSERVER_MEASUREMENT_LAG } else { 0 };
                     Some(DisturbanceObserver::new(p).map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };

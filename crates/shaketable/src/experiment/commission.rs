@@ -1,0 +1,595 @@
+//! The five-step commissioning procedure of section 3, on the simulated plant.
+//!
+//! 1. **Synchronization gains**: taken from the controller parameter file (written by
+//!    `tune-sync`) or the library defaults (Table 4's ASMC, [`SyncParams::paper_asmc`]); the
+//!    caller passes the resulting [`SyncParams`].
+//! 2. **Identify each table's closed loop** with the sync control on: the reference `r` of one DOF
+//!    (others held at zero) is a band-limited random signal (+-1 mm, 0.1-100 Hz by default), and an
+//!    ARX model (eq 20) from `r` to the *measured* DOF pose (what the controller sees, `H_h` times
+//!    the LVDTs) is fitted by recursive least squares (eq 23) with batch least squares beside it.
+//!    Default orders as the paper's eq 43: `na = 6`, `nb = 7`, delay 0 (6 zeros, 6 poles).
+//! 3. **Design the ZPETC inverses** (eqs 24-28) of the installed models.
+//! 4. **Install them** into the parameter file ([`ControllerParamsFile::set_model`]).
+//! 5. **Add the disturbance observer** (eq 37 with f_q = 48 Hz by default, Fig. 12).
+//!
+//! Identification works in mm on both sides (the model is dimensionless), after removing each
+//! record's mean over the identification window (the ARX model of eq 20 has no constant term, and
+//! the measured pose carries sensor offsets). The procedure identifies whatever loop it is given,
+//! so it adapts to retuned base or sync loops.
+//!
+//! Beside the ARX fit, the report compares each model's frequency response with an independent
+//! Welch H1 estimate ([`crate::analysis::frf`]) of the same record, and a verification run plays a
+//! reference with the traditional, feed-forward, feed-forward + DOB and preview + DOB variants.
+
+use nalgebra::Complex;
+use serde::Serialize;
+
+use crate::analysis::frf::{FrfEstimate, welch_h1};
+use crate::control::base::BaseLoopParams;
+use crate::control::dob::{DobParams, QFilterKind};
+use crate::control::dof_state::DofState;
+use crate::control::sync::SyncParams;
+use crate::control::zpetc::Zpetc;
+use crate::dsp::filter::{BandType, Butterworth, sosfilt};
+use crate::dsp::tf::DiscreteTf;
+use crate::ident::{ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms};
+use crate::plant::{MultiTablePlant, PlantParams};
+use crate::signals::random::BandLimitedRandom;
+use crate::types::{Dof, DofVec, N_DOF};
+
+use super::closed_loop::{ClosedLoop, ClosedLoopError, ClosedLoopSetup, TrackingSetup};
+use super::params_file::ControllerParamsFile;
+use super::recording::Recording;
+use super::runner::{RunError, RunMetrics, run};
+use super::scenario::FeedForward;
+
+/// Errors of the commissioning procedure, naming the field or the step.
+#[derive(Debug, thiserror::Error)]
+pub enum CommissionError {
+    #[error("commissioning parameter `{field}`: {reason}")]
+    Param { field: &'static str, reason: String },
+    #[error("step {step}: {reason}")]
+    Step { step: usize, reason: String },
+    #[error("closed loop: {0}")]
+    ClosedLoop(#[from] ClosedLoopError),
+    #[error("run: {0}")]
+    Run(#[from] RunError),
+}
+
+fn param(field: &'static str, reason: impl ToString) -> CommissionError {
+    CommissionError::Param { field, reason: reason.to_string() }
+}
+
+fn step_err(step: usize, reason: impl ToString) -> CommissionError {
+    CommissionError::Step { step, reason: reason.to_string() }
+}
+
+/// The identification excitation (step 2): a band-limited random multisine on one DOF.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Excitation {
+    /// Peak |r|, m (rad for rotations).
+    pub peak: f64,
+    /// Lower band edge, Hz.
+    pub f1_hz: f64,
+    /// Upper band edge, Hz.
+    pub f2_hz: f64,
+    /// Length of the run, s.
+    pub duration_s: f64,
+    /// Start-up left out of the identification (and the fade-in of the signal), s.
+    pub settle_s: f64,
+    /// Seed of the random phases.
+    pub seed: u64,
+}
+
+/// Which estimate is installed as the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelSource {
+    /// Recursive least squares (eq 23), as the paper.
+    #[default]
+    Rls,
+    /// Batch least squares.
+    Batch,
+}
+
+/// Parameters of the procedure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommissionParams {
+    /// ARX orders and delay (eq 20).
+    pub orders: ArxOrders,
+    /// Identification excitation.
+    pub excitation: Excitation,
+    /// DOFs identified (those with a reference in the scenario; default z).
+    pub dofs: Vec<Dof>,
+    /// RLS forgetting factor lambda in (0, 1].
+    pub forgetting: f64,
+    /// RLS initial covariance `P(0) = alpha I` (data in mm).
+    pub p0: f64,
+    /// Which estimate is installed.
+    pub install: ModelSource,
+    /// Cut-off of a 4th-order Butterworth low-pass applied to both the reference and the
+    /// measured pose before the ARX fits (None: no prefilter). Filtering both sides with the same
+    /// filter leaves the relation `A y = B u` unchanged while removing the sensor noise above the
+    /// band, which otherwise biases the equation-error (ARX) estimate.
+    pub prefilter_hz: Option<f64>,
+    /// Q-filter frequency of the observer (eq 37), Hz.
+    pub f_q_hz: f64,
+    /// Segment length of the Welch H1 check of the models.
+    pub frf_segment: usize,
+    /// Highest frequency in the report's FRF table, Hz.
+    pub frf_max_hz: f64,
+    /// The report's FRF error summary covers 0 < f <= this, Hz.
+    pub frf_check_hz: f64,
+}
+
+impl CommissionParams {
+    /// The paper's procedure: +-1 mm 0.1-100 Hz random for 8 s (1 s left out), na = 6, nb = 7,
+    /// delay 0, RLS with lambda = 1 and `P(0) = 1e6 I`, a 150 Hz prefilter, DOB with f_q = 48 Hz, model check below
+    /// 30 Hz.
+    pub fn paper() -> Self {
+        Self {
+            orders: ArxOrders { na: 6, nb: 7, delay: 0 },
+            excitation: Excitation {
+                peak: 1e-3,
+                f1_hz: 0.1,
+                f2_hz: 100.0,
+                duration_s: 8.0,
+                settle_s: 1.0,
+                seed: 43,
+            },
+            dofs: vec![Dof::Z],
+            forgetting: 1.0,
+            p0: 1e6,
+            install: ModelSource::Rls,
+            prefilter_hz: Some(150.0),
+            f_q_hz: 48.0,
+            frf_segment: 1024,
+            frf_max_hz: 100.0,
+            frf_check_hz: 30.0,
+        }
+    }
+
+    /// Check every field (the error names it).
+    pub fn validate(&self, dt: f64) -> Result<(), CommissionError> {
+        ArxOrders::try_new(self.orders.na, self.orders.nb, self.orders.delay).map_err(|e| param("orders", e))?;
+        let e = &self.excitation;
+        if !(e.peak.is_finite() && e.peak > 0.0) {
+            return Err(param("excitation.peak", "must be positive"));
+        }
+        if !(e.f1_hz.is_finite() && e.f1_hz > 0.0 && e.f2_hz > e.f1_hz && e.f2_hz < 0.5 / dt) {
+            return Err(param("excitation.f2_hz", "need 0 < f1 < f2 < Nyquist"));
+        }
+        if !(e.settle_s.is_finite() && e.settle_s >= 0.0) {
+            return Err(param("excitation.settle_s", "must be >= 0"));
+        }
+        let samples = ((e.duration_s - e.settle_s) / dt).floor();
+        if !(e.duration_s.is_finite() && samples >= (4 * self.frf_segment.max(1)) as f64) {
+            return Err(param(
+                "excitation.duration_s",
+                format!("leaves fewer than 4 FRF segments ({} samples) after settle_s", 4 * self.frf_segment),
+            ));
+        }
+        if self.dofs.is_empty() {
+            return Err(param("dofs", "at least one DOF must be identified"));
+        }
+        RlsParams::try_new(self.orders, self.forgetting, self.p0, CovarianceReset::Never).map_err(|e| param("rls", e))?;
+        DobParams::try_new(self.f_q_hz, QFilterKind::Eq37, dt, 0).map_err(|e| param("f_q_hz", e))?;
+        if let Some(f) = self.prefilter_hz
+            && !(f.is_finite() && f > 0.0 && f < 0.5 / dt)
+        {
+            return Err(param("prefilter_hz", "must be between 0 and the Nyquist frequency"));
+        }
+        if self.frf_segment < 16 {
+            return Err(param("frf_segment", "must be at least 16 samples"));
+        }
+        if !(self.frf_max_hz > 0.0 && self.frf_check_hz > 0.0) {
+            return Err(param("frf_max_hz", "must be positive"));
+        }
+        Ok(())
+    }
+
+    /// The observer of step 5 at controller period `dt` (the paper's Fig. 12, L = 0; the closed
+    /// loop sets L to the preview for the preview form).
+    pub fn observer(&self, dt: f64) -> Result<DobParams, CommissionError> {
+        DobParams::try_new(self.f_q_hz, QFilterKind::Eq37, dt, 0).map_err(|e| param("f_q_hz", e))
+    }
+}
+
+/// One identified model in the report (coefficients in descending powers of z).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelSummary {
+    /// `[a_1 .. a_na]` of eq 20.
+    pub a: Vec<f64>,
+    /// `[b_0 .. b_(nb-1)]` of eq 20.
+    pub b: Vec<f64>,
+    pub num: Vec<f64>,
+    pub den: Vec<f64>,
+    /// Poles as `[re, im]`.
+    pub poles: Vec<[f64; 2]>,
+    /// Zeros as `[re, im]`.
+    pub zeros: Vec<[f64; 2]>,
+    pub dc_gain: f64,
+    /// Simulation fit (NRMSE, %) of the model driven by the recorded reference.
+    pub fit_percent: f64,
+    /// RMS one-step residual, mm.
+    pub residual_rms: f64,
+    /// All poles inside the unit circle.
+    pub stable: bool,
+}
+
+/// One frequency of the model check: Welch H1 of the record beside the installed model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrfPoint {
+    pub f_hz: f64,
+    pub measured_mag: f64,
+    pub measured_phase_deg: f64,
+    pub coherence: f64,
+    pub model_mag: f64,
+    pub model_phase_deg: f64,
+}
+
+/// Step 2-3 result for one table and DOF.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IdentifiedModel {
+    /// Table, from 1.
+    pub table: usize,
+    pub dof: Dof,
+    /// Samples used.
+    pub samples: usize,
+    pub rls: ModelSummary,
+    pub batch: ModelSummary,
+    /// Which one was installed.
+    pub installed: ModelSource,
+    /// Unstable zeros of the installed model (`|z| >= 1`), `[re, im]`.
+    pub unstable_zeros: Vec<[f64; 2]>,
+    /// p: number of unstable zeros.
+    pub unstable_count: usize,
+    /// Preview (= lag of the causal form) of the ZPETC inverse, samples.
+    pub preview_samples: usize,
+    /// Installed model vs Welch H1 at the FFT bins up to `frf_max_hz`.
+    pub frf: Vec<FrfPoint>,
+    /// Largest `|G_model - H1| / |H1|` over bins with 0 < f <= `frf_check_hz`.
+    pub frf_max_relative_error: f64,
+    /// Largest phase difference over the same bins, deg.
+    pub frf_max_phase_error_deg: f64,
+    /// Upper edge of the check band, Hz.
+    pub frf_check_hz: f64,
+}
+
+/// One variant of the verification run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantResult {
+    pub name: String,
+    pub feedforward: FeedForward,
+    pub dob: bool,
+    pub metrics: RunMetrics,
+}
+
+/// The sync gains used (step 1).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SyncUsed {
+    /// Where they came from.
+    pub source: String,
+    /// Sync control on during identification and verification.
+    pub on: bool,
+    /// k_s, beta_s, eps, tau of the z DOF.
+    pub k: f64,
+    pub beta: f64,
+    pub eps: f64,
+    pub tau: f64,
+}
+
+/// What `commission` did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CommissionReport {
+    pub sync: SyncUsed,
+    pub excitation: Excitation,
+    pub na: usize,
+    pub nb: usize,
+    pub delay: usize,
+    pub forgetting: f64,
+    pub p0: f64,
+    pub models: Vec<IdentifiedModel>,
+    /// Observer Q filter (eq 37 reduced), Hz.
+    pub f_q_hz: f64,
+    /// Verification run on the given reference (empty when none was asked for).
+    pub verification: Vec<VariantResult>,
+}
+
+/// The closed loop being commissioned: plant, base loops and sync law.
+#[derive(Debug, Clone)]
+pub struct CommissionTarget<'a> {
+    pub plant: &'a PlantParams,
+    /// Base-loop parameters, one per table.
+    pub base: &'a [BaseLoopParams],
+    /// Sync law (step 1); None identifies and runs without sync control.
+    pub sync: Option<SyncParams>,
+    /// Where the sync gains came from (for the report).
+    pub sync_source: String,
+}
+
+/// A recorded identification run of one DOF: reference and measured pose per table, mm,
+/// mean removed, the settle time left out.
+#[derive(Debug, Clone)]
+pub struct IdentificationRecord {
+    pub dof: Dof,
+    pub dt: f64,
+    /// Reference, mm (or mrad).
+    pub input: Vec<f64>,
+    /// Measured pose per table, mm (or mrad).
+    pub outputs: Vec<Vec<f64>>,
+}
+
+/// Step 2's experiment: play the excitation on `dof` with the sync loop on, no feed-forward.
+pub fn identification_run(target: &CommissionTarget, params: &CommissionParams, dof: Dof) -> Result<IdentificationRecord, CommissionError> {
+    let dt = target.plant.period;
+    params.validate(dt)?;
+    let e = &params.excitation;
+    let n = (e.duration_s / dt).round() as usize;
+    let skip = (e.settle_s / dt).round() as usize;
+    let signal = BandLimitedRandom {
+        f1: e.f1_hz,
+        f2: e.f2_hz,
+        peak: e.peak,
+        seed: e.seed,
+        fade_s: e.settle_s.min(0.5),
+    };
+    let traj = signal.trajectory(n, dt).map_err(|err| step_err(2, err))?;
+    let j = dof.index();
+    let reference: Vec<DofState> = (0..n)
+        .map(|k| {
+            let mut s = DofState::at_rest(DofVec::zeros());
+            s.pos[j] = traj.pos[k];
+            s.vel[j] = traj.vel[k];
+            s.acc[j] = traj.acc[k];
+            s
+        })
+        .collect();
+    let setup = ClosedLoopSetup {
+        base: target.base.to_vec(),
+        sync: target.sync,
+        tracking: TrackingSetup::default(),
+        ts: dt,
+    };
+    let (rec, _) = play(target.plant, &setup, reference, 0)?;
+    let scale = 1e3; // m -> mm, rad -> mrad
+    let centred = |v: Vec<f64>| {
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        v.into_iter().map(|x| (x - mean) * scale).collect::<Vec<f64>>()
+    };
+    let input = centred(rec.reference[skip..].iter().map(|r| r[j]).collect());
+    let outputs = rec
+        .tables
+        .iter()
+        .map(|t| centred(t.measured[skip..].iter().map(|q| q[j]).collect()))
+        .collect();
+    Ok(IdentificationRecord { dof, dt, input, outputs })
+}
+
+fn roots(v: &[Complex<f64>]) -> Vec<[f64; 2]> {
+    v.iter().map(|z| [z.re, z.im]).collect()
+}
+
+fn summarize(model: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> Result<(ModelSummary, DiscreteTf), CommissionError> {
+    let tf = model.to_tf(dt).map_err(|e| step_err(2, e))?;
+    let sim = model.simulate(u);
+    let pred = model.predict(u, y);
+    let start = model.orders().start();
+    let resid: Vec<f64> = y[start..].iter().zip(&pred[start..]).map(|(a, b)| a - b).collect();
+    let poles = tf.poles();
+    let summary = ModelSummary {
+        a: model.a.clone(),
+        b: model.b.clone(),
+        num: tf.num.coeffs().to_vec(),
+        den: tf.den.coeffs().to_vec(),
+        stable: poles.iter().all(|p| p.norm() < 1.0),
+        poles: roots(&poles),
+        zeros: roots(&tf.zeros()),
+        dc_gain: tf.dc_gain(),
+        fit_percent: fit_percent(y, &sim),
+        residual_rms: rms(&resid),
+    };
+    Ok((summary, tf))
+}
+
+fn wrap_deg(d: f64) -> f64 {
+    let w = (d + 180.0).rem_euclid(360.0) - 180.0;
+    if w == -180.0 { 180.0 } else { w }
+}
+
+/// Compare a model with a Welch H1 estimate: the points up to `max_hz` and the largest relative
+/// magnitude error and phase error (deg) over `0 < f <= check_hz`.
+pub fn compare_frf(model: &DiscreteTf, est: &FrfEstimate, max_hz: f64, check_hz: f64) -> (Vec<FrfPoint>, f64, f64) {
+    let mut points = Vec::new();
+    let (mut rel, mut phase) = (0.0_f64, 0.0_f64);
+    for (k, &f) in est.freq_hz.iter().enumerate() {
+        if f <= 0.0 || f > max_hz {
+            continue;
+        }
+        let g = model.freq_response(f);
+        let h = Complex::new(est.h[k].re, est.h[k].im);
+        if f <= check_hz {
+            rel = rel.max((g - h).norm() / h.norm());
+            phase = phase.max(wrap_deg((g / h).arg().to_degrees()).abs());
+        }
+        points.push(FrfPoint {
+            f_hz: f,
+            measured_mag: h.norm(),
+            measured_phase_deg: h.arg().to_degrees(),
+            coherence: est.coherence[k],
+            model_mag: g.norm(),
+            model_phase_deg: g.arg().to_degrees(),
+        });
+    }
+    (points, rel, phase)
+}
+
+/// Steps 2-3 for one table's record: RLS and batch fits, inverse design, FRF check.
+pub fn identify(record: &IdentificationRecord, table: usize, params: &CommissionParams) -> Result<(IdentifiedModel, DiscreteTf), CommissionError> {
+    let raw_y = record
+        .outputs
+        .get(table)
+        .ok_or_else(|| step_err(2, format!("no record of table {}", table + 1)))?;
+    let (u, y) = match params.prefilter_hz {
+        None => (record.input.clone(), raw_y.clone()),
+        Some(f) => {
+            let lp = Butterworth::design(4, BandType::LowPass { cutoff_hz: f }, 1.0 / record.dt).map_err(|e| param("prefilter_hz", e))?;
+            (sosfilt(&lp.sections, &record.input), sosfilt(&lp.sections, raw_y))
+        }
+    };
+    let (u, y) = (&u[..], &y[..]);
+    let rls_params = RlsParams::try_new(params.orders, params.forgetting, params.p0, CovarianceReset::Never).map_err(|e| param("rls", e))?;
+    let rls_model = Rls::fit(rls_params, u, y).map_err(|e| step_err(2, e))?;
+    let batch_model = batch_least_squares(params.orders, u, y).map_err(|e| step_err(2, e))?;
+    let (rls, rls_tf) = summarize(&rls_model, u, y, record.dt)?;
+    let (batch, batch_tf) = summarize(&batch_model, u, y, record.dt)?;
+    let tf = match params.install {
+        ModelSource::Rls => rls_tf,
+        ModelSource::Batch => batch_tf,
+    };
+    let z = Zpetc::design(&tf).map_err(|e| step_err(3, format!("table {} {}: {e}", table + 1, record.dof.name())))?;
+    // The check uses the raw record: Welch H1 needs no prefilter (noise on y averages out).
+    let est = welch_h1(&record.input, raw_y, 1.0 / record.dt, params.frf_segment).map_err(|e| step_err(2, e))?;
+    let (frf, rel, phase) = compare_frf(&tf, &est, params.frf_max_hz, params.frf_check_hz);
+    let model = IdentifiedModel {
+        table: table + 1,
+        dof: record.dof,
+        samples: u.len(),
+        rls,
+        batch,
+        installed: params.install,
+        unstable_zeros: roots(z.unstable_zeros()),
+        unstable_count: z.unstable_count(),
+        preview_samples: z.preview_samples(),
+        frf,
+        frf_max_relative_error: rel,
+        frf_max_phase_error_deg: phase,
+        frf_check_hz: params.frf_check_hz,
+    };
+    Ok((model, tf))
+}
+
+/// Run one controller setup on a fresh plant built from `plant` over the whole reference.
+pub fn play(plant: &PlantParams, setup: &ClosedLoopSetup, reference: Vec<DofState>, skip: usize) -> Result<(Recording, RunMetrics), CommissionError> {
+    let mut sim = MultiTablePlant::try_new(plant.clone()).map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
+    let mut ctl = ClosedLoop::try_new(setup, reference)?;
+    Ok(run(&mut sim, &mut ctl, None, skip, &mut |_| {})?)
+}
+
+/// The four tracking variants of the paper's comparison (all with the sync law on):
+/// traditional, feed-forward (causal ZPETC, as the paper), feed-forward + DOB (the paper's
+/// proposed control) and preview feed-forward + DOB (ours).
+pub fn tracking_variants() -> [(&'static str, FeedForward, bool); 4] {
+    [
+        ("traditional", FeedForward::None, false),
+        ("feed-forward", FeedForward::Causal, false),
+        ("feed-forward + DOB", FeedForward::Causal, true),
+        ("preview + DOB", FeedForward::Preview, true),
+    ]
+}
+
+/// The closed-loop setup of one tracking variant.
+pub fn variant_setup(
+    target: &CommissionTarget,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    tracked: [bool; N_DOF],
+    feedforward: FeedForward,
+    observer: Option<DobParams>,
+) -> ClosedLoopSetup {
+    ClosedLoopSetup {
+        base: target.base.to_vec(),
+        sync: target.sync,
+        tracking: TrackingSetup { feedforward, observer, models: models.to_vec(), tracked },
+        ts: target.plant.period,
+    }
+}
+
+/// Play `reference` with every variant of [`tracking_variants`]; metrics leave out `skip` samples.
+pub fn verify(
+    target: &CommissionTarget,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    tracked: [bool; N_DOF],
+    observer: DobParams,
+    reference: &[DofState],
+    skip: usize,
+) -> Result<Vec<VariantResult>, CommissionError> {
+    tracking_variants()
+        .into_iter()
+        .map(|(name, ff, dob)| {
+            let setup = variant_setup(target, models, tracked, ff, dob.then_some(observer));
+            let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
+            Ok(VariantResult { name: name.to_string(), feedforward: ff, dob, metrics })
+        })
+        .collect()
+}
+
+/// The five steps. Models are written into `file` (replacing earlier ones for the same table
+/// and DOF); `verification` (reference, samples left out of the metrics) is played with the
+/// four tracking variants when given.
+pub fn commission(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    file: &mut ControllerParamsFile,
+    verification: Option<(&[DofState], usize)>,
+) -> Result<(CommissionReport, Vec<IdentificationRecord>), CommissionError> {
+    let dt = target.plant.period;
+    params.validate(dt)?;
+    if target.base.len() != target.plant.num_tables {
+        return Err(param("base", format!("{} base loops for {} tables", target.base.len(), target.plant.num_tables)));
+    }
+    // Step 1: the sync law is the caller's (params file or Table 4).
+    if let Some(s) = &target.sync {
+        s.validate().map_err(|e| step_err(1, e))?;
+    }
+    let gains = target.sync.map(|s| s.gains(Dof::Z.index()));
+    let mut models_out = Vec::new();
+    let mut records = Vec::new();
+    let mut table: Vec<[Option<DiscreteTf>; N_DOF]> = (0..target.plant.num_tables).map(|_| Default::default()).collect();
+    let mut tracked = [false; N_DOF];
+    for &dof in &params.dofs {
+        // Step 2: identification run with sync on.
+        let record = identification_run(target, params, dof)?;
+        for t in 0..target.plant.num_tables {
+            // Steps 2-3: fit and inverse design; step 4: install.
+            let (model, tf) = identify(&record, t, params)?;
+            file.set_model(t + 1, dof, &tf, Some(model_fit(&model)));
+            table[t][dof.index()] = Some(tf);
+            models_out.push(model);
+        }
+        tracked[dof.index()] = true;
+        records.push(record);
+    }
+    // Step 5: the observer (its parameters go with the variant; verification uses them).
+    let observer = params.observer(dt)?;
+    let verification = match verification {
+        Some((reference, skip)) => verify(target, &table, tracked, observer, reference, skip)?,
+        None => Vec::new(),
+    };
+    let report = CommissionReport {
+        sync: SyncUsed {
+            source: target.sync_source.clone(),
+            on: gains.is_some(),
+            k: gains.map_or(0.0, |g| g.k),
+            beta: gains.map_or(0.0, |g| g.beta),
+            eps: gains.map_or(0.0, |g| g.eps),
+            tau: gains.map_or(0.0, |g| g.tau),
+        },
+        excitation: params.excitation,
+        na: params.orders.na,
+        nb: params.orders.nb,
+        delay: params.orders.delay,
+        forgetting: params.forgetting,
+        p0: params.p0,
+        models: models_out,
+        f_q_hz: params.f_q_hz,
+        verification,
+    };
+    Ok((report, records))
+}
+
+fn model_fit(m: &IdentifiedModel) -> f64 {
+    match m.installed {
+        ModelSource::Rls => m.rls.fit_percent,
+        ModelSource::Batch => m.batch.fit_percent,
+    }
+}
