@@ -1,10 +1,303 @@
-//! `shaketable commission`.
+//! `shaketable commission SCENARIO.toml --out DIR`: the five-step procedure of section 3 on the
+//! simulated plant of the scenario (see `shaketable::experiment::commission`).
+//!
+//! Writes `DIR/params.toml` (the scenario's parameter file with the identified models installed,
+//! read by `run`), `DIR/commission.md` (the report) and `DIR/frf-table<N>-<dof>.{svg,png}`
+//! (identified model vs the Welch H1 of the identification record). The scenario's reference is
+//! played as the verification run with the four tracking variants.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use shaketable::control::base::BaseLoopParams;
+use shaketable::control::dof_state::DofState;
+use shaketable::control::sync::{SyncParams, Switching};
+use shaketable::experiment::commission::{CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission};
+use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
+use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
+use shaketable::plant::PlantParams;
+use shaketable::signals::record::parse_record;
+use shaketable::types::{Dof, DofVec};
+
+use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
+use crate::plot::{Panel, Series, save};
 
 /// Arguments of `shaketable commission`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario TOML: its plant, its parameter file (sync gains), the DOFs with a reference
+    /// (identified) and the reference (played as the verification run).
+    scenario: PathBuf,
+    /// Output directory for params.toml, commission.md and the FRF plots.
+    #[arg(long)]
+    out: PathBuf,
+    /// Synchronization law during identification (step 1): Table 4's ASMC (gains from the
+    /// parameter file when present), SMC, or none.
+    #[arg(long, value_enum, default_value_t = SyncChoice::Asmc)]
+    sync: SyncChoice,
+    /// Number of a coefficients (poles) of the ARX models (eq 20); the paper's eq 43 has 6.
+    #[arg(long, default_value_t = 6)]
+    na: usize,
+    /// Number of b coefficients (eq 20); 7 gives eq 43's 6 zeros.
+    #[arg(long, default_value_t = 7)]
+    nb: usize,
+    /// Input delay of the ARX models, samples.
+    #[arg(long, default_value_t = 0)]
+    delay: usize,
+    /// Length of the identification run (random +-1 mm, 0.1-100 Hz), s.
+    #[arg(long, default_value_t = 8.0)]
+    ident_duration: f64,
+    /// Upper band edge of the identification signal, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    ident_f2: f64,
+    /// Install the batch least-squares model instead of the RLS one.
+    #[arg(long)]
+    batch: bool,
+    /// Q-filter frequency of the disturbance observer (eq 37), Hz.
+    #[arg(long, default_value_t = 48.0)]
+    f_q: f64,
+    /// Skip the verification run (identification and inverse design only).
+    #[arg(long)]
+    no_verify: bool,
+    /// Output format on stdout (text or json).
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+/// Sync law used while commissioning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SyncChoice {
+    Asmc,
+    Smc,
+    None,
+}
+
+/// Sync parameters of a law with tuned gains over the library defaults (Table 4).
+fn sync_params(law: SyncLaw, file: &ControllerParamsFile) -> (Option<SyncParams>, String) {
+    let (base, tuned, name) = match law {
+        SyncLaw::None => return (None, "none".into()),
+        SyncLaw::Smc => (SyncParams::paper_smc(), file.sync.smc, "SMC"),
+        SyncLaw::Asmc => (SyncParams::paper_asmc(), file.sync.asmc, "ASMC"),
+    };
+    match tuned {
+        None => (Some(base), format!("{name}, Table 4 defaults")),
+        Some(g) => (Some(apply_gains(base, &g)), format!("{name}, tuned gains from the parameter file")),
+    }
+}
+
+fn apply_gains(mut p: SyncParams, g: &SyncGains) -> SyncParams {
+    let set = |v: &mut DofVec, x: Option<f64>| {
+        if let Some(x) = x {
+            *v = DofVec::repeat(x);
+        }
+    };
+    set(&mut p.k, g.k);
+    set(&mut p.beta, g.beta);
+    set(&mut p.eps, g.eps);
+    set(&mut p.tau, g.tau);
+    set(&mut p.lambda, g.lambda);
+    if let Some(w) = g.boundary_layer {
+        p.switching = Switching::BoundaryLayer { width: w };
+    }
+    p
+}
+
+fn plant_params(spec: &ScenarioSpec, source: &Path) -> anyhow::Result<PlantParams> {
+    let plant = match &spec.plant {
+        None => PlantParams::default(),
+        Some(t) => toml::Value::Table(t.clone())
+            .try_into()
+            .with_context(|| format!("{}: [plant]", source.display()))?,
+    };
+    plant.validate().with_context(|| format!("{}: [plant]", source.display()))?;
+    Ok(plant)
+}
+
+fn reference(spec: &ScenarioSpec, dir: &Path, dt: f64) -> anyhow::Result<Vec<DofState>> {
+    let n = (spec.duration_s / dt).round() as usize;
+    let mut trajectories = Vec::new();
+    for (dof, signal) in spec.references() {
+        let record = match &signal {
+            SignalSpec::Record { file, .. } => {
+                let path = dir.join(file);
+                let text = read_text(&path)?;
+                Some(parse_record(&text, &path.display().to_string(), None).with_context(|| format!("reference.{}", dof.name()))?)
+            }
+            _ => None,
+        };
+        trajectories.push((dof, signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())?));
+    }
+    Ok(assemble(n, &trajectories))
+}
 
 /// Run `shaketable commission`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable commission` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.format, Format::Text | Format::Json) {
+        bail!("--format: commission prints text or json");
+    }
+    let text = read_text(&args.scenario)?;
+    let spec = ScenarioSpec::from_toml(&text).with_context(|| format!("{}", args.scenario.display()))?;
+    spec.validate().with_context(|| format!("{}", args.scenario.display()))?;
+    let dir = args.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let plant = plant_params(&spec, &args.scenario)?;
+    let dt = plant.period;
+    let mut file = match &spec.params {
+        Some(p) if dir.join(p).exists() => {
+            let path = dir.join(p);
+            toml::from_str::<ControllerParamsFile>(&read_text(&path)?).with_context(|| format!("{}", path.display()))?
+        }
+        _ => ControllerParamsFile::default(),
+    };
+    let law = match args.sync {
+        SyncChoice::Asmc => SyncLaw::Asmc,
+        SyncChoice::Smc => SyncLaw::Smc,
+        SyncChoice::None => SyncLaw::None,
+    };
+    let (sync, sync_source) = sync_params(law, &file);
+    // The base loop of the scenario's first variant (IFS/GBC switches).
+    let mut base = BaseLoopParams::paper_defaults(dt);
+    if let Some(v) = spec.variants.first() {
+        base.ifs_enabled = v.base.ifs;
+        base.gbc_enabled = v.base.gbc;
+    }
+    let base = vec![base; plant.num_tables];
+    let mut params = CommissionParams::paper();
+    params.orders.na = args.na;
+    params.orders.nb = args.nb;
+    params.orders.delay = args.delay;
+    params.excitation.duration_s = args.ident_duration;
+    params.excitation.f2_hz = args.ident_f2;
+    params.excitation.seed = spec.seed.wrapping_add(1000);
+    params.f_q_hz = args.f_q;
+    if args.batch {
+        params.install = shaketable::experiment::commission::ModelSource::Batch;
+    }
+    let dofs: Vec<Dof> = spec.references().into_iter().map(|(d, _)| d).collect();
+    if !dofs.is_empty() {
+        params.dofs = dofs;
+    }
+    let reference = if args.no_verify { Vec::new() } else { reference(&spec, &dir, dt)? };
+    let skip = (spec.settle_s / dt).round() as usize;
+    let target = CommissionTarget { plant: &plant, base: &base, sync, sync_source };
+    let verification = (!args.no_verify).then_some((&reference[..], skip));
+    let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
+
+    ensure_dir(&args.out)?;
+    write_text(&args.out.join("params.toml"), &toml::to_string(&file)?)?;
+    let md = markdown(&report, &spec.name);
+    write_text(&args.out.join("commission.md"), &md)?;
+    for m in &report.models {
+        save(&frf_panels(m), &args.out.join(format!("frf-table{}-{}", m.table, m.dof.name())))?;
+    }
+    match args.format {
+        Format::Json => print_json(&report)?,
+        _ => print!("{md}"),
+    }
+    Ok(())
+}
+
+fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
+    let f: Vec<f64> = m.frf.iter().map(|p| p.f_hz).collect();
+    let col = |g: fn(&shaketable::experiment::commission::FrfPoint) -> f64| m.frf.iter().map(g).collect::<Vec<f64>>();
+    let title = format!("table {} {}: identified closed loop vs Welch H1", m.table, m.dof.name());
+    vec![
+        Panel::new(&title, "frequency (Hz)", "|G|")
+            .log_x()
+            .log_y()
+            .with(Series::new("measured (H1)", &f, &col(|p| p.measured_mag)))
+            .with(Series::new("model (ARX)", &f, &col(|p| p.model_mag))),
+        Panel::new("phase", "frequency (Hz)", "phase (deg)")
+            .log_x()
+            .with(Series::new("measured (H1)", &f, &col(|p| p.measured_phase_deg)))
+            .with(Series::new("model (ARX)", &f, &col(|p| p.model_phase_deg))),
+        Panel::new("coherence", "frequency (Hz)", "gamma^2").log_x().with(Series::new("coherence", &f, &col(|p| p.coherence))),
+    ]
+}
+
+fn roots(v: &[[f64; 2]]) -> String {
+    v.iter().map(|z| format!("{:.4}{:+.4}j", z[0], z[1])).collect::<Vec<_>>().join(", ")
+}
+
+fn coeffs(v: &[f64]) -> String {
+    v.iter().map(|c| format!("{c:.6e}")).collect::<Vec<_>>().join(" ")
+}
+
+/// The report as Markdown (also the text output).
+pub fn markdown(r: &CommissionReport, name: &str) -> String {
+    let mut s = String::new();
+    let e = &r.excitation;
+    let _ = writeln!(s, "# Commissioning of `{name}` (section 3, five steps)\n");
+    let _ = writeln!(
+        s,
+        "1. sync: {} (on: {}; z gains k {:.4}, beta {:.4}, eps {:.4}, tau {:.4})",
+        r.sync.source, r.sync.on, r.sync.k, r.sync.beta, r.sync.eps, r.sync.tau
+    );
+    let _ = writeln!(
+        s,
+        "2. identification: random +-{:.3} mm, {}-{} Hz, {} s ({} s left out), ARX na = {}, nb = {}, delay {}, RLS lambda {} P(0) = {:.0e} I",
+        e.peak * 1e3,
+        e.f1_hz,
+        e.f2_hz,
+        e.duration_s,
+        e.settle_s,
+        r.na,
+        r.nb,
+        r.delay,
+        r.forgetting,
+        r.p0
+    );
+    let _ = writeln!(s, "3-4. ZPETC inverses designed and installed (params.toml)");
+    let _ = writeln!(s, "5. disturbance observer: Q of eq 37, f_q = {} Hz\n", r.f_q_hz);
+    for m in &r.models {
+        let _ = writeln!(s, "## Table {} {}\n", m.table, m.dof.name());
+        let _ = writeln!(s, "| | RLS | batch LS |\n|---|---|---|");
+        let _ = writeln!(s, "| fit (%) | {:.2} | {:.2} |", m.rls.fit_percent, m.batch.fit_percent);
+        let _ = writeln!(s, "| DC gain | {:.4} | {:.4} |", m.rls.dc_gain, m.batch.dc_gain);
+        let _ = writeln!(s, "| residual RMS (mm) | {:.3e} | {:.3e} |", m.rls.residual_rms, m.batch.residual_rms);
+        let _ = writeln!(s, "| stable | {} | {} |\n", m.rls.stable, m.batch.stable);
+        let inst = if m.installed == shaketable::experiment::commission::ModelSource::Rls { &m.rls } else { &m.batch };
+        let _ = writeln!(s, "installed: {:?}", m.installed);
+        let _ = writeln!(s, "- num: {}", coeffs(&inst.num));
+        let _ = writeln!(s, "- den: {}", coeffs(&inst.den));
+        let _ = writeln!(s, "- poles: {}", roots(&inst.poles));
+        let _ = writeln!(s, "- zeros: {}", roots(&inst.zeros));
+        let _ = writeln!(s, "- unstable zeros (p = {}): {}; preview {} samples", m.unstable_count, roots(&m.unstable_zeros), m.preview_samples);
+        let _ = writeln!(
+            s,
+            "- model vs Welch H1 up to {} Hz: max relative error {:.3}, max phase error {:.2} deg\n",
+            m.frf_check_hz, m.frf_max_relative_error, m.frf_max_phase_error_deg
+        );
+        let _ = writeln!(s, "| f (Hz) | H1 mag | H1 deg | coherence | model mag | model deg |\n|---:|---:|---:|---:|---:|---:|");
+        for p in m.frf.iter().filter(|p| [1.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0].iter().any(|f| (p.f_hz - f).abs() < 0.5)) {
+            let _ = writeln!(
+                s,
+                "| {:.2} | {:.4} | {:.2} | {:.3} | {:.4} | {:.2} |",
+                p.f_hz, p.measured_mag, p.measured_phase_deg, p.coherence, p.model_mag, p.model_phase_deg
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if !r.verification.is_empty() {
+        let dof = r.models.first().map_or(Dof::Z, |m| m.dof);
+        let j = dof.index();
+        let _ = writeln!(s, "## Verification on the scenario's reference ({}, mm or mrad)\n", dof.name());
+        let _ = writeln!(s, "| variant | RMS t1 | RMS t2 | max t1 | max t2 | sync RMS |\n|---|---:|---:|---:|---:|---:|");
+        for v in &r.verification {
+            let t = &v.metrics.tracking;
+            let get = |i: usize, rms: bool| t.get(i).map_or(f64::NAN, |x| if rms { x.rms.get(j) } else { x.max.get(j) }) * 1e3;
+            let _ = writeln!(
+                s,
+                "| {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                v.name,
+                get(0, true),
+                get(1, true),
+                get(0, false),
+                get(1, false),
+                v.metrics.sync.rms.get(j) * 1e3
+            );
+        }
+    }
+    s
 }
