@@ -12,8 +12,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::dof_state::DofState;
-use shaketable::control::sync::{SyncParams, Switching};
-use shaketable::experiment::commission::{CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission};
+use shaketable::control::sync::{Switching, SyncParams};
+use shaketable::experiment::commission::{
+    CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission,
+};
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
 use shaketable::experiment::reference::{assemble, signal_trajectory};
 use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
@@ -83,7 +85,10 @@ fn sync_params(law: SyncLaw, file: &ControllerParamsFile) -> (Option<SyncParams>
     };
     match tuned {
         None => (Some(base), format!("{name}, Table 4 defaults")),
-        Some(g) => (Some(apply_gains(base, &g)), format!("{name}, tuned gains from the parameter file")),
+        Some(g) => (
+            Some(apply_gains(base, &g)),
+            format!("{name}, tuned gains from the parameter file"),
+        ),
     }
 }
 
@@ -111,7 +116,9 @@ fn plant_params(spec: &ScenarioSpec, source: &Path) -> anyhow::Result<PlantParam
             .try_into()
             .with_context(|| format!("{}: [plant]", source.display()))?,
     };
-    plant.validate().with_context(|| format!("{}: [plant]", source.display()))?;
+    plant
+        .validate()
+        .with_context(|| format!("{}: [plant]", source.display()))?;
     Ok(plant)
 }
 
@@ -123,11 +130,17 @@ fn reference(spec: &ScenarioSpec, dir: &Path, dt: f64) -> anyhow::Result<Vec<Dof
             SignalSpec::Record { file, .. } => {
                 let path = dir.join(file);
                 let text = read_text(&path)?;
-                Some(parse_record(&text, &path.display().to_string(), None).with_context(|| format!("reference.{}", dof.name()))?)
+                Some(
+                    parse_record(&text, &path.display().to_string(), None)
+                        .with_context(|| format!("reference.{}", dof.name()))?,
+                )
             }
             _ => None,
         };
-        trajectories.push((dof, signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())?));
+        trajectories.push((
+            dof,
+            signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())?,
+        ));
     }
     Ok(assemble(n, &trajectories))
 }
@@ -139,14 +152,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let text = read_text(&args.scenario)?;
     let spec = ScenarioSpec::from_toml(&text).with_context(|| format!("{}", args.scenario.display()))?;
-    spec.validate().with_context(|| format!("{}", args.scenario.display()))?;
+    spec.validate()
+        .with_context(|| format!("{}", args.scenario.display()))?;
     let dir = args.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
     let plant = plant_params(&spec, &args.scenario)?;
     let dt = plant.period;
     let mut file = match &spec.params {
         Some(p) if dir.join(p).exists() => {
             let path = dir.join(p);
-            toml::from_str::<ControllerParamsFile>(&read_text(&path)?).with_context(|| format!("{}", path.display()))?
+            toml::from_str::<ControllerParamsFile>(&read_text(&path)?)
+                .with_context(|| format!("{}", path.display()))?
         }
         _ => ControllerParamsFile::default(),
     };
@@ -178,9 +193,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !dofs.is_empty() {
         params.dofs = dofs;
     }
-    let reference = if args.no_verify { Vec::new() } else { reference(&spec, &dir, dt)? };
+    let reference = if args.no_verify {
+        Vec::new()
+    } else {
+        reference(&spec, &dir, dt)?
+    };
     let skip = (spec.settle_s / dt).round() as usize;
-    let target = CommissionTarget { plant: &plant, base: &base, sync, sync_source };
+    let target = CommissionTarget {
+        plant: &plant,
+        base: &base,
+        sync,
+        sync_source,
+    };
     let verification = (!args.no_verify).then_some((&reference[..], skip));
     let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
 
@@ -189,7 +213,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let md = markdown(&report, &spec.name);
     write_text(&args.out.join("commission.md"), &md)?;
     for m in &report.models {
-        save(&frf_panels(m), &args.out.join(format!("frf-table{}-{}", m.table, m.dof.name())))?;
+        save(
+            &frf_panels(m),
+            &args.out.join(format!("frf-table{}-{}", m.table, m.dof.name())),
+        )?;
     }
     match args.format {
         Format::Json => print_json(&report)?,
@@ -200,8 +227,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
     let f: Vec<f64> = m.frf.iter().map(|p| p.f_hz).collect();
-    let col = |g: fn(&shaketable::experiment::commission::FrfPoint) -> f64| m.frf.iter().map(g).collect::<Vec<f64>>();
-    let title = format!("table {} {}: identified closed loop vs Welch H1", m.table, m.dof.name());
+    let col = |g: fn(&shaketable::experiment::commission::FrfPoint) -> f64| {
+        m.frf.iter().map(g).collect::<Vec<f64>>()
+    };
+    let title = format!(
+        "table {} {}: identified closed loop vs Welch H1",
+        m.table,
+        m.dof.name()
+    );
     vec![
         Panel::new(&title, "frequency (Hz)", "|G|")
             .log_x()
@@ -212,12 +245,17 @@ fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
             .log_x()
             .with(Series::new("measured (H1)", &f, &col(|p| p.measured_phase_deg)))
             .with(Series::new("model (ARX)", &f, &col(|p| p.model_phase_deg))),
-        Panel::new("coherence", "frequency (Hz)", "gamma^2").log_x().with(Series::new("coherence", &f, &col(|p| p.coherence))),
+        Panel::new("coherence", "frequency (Hz)", "gamma^2")
+            .log_x()
+            .with(Series::new("coherence", &f, &col(|p| p.coherence))),
     ]
 }
 
 fn roots(v: &[[f64; 2]]) -> String {
-    v.iter().map(|z| format!("{:.4}{:+.4}j", z[0], z[1])).collect::<Vec<_>>().join(", ")
+    v.iter()
+        .map(|z| format!("{:.4}{:+.4}j", z[0], z[1]))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn coeffs(v: &[f64]) -> String {
@@ -253,24 +291,49 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
     for m in &r.models {
         let _ = writeln!(s, "## Table {} {}\n", m.table, m.dof.name());
         let _ = writeln!(s, "| | RLS | batch LS |\n|---|---|---|");
-        let _ = writeln!(s, "| fit (%) | {:.2} | {:.2} |", m.rls.fit_percent, m.batch.fit_percent);
+        let _ = writeln!(
+            s,
+            "| fit (%) | {:.2} | {:.2} |",
+            m.rls.fit_percent, m.batch.fit_percent
+        );
         let _ = writeln!(s, "| DC gain | {:.4} | {:.4} |", m.rls.dc_gain, m.batch.dc_gain);
-        let _ = writeln!(s, "| residual RMS (mm) | {:.3e} | {:.3e} |", m.rls.residual_rms, m.batch.residual_rms);
+        let _ = writeln!(
+            s,
+            "| residual RMS (mm) | {:.3e} | {:.3e} |",
+            m.rls.residual_rms, m.batch.residual_rms
+        );
         let _ = writeln!(s, "| stable | {} | {} |\n", m.rls.stable, m.batch.stable);
-        let inst = if m.installed == shaketable::experiment::commission::ModelSource::Rls { &m.rls } else { &m.batch };
+        let inst = if m.installed == shaketable::experiment::commission::ModelSource::Rls {
+            &m.rls
+        } else {
+            &m.batch
+        };
         let _ = writeln!(s, "installed: {:?}", m.installed);
         let _ = writeln!(s, "- num: {}", coeffs(&inst.num));
         let _ = writeln!(s, "- den: {}", coeffs(&inst.den));
         let _ = writeln!(s, "- poles: {}", roots(&inst.poles));
         let _ = writeln!(s, "- zeros: {}", roots(&inst.zeros));
-        let _ = writeln!(s, "- unstable zeros (p = {}): {}; preview {} samples", m.unstable_count, roots(&m.unstable_zeros), m.preview_samples);
+        let _ = writeln!(
+            s,
+            "- unstable zeros (p = {}): {}; preview {} samples",
+            m.unstable_count,
+            roots(&m.unstable_zeros),
+            m.preview_samples
+        );
         let _ = writeln!(
             s,
             "- model vs Welch H1 up to {} Hz: max relative error {:.3}, max phase error {:.2} deg\n",
             m.frf_check_hz, m.frf_max_relative_error, m.frf_max_phase_error_deg
         );
-        let _ = writeln!(s, "| f (Hz) | H1 mag | H1 deg | coherence | model mag | model deg |\n|---:|---:|---:|---:|---:|---:|");
-        for p in m.frf.iter().filter(|p| [1.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0].iter().any(|f| (p.f_hz - f).abs() < 0.5)) {
+        let _ = writeln!(
+            s,
+            "| f (Hz) | H1 mag | H1 deg | coherence | model mag | model deg |\n|---:|---:|---:|---:|---:|---:|"
+        );
+        for p in m.frf.iter().filter(|p| {
+            [1.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0]
+                .iter()
+                .any(|f| (p.f_hz - f).abs() < 0.5)
+        }) {
             let _ = writeln!(
                 s,
                 "| {:.2} | {:.4} | {:.2} | {:.3} | {:.4} | {:.2} |",
@@ -282,11 +345,22 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
     if !r.verification.is_empty() {
         let dof = r.models.first().map_or(Dof::Z, |m| m.dof);
         let j = dof.index();
-        let _ = writeln!(s, "## Verification on the scenario's reference ({}, mm or mrad)\n", dof.name());
-        let _ = writeln!(s, "| variant | RMS t1 | RMS t2 | max t1 | max t2 | sync RMS |\n|---|---:|---:|---:|---:|---:|");
+        let _ = writeln!(
+            s,
+            "## Verification on the scenario's reference ({}, mm or mrad)\n",
+            dof.name()
+        );
+        let _ = writeln!(
+            s,
+            "| variant | RMS t1 | RMS t2 | max t1 | max t2 | sync RMS |\n|---|---:|---:|---:|---:|---:|"
+        );
         for v in &r.verification {
             let t = &v.metrics.tracking;
-            let get = |i: usize, rms: bool| t.get(i).map_or(f64::NAN, |x| if rms { x.rms.get(j) } else { x.max.get(j) }) * 1e3;
+            let get = |i: usize, rms: bool| {
+                t.get(i)
+                    .map_or(f64::NAN, |x| if rms { x.rms.get(j) } else { x.max.get(j) })
+                    * 1e3
+            };
             let _ = writeln!(
                 s,
                 "| {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",

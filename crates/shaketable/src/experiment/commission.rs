@@ -32,7 +32,9 @@ use crate::control::sync::SyncParams;
 use crate::control::zpetc::Zpetc;
 use crate::dsp::filter::{BandType, Butterworth, sosfilt};
 use crate::dsp::tf::DiscreteTf;
-use crate::ident::{ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms};
+use crate::ident::{
+    ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms,
+};
 use crate::plant::{MultiTablePlant, PlantParams};
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
@@ -57,11 +59,17 @@ pub enum CommissionError {
 }
 
 fn param(field: &'static str, reason: impl ToString) -> CommissionError {
-    CommissionError::Param { field, reason: reason.to_string() }
+    CommissionError::Param {
+        field,
+        reason: reason.to_string(),
+    }
 }
 
 fn step_err(step: usize, reason: impl ToString) -> CommissionError {
-    CommissionError::Step { step, reason: reason.to_string() }
+    CommissionError::Step {
+        step,
+        reason: reason.to_string(),
+    }
 }
 
 /// The identification excitation (step 2): a band-limited random multisine on one DOF.
@@ -128,7 +136,11 @@ impl CommissionParams {
     /// 30 Hz.
     pub fn paper() -> Self {
         Self {
-            orders: ArxOrders { na: 6, nb: 7, delay: 0 },
+            orders: ArxOrders {
+                na: 6,
+                nb: 7,
+                delay: 0,
+            },
             excitation: Excitation {
                 peak: 1e-3,
                 f1_hz: 0.1,
@@ -151,7 +163,8 @@ impl CommissionParams {
 
     /// Check every field (the error names it).
     pub fn validate(&self, dt: f64) -> Result<(), CommissionError> {
-        ArxOrders::try_new(self.orders.na, self.orders.nb, self.orders.delay).map_err(|e| param("orders", e))?;
+        ArxOrders::try_new(self.orders.na, self.orders.nb, self.orders.delay)
+            .map_err(|e| param("orders", e))?;
         let e = &self.excitation;
         if !(e.peak.is_finite() && e.peak > 0.0) {
             return Err(param("excitation.peak", "must be positive"));
@@ -166,18 +179,25 @@ impl CommissionParams {
         if !(e.duration_s.is_finite() && samples >= (4 * self.frf_segment.max(1)) as f64) {
             return Err(param(
                 "excitation.duration_s",
-                format!("leaves fewer than 4 FRF segments ({} samples) after settle_s", 4 * self.frf_segment),
+                format!(
+                    "leaves fewer than 4 FRF segments ({} samples) after settle_s",
+                    4 * self.frf_segment
+                ),
             ));
         }
         if self.dofs.is_empty() {
             return Err(param("dofs", "at least one DOF must be identified"));
         }
-        RlsParams::try_new(self.orders, self.forgetting, self.p0, CovarianceReset::Never).map_err(|e| param("rls", e))?;
+        RlsParams::try_new(self.orders, self.forgetting, self.p0, CovarianceReset::Never)
+            .map_err(|e| param("rls", e))?;
         DobParams::try_new(self.f_q_hz, QFilterKind::Eq37, dt, 0).map_err(|e| param("f_q_hz", e))?;
         if let Some(f) = self.prefilter_hz
             && !(f.is_finite() && f > 0.0 && f < 0.5 / dt)
         {
-            return Err(param("prefilter_hz", "must be between 0 and the Nyquist frequency"));
+            return Err(param(
+                "prefilter_hz",
+                "must be between 0 and the Nyquist frequency",
+            ));
         }
         if self.frf_segment < 16 {
             return Err(param("frf_segment", "must be at least 16 samples"));
@@ -321,7 +341,11 @@ pub struct IdentificationRecord {
 }
 
 /// Step 2's experiment: play the excitation on `dof` with the sync loop on, no feed-forward.
-pub fn identification_run(target: &CommissionTarget, params: &CommissionParams, dof: Dof) -> Result<IdentificationRecord, CommissionError> {
+pub fn identification_run(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    dof: Dof,
+) -> Result<IdentificationRecord, CommissionError> {
     let dt = target.plant.period;
     params.validate(dt)?;
     let e = &params.excitation;
@@ -363,19 +387,33 @@ pub fn identification_run(target: &CommissionTarget, params: &CommissionParams, 
         .iter()
         .map(|t| centred(t.measured[skip..].iter().map(|q| q[j]).collect()))
         .collect();
-    Ok(IdentificationRecord { dof, dt, input, outputs })
+    Ok(IdentificationRecord {
+        dof,
+        dt,
+        input,
+        outputs,
+    })
 }
 
 fn roots(v: &[Complex<f64>]) -> Vec<[f64; 2]> {
     v.iter().map(|z| [z.re, z.im]).collect()
 }
 
-fn summarize(model: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> Result<(ModelSummary, DiscreteTf), CommissionError> {
+fn summarize(
+    model: &ArxModel,
+    u: &[f64],
+    y: &[f64],
+    dt: f64,
+) -> Result<(ModelSummary, DiscreteTf), CommissionError> {
     let tf = model.to_tf(dt).map_err(|e| step_err(2, e))?;
     let sim = model.simulate(u);
     let pred = model.predict(u, y);
     let start = model.orders().start();
-    let resid: Vec<f64> = y[start..].iter().zip(&pred[start..]).map(|(a, b)| a - b).collect();
+    let resid: Vec<f64> = y[start..]
+        .iter()
+        .zip(&pred[start..])
+        .map(|(a, b)| a - b)
+        .collect();
     let poles = tf.poles();
     let summary = ModelSummary {
         a: model.a.clone(),
@@ -399,7 +437,12 @@ fn wrap_deg(d: f64) -> f64 {
 
 /// Compare a model with a Welch H1 estimate: the points up to `max_hz` and the largest relative
 /// magnitude error and phase error (deg) over `0 < f <= check_hz`.
-pub fn compare_frf(model: &DiscreteTf, est: &FrfEstimate, max_hz: f64, check_hz: f64) -> (Vec<FrfPoint>, f64, f64) {
+pub fn compare_frf(
+    model: &DiscreteTf,
+    est: &FrfEstimate,
+    max_hz: f64,
+    check_hz: f64,
+) -> (Vec<FrfPoint>, f64, f64) {
     let mut points = Vec::new();
     let (mut rel, mut phase) = (0.0_f64, 0.0_f64);
     for (k, &f) in est.freq_hz.iter().enumerate() {
@@ -425,7 +468,11 @@ pub fn compare_frf(model: &DiscreteTf, est: &FrfEstimate, max_hz: f64, check_hz:
 }
 
 /// Steps 2-3 for one table's record: RLS and batch fits, inverse design, FRF check.
-pub fn identify(record: &IdentificationRecord, table: usize, params: &CommissionParams) -> Result<(IdentifiedModel, DiscreteTf), CommissionError> {
+pub fn identify(
+    record: &IdentificationRecord,
+    table: usize,
+    params: &CommissionParams,
+) -> Result<(IdentifiedModel, DiscreteTf), CommissionError> {
     let raw_y = record
         .outputs
         .get(table)
@@ -433,12 +480,19 @@ pub fn identify(record: &IdentificationRecord, table: usize, params: &Commission
     let (u, y) = match params.prefilter_hz {
         None => (record.input.clone(), raw_y.clone()),
         Some(f) => {
-            let lp = Butterworth::design(4, BandType::LowPass { cutoff_hz: f }, 1.0 / record.dt).map_err(|e| param("prefilter_hz", e))?;
+            let lp = Butterworth::design(4, BandType::LowPass { cutoff_hz: f }, 1.0 / record.dt)
+                .map_err(|e| param("prefilter_hz", e))?;
             (sosfilt(&lp.sections, &record.input), sosfilt(&lp.sections, raw_y))
         }
     };
     let (u, y) = (&u[..], &y[..]);
-    let rls_params = RlsParams::try_new(params.orders, params.forgetting, params.p0, CovarianceReset::Never).map_err(|e| param("rls", e))?;
+    let rls_params = RlsParams::try_new(
+        params.orders,
+        params.forgetting,
+        params.p0,
+        CovarianceReset::Never,
+    )
+    .map_err(|e| param("rls", e))?;
     let rls_model = Rls::fit(rls_params, u, y).map_err(|e| step_err(2, e))?;
     let batch_model = batch_least_squares(params.orders, u, y).map_err(|e| step_err(2, e))?;
     let (rls, rls_tf) = summarize(&rls_model, u, y, record.dt)?;
@@ -447,9 +501,11 @@ pub fn identify(record: &IdentificationRecord, table: usize, params: &Commission
         ModelSource::Rls => rls_tf,
         ModelSource::Batch => batch_tf,
     };
-    let z = Zpetc::design(&tf).map_err(|e| step_err(3, format!("table {} {}: {e}", table + 1, record.dof.name())))?;
+    let z = Zpetc::design(&tf)
+        .map_err(|e| step_err(3, format!("table {} {}: {e}", table + 1, record.dof.name())))?;
     // The check uses the raw record: Welch H1 needs no prefilter (noise on y averages out).
-    let est = welch_h1(&record.input, raw_y, 1.0 / record.dt, params.frf_segment).map_err(|e| step_err(2, e))?;
+    let est =
+        welch_h1(&record.input, raw_y, 1.0 / record.dt, params.frf_segment).map_err(|e| step_err(2, e))?;
     let (frf, rel, phase) = compare_frf(&tf, &est, params.frf_max_hz, params.frf_check_hz);
     let model = IdentifiedModel {
         table: table + 1,
@@ -470,20 +526,28 @@ pub fn identify(record: &IdentificationRecord, table: usize, params: &Commission
 }
 
 /// Run one controller setup on a fresh plant built from `plant` over the whole reference.
-pub fn play(plant: &PlantParams, setup: &ClosedLoopSetup, reference: Vec<DofState>, skip: usize) -> Result<(Recording, RunMetrics), CommissionError> {
-    let mut sim = MultiTablePlant::try_new(plant.clone()).map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
+pub fn play(
+    plant: &PlantParams,
+    setup: &ClosedLoopSetup,
+    reference: Vec<DofState>,
+    skip: usize,
+) -> Result<(Recording, RunMetrics), CommissionError> {
+    let mut sim =
+        MultiTablePlant::try_new(plant.clone()).map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
     let mut ctl = ClosedLoop::try_new(setup, reference)?;
     Ok(run(&mut sim, &mut ctl, None, skip, &mut |_| {})?)
 }
 
 /// The four tracking variants of the paper's comparison (all with the sync law on):
 /// traditional, feed-forward (causal ZPETC, as the paper), feed-forward + DOB (the paper's
-/// proposed control) and preview feed-forward + DOB (ours).
-pub fn tracking_variants() -> [(&'static str, FeedForward, bool); 4] {
+/// proposed control), preview feed-forward (ours, without observer: what the DOB adds on top of
+/// it is the difference to the last) and preview feed-forward + DOB (ours).
+pub fn tracking_variants() -> [(&'static str, FeedForward, bool); 5] {
     [
         ("traditional", FeedForward::None, false),
         ("feed-forward", FeedForward::Causal, false),
         ("feed-forward + DOB", FeedForward::Causal, true),
+        ("preview", FeedForward::Preview, false),
         ("preview + DOB", FeedForward::Preview, true),
     ]
 }
@@ -499,7 +563,12 @@ pub fn variant_setup(
     ClosedLoopSetup {
         base: target.base.to_vec(),
         sync: target.sync,
-        tracking: TrackingSetup { feedforward, observer, models: models.to_vec(), tracked },
+        tracking: TrackingSetup {
+            feedforward,
+            observer,
+            models: models.to_vec(),
+            tracked,
+        },
         ts: target.plant.period,
     }
 }
@@ -518,7 +587,12 @@ pub fn verify(
         .map(|(name, ff, dob)| {
             let setup = variant_setup(target, models, tracked, ff, dob.then_some(observer));
             let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
-            Ok(VariantResult { name: name.to_string(), feedforward: ff, dob, metrics })
+            Ok(VariantResult {
+                name: name.to_string(),
+                feedforward: ff,
+                dob,
+                metrics,
+            })
         })
         .collect()
 }
@@ -535,7 +609,14 @@ pub fn commission(
     let dt = target.plant.period;
     params.validate(dt)?;
     if target.base.len() != target.plant.num_tables {
-        return Err(param("base", format!("{} base loops for {} tables", target.base.len(), target.plant.num_tables)));
+        return Err(param(
+            "base",
+            format!(
+                "{} base loops for {} tables",
+                target.base.len(),
+                target.plant.num_tables
+            ),
+        ));
     }
     // Step 1: the sync law is the caller's (params file or Table 4).
     if let Some(s) = &target.sync {
@@ -544,7 +625,8 @@ pub fn commission(
     let gains = target.sync.map(|s| s.gains(Dof::Z.index()));
     let mut models_out = Vec::new();
     let mut records = Vec::new();
-    let mut table: Vec<[Option<DiscreteTf>; N_DOF]> = (0..target.plant.num_tables).map(|_| Default::default()).collect();
+    let mut table: Vec<[Option<DiscreteTf>; N_DOF]> =
+        (0..target.plant.num_tables).map(|_| Default::default()).collect();
     let mut tracked = [false; N_DOF];
     for &dof in &params.dofs {
         // Step 2: identification run with sync on.

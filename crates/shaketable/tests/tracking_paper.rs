@@ -1,0 +1,158 @@
+//! Commissioning (section 3's five steps) and the tracking comparisons of section 4.3 on the
+//! simulated dual table. Short runs (a few simulated seconds each).
+
+use shaketable::analysis::frf::welch_h1;
+use shaketable::control::base::BaseLoopParams;
+use shaketable::control::dof_state::DofState;
+use shaketable::control::sync::SyncParams;
+use shaketable::control::zpetc::Zpetc;
+use shaketable::dsp::tf::DiscreteTf;
+use shaketable::experiment::commission::{
+    CommissionParams, CommissionTarget, VariantResult, commission, identification_run, verify,
+};
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::scenario::SignalSpec;
+use shaketable::plant::PlantParams;
+use shaketable::types::{Dof, N_DOF};
+
+fn commissioned(plant: &PlantParams, sync: Option<SyncParams>) -> (ControllerParamsFile, CommissionParams) {
+    let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
+    let target = CommissionTarget {
+        plant,
+        base: &base,
+        sync,
+        sync_source: "test".into(),
+    };
+    let params = CommissionParams::paper();
+    let mut file = ControllerParamsFile::default();
+    commission(&target, &params, &mut file, None).unwrap();
+    (file, params)
+}
+
+fn sine_20hz(dt: f64) -> Vec<DofState> {
+    // Fig. 24's reference: 1.5 mm, 20 Hz on z, 3 s.
+    let spec = SignalSpec::Sine {
+        amplitude: 1.5,
+        freq_hz: 20.0,
+        phase_deg: 0.0,
+        fade_s: 0.5,
+    };
+    let n = (3.0 / dt) as usize;
+    assemble(
+        n,
+        &[(Dof::Z, signal_trajectory(Dof::Z, &spec, n, dt, 1, None).unwrap())],
+    )
+}
+
+fn tracking_results(plant: &PlantParams, sync: Option<SyncParams>) -> Vec<VariantResult> {
+    let (file, params) = commissioned(plant, sync);
+    let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
+    let target = CommissionTarget {
+        plant,
+        base: &base,
+        sync,
+        sync_source: "test".into(),
+    };
+    let models = file.model_table(plant.num_tables).unwrap();
+    let mut tracked = [false; N_DOF];
+    tracked[Dof::Z.index()] = true;
+    let skip = (1.0 / plant.period) as usize;
+    verify(
+        &target,
+        &models,
+        tracked,
+        params.observer(plant.period).unwrap(),
+        &sine_20hz(plant.period),
+        skip,
+    )
+    .unwrap()
+}
+
+fn find<'a>(r: &'a [VariantResult], name: &str) -> &'a VariantResult {
+    r.iter().find(|v| v.name == name).unwrap()
+}
+
+#[test]
+fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
+    // Independent source: a Welch H1 estimate (analysis::frf, Hann, 50 % overlap) of a second,
+    // separately seeded identification run, against the installed ARX model. Sync is off here:
+    // with the current ASMC defaults its switching correction drops the coherence to 0.2-0.8
+    // (measured, docs/tracking-results.md), which no linear model can match.
+    let plant = PlantParams::default();
+    let (file, mut params) = commissioned(&plant, None);
+    let models = file.model_table(plant.num_tables).unwrap();
+    assert_eq!(file.models.len(), 2, "one z model per table");
+    params.excitation.seed += 1;
+    let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
+    let target = CommissionTarget {
+        plant: &plant,
+        base: &base,
+        sync: None,
+        sync_source: "test".into(),
+    };
+    let rec = identification_run(&target, &params, Dof::Z).unwrap();
+    for t in 0..2 {
+        let model: &DiscreteTf = models[t][Dof::Z.index()].as_ref().unwrap();
+        // The installed model has an inverse (step 3).
+        assert!(Zpetc::design(model).is_ok());
+        let est = welch_h1(&rec.input, &rec.outputs[t], 1.0 / rec.dt, 1024).unwrap();
+        let mut checked = 0;
+        for (k, &f) in est.freq_hz.iter().enumerate() {
+            if f <= 0.5 || f > 30.0 || est.coherence[k] < 0.95 {
+                continue;
+            }
+            let g = model.freq_response(f);
+            let h = nalgebra::Complex::new(est.h[k].re, est.h[k].im);
+            let rel = (g - h).norm() / h.norm();
+            let phase = (g / h).arg().to_degrees().abs();
+            // Tolerance: 25 % of |H1| and 10 deg; measured 19 % / 7.7 deg at the worst bin (the
+            // ARX equation-error fit is biased by the 2 um LVDT noise and 16-bit quantisation:
+            // with ideal sensors it is 2.5 % / 1.3 deg).
+            assert!(
+                rel < 0.25 && phase < 10.0,
+                "table {} at {f:.2} Hz: rel {rel:.3}, phase {phase:.2} deg",
+                t + 1
+            );
+            checked += 1;
+        }
+        assert!(
+            checked >= 25,
+            "only {checked} bins with coherence > 0.95 below 30 Hz"
+        );
+    }
+}
+
+#[test]
+fn feed_forward_beats_traditional_on_the_20_hz_sine_with_asmc() {
+    // Threshold from the paper: Table 6's maximum tracking error of FF over traditional is
+    // 0.4405/0.735 = 0.60 (table 1); the 20 Hz sine of Fig. 24 must do at least as well.
+    let r = tracking_results(&PlantParams::default(), Some(SyncParams::paper_asmc()));
+    let (trad, ff) = (find(&r, "traditional"), find(&r, "feed-forward"));
+    for t in 0..2 {
+        let ratio = ff.metrics.tracking[t].max.z / trad.metrics.tracking[t].max.z;
+        assert!(ratio < 0.60, "table {}: FF/traditional max = {ratio:.3}", t + 1);
+    }
+}
+
+#[test]
+fn preview_beats_causal_feed_forward() {
+    // The causal ZPETC leaves a p-sample lag (eq 30: phase -p w T); the preview form removes it,
+    // so its error must be smaller. Measured with sync on and off.
+    for sync in [None, Some(SyncParams::paper_asmc())] {
+        let r = tracking_results(&PlantParams::default(), sync);
+        let (causal, preview) = (find(&r, "feed-forward"), find(&r, "preview"));
+        for t in 0..2 {
+            let (c, p) = (
+                causal.metrics.tracking[t].rms.z,
+                preview.metrics.tracking[t].rms.z,
+            );
+            assert!(
+                p < 0.85 * c,
+                "sync {}: table {}: preview {p:.3e} vs causal {c:.3e}",
+                sync.is_some(),
+                t + 1
+            );
+        }
+    }
+}
