@@ -40,16 +40,10 @@ pub enum ClosedLoopError {
     },
     #[error("disturbance observer: {0}")]
     Observer(String),
-    #[error(
-        "feed-forward requested for table {table} DOF {dof} but no identified model is available (run `shaketable commission` first)"
-    )]
+    #[error("feed-forward requested for table {table} DOF {dof} but no identified model is available (run `shaketable commission` first)")]
     MissingModel { table: usize, dof: usize },
     #[error("{what}: expected {expected} tables, got {got}")]
-    TableCount {
-        what: &'static str,
-        expected: usize,
-        got: usize,
-    },
+    TableCount { what: &'static str, expected: usize, got: usize },
     #[error("the reference is empty")]
     EmptyReference,
 }
@@ -281,9 +275,7 @@ fn build_tracking(
                     } else {
                         let mut f = z.preview_inverse();
                         let p = f.preview();
-                        let first: Vec<f64> = (0..p)
-                            .map(|k| reference[k.min(reference.len() - 1)].pos[j])
-                            .collect();
+                        let first: Vec<f64> = (0..p).map(|k| reference[k.min(reference.len() - 1)].pos[j]).collect();
                         f.prime(&first);
                         (Some(Inverse::Preview(f, p)), p)
                     }
@@ -295,11 +287,7 @@ fn build_tracking(
                     // Preview form: the observer's nominal model is the pure delay the loop
                     // shows it, the inverse's preview plus the one tick by which the DOF state
                     // it reads is older than the reference it feeds (see `tick`).
-                    p.nominal_delay = if preview > 0 {
-                        preview + OBSERVER_MEASUREMENT_LAG
-                    } else {
-                        0
-                    };
+                    p.nominal_delay = if preview > 0 { preview + OBSERVER_MEASUREMENT_LAG } else { 0 };
                     Some(DisturbanceObserver::new(p).map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };

@@ -631,11 +631,11 @@ pub fn commission(
     for &dof in &params.dofs {
         // Step 2: identification run with sync on.
         let record = identification_run(target, params, dof)?;
-        for t in 0..target.plant.num_tables {
+        for (t, row) in table.iter_mut().enumerate() {
             // Steps 2-3: fit and inverse design; step 4: install.
             let (model, tf) = identify(&record, t, params)?;
             file.set_model(t + 1, dof, &tf, Some(model_fit(&model)));
-            table[t][dof.index()] = Some(tf);
+            row[dof.index()] = Some(tf);
             models_out.push(model);
         }
         tracked[dof.index()] = true;

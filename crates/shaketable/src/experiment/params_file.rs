@@ -84,12 +84,8 @@ impl ControllerParamsFile {
                     reason: format!("table {} does not exist (1..={n_tables})", m.table),
                 });
             }
-            let tf = DiscreteTf::try_new(Poly::new(m.num.clone()), Poly::new(m.den.clone()), m.dt).map_err(
-                |e| ParamsFileError::Model {
-                    index,
-                    reason: e.to_string(),
-                },
-            )?;
+            let tf = DiscreteTf::try_new(Poly::new(m.num.clone()), Poly::new(m.den.clone()), m.dt)
+                .map_err(|e| ParamsFileError::Model { index, reason: e.to_string() })?;
             out[m.table - 1][m.dof.index()] = Some(tf);
         }
         Ok(out)
@@ -119,10 +115,7 @@ mod tests {
         let mut f = ControllerParamsFile::default();
         let tf = DiscreteTf::try_new(Poly::new(vec![0.5, 0.1]), Poly::new(vec![1.0, -0.4]), 1e-3).unwrap();
         f.set_model(2, Dof::Z, &tf, Some(97.0));
-        f.sync.asmc = Some(SyncGains {
-            k: Some(8.6),
-            ..Default::default()
-        });
+        f.sync.asmc = Some(SyncGains { k: Some(8.6), ..Default::default() });
         let text = toml::to_string(&f).unwrap();
         let back: ControllerParamsFile = toml::from_str(&text).unwrap();
         assert_eq!(back, f);

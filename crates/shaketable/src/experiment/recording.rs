@@ -78,11 +78,6 @@ impl Recording {
 
     /// Synchronization error `q2 - q1` (true poses) of every sample, for tables `a` and `b`.
     pub fn sync_error(&self, a: usize, b: usize) -> Vec<DofVec> {
-        self.tables[b]
-            .pose
-            .iter()
-            .zip(&self.tables[a].pose)
-            .map(|(q2, q1)| q2 - q1)
-            .collect()
+        self.tables[b].pose.iter().zip(&self.tables[a].pose).map(|(q2, q1)| q2 - q1).collect()
     }
 }

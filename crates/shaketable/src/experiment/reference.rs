@@ -21,10 +21,7 @@ pub enum ReferenceError {
 }
 
 fn err(dof: Dof, reason: impl ToString) -> ReferenceError {
-    ReferenceError::Signal {
-        dof: dof.name(),
-        reason: reason.to_string(),
-    }
+    ReferenceError::Signal { dof: dof.name(), reason: reason.to_string() }
 }
 
 /// Upsample a record to step `dt` by linear interpolation (records come at 5-20 ms, the
@@ -85,12 +82,7 @@ pub fn signal_trajectory(
 ) -> Result<Trajectory, ReferenceError> {
     let unit = 1e-3; // mm -> m, mrad -> rad
     let mut traj = match *spec {
-        SignalSpec::Sine {
-            amplitude,
-            freq_hz,
-            phase_deg,
-            fade_s,
-        } => Sine {
+        SignalSpec::Sine { amplitude, freq_hz, phase_deg, fade_s } => Sine {
             amplitude: amplitude * unit,
             freq_hz,
             phase: phase_deg.to_radians(),
@@ -99,13 +91,7 @@ pub fn signal_trajectory(
         }
         .trajectory(n, dt)
         .map_err(|e| err(dof, e))?,
-        SignalSpec::Random {
-            peak,
-            f1_hz,
-            f2_hz,
-            seed,
-            fade_s,
-        } => BandLimitedRandom {
+        SignalSpec::Random { peak, f1_hz, f2_hz, seed, fade_s } => BandLimitedRandom {
             f1: f1_hz,
             f2: f2_hz,
             peak: peak * unit,
@@ -114,23 +100,10 @@ pub fn signal_trajectory(
         }
         .trajectory(n, dt)
         .map_err(|e| err(dof, e))?,
-        SignalSpec::Step {
-            amplitude,
-            t0_s,
-            ramp_s,
-        } => Step {
-            amplitude: amplitude * unit,
-            t0: t0_s,
-            ramp_s,
-        }
-        .trajectory(n, dt)
-        .map_err(|e| err(dof, e))?,
-        SignalSpec::Chirp {
-            amplitude,
-            f0_hz,
-            f1_hz,
-            log,
-        } => Chirp {
+        SignalSpec::Step { amplitude, t0_s, ramp_s } => Step { amplitude: amplitude * unit, t0: t0_s, ramp_s }
+            .trajectory(n, dt)
+            .map_err(|e| err(dof, e))?,
+        SignalSpec::Chirp { amplitude, f0_hz, f1_hz, log } => Chirp {
             f0: f0_hz,
             f1: f1_hz,
             duration: (n - 1) as f64 * dt,
@@ -139,12 +112,7 @@ pub fn signal_trajectory(
         }
         .trajectory(dt)
         .map_err(|e| err(dof, e))?,
-        SignalSpec::Record {
-            scale,
-            target_pga_g,
-            highpass_hz,
-            ..
-        } => {
+        SignalSpec::Record { scale, target_pga_g, highpass_hz, .. } => {
             let record = record.ok_or_else(|| err(dof, "record not loaded"))?;
             record_drive(dof, record, scale, target_pga_g, highpass_hz, dt)?
         }
@@ -191,12 +159,7 @@ mod tests {
 
     #[test]
     fn a_sine_in_mm_becomes_metres_with_analytic_derivatives() {
-        let spec = SignalSpec::Sine {
-            amplitude: 2.0,
-            freq_hz: 12.0,
-            phase_deg: 0.0,
-            fade_s: 0.0,
-        };
+        let spec = SignalSpec::Sine { amplitude: 2.0, freq_hz: 12.0, phase_deg: 0.0, fade_s: 0.0 };
         let t = signal_trajectory(Dof::Z, &spec, 1000, 1e-3, 1, None).unwrap();
         let w = 2.0 * std::f64::consts::PI * 12.0;
         let k = 321;
@@ -211,12 +174,7 @@ mod tests {
     #[test]
     fn a_rotation_cannot_play_a_record() {
         let rec = Record::try_new("r", 0.01, vec![0.0, 0.1, 0.0, -0.1, 0.0]).unwrap();
-        let spec = SignalSpec::Record {
-            file: "r".into(),
-            scale: None,
-            target_pga_g: None,
-            highpass_hz: 0.1,
-        };
+        let spec = SignalSpec::Record { file: "r".into(), scale: None, target_pga_g: None, highpass_hz: 0.1 };
         let e = signal_trajectory(Dof::Rx, &spec, 10, 1e-3, 1, Some(&rec)).unwrap_err();
         assert!(e.to_string().contains("reference.rx"), "{e}");
     }

@@ -41,10 +41,7 @@ pub fn run(
 ) -> Result<(Recording, RunMetrics), RunError> {
     let n_tables = plant.num_tables();
     if controller.num_tables() != n_tables {
-        return Err(RunError::TableMismatch {
-            controller: controller.num_tables(),
-            plant: n_tables,
-        });
+        return Err(RunError::TableMismatch { controller: controller.num_tables(), plant: n_tables });
     }
     let n = samples.unwrap_or(controller.len());
     let dt = plant.period();
@@ -93,11 +90,7 @@ pub fn metrics_of(rec: &Recording, skip: usize, forces: ForceMaxima) -> RunMetri
         .enumerate()
         .map(|(t, table)| {
             let stats = DofErrorStats::of(&table.tracking_error(&rec.reference), skip);
-            TableTracking {
-                table: t + 1,
-                rms: stats.rms,
-                max: stats.max,
-            }
+            TableTracking { table: t + 1, rms: stats.rms, max: stats.max }
         })
         .collect();
     let sync = if rec.tables.len() >= 2 {
@@ -111,11 +104,7 @@ pub fn metrics_of(rec: &Recording, skip: usize, forces: ForceMaxima) -> RunMetri
     } else {
         DofErrorStats::of(&vec![DofVec::zeros(); 1], 0)
     };
-    RunMetrics {
-        tracking,
-        sync,
-        forces,
-    }
+    RunMetrics { tracking, sync, forces }
 }
 
 fn max_stats(a: &DofErrorStats, b: &DofErrorStats) -> DofErrorStats {
@@ -165,16 +154,7 @@ mod tests {
             eprintln!("table {t}: z end {z_end}, metrics {:?}", metrics.tracking[t]);
             for k in (0..n).step_by(100) {
                 let q = rec.tables[t].pose[k];
-                eprintln!(
-                    "k {k} x {:.3e} y {:.3e} z {:.3e} rx {:.3e} ry {:.3e} rz {:.3e} F {:.0?}",
-                    q[0],
-                    q[1],
-                    q[2],
-                    q[3],
-                    q[4],
-                    q[5],
-                    rec.tables[t].actuator_force[k].as_slice()
-                );
+                eprintln!("k {k} x {:.3e} y {:.3e} z {:.3e} rx {:.3e} ry {:.3e} rz {:.3e} F {:.0?}", q[0], q[1], q[2], q[3], q[4], q[5], rec.tables[t].actuator_force[k].as_slice());
             }
             // Settled within 5 % of the 2 mm step after 1.35 s (the loop's crossover is ~15 Hz).
             assert!((z_end - 2e-3).abs() < 0.1e-3, "table {t}: z = {z_end}");
