@@ -1,5 +1,6 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
 
+pub mod base_defaults;
 pub mod closed_loop;
 pub mod commission;
 pub mod metrics;
@@ -8,3 +9,4 @@ pub mod recording;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod variant;
