@@ -11,20 +11,17 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use shaketable::control::base::BaseLoopParams;
-use shaketable::control::dof_state::DofState;
-use shaketable::control::sync::{Switching, SyncParams};
 use shaketable::experiment::commission::{
     CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission,
 };
-use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
-use shaketable::experiment::reference::{assemble, signal_trajectory};
-use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
-use shaketable::plant::PlantParams;
-use shaketable::signals::record::parse_record;
-use shaketable::types::{Dof, DofVec};
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw, SyncSpec};
+use shaketable::experiment::variant;
+use shaketable::types::Dof;
 
 use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
 use crate::plot::{Panel, Series, save};
+use crate::scenario_io::{Overrides, load, save_params};
 
 /// Arguments of `shaketable commission`.
 #[derive(Debug, clap::Args)]
@@ -76,104 +73,48 @@ pub enum SyncChoice {
     None,
 }
 
-/// Sync parameters of a law with tuned gains over the library defaults (Table 4).
-fn sync_params(law: SyncLaw, file: &ControllerParamsFile) -> (Option<SyncParams>, String) {
-    let (base, tuned, name) = match law {
-        SyncLaw::None => return (None, "none".into()),
-        SyncLaw::Smc => (SyncParams::paper_smc(), file.sync.smc, "SMC"),
-        SyncLaw::Asmc => (SyncParams::paper_asmc(), file.sync.asmc, "ASMC"),
-    };
-    match tuned {
-        None => (Some(base), format!("{name}, Table 4 defaults")),
-        Some(g) => (
-            Some(apply_gains(base, &g)),
-            format!("{name}, tuned gains from the parameter file"),
-        ),
-    }
-}
-
-fn apply_gains(mut p: SyncParams, g: &SyncGains) -> SyncParams {
-    let set = |v: &mut DofVec, x: Option<f64>| {
-        if let Some(x) = x {
-            *v = DofVec::repeat(x);
-        }
-    };
-    set(&mut p.k, g.k);
-    set(&mut p.beta, g.beta);
-    set(&mut p.eps, g.eps);
-    set(&mut p.tau, g.tau);
-    set(&mut p.lambda, g.lambda);
-    if let Some(w) = g.boundary_layer {
-        p.switching = Switching::BoundaryLayer { width: w };
-    }
-    p
-}
-
-fn plant_params(spec: &ScenarioSpec, source: &Path) -> anyhow::Result<PlantParams> {
-    let plant = match &spec.plant {
-        None => PlantParams::default(),
-        Some(t) => toml::Value::Table(t.clone())
-            .try_into()
-            .with_context(|| format!("{}: [plant]", source.display()))?,
-    };
-    plant
-        .validate()
-        .with_context(|| format!("{}: [plant]", source.display()))?;
-    Ok(plant)
-}
-
-fn reference(spec: &ScenarioSpec, dir: &Path, dt: f64) -> anyhow::Result<Vec<DofState>> {
-    let n = (spec.duration_s / dt).round() as usize;
-    let mut trajectories = Vec::new();
-    for (dof, signal) in spec.references() {
-        let record = match &signal {
-            SignalSpec::Record { file, .. } => {
-                let path = dir.join(file);
-                let text = read_text(&path)?;
-                Some(
-                    parse_record(&text, &path.display().to_string(), None)
-                        .with_context(|| format!("reference.{}", dof.name()))?,
-                )
-            }
-            _ => None,
-        };
-        trajectories.push((
-            dof,
-            signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())?,
-        ));
-    }
-    Ok(assemble(n, &trajectories))
-}
-
 /// Run `shaketable commission`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         bail!("--format: commission prints text or json");
     }
+    // The scenario's parameter file when it exists already (tuned sync gains, earlier models),
+    // an empty one otherwise: commissioning writes it.
     let text = read_text(&args.scenario)?;
-    let spec = ScenarioSpec::from_toml(&text).with_context(|| format!("{}", args.scenario.display()))?;
-    spec.validate()
-        .with_context(|| format!("{}", args.scenario.display()))?;
+    let spec = ScenarioSpec::from_toml(&text)
+        .with_context(|| format!("{}: invalid scenario", args.scenario.display()))?;
     let dir = args.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let plant = plant_params(&spec, &args.scenario)?;
-    let dt = plant.period;
-    let mut file = match &spec.params {
-        Some(p) if dir.join(p).exists() => {
-            let path = dir.join(p);
-            toml::from_str::<ControllerParamsFile>(&read_text(&path)?)
-                .with_context(|| format!("{}", path.display()))?
-        }
-        _ => ControllerParamsFile::default(),
+    let existing = spec.params.as_ref().map(|p| dir.join(p)).filter(|p| p.exists());
+    let overrides = Overrides {
+        params_file: existing.is_none().then(ControllerParamsFile::default),
+        params: existing,
+        ..Overrides::default()
     };
+    let scn = load(&args.scenario, &overrides)?;
+    let plant = scn.plant.clone();
+    let dt = plant.period;
+    let mut file = scn.params.clone();
     let law = match args.sync {
         SyncChoice::Asmc => SyncLaw::Asmc,
         SyncChoice::Smc => SyncLaw::Smc,
         SyncChoice::None => SyncLaw::None,
     };
-    let (sync, sync_source) = sync_params(law, &file);
+    let sync = variant::sync_params(
+        &SyncSpec {
+            law,
+            ..SyncSpec::default()
+        },
+        &file,
+    );
+    let sync_source = match (law, sync.is_some()) {
+        (_, false) => "none".to_string(),
+        (SyncLaw::Asmc, _) if file.sync.asmc.is_some() => "ASMC, tuned gains from the parameter file".into(),
+        (SyncLaw::Smc, _) if file.sync.smc.is_some() => "SMC, tuned gains from the parameter file".into(),
+        (l, _) => format!("{l:?}, Table 4 defaults"),
+    };
     // The base loop of the scenario's first variant (IFS/GBC switches).
     let mut base = BaseLoopParams::paper_defaults(dt);
-    if let Some(v) = spec.variants.first() {
+    if let Some(v) = scn.spec.variants.first() {
         base.ifs_enabled = v.base.ifs;
         base.gbc_enabled = v.base.gbc;
     }
@@ -184,21 +125,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     params.orders.delay = args.delay;
     params.excitation.duration_s = args.ident_duration;
     params.excitation.f2_hz = args.ident_f2;
-    params.excitation.seed = spec.seed.wrapping_add(1000);
+    params.excitation.seed = scn.spec.seed.wrapping_add(1000);
     params.f_q_hz = args.f_q;
     if args.batch {
         params.install = shaketable::experiment::commission::ModelSource::Batch;
     }
-    let dofs: Vec<Dof> = spec.references().into_iter().map(|(d, _)| d).collect();
+    let dofs: Vec<Dof> = scn.spec.references().into_iter().map(|(d, _)| d).collect();
     if !dofs.is_empty() {
         params.dofs = dofs;
     }
-    let reference = if args.no_verify {
-        Vec::new()
-    } else {
-        reference(&spec, &dir, dt)?
-    };
-    let skip = (spec.settle_s / dt).round() as usize;
+    let reference = scn.reference.clone();
+    let skip = (scn.spec.settle_s / dt).round() as usize;
     let target = CommissionTarget {
         plant: &plant,
         base: &base,
@@ -209,8 +146,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
 
     ensure_dir(&args.out)?;
-    write_text(&args.out.join("params.toml"), &toml::to_string(&file)?)?;
-    let md = markdown(&report, &spec.name);
+    save_params(&args.out.join("params.toml"), &file)?;
+    let md = markdown(&report, &scn.spec.name);
     write_text(&args.out.join("commission.md"), &md)?;
     for m in &report.models {
         save(

@@ -148,6 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         duration_s: args.duration,
         seed: args.seed,
         params: args.params.clone(),
+        params_file: None,
     };
     let scn = load(&args.scenario, &overrides)?;
     let start = Instant::now();
