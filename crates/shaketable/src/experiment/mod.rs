@@ -2,6 +2,7 @@
 
 pub mod base_defaults;
 pub mod closed_loop;
+pub mod commission;
 pub mod metrics;
 pub mod params_file;
 pub mod recording;
