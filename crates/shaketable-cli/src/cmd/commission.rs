@@ -10,7 +10,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use shaketable::control::base::BaseLoopParams;
 use shaketable::experiment::commission::{
     CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission,
 };
@@ -28,41 +27,41 @@ use crate::scenario_io::{Overrides, load, save_params};
 pub struct Args {
     /// Scenario TOML: its plant, its parameter file (sync gains), the DOFs with a reference
     /// (identified) and the reference (played as the verification run).
-    scenario: PathBuf,
+    pub(crate) scenario: PathBuf,
     /// Output directory for params.toml, commission.md and the FRF plots.
     #[arg(long)]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Synchronization law during identification (step 1): Table 4's ASMC (gains from the
     /// parameter file when present), SMC, or none.
     #[arg(long, value_enum, default_value_t = SyncChoice::Asmc)]
-    sync: SyncChoice,
+    pub(crate) sync: SyncChoice,
     /// Number of a coefficients (poles) of the ARX models (eq 20); the paper's eq 43 has 6.
     #[arg(long, default_value_t = 6)]
-    na: usize,
+    pub(crate) na: usize,
     /// Number of b coefficients (eq 20); 7 gives eq 43's 6 zeros.
     #[arg(long, default_value_t = 7)]
-    nb: usize,
+    pub(crate) nb: usize,
     /// Input delay of the ARX models, samples.
     #[arg(long, default_value_t = 0)]
-    delay: usize,
+    pub(crate) delay: usize,
     /// Length of the identification run (random +-1 mm, 0.1-100 Hz), s.
     #[arg(long, default_value_t = 8.0)]
-    ident_duration: f64,
+    pub(crate) ident_duration: f64,
     /// Upper band edge of the identification signal, Hz.
     #[arg(long, default_value_t = 100.0)]
-    ident_f2: f64,
+    pub(crate) ident_f2: f64,
     /// Install the batch least-squares model instead of the RLS one.
     #[arg(long)]
-    batch: bool,
+    pub(crate) batch: bool,
     /// Q-filter frequency of the disturbance observer (eq 37), Hz.
     #[arg(long, default_value_t = 48.0)]
-    f_q: f64,
+    pub(crate) f_q: f64,
     /// Skip the verification run (identification and inverse design only).
     #[arg(long)]
-    no_verify: bool,
+    pub(crate) no_verify: bool,
     /// Output format on stdout (text or json).
     #[arg(long, value_enum, default_value_t = Format::Text)]
-    format: Format,
+    pub(crate) format: Format,
 }
 
 /// Sync law used while commissioning.
@@ -91,60 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
-    let plant = scn.plant.clone();
-    let dt = plant.period;
-    let mut file = scn.params.clone();
-    let law = match args.sync {
-        SyncChoice::Asmc => SyncLaw::Asmc,
-        SyncChoice::Smc => SyncLaw::Smc,
-        SyncChoice::None => SyncLaw::None,
-    };
-    let sync = variant::sync_params(
-        &SyncSpec {
-            law,
-            ..SyncSpec::default()
-        },
-        &file,
-    );
-    let sync_source = match (law, sync.is_some()) {
-        (_, false) => "none".to_string(),
-        (SyncLaw::Asmc, _) if file.sync.asmc.is_some() => "ASMC, tuned gains from the parameter file".into(),
-        (SyncLaw::Smc, _) if file.sync.smc.is_some() => "SMC, tuned gains from the parameter file".into(),
-        (l, _) => format!("{l:?}, Table 4 defaults"),
-    };
-    // The base loop of the scenario's first variant (IFS/GBC switches).
-    let mut base = BaseLoopParams::paper_defaults(dt);
-    if let Some(v) = scn.spec.variants.first() {
-        base.ifs_enabled = v.base.ifs;
-        base.gbc_enabled = v.base.gbc;
-    }
-    let base = vec![base; plant.num_tables];
-    let mut params = CommissionParams::paper();
-    params.orders.na = args.na;
-    params.orders.nb = args.nb;
-    params.orders.delay = args.delay;
-    params.excitation.duration_s = args.ident_duration;
-    params.excitation.f2_hz = args.ident_f2;
-    params.excitation.seed = scn.spec.seed.wrapping_add(1000);
-    params.f_q_hz = args.f_q;
-    if args.batch {
-        params.install = shaketable::experiment::commission::ModelSource::Batch;
-    }
-    let dofs: Vec<Dof> = scn.spec.references().into_iter().map(|(d, _)| d).collect();
-    if !dofs.is_empty() {
-        params.dofs = dofs;
-    }
-    let reference = scn.reference.clone();
-    let skip = (scn.spec.settle_s / dt).round() as usize;
-    let target = CommissionTarget {
-        plant: &plant,
-        base: &base,
-        sync,
-        sync_source,
-    };
-    let verification = (!args.no_verify).then_some((&reference[..], skip));
-    let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
-
+    let (report, file) = commission_loaded(&scn, &args)?;
     ensure_dir(&args.out)?;
     save_params(&args.out.join("params.toml"), &file)?;
     let md = markdown(&report, &scn.spec.name);
@@ -311,4 +257,67 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
         }
     }
     s
+}
+
+/// Steps 1-5 on a loaded scenario with the options of `args` (its `scenario` and `out` are not
+/// used): the report and the parameter file with the installed models.
+pub(crate) fn commission_loaded(
+    scn: &crate::scenario_io::LoadedScenario,
+    args: &Args,
+) -> anyhow::Result<(
+    shaketable::experiment::commission::CommissionReport,
+    ControllerParamsFile,
+)> {
+    let plant = scn.plant.clone();
+    let dt = plant.period;
+    let mut file = scn.params.clone();
+    let law = match args.sync {
+        SyncChoice::Asmc => SyncLaw::Asmc,
+        SyncChoice::Smc => SyncLaw::Smc,
+        SyncChoice::None => SyncLaw::None,
+    };
+    let sync = variant::sync_params(
+        &SyncSpec {
+            law,
+            ..SyncSpec::default()
+        },
+        &file,
+    );
+    let sync_source = match (law, sync.is_some()) {
+        (_, false) => "none".to_string(),
+        (SyncLaw::Asmc, _) if file.sync.asmc.is_some() => "ASMC, tuned gains from the parameter file".into(),
+        (SyncLaw::Smc, _) if file.sync.smc.is_some() => "SMC, tuned gains from the parameter file".into(),
+        (l, _) => format!("{l:?}, Table 4 defaults"),
+    };
+    // The base loops exactly as `run` builds them for the scenario's first variant (gains designed
+    // for this plant, IFS/GBC switches), so the identified loop is the loop that will be run.
+    let first = scn.spec.variants.first().context("the scenario has no variant")?;
+    let base = variant::setup_for(first, &file, &plant, scn.tracked)?.base;
+    let mut params = CommissionParams::paper();
+    params.orders.na = args.na;
+    params.orders.nb = args.nb;
+    params.orders.delay = args.delay;
+    params.excitation.duration_s = args.ident_duration;
+    params.excitation.f2_hz = args.ident_f2;
+    params.excitation.seed = scn.spec.seed.wrapping_add(1000);
+    params.f_q_hz = args.f_q;
+    if args.batch {
+        params.install = shaketable::experiment::commission::ModelSource::Batch;
+    }
+    let dofs: Vec<Dof> = scn.spec.references().into_iter().map(|(d, _)| d).collect();
+    if !dofs.is_empty() {
+        params.dofs = dofs;
+    }
+    let reference = scn.reference.clone();
+    let skip = (scn.spec.settle_s / dt).round() as usize;
+    let target = CommissionTarget {
+        plant: &plant,
+        base: &base,
+        sync,
+        sync_source,
+    };
+    let verification = (!args.no_verify).then_some((&reference[..], skip));
+    let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
+
+    Ok((report, file))
 }

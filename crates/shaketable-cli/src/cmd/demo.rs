@@ -135,14 +135,8 @@ fn render(t: &TableOut, md: bool) -> String {
             t.title
         );
     } else {
-        let _ = writeln!(
-            s,
-            "{}\n  {:<28} {:<40} {}",
-            t.title,
-            "",
-            format!("paper ({cols})"),
-            format!("ours ({cols})")
-        );
+        let paper = format!("paper ({cols})");
+        let _ = writeln!(s, "{}\n  {:<28} {paper:<40} ours ({cols})", t.title, "");
     }
     for r in &t.rows {
         let paper = r
