@@ -87,13 +87,46 @@ impl AccumulatorGroupParams {
     }
 
     /// Hydraulic capacitance `dV/dp` of the group at pressure `p` (gas + line oil), m^3/Pa.
-    #[inline]
+    /// (Builds an [`AccumulatorCurve`]; loops keep the curve instead.)
     pub fn capacitance(&self, p: f64, bulk_modulus: f64) -> f64 {
-        let n = self.polytropic_exponent;
-        let mut c = self.line_volume / bulk_modulus;
-        for s in [self.first, self.second] {
-            if p > s.precharge {
-                c += s.volume * (s.precharge / p).powf(1.0 / n) / (n * p);
+        AccumulatorCurve::new(self, bulk_modulus).capacitance(p)
+    }
+}
+
+/// The capacitance of an [`AccumulatorGroupParams`] with its constants precomputed:
+/// `C(p) = V_line/β + Σ_{k: p > p_k0} c_k p^{-1/n-1}`, `c_k = V_k0 p_k0^{1/n}/n`, so one `powf`
+/// per evaluation serves both stages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccumulatorCurve {
+    line_capacitance: f64,
+    precharge: [f64; 2],
+    coefficient: [f64; 2],
+    exponent: f64,
+}
+
+impl AccumulatorCurve {
+    /// Precompute for oil of bulk modulus `bulk_modulus`.
+    pub fn new(g: &AccumulatorGroupParams, bulk_modulus: f64) -> Self {
+        let n = g.polytropic_exponent;
+        let stage = |s: AccumulatorStage| s.volume * s.precharge.powf(1.0 / n) / n;
+        Self {
+            line_capacitance: g.line_volume / bulk_modulus,
+            precharge: [g.first.precharge, g.second.precharge],
+            coefficient: [stage(g.first), stage(g.second)],
+            exponent: -1.0 / n - 1.0,
+        }
+    }
+
+    /// Capacitance `dV/dp` at pressure `p`, m^3/Pa.
+    #[inline]
+    pub fn capacitance(&self, p: f64) -> f64 {
+        let mut c = self.line_capacitance;
+        if p > self.precharge[0].min(self.precharge[1]) {
+            let g = p.powf(self.exponent);
+            for k in 0..2 {
+                if p > self.precharge[k] {
+                    c += self.coefficient[k] * g;
+                }
             }
         }
         c

@@ -17,7 +17,7 @@ use super::cylinder::CylinderParams;
 use super::error::ParamError;
 use super::oil::SupplyParams;
 use super::orifice::regularised_sqrt;
-use super::valve::{VALVE_STATES, ValveParams};
+use super::valve::{VALVE_STATES, ValveKernel, ValveParams};
 
 /// Number of continuous states of one actuator.
 pub const ACTUATOR_STATES: usize = VALVE_STATES + 2;
@@ -78,32 +78,10 @@ impl ActuatorParams {
         )
     }
 
-    /// Valve flows `(Q_a, Q_b)` into the chambers at opening `xv` (m^3/s).
-    #[inline]
+    /// Valve flows `(Q_a, Q_b)` into the chambers at opening `xv` (m^3/s); see
+    /// [`ActuatorKernel::valve_flows`].
     pub fn valve_flows(&self, xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
-        let v = &self.valve;
-        let pt = v.laminar_transition;
-        let (ka, kb) = (v.gain_a(), v.gain_b());
-        let r = self.null_ratio();
-        let cn = v.null_leakage;
-        let leak_a = cn * (r * (ps - pa) - (pa - pr));
-        let leak_b = cn * ((ps - pb) - r * (pb - pr));
-        // Only the lands that are open carry orifice flow (critically lapped spool).
-        let (qa, qb) = if xv > 0.0 {
-            (
-                ka * xv * regularised_sqrt(ps - pa, pt),
-                -kb * xv * regularised_sqrt(pb - pr, pt),
-            )
-        } else if xv < 0.0 {
-            (
-                ka * xv * regularised_sqrt(pa - pr, pt),
-                -kb * xv * regularised_sqrt(ps - pb, pt),
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        let (qa, qb) = (qa + leak_a, qb + leak_b);
-        (qa, qb)
+        ActuatorKernel::new(self).valve_flows(xv, pa, pb, ps, pr)
     }
 }
 
@@ -124,9 +102,96 @@ pub struct ActuatorRates {
 
 impl ActuatorParams {
     /// Right-hand side at piston `motion = [x, v]` (position from mid stroke, velocity; m, m/s)
-    /// and valve command `command`.
-    /// `stuck_opening`: when `Some`, the valve is stuck at that opening (fault injection).
+    /// and valve command `command`; see [`ActuatorKernel::rates`] (built on every call here:
+    /// loops keep an [`ActuatorKernel`]).
+    pub fn rates(
+        &self,
+        state: &[f64; ACTUATOR_STATES],
+        command: f64,
+        motion: [f64; 2],
+        supply: &SupplyParams,
+        bulk_modulus: f64,
+        stuck_opening: Option<f64>,
+    ) -> ActuatorRates {
+        ActuatorKernel::new(self).rates(state, command, motion, supply, bulk_modulus, stuck_opening)
+    }
+
+    /// Clamp the states to their physical ranges after an integration step.
     #[inline]
+    pub fn clamp_state(&self, state: &mut [f64], supply: &SupplyParams) {
+        state[1] = state[1].clamp(-1.0, 1.0);
+        state[3] = state[3].clamp(supply.cavitation_pressure, supply.relief_pressure);
+        state[4] = state[4].clamp(supply.cavitation_pressure, supply.relief_pressure);
+    }
+
+    /// Rest state: spool centred, chambers at the null pressures.
+    pub fn rest_state(&self, supply: &SupplyParams) -> [f64; ACTUATOR_STATES] {
+        let (pa, pb) = self.null_pressures(supply);
+        [0.0, 0.0, 0.0, pa, pb]
+    }
+}
+
+/// The actuator right-hand side with its constants precomputed from [`ActuatorParams`]
+/// (land gains `K_a`, `K_b`, null ratio, the valve's [`ValveKernel`]): no square root or division
+/// that does not depend on the state is left in [`Self::rates`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorKernel {
+    valve: ValveKernel,
+    gain_a: f64,
+    gain_b: f64,
+    null_ratio: f64,
+    null_leakage: f64,
+    laminar_transition: f64,
+    cylinder: CylinderParams,
+}
+
+impl ActuatorKernel {
+    /// Precompute from (validated) parameters.
+    pub fn new(p: &ActuatorParams) -> Self {
+        Self {
+            valve: ValveKernel::new(&p.valve),
+            gain_a: p.valve.gain_a(),
+            gain_b: p.valve.gain_b(),
+            null_ratio: p.null_ratio(),
+            null_leakage: p.valve.null_leakage,
+            laminar_transition: p.valve.laminar_transition,
+            cylinder: p.cylinder,
+        }
+    }
+
+    /// Valve flows `(Q_a, Q_b)` into the chambers at opening `xv` (m^3/s), module documentation.
+    #[inline]
+    pub fn valve_flows(&self, xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
+        let pt = self.laminar_transition;
+        let (ka, kb) = (self.gain_a, self.gain_b);
+        let r = self.null_ratio;
+        let cn = self.null_leakage;
+        let leak_a = cn * (r * (ps - pa) - (pa - pr));
+        let leak_b = cn * ((ps - pb) - r * (pb - pr));
+        // Only the lands that are open carry orifice flow (critically lapped spool).
+        let (qa, qb) = if xv > 0.0 {
+            (
+                ka * xv * regularised_sqrt(ps - pa, pt),
+                -kb * xv * regularised_sqrt(pb - pr, pt),
+            )
+        } else if xv < 0.0 {
+            (
+                ka * xv * regularised_sqrt(pa - pr, pt),
+                -kb * xv * regularised_sqrt(ps - pb, pt),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        (qa + leak_a, qb + leak_b)
+    }
+
+    /// Right-hand side at piston `motion = [x, v]` (position from mid stroke, velocity; m, m/s)
+    /// and valve command `command`: valve states ([`ValveKernel::derivatives`]), chamber
+    /// continuity ([`CylinderParams`], Merritt eq. 6-4), pressure force, friction, end stop.
+    /// `stuck_opening`: when `Some`, the valve is stuck at that opening (fault injection).
+    /// Always inlined: called out of line, the freshly stored `state`/`motion` arguments are
+    /// reloaded as 16-byte pairs that miss store-to-load forwarding (measured with `perf`).
+    #[inline(always)]
     pub fn rates(
         &self,
         state: &[f64; ACTUATOR_STATES],
@@ -149,9 +214,11 @@ impl ActuatorParams {
         let (qa, qb) = self.valve_flows(xv, pa, pb, ps, pr);
         let c = &self.cylinder;
         let (va, vb) = c.volumes(x);
+        // β/V_a = β V_b/(V_a V_b): one division for both chambers.
+        let beta_over_vavb = bulk_modulus / (va * vb);
         let leak_i = c.internal_leakage * (pa - pb);
-        let mut dpa = bulk_modulus / va * (qa - c.area_a * v - leak_i - c.external_leakage * pa);
-        let mut dpb = bulk_modulus / vb * (qb + c.area_b * v + leak_i - c.external_leakage * pb);
+        let mut dpa = beta_over_vavb * vb * (qa - c.area_a * v - leak_i - c.external_leakage * pa);
+        let mut dpb = beta_over_vavb * va * (qb + c.area_b * v + leak_i - c.external_leakage * pb);
         // Pressures live between cavitation and relief: at a bound, only inward rates survive.
         if (pa <= supply.cavitation_pressure && dpa < 0.0) || (pa >= supply.relief_pressure && dpa > 0.0) {
             dpa = 0.0;
@@ -167,20 +234,6 @@ impl ActuatorParams {
             flow_a: qa,
             flow_b: qb,
         }
-    }
-
-    /// Clamp the states to their physical ranges after an integration step.
-    #[inline]
-    pub fn clamp_state(&self, state: &mut [f64], supply: &SupplyParams) {
-        state[1] = state[1].clamp(-1.0, 1.0);
-        state[3] = state[3].clamp(supply.cavitation_pressure, supply.relief_pressure);
-        state[4] = state[4].clamp(supply.cavitation_pressure, supply.relief_pressure);
-    }
-
-    /// Rest state: spool centred, chambers at the null pressures.
-    pub fn rest_state(&self, supply: &SupplyParams) -> [f64; ACTUATOR_STATES] {
-        let (pa, pb) = self.null_pressures(supply);
-        [0.0, 0.0, 0.0, pa, pb]
     }
 }
 

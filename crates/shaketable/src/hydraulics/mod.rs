@@ -23,11 +23,11 @@ pub mod orifice;
 pub mod rig;
 pub mod valve;
 
-pub use accumulator::{AccumulatorGroupParams, AccumulatorStage};
-pub use actuator::{ACTUATOR_STATES, ActuatorParams, ActuatorRates};
+pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage};
+pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
 pub use cylinder::CylinderParams;
 pub use error::ParamError;
 pub use oil::{OilParams, SupplyParams};
 pub use orifice::regularised_sqrt;
 pub use rig::ActuatorOnMass;
-pub use valve::{ThreeStageValve, VALVE_STATES, ValveParams, ValveTuning};
+pub use valve::{ThreeStageValve, VALVE_STATES, ValveKernel, ValveParams, ValveTuning};

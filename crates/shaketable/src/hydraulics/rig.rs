@@ -1,7 +1,7 @@
 //! A single actuator driving a point mass along its line: the standalone validation rig
 //! (oil-column frequency, linearised frequency response, flow continuity) and a valve-tuning bench.
 
-use super::actuator::{ACTUATOR_STATES, ActuatorParams};
+use super::actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams};
 use super::error::{ParamError, non_negative, positive};
 use super::oil::{OilParams, SupplyParams};
 
@@ -12,6 +12,7 @@ const RIG_STATES: usize = ACTUATOR_STATES + 2;
 #[derive(Debug, Clone)]
 pub struct ActuatorOnMass {
     actuator: ActuatorParams,
+    kernel: ActuatorKernel,
     supply: SupplyParams,
     oil: OilParams,
     mass: f64,
@@ -40,6 +41,7 @@ impl ActuatorOnMass {
         non_negative("substep", substep)?;
         let mut rig = Self {
             actuator,
+            kernel: ActuatorKernel::new(&actuator),
             supply,
             oil,
             mass,
@@ -97,7 +99,7 @@ impl ActuatorOnMass {
         act.copy_from_slice(&y[..ACTUATOR_STATES]);
         let (x, v) = (y[ACTUATOR_STATES], y[ACTUATOR_STATES + 1]);
         let r = self
-            .actuator
+            .kernel
             .rates(&act, command, [x, v], &self.supply, self.oil.bulk_modulus, None);
         let mut dy = [0.0; RIG_STATES];
         dy[..ACTUATOR_STATES].copy_from_slice(&r.d_state);

@@ -231,17 +231,61 @@ impl ValveParams {
 
     /// Right-hand side of the valve states `[x_p, x_m, c_f]` for command `c`; returns the
     /// derivatives. Saturations: pilot command `|u| <= 1`, main spool `|x_m| <= 1`.
+    /// (Builds a [`ValveKernel`]; hot loops keep the kernel instead.)
+    pub fn derivatives(&self, state: &[f64; VALVE_STATES], command: f64) -> [f64; VALVE_STATES] {
+        ValveKernel::new(self).derivatives(state, command)
+    }
+
+    /// Hydraulic opening of the metering lands from the states, in [-1, 1].
+    #[inline]
+    pub fn opening(&self, state: &[f64; VALVE_STATES]) -> f64 {
+        (state[1] + self.main_null_bias).clamp(-1.0, 1.0)
+    }
+}
+
+/// The valve right-hand side with every constant precomputed from [`ValveParams`] (reciprocal
+/// time constants, the velocity gain times ω_i, the offsets and null bias folded into one pilot
+/// bias), so the integrator's inner loop has no division.
+///
+/// `u = K_d (c - x_m) + b - K_v ω_i x_p + K_ff (c - c_f)/τ_f`, `b = K_d o_main + o_pilot + b_pilot`,
+/// `ẋ_p = (sat(u) - x_p)/τ_p`, `ẋ_m = ω_i x_p` (zero into a stop), `ċ_f = (c - c_f)/τ_f`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValveKernel {
+    displacement_gain: f64,
+    velocity_feedback: f64,
+    feedforward_gain: f64,
+    pilot_bias: f64,
+    inv_pilot_time_constant: f64,
+    inv_filter_time_constant: f64,
+    main_spool_rate: f64,
+    main_null_bias: f64,
+}
+
+impl ValveKernel {
+    /// Precompute from (validated) parameters.
+    pub fn new(p: &ValveParams) -> Self {
+        let t = &p.tuning;
+        Self {
+            displacement_gain: t.displacement_gain,
+            velocity_feedback: t.velocity_gain * p.main_spool_rate,
+            feedforward_gain: t.feedforward_gain,
+            pilot_bias: t.displacement_gain * t.main_offset + t.pilot_offset + p.pilot_null_bias,
+            inv_pilot_time_constant: 1.0 / p.pilot_time_constant,
+            inv_filter_time_constant: 1.0 / p.command_filter_time_constant,
+            main_spool_rate: p.main_spool_rate,
+            main_null_bias: p.main_null_bias,
+        }
+    }
+
+    /// Derivatives of `[x_p, x_m, c_f]` for command `c` (see the type documentation).
     #[inline]
     pub fn derivatives(&self, state: &[f64; VALVE_STATES], command: f64) -> [f64; VALVE_STATES] {
         let [xp, xm, cf] = *state;
-        let t = &self.tuning;
-        let c_rate = (command - cf) / self.command_filter_time_constant;
+        let c_rate = (command - cf) * self.inv_filter_time_constant;
         let spool_velocity = self.main_spool_rate * xp;
-        let u = t.displacement_gain * (command + t.main_offset - xm) - t.velocity_gain * spool_velocity
-            + t.feedforward_gain * c_rate
-            + t.pilot_offset
-            + self.pilot_null_bias;
-        let dxp = (u.clamp(-1.0, 1.0) - xp) / self.pilot_time_constant;
+        let u = self.displacement_gain * (command - xm) + self.pilot_bias - self.velocity_feedback * xp
+            + self.feedforward_gain * c_rate;
+        let dxp = (u.clamp(-1.0, 1.0) - xp) * self.inv_pilot_time_constant;
         let dxm = if (xm >= 1.0 && spool_velocity > 0.0) || (xm <= -1.0 && spool_velocity < 0.0) {
             0.0
         } else {
@@ -250,7 +294,7 @@ impl ValveParams {
         [dxp, dxm, c_rate]
     }
 
-    /// Hydraulic opening of the metering lands from the states, in [-1, 1].
+    /// Hydraulic opening of the metering lands, in [-1, 1].
     #[inline]
     pub fn opening(&self, state: &[f64; VALVE_STATES]) -> f64 {
         (state[1] + self.main_null_bias).clamp(-1.0, 1.0)
@@ -261,6 +305,7 @@ impl ValveParams {
 #[derive(Debug, Clone)]
 pub struct ThreeStageValve {
     params: ValveParams,
+    kernel: ValveKernel,
     state: [f64; VALVE_STATES],
     substep: f64,
 }
@@ -272,6 +317,7 @@ impl ThreeStageValve {
         positive("substep", substep)?;
         Ok(Self {
             params,
+            kernel: ValveKernel::new(&params),
             state: [0.0; VALVE_STATES],
             substep,
         })
@@ -286,6 +332,7 @@ impl ThreeStageValve {
     pub fn set_tuning(&mut self, tuning: ValveTuning) -> Result<(), ParamError> {
         tuning.validate().map_err(|e| e.within("tuning"))?;
         self.params.tuning = tuning;
+        self.kernel = ValveKernel::new(&self.params);
         Ok(())
     }
 
@@ -309,13 +356,13 @@ impl ThreeStageValve {
         let n = (dt / self.substep).ceil().max(1.0) as usize;
         let h = dt / n as f64;
         for _ in 0..n {
-            self.state = rk4_step(&self.params, &self.state, command, h);
+            self.state = rk4_step(&self.kernel, &self.state, command, h);
         }
         self.state[1]
     }
 }
 
-fn rk4_step(p: &ValveParams, y: &[f64; VALVE_STATES], c: f64, h: f64) -> [f64; VALVE_STATES] {
+fn rk4_step(p: &ValveKernel, y: &[f64; VALVE_STATES], c: f64, h: f64) -> [f64; VALVE_STATES] {
     let add = |a: &[f64; 3], k: &[f64; 3], s: f64| [a[0] + s * k[0], a[1] + s * k[1], a[2] + s * k[2]];
     let k1 = p.derivatives(y, c);
     let k2 = p.derivatives(&add(y, &k1, 0.5 * h), c);

@@ -26,7 +26,9 @@ use super::params::PlantParams;
 use super::signals_io::{TableCommand, TableMeasurement};
 use super::spreads::SpreadSampler;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
-use crate::hydraulics::{ACTUATOR_STATES, ActuatorParams, ParamError, SupplyParams, ValveTuning};
+use crate::hydraulics::{
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, SupplyParams, ValveTuning,
+};
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
 use crate::units::G;
@@ -110,6 +112,8 @@ pub struct TableTruth {
 #[derive(Debug, Clone)]
 struct TableModel {
     actuators: [ActuatorParams; N_ACT],
+    /// `actuators` precomputed for the right-hand side (rebuilt when a tuning changes).
+    kernels: [ActuatorKernel; N_ACT],
     geometry: TableGeometry,
     rest_length: [f64; N_ACT],
     body: RigidMass,
@@ -171,6 +175,11 @@ struct Model {
     specimens: Vec<SpecimenModel>,
     bulk_modulus: f64,
     balance: BalanceParams,
+    accumulator: AccumulatorCurve,
+    /// `1 / balance.line_resistance`, m^3/(s·Pa).
+    balance_line_conductance: f64,
+    /// `1 / balance.valve_time_constant`, 1/s.
+    inv_balance_valve_time_constant: f64,
     commands: Vec<TableCommand>,
     stuck: Vec<[Option<f64>; N_ACT]>,
 }
@@ -230,6 +239,7 @@ impl MultiTablePlant {
             let balance_offset = std::array::from_fn(|_| sampler.offset(sensors.balance_pressure.offset_rms));
             tables.push(TableModel {
                 actuators,
+                kernels: actuators.map(|a| ActuatorKernel::new(&a)),
                 geometry: geometry.clone(),
                 rest_length,
                 body,
@@ -309,6 +319,9 @@ impl MultiTablePlant {
             specimens,
             bulk_modulus: params.oil.bulk_modulus,
             balance: params.balance,
+            accumulator: AccumulatorCurve::new(&params.balance.accumulators, params.oil.bulk_modulus),
+            balance_line_conductance: 1.0 / params.balance.line_resistance,
+            inv_balance_valve_time_constant: 1.0 / params.balance.valve_time_constant,
             commands: vec![TableCommand::default(); n],
             stuck: vec![[None; N_ACT]; n],
         };
@@ -388,8 +401,9 @@ impl MultiTablePlant {
     /// Replace the valve tuning of table `t`, actuator `i`.
     pub fn set_valve_tuning(&mut self, t: usize, i: usize, tuning: ValveTuning) -> Result<(), PlantError> {
         tuning.validate().map_err(|e| e.within("tuning"))?;
-        let a = self.actuator_mut(t, i)?;
-        a.valve.tuning = tuning;
+        self.actuator_mut(t, i)?.valve.tuning = tuning;
+        let table = &mut self.model.tables[t];
+        table.kernels[i] = ActuatorKernel::new(&table.actuators[i]);
         Ok(())
     }
     fn actuator_mut(&mut self, t: usize, i: usize) -> Result<&mut ActuatorParams, PlantError> {
@@ -664,10 +678,12 @@ fn eval(
                 f.ext0[i] + u.x * dq[0] + u.y * dq[1] + u.z * dq[2] + m.x * dq[3] + m.y * dq[4] + m.z * dq[5];
             let vel = u.x * qd[0] + u.y * qd[1] + u.z * qd[2] + m.x * qd[3] + m.y * qd[4] + m.z * qd[5];
             let o = ACT + i * ACTUATOR_STATES;
-            let st: [f64; ACTUATOR_STATES] = [ys[o], ys[o + 1], ys[o + 2], ys[o + 3], ys[o + 4]];
+            let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
+                .try_into()
+                .expect("ACTUATOR_STATES-long slice");
             let a = &table.actuators[i];
-            let r = a.rates(
-                &st,
+            let r = table.kernels[i].rates(
+                st,
                 cmd.valve[i],
                 [ext, vel],
                 &table.supply,
@@ -684,18 +700,24 @@ fn eval(
                     + bal.area
                         * (a.cylinder.half_stroke
                             + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
-                let q_line = (p_acc - pb) / bal.line_resistance;
+                let q_line = (p_acc - pb) * model.balance_line_conductance;
                 let (sp, sr, pt) = (table.supply.supply_pressure, table.supply.return_pressure, 0.3e6);
-                let q_valve = table.balance_valve_gain
-                    * (xb.max(0.0) * regularised_sqrt(sp - pb, pt)
-                        - (-xb).max(0.0) * regularised_sqrt(pb - sr, pt));
+                // 3-way valve: opening > 0 connects supply, < 0 return (only one land is open).
+                let q_valve = if xb > 0.0 {
+                    table.balance_valve_gain * xb * regularised_sqrt(sp - pb, pt)
+                } else if xb < 0.0 {
+                    table.balance_valve_gain * xb * regularised_sqrt(pb - sr, pt)
+                } else {
+                    0.0
+                };
                 let mut dpb = model.bulk_modulus / vol
                     * (q_line + q_valve - bal.area * vel - bal.external_leakage * pb);
                 if pb <= table.supply.cavitation_pressure && dpb < 0.0 {
                     dpb = 0.0;
                 }
                 dy[base + BAL_P + j] = dpb;
-                dy[base + BAL_X + j] = (cmd.balance_valve[j].clamp(-1.0, 1.0) - xb) / bal.valve_time_constant;
+                dy[base + BAL_X + j] =
+                    (cmd.balance_valve[j].clamp(-1.0, 1.0) - xb) * model.inv_balance_valve_time_constant;
                 q_line_total += q_line;
                 let fb = pb * bal.area;
                 out.balance_force[j] = fb;
@@ -708,7 +730,7 @@ fn eval(
                 wrench[3 + k] += line_force * m[k];
             }
         }
-        dy[base + ACC] = -q_line_total / bal.accumulators.capacitance(p_acc.max(1.0), model.bulk_modulus);
+        dy[base + ACC] = -q_line_total / model.accumulator.capacitance(p_acc.max(1.0));
         let w = nalgebra::Vector6::from_column_slice(&wrench);
         let acc = table.mass_inv * w;
         for k in 0..6 {

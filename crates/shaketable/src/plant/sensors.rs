@@ -52,7 +52,7 @@ impl ChannelParams {
         if self.bits == 0 {
             0.0
         } else {
-            2.0 * self.full_scale / (2f64.powi(self.bits as i32))
+            2.0 * self.full_scale / (1u64 << self.bits) as f64
         }
     }
 
@@ -67,8 +67,18 @@ impl ChannelParams {
         };
         let v = (value + offset + noise).clamp(-self.full_scale, self.full_scale);
         let q = self.quantum();
-        if q > 0.0 { (v / q).round() * q } else { v }
+        if q > 0.0 { round_to_integer(v / q) * q } else { v }
     }
+}
+
+/// Nearest integer of `x` for `|x| < 2^51` (ties to even) by the 1.5·2^52 shift: adding it
+/// leaves no fraction bits, so the FPU's round-to-nearest does the rounding. Exact, and
+/// branch- and call-free (`f64::round` is a libm call on baseline x86-64). Quantiser codes are
+/// below 2^32.
+#[inline]
+fn round_to_integer(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    (x + SHIFT) - SHIFT
 }
 
 /// All sensor and converter channels of a table.
@@ -164,5 +174,15 @@ mod tests {
         let v = c.sample(0.0123456, 0.0, &mut rng);
         assert!((v - 0.0123456).abs() <= c.quantum() / 2.0 + 1e-15);
         assert_eq!(c.sample(1.0, 0.0, &mut rng), 0.15);
+    }
+
+    #[test]
+    fn shift_rounding_agrees_with_round_away_from_ties() {
+        // Source: f64::round (ties away) and round_ties_even coincide off the ties.
+        for &x in &[0.0, 0.49, 0.51, -0.51, 1.2, -3.7, 32767.4, -32768.6, 1e9 + 0.3] {
+            assert_eq!(round_to_integer(x), x.round(), "{x}");
+        }
+        assert_eq!(round_to_integer(2.5), 2.0);
+        assert_eq!(round_to_integer(-0.3), 0.0);
     }
 }
