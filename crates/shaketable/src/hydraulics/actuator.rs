@@ -185,6 +185,46 @@ impl ActuatorKernel {
         (qa + leak_a, qb + leak_b)
     }
 
+    /// The larger of the two chamber-pressure poles `λ = β/V (∂Q/∂p)` at piston position `x`
+    /// (1/s, positive): `∂Q/∂p` is the open land's `K |x_v| d/dΔp[Δp/sqrt(|Δp| + p_t)]
+    /// = K |x_v| (|Δp|/2 + p_t)/(|Δp| + p_t)^{3/2}` plus the null, internal and external
+    /// leakage coefficients. It is largest (`β K/(sqrt(p_t) V)`, ≈ 9e3 1/s for the horizontal
+    /// actuator at the end of stroke) when an open land's drop vanishes, e.g. a chamber driven
+    /// to supply against a stop; the integrator refines its step from it (docs/plant.md).
+    #[inline]
+    pub fn chamber_pole(
+        &self,
+        state: &[f64; ACTUATOR_STATES],
+        x: f64,
+        supply: &SupplyParams,
+        bulk_modulus: f64,
+        stuck_opening: Option<f64>,
+    ) -> f64 {
+        let xv = match stuck_opening {
+            Some(o) => o.clamp(-1.0, 1.0),
+            None => self.valve.opening(&[state[0], state[1], state[2]]),
+        };
+        let (pa, pb) = (state[3], state[4]);
+        let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
+        let c = &self.cylinder;
+        let linear = self.null_leakage * (1.0 + self.null_ratio) + c.internal_leakage + c.external_leakage;
+        let (land_a, land_b) = if xv >= 0.0 {
+            (ps - pa, pb - pr)
+        } else {
+            (pa - pr, ps - pb)
+        };
+        let pt = self.laminar_transition;
+        let slope = |dp: f64| {
+            let d = dp.abs() + pt;
+            (0.5 * dp.abs() + pt) / (d * d.sqrt())
+        };
+        let (va, vb) = c.volumes(x);
+        let open = xv.abs();
+        let qa = self.gain_a * open * slope(land_a) + linear;
+        let qb = self.gain_b * open * slope(land_b) + linear;
+        bulk_modulus * (qa / va).max(qb / vb)
+    }
+
     /// Right-hand side at piston `motion = [x, v]` (position from mid stroke, velocity; m, m/s)
     /// and valve command `command`: valve states ([`ValveKernel::derivatives`]), chamber
     /// continuity ([`CylinderParams`], Merritt eq. 6-4), pressure force, friction, end stop.

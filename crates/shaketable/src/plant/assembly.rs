@@ -180,6 +180,8 @@ struct Model {
     balance_line_conductance: f64,
     /// `1 / balance.valve_time_constant`, 1/s.
     inv_balance_valve_time_constant: f64,
+    /// Largest state-independent pole magnitude (valves, balance valves), 1/s.
+    fixed_pole: f64,
     commands: Vec<TableCommand>,
     stuck: Vec<[Option<f64>; N_ACT]>,
 }
@@ -200,6 +202,7 @@ pub struct MultiTablePlant {
     truth: Vec<TableTruth>,
     noise: ChaCha8Rng,
     time: f64,
+    refinements: usize,
 }
 
 impl MultiTablePlant {
@@ -315,15 +318,16 @@ impl MultiTablePlant {
         }
         let total = n * TABLE_STATES + specimens.len() * SPECIMEN_STATES;
         let model = Model {
-            tables,
             specimens,
             bulk_modulus: params.oil.bulk_modulus,
             balance: params.balance,
             accumulator: AccumulatorCurve::new(&params.balance.accumulators, params.oil.bulk_modulus),
             balance_line_conductance: 1.0 / params.balance.line_resistance,
             inv_balance_valve_time_constant: 1.0 / params.balance.valve_time_constant,
+            fixed_pole: fixed_pole(&tables, &params.balance),
             commands: vec![TableCommand::default(); n],
             stuck: vec![[None; N_ACT]; n],
+            tables,
         };
         let mut plant = Self {
             dof: DofMatrices::from_geometry(&geometry),
@@ -338,6 +342,7 @@ impl MultiTablePlant {
             truth: vec![TableTruth::default(); n],
             noise: ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed_5eed),
             time: 0.0,
+            refinements: 0,
             params,
         };
         plant.build_initial_state();
@@ -404,6 +409,7 @@ impl MultiTablePlant {
         self.actuator_mut(t, i)?.valve.tuning = tuning;
         let table = &mut self.model.tables[t];
         table.kernels[i] = ActuatorKernel::new(&table.actuators[i]);
+        self.model.fixed_pole = fixed_pole(&self.model.tables, &self.model.balance);
         Ok(())
     }
     fn actuator_mut(&mut self, t: usize, i: usize) -> Result<&mut ActuatorParams, PlantError> {
@@ -536,8 +542,112 @@ impl MultiTablePlant {
         }
     }
 
-    fn rk4_substep(&mut self, h: f64) {
+    /// One sub-step of `h`, split into `m = ceil(λ_max h / RK4_STEP_LIMIT)` RK4 steps, where
+    /// `λ_max` is the largest pole magnitude from [`Self::stiffest_pole`] at the sub-step's start:
+    /// every step then has `|λ h| <= 2.5`, inside RK4's stability region (its boundary is at least
+    /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
+    fn substep(&mut self, h: f64) {
         self.freeze_geometry();
+        let m = ((self.stiffest_pole() * h / RK4_STEP_LIMIT).ceil() as usize).clamp(1, MAX_REFINEMENT);
+        self.refinements += m - 1;
+        let hm = h / m as f64;
+        for j in 0..m {
+            if j > 0 {
+                self.freeze_geometry();
+            }
+            self.rk4_step(hm);
+        }
+    }
+
+    /// Largest pole magnitude (1/s) of the fast, nearly decoupled dynamics at the current state
+    /// (geometry frozen): the valve constants ([`valve_pole`]), each chamber's pressure pole
+    /// ([`crate::hydraulics::ActuatorKernel::chamber_pole`]) and each balance chamber's
+    /// `β/V_b (1/R + K_b |x_b| slope + C_e)` (line to the accumulator group and its valve).
+    /// These dominate the spectrum of the linearised plant; `stiffest_pole_bounds_the_jacobian`
+    /// checks that against the eigenvalues of the finite-difference Jacobian.
+    pub fn stiffest_pole(&self) -> f64 {
+        let bal = &self.model.balance;
+        let beta = self.model.bulk_modulus;
+        let mut worst = self.model.fixed_pole;
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let ys = &self.state[base..base + TABLE_STATES];
+            let f = &self.frozen[t];
+            for i in 0..N_ACT {
+                let o = ACT + i * ACTUATOR_STATES;
+                let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
+                    .try_into()
+                    .expect("ACTUATOR_STATES-long slice");
+                let pole =
+                    table.kernels[i].chamber_pole(st, f.ext0[i], &table.supply, beta, self.model.stuck[t][i]);
+                worst = worst.max(pole);
+            }
+            for j in 0..N_BALANCE {
+                let (pb, xb) = (ys[BAL_P + j], ys[BAL_X + j]);
+                let a = &table.actuators[4 + j];
+                let s = a.cylinder.half_stroke;
+                let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                let land = if xb >= 0.0 {
+                    table.supply.supply_pressure - pb
+                } else {
+                    pb - table.supply.return_pressure
+                };
+                let d = land.abs() + BALANCE_LAMINAR_TRANSITION;
+                let slope = (0.5 * land.abs() + BALANCE_LAMINAR_TRANSITION) / (d * d.sqrt());
+                let dq = self.model.balance_line_conductance
+                    + table.balance_valve_gain * xb.abs() * slope
+                    + bal.external_leakage;
+                worst = worst.max(beta / vol * dq);
+            }
+        }
+        worst
+    }
+
+    /// Number of extra RK4 steps the stiffness guard of [`Self::substep`] has taken since the
+    /// plant was built (0 in normal operation; diagnostics and tests).
+    pub fn refinements(&self) -> usize {
+        self.refinements
+    }
+
+    /// Finite-difference Jacobian `∂ẏ/∂y` of the right-hand side at the current state, geometry
+    /// frozen at it (central differences, step `1e-6 max(|y_i|, 1e-3)`). For stability analysis.
+    pub fn state_jacobian(&mut self) -> nalgebra::DMatrix<f64> {
+        self.freeze_geometry();
+        let n = self.state.len();
+        let mut jac = nalgebra::DMatrix::zeros(n, n);
+        let mut y = self.state.clone();
+        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let d = 1e-6 * y[i].abs().max(1e-3);
+            let y0 = y[i];
+            y[i] = y0 + d;
+            eval(
+                &self.model,
+                &self.frozen,
+                &y,
+                &mut plus,
+                &mut self.outputs,
+                &mut self.link_wrench,
+            );
+            y[i] = y0 - d;
+            eval(
+                &self.model,
+                &self.frozen,
+                &y,
+                &mut minus,
+                &mut self.outputs,
+                &mut self.link_wrench,
+            );
+            y[i] = y0;
+            for r in 0..n {
+                jac[(r, i)] = (plus[r] - minus[r]) / (2.0 * d);
+            }
+        }
+        self.refresh_outputs();
+        jac
+    }
+
+    fn rk4_step(&mut self, h: f64) {
         let n = self.state.len();
         let [k1, k2, k3, k4] = &mut self.k;
         let y = &self.state;
@@ -601,6 +711,45 @@ impl MultiTablePlant {
             }
         }
     }
+}
+
+/// Step-size limit `|λ h|` of the stiffness guard (RK4's region reaches 2.615 in every
+/// left-half-plane direction).
+const RK4_STEP_LIMIT: f64 = 2.5;
+/// At most this many RK4 steps per sub-step.
+const MAX_REFINEMENT: usize = 64;
+/// Laminar transition of the balance valve's lands, Pa (as the main valves' default).
+const BALANCE_LAMINAR_TRANSITION: f64 = 0.3e6;
+
+/// Largest state-independent pole magnitude of the plant: every valve ([`valve_pole`]) and the
+/// balance-valve spools `1/τ_b`, 1/s.
+fn fixed_pole(tables: &[TableModel], balance: &BalanceParams) -> f64 {
+    tables
+        .iter()
+        .flat_map(|t| t.actuators.iter())
+        .map(|a| valve_pole(&a.valve))
+        .fold(1.0 / balance.valve_time_constant, f64::max)
+}
+
+/// Largest pole magnitude of a valve's own linear dynamics, 1/s: the command-rate filter
+/// `1/τ_f`, the pilot `1/τ_p` (the loop is open while the pilot saturates) and the roots of the
+/// spool loop `τ_p s² + (1 + ω_i K_v) s + ω_i K_d` (module documentation of `valve`).
+fn valve_pole(v: &crate::hydraulics::ValveParams) -> f64 {
+    let t = &v.tuning;
+    let (a, b, c) = (
+        v.pilot_time_constant,
+        1.0 + v.main_spool_rate * t.velocity_gain,
+        v.main_spool_rate * t.displacement_gain,
+    );
+    let disc = b * b - 4.0 * a * c;
+    let spool_loop = if disc < 0.0 {
+        (c / a).sqrt()
+    } else {
+        (b + disc.sqrt()) / (2.0 * a)
+    };
+    spool_loop
+        .max(1.0 / v.pilot_time_constant)
+        .max(1.0 / v.command_filter_time_constant)
 }
 
 /// Right-hand side of the whole assembly.
@@ -701,7 +850,11 @@ fn eval(
                         * (a.cylinder.half_stroke
                             + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
                 let q_line = (p_acc - pb) * model.balance_line_conductance;
-                let (sp, sr, pt) = (table.supply.supply_pressure, table.supply.return_pressure, 0.3e6);
+                let (sp, sr, pt) = (
+                    table.supply.supply_pressure,
+                    table.supply.return_pressure,
+                    BALANCE_LAMINAR_TRANSITION,
+                );
                 // 3-way valve: opening > 0 connects supply, < 0 return (only one land is open).
                 let q_valve = if xb > 0.0 {
                     table.balance_valve_gain * xb * regularised_sqrt(sp - pb, pt)
@@ -789,7 +942,7 @@ impl crate::Plant for MultiTablePlant {
         }
         let h = self.params.substep();
         for _ in 0..self.params.substeps {
-            self.rk4_substep(h);
+            self.substep(h);
         }
         self.time += self.params.period;
         for t in 0..n {

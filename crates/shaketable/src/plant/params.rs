@@ -17,7 +17,8 @@ pub struct PlantParams {
     pub num_tables: usize,
     /// Controller period, s. Default 1 ms (paper section 4: "The sample time ... is 1 ms").
     pub period: f64,
-    /// RK4 sub-steps per period. Default 4 (h = 250 µs; justification in docs/plant.md).
+    /// RK4 sub-steps per period. Default 2 (h = 500 µs; a stiffness guard splits a sub-step
+    /// further while a pole would leave RK4's stability region; justification in docs/plant.md).
     pub substeps: usize,
     /// Seed of the spreads, sensor offsets and noise.
     pub seed: u64,
@@ -49,7 +50,7 @@ impl Default for PlantParams {
         Self {
             num_tables: 2,
             period: 1e-3,
-            substeps: 4,
+            substeps: 2,
             seed: 2016,
             table_spacing: 5.0,
             oil: OilParams::default(),

@@ -154,3 +154,116 @@ fn chamber_flow_continuity_integrated_flow_equals_volume_change_plus_compression
     assert!(q.abs() > 1e-4, "test must move oil");
     assert!((q - dv - compression).abs() < 1e-4 * q.abs());
 }
+
+/// Diagonal similarity balancing (Parlett-Reinsch): equalises row and column norms so the
+/// eigenvalues of the badly scaled Jacobian (Pa next to m) are computed accurately; unbalanced,
+/// the QR iteration reports spurious growing modes.
+fn balanced(mut a: nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+    let n = a.nrows();
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                col += a[(j, i)].abs();
+                row += a[(i, j)].abs();
+            }
+            if col == 0.0 || row == 0.0 {
+                continue;
+            }
+            let f = (row / col).sqrt();
+            if !(0.95..=1.05).contains(&f) {
+                converged = false;
+            }
+            for j in 0..n {
+                a[(i, j)] /= f;
+                a[(j, i)] *= f;
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    a
+}
+
+/// RK4 amplification factor `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`.
+fn rk4_amplification(z: nalgebra::Complex<f64>) -> f64 {
+    (1.0 + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0).norm()
+}
+
+#[test]
+fn default_substep_is_inside_the_rk4_stability_region_of_the_linearised_plant() {
+    // Source: eigenvalues of the finite-difference Jacobian of the whole right-hand side (dual
+    // table + specimen, 134 states) at rest and in motion; RK4 is stable for |R(λh)| <= 1. The
+    // guard's pole estimate must bound the spectrum, so that the refined step is stable too.
+    let p = PlantParams::default().ideal();
+    let h = p.substep();
+    let mut plant = MultiTablePlant::try_new(p).unwrap();
+    let mut cmds = vec![TableCommand::default(); 2];
+    let mut meas = vec![TableMeasurement::default(); 2];
+    for k in 0..150 {
+        if k % 75 == 0 {
+            let jac = balanced(plant.state_jacobian());
+            let eig = nalgebra::linalg::Schur::try_new(jac, 1e-12, 10_000)
+                .expect("Schur converges")
+                .complex_eigenvalues();
+            let fastest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            let worst = eig.iter().map(|l| rk4_amplification(l * h)).fold(0.0, f64::max);
+            let unstable_real = eig.iter().map(|l| l.re).fold(f64::MIN, f64::max);
+            let bound = plant.stiffest_pole();
+            eprintln!(
+                "t {:.3}: fastest |λ| {fastest:.0} 1/s, guard {bound:.0} 1/s, max |R(λh)| {worst:.4}, max Re λ {unstable_real:.2}",
+                plant.time()
+            );
+            assert!(unstable_real < 0.01, "open-loop plant at rest is stable");
+            // (the rigid-body integrators sit at λ ≈ 0, |R| = 1 + O(1e-6) from the differences)
+            assert!(worst <= 1.0 + 1e-5, "RK4 unstable at h = {h}");
+            assert!(
+                fastest <= 1.02 * bound,
+                "guard {bound} below the spectrum {fastest}"
+            );
+        }
+        let r = 0.002 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * 1e-3).sin();
+        for (c, m) in cmds.iter_mut().zip(meas.iter()) {
+            for i in 0..N_ACT {
+                c.valve[i] = 20.0 * (r - m.lvdt[i]);
+            }
+        }
+        plant.step(&cmds, &mut meas).unwrap();
+    }
+    assert_eq!(plant.refinements(), 0, "normal operation needs no refinement");
+}
+
+#[test]
+fn stiffness_guard_keeps_a_stuck_open_valve_against_its_stop_stable_and_accurate() {
+    // The stiff corner (docs/plant.md): X1's valve stuck fully closed-side (-1) and X2's fully
+    // open drive the table to -x until X1 sits on its retracted stop, its chamber A at the dead
+    // volume drained to return with the land drop → 0, where the chamber pole reaches
+    // β K/(sqrt(p_t) V) ≈ 9e3 1/s (|λh| = 4.6 at h = 500 µs, outside RK4's region). Source: the
+    // same run at 16 sub-steps (h = 62.5 µs, |λh| < 0.6), which must agree within 1 %.
+    let run = |substeps: usize| {
+        let mut p = PlantParams::single_table().ideal();
+        p.substeps = substeps;
+        let mut plant = MultiTablePlant::try_new(p).unwrap();
+        plant.set_valve_stuck(0, 0, Some(-1.0)).unwrap();
+        plant.set_valve_stuck(0, 2, Some(1.0)).unwrap();
+        let mut meas = [TableMeasurement::default()];
+        let cmd = [TableCommand::default()];
+        for _ in 0..400 {
+            plant.step(&cmd, &mut meas).unwrap();
+        }
+        (*plant.truth(0), plant.refinements())
+    };
+    let (fast, refined) = run(2);
+    let (reference, _) = run(16);
+    eprintln!(
+        "x1 extension {:.5} vs {:.5} m, p_a {:.4e} vs {:.4e} Pa, {refined} refinements",
+        fast.extension[0], reference.extension[0], fast.pressure_a[0], reference.pressure_a[0]
+    );
+    assert!(refined > 0, "the guard must have refined the step");
+    assert!(reference.extension[0] < -0.125, "X1 must be on its end stop");
+    assert!((fast.extension[0] / reference.extension[0] - 1.0).abs() < 0.01);
+    assert!((fast.pressure_a[0] / reference.pressure_a[0] - 1.0).abs() < 0.01);
+    assert!((fast.pressure_b[0] - reference.pressure_b[0]).abs() < 0.01 * 25e6);
+}
