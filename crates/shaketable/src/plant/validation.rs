@@ -267,3 +267,71 @@ fn stiffness_guard_keeps_a_stuck_open_valve_against_its_stop_stable_and_accurate
     assert!((fast.pressure_a[0] / reference.pressure_a[0] - 1.0).abs() < 0.01);
     assert!((fast.pressure_b[0] - reference.pressure_b[0]).abs() < 0.01 * 25e6);
 }
+
+#[test]
+fn linearised_actuator_frequency_response_matches_the_analytic_transfer_function() {
+    // Source: the analytic small-signal transfer function of a symmetric cylinder (A, V per
+    // chamber at mid stroke) on a mass m with viscous friction b, derived from the chamber
+    // continuity and Newton's law linearised at valve null (p_a = p_b = (p_s + p_r)/2):
+    //   ṗ_L = β/V (2 K_q x_v - (2 C_n + C_e + 2 C_i) p_L - 2 A ẋ),  m ẍ = A p_L - b ẋ
+    //   X/X_v = 2 K_q β A/V / (s [(m s + b)(s + β/V (2 C_n + C_e + 2 C_i)) + 2 A² β/V]),
+    // K_q = K Δp/sqrt(Δp + p_t) with Δp = (p_s - p_r)/2 (the regularised orifice), C_n the null
+    // leakage per land (∂Q/∂p = -2 C_n with r_a = 1). Times the valve's analytic x_m/c (validated
+    // in `hydraulics::valve`). Simulated by stepped sines of 0.1 % command, fitted by least
+    // squares (sin, cos, offset, drift) over whole periods after the transient.
+    use crate::hydraulics::{ActuatorOnMass, ActuatorParams, OilParams, SupplyParams};
+    use nalgebra::{Complex, DMatrix, DVector};
+    use std::f64::consts::PI;
+    let mut a = ActuatorParams::vertical();
+    a.cylinder.coulomb_friction = 0.0;
+    a.cylinder.viscous_friction = 2e5; // ζ ≈ 0.2 so the transient dies in 0.1 s
+    let (oil, supply, mass) = (OilParams::default(), SupplyParams::default(), 2000.0);
+    let c = a.cylinder;
+    let (beta, area) = (oil.bulk_modulus, c.area_a);
+    let vol = c.volumes(0.0).0;
+    let dp = (supply.supply_pressure - supply.return_pressure) / 2.0;
+    let kq = a.valve.gain_a() * dp / (dp + a.valve.laminar_transition).sqrt();
+    let leak = 2.0 * a.valve.null_leakage + c.external_leakage + 2.0 * c.internal_leakage;
+    let analytic = |w: f64| {
+        let s = Complex::new(0.0, w);
+        let x_xv = 2.0 * kq * beta * area
+            / vol
+            / (s * ((s * mass + c.viscous_friction) * (s + beta / vol * leak)
+                + 2.0 * area * area * beta / vol));
+        x_xv * a.valve.frequency_response(w)
+    };
+    let amp = 1e-3;
+    let dt = 5e-5;
+    for f in [1.0, 10.0, 30.0, 50.0, 100.0, 200.0] {
+        let w = 2.0 * PI * f;
+        let mut rig = ActuatorOnMass::try_new(a, supply, oil, mass, 2.5e-5).unwrap();
+        let settle = (0.15 / dt) as usize;
+        let n = ((2.0f64.max(4.0 * f * 0.05) / f) / dt).round() as usize;
+        let mut rows = Vec::with_capacity(4 * n);
+        let mut x = Vec::with_capacity(n);
+        for k in 0..settle + n {
+            let t = k as f64 * dt;
+            rig.step(amp * (w * (t + 0.5 * dt)).sin(), dt);
+            if k >= settle {
+                let te = t + dt;
+                rows.extend_from_slice(&[(w * te).sin(), (w * te).cos(), 1.0, te]);
+                x.push(rig.position());
+            }
+        }
+        let m = DMatrix::from_row_slice(x.len(), 4, &rows);
+        let coef = m.svd(true, true).solve(&DVector::from_vec(x), 1e-14).unwrap();
+        let measured = Complex::new(coef[0], coef[1]) / amp;
+        let expected = analytic(w);
+        let gain_err = measured.norm() / expected.norm() - 1.0;
+        let phase_err = (measured / expected).arg().to_degrees();
+        eprintln!(
+            "{f:5.0} Hz: |X/C| {:.4e} vs {:.4e} ({:+.2} %), phase {:+.2} deg vs analytic",
+            measured.norm(),
+            expected.norm(),
+            100.0 * gain_err,
+            phase_err
+        );
+        assert!(gain_err.abs() < 0.01, "{f} Hz gain");
+        assert!(phase_err.abs() < 1.0, "{f} Hz phase");
+    }
+}
