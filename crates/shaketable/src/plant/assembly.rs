@@ -342,14 +342,18 @@ impl MultiTablePlant {
                 let o = base + ACT + i * ACTUATOR_STATES;
                 y[o..o + ACTUATOR_STATES].copy_from_slice(&rest);
             }
+            let p0 = self
+                .params
+                .balance
+                .initial_pressure(table.initial_balance_pressure);
             for j in 0..N_BALANCE {
-                y[base + BAL_P + j] = table.initial_balance_pressure;
+                y[base + BAL_P + j] = p0;
             }
-            y[base + ACC] = table.initial_balance_pressure;
+            y[base + ACC] = p0;
         }
     }
 
-    /// Back to the initial state (home pose, valves at null, balance charged); parameters,
+    /// Back to the initial state (home pose, valves at null, balance at `balance.initial_charge`); parameters,
     /// faults and tunings are kept; the noise generator restarts from the seed.
     pub fn reset(&mut self) {
         self.state.copy_from_slice(&self.initial_state);

@@ -29,6 +29,25 @@ pub struct BalanceParams {
     pub external_leakage: f64,
     /// The accumulator group.
     pub accumulators: AccumulatorGroupParams,
+    /// Balance state at start and on reset. Default [`InitialBalanceCharge::Precharge`] (physical:
+    /// the balance valves, i.e. GBC, have not charged the group yet).
+    pub initial_charge: InitialBalanceCharge,
+}
+
+/// Pressure of the balance chambers and the accumulator group at t = 0 (and after `reset`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialBalanceCharge {
+    /// The first stage's gas pre-charge `p_10 = 0.85 P_1min` (eq 8, 1.167 MPa by default): the
+    /// group holds no oil yet, the chambers carry `p_10 A_b` (9.2 kN each, under half the weight)
+    /// and the vertical cylinders the rest, until the GBC force loop charges the group through the
+    /// balance valves (a start-up transient of a few seconds; scenarios leave it out with
+    /// `settle_s`). Without GBC the chambers stay there.
+    #[default]
+    Precharge,
+    /// Charged to the static load (table + specimen share) over the four chambers, as if GBC had
+    /// already run: the vertical cylinders carry only the uneven share.
+    StaticLoad,
 }
 
 impl Default for BalanceParams {
@@ -41,6 +60,7 @@ impl Default for BalanceParams {
             valve_time_constant: 5e-3,
             external_leakage: 1e-13,
             accumulators: AccumulatorGroupParams::default(),
+            initial_charge: InitialBalanceCharge::default(),
         }
     }
 }
@@ -55,5 +75,14 @@ impl BalanceParams {
         positive("valve_time_constant", self.valve_time_constant)?;
         non_negative("external_leakage", self.external_leakage)?;
         self.accumulators.validate().map_err(|e| e.within("accumulators"))
+    }
+
+    /// Initial chamber and accumulator pressure, Pa, given the pressure `static_load_pressure`
+    /// at which the four chambers would carry the table's static load.
+    pub fn initial_pressure(&self, static_load_pressure: f64) -> f64 {
+        match self.initial_charge {
+            InitialBalanceCharge::Precharge => self.accumulators.first.precharge,
+            InitialBalanceCharge::StaticLoad => static_load_pressure,
+        }
     }
 }

@@ -14,7 +14,7 @@ pub mod spreads;
 pub mod table;
 
 pub use assembly::{MultiTablePlant, PlantError, TABLE_STATES, TableTruth};
-pub use balance::BalanceParams;
+pub use balance::{BalanceParams, InitialBalanceCharge};
 pub use body::RigidMass;
 pub use params::PlantParams;
 pub use sensors::{ChannelParams, SensorParams};

@@ -115,8 +115,11 @@ fn table_x_oil_column_matches_the_closed_form() {
 fn static_equilibrium_balance_carries_the_weight() {
     // Source: statics. After settling under a position loop, the vertical forces on each table
     // (4 balance forces + 4 piston forces + the specimen share) balance its weight, and the balance
-    // chambers carry that weight to within the accumulator's small pressure change.
-    let mut plant = MultiTablePlant::try_new(PlantParams::default().ideal()).unwrap();
+    // chambers, started charged to the static load, carry that weight to within the
+    // accumulator's small pressure change.
+    let mut params = PlantParams::default().ideal();
+    params.balance.initial_charge = crate::plant::InitialBalanceCharge::StaticLoad;
+    let mut plant = MultiTablePlant::try_new(params).unwrap();
     p_loop(&mut plant, &ActVec::zeros(), 20.0, 3000);
     for t in 0..2 {
         let tr = *plant.truth(t);
@@ -131,6 +134,36 @@ fn static_equilibrium_balance_carries_the_weight() {
         eprintln!("velocity {:.2e}", tr.velocity.norm());
         assert!(tr.velocity.norm() < 2e-3 && tr.pose.norm() < 1e-3);
     }
+}
+
+#[test]
+fn static_equilibrium_at_precharge_the_vertical_cylinders_carry_the_rest() {
+    // Source: statics + eq 8. Started at the accumulator pre-charge p_10 with the balance valves
+    // closed, the four chambers carry 4 p_10 A_b and the vertical pistons the rest of the load.
+    let params = PlantParams::default().ideal();
+    let p10 = params.balance.accumulators.first.precharge;
+    let chambers = 4.0 * p10 * params.balance.area;
+    let mut plant = MultiTablePlant::try_new(params).unwrap();
+    p_loop(&mut plant, &ActVec::zeros(), 20.0, 2000);
+    // The specimen passes load between the tables as their sag differs, so the total is checked
+    // on the sum over both tables (the specimen's internal forces cancel).
+    let (mut carried, mut load) = (0.0, 0.0);
+    for t in 0..2 {
+        let tr = *plant.truth(t);
+        let pistons: f64 = (4..8).map(|i| tr.piston_force[i]).sum();
+        eprintln!(
+            "table {t}: balance {:.0} N (4 p10 A_b = {chambers:.0}), pistons {pistons:.0} N, load {:.0} N",
+            tr.balance_force.sum(),
+            plant.static_vertical_load(t)
+        );
+        assert!(
+            (tr.balance_force.sum() / chambers - 1.0).abs() < 0.02,
+            "table {t}"
+        );
+        carried += pistons + tr.balance_force.sum();
+        load += plant.static_vertical_load(t);
+    }
+    assert!((carried / load - 1.0).abs() < 0.01, "{carried} vs {load}");
 }
 
 #[test]
