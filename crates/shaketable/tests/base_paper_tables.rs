@@ -2,8 +2,10 @@
 //! IFS/GBC, IFS only, IFS + GBC) at rest and under a +-1 mm random z excitation, with the plant's
 //! default valve null biases and D/A offsets. The paper's source numbers are its Tables 2-3; the
 //! test checks the direction of every change phase by phase (our magnitudes are printed and
-//! tabulated in docs/base-results.md). Release-friendly: 3 s per phase (the scenarios in
-//! `examples/paper-ifs-gbc-*.toml` run 30 s).
+//! tabulated in docs/base-results.md). The plant starts with the balance chambers at the
+//! accumulator pre-charge (the physical start), so with GBC the balance valves first charge the
+//! group (time constant ~3 s): each phase is measured over 3 s after [`SETTLE_SAMPLES`] of
+//! start-up (the scenarios in `examples/paper-ifs-gbc-*.toml` measure 30 s after 15 s).
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::dof_state::DofState;
 use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
@@ -13,7 +15,13 @@ use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::signals::random::BandLimitedRandom;
 use shaketable::types::DofVec;
 
-/// Table 1's force maxima of one phase (`ifs`, `gbc`) on a fresh plant, after 1 s of settling.
+/// Start-up left out of the maxima: 12 s at 1 ms (four GBC charging time constants).
+const SETTLE_SAMPLES: usize = 12_000;
+/// Samples per phase: start-up + 3 s measured.
+const PHASE_SAMPLES: usize = SETTLE_SAMPLES + 3_000;
+
+/// Force maxima over both tables of one phase (`ifs`, `gbc`) on a fresh plant, after the
+/// start-up.
 fn phase(reference: &[DofState], ifs: bool, gbc: bool) -> ForceMaxima {
     let params = PlantParams::default();
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
@@ -32,7 +40,7 @@ fn phase(reference: &[DofState], ifs: bool, gbc: bool) -> ForceMaxima {
         ts: params.period,
     };
     let mut ctl = ClosedLoop::try_new(&setup, reference.to_vec()).unwrap();
-    let (_, metrics) = run(&mut plant, &mut ctl, None, 1000, &mut |_| {}).unwrap();
+    let (_, metrics) = run(&mut plant, &mut ctl, None, SETTLE_SAMPLES, &mut |_| {}).unwrap();
     metrics.forces
 }
 
@@ -70,18 +78,24 @@ fn check_paper_ordering(p: &[ForceMaxima; 3]) {
         "{p:?}"
     );
     assert!(p[1].vertical_output_max_n < p[0].vertical_output_max_n, "{p:?}");
-    // GBC: on our plant the balance chambers start charged to the static load and share one
-    // accumulator, so with the balance valves closed ("without GBC") they still carry the weight
-    // and GBC has nothing left to remove (docs/base-results.md). It must not make it worse.
+    // GBC: without it the balance chambers stay at the accumulator pre-charge (9.2 kN each of
+    // the ~20 kN per corner) and the vertical cylinders carry the rest; GBC charges them to the
+    // static load, leaving the vertical cylinders the uneven share (paper: 1.4e4 -> 1.2e3 N at
+    // rest, 1.4e4 -> 3e3 N random). Measured (docs/base-results.md): 13.7 kN -> 2.8 kN at rest.
     assert!(
-        p[2].vertical_output_max_n < 1.1 * p[1].vertical_output_max_n,
+        p[2].vertical_output_max_n < 0.7 * p[1].vertical_output_max_n,
+        "{p:?}"
+    );
+    // GBC acts on the vertical balance only: the inner forces stay IFS's.
+    assert!(
+        p[2].horizontal_inner_max_n < 1.5 * p[1].horizontal_inner_max_n,
         "{p:?}"
     );
 }
 
 #[test]
 fn table_2_at_rest_ifs_then_gbc_cut_the_forces() {
-    let reference = vec![DofState::default(); 4000];
+    let reference = vec![DofState::default(); PHASE_SAMPLES];
     check_paper_ordering(&three_phases(&reference));
 }
 
@@ -94,7 +108,7 @@ fn table_3_random_ifs_then_gbc_cut_the_forces() {
         seed: 3,
         fade_s: 0.3,
     }
-    .samples(4000, 1e-3)
+    .samples(PHASE_SAMPLES, 1e-3)
     .unwrap();
     let reference: Vec<DofState> = z
         .iter()

@@ -77,6 +77,13 @@ pub const DEFAULT_PAIR_DAMPING: f64 = 0.7;
 pub const DEFAULT_ROTATION_PAIR_DAMPING: f64 = 1.0;
 /// Default scale on the placed acceleration gain.
 pub const DEFAULT_ACCELERATION_SCALE: f64 = 0.5;
+/// Default ceiling on the acceleration loop's crossover `Kq Ka w_h²`, Hz. Above the oil column
+/// the acceleration loop alone is `Kq Ka w_h² / s`; with the ~3 ms of loop delay (hold, valve
+/// spool, estimator) its phase margin at 40 Hz is ~45°, and gone near 100 Hz. The placement of
+/// the stiff yaw column (rz, w_h ≈ 70 Hz) asks for 88 Hz even with Ka halved, and table 2 (whose
+/// valves are slower by the spreads) limit-cycled at 104 Hz with the four horizontal cylinders
+/// at ±33 kN (docs/base-results.md). The cap only touches rz (x, y, z, rx, ry cross at 27-40 Hz).
+pub const DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ: f64 = 40.0;
 /// Default fraction of the pole-cancelling velocity feed-forward.
 pub const DEFAULT_FEEDFORWARD_FRACTION: f64 = 0.0;
 /// Default proportional bandwidth of the inner-force loop, Hz.
@@ -113,6 +120,9 @@ pub struct BaseDesign {
     /// ring at rest with the cylinders fighting (docs/base-results.md); default
     /// [`DEFAULT_ACCELERATION_SCALE`].
     pub acceleration_scale: f64,
+    /// Ceiling on the acceleration loop's crossover `Kq Ka w_h²` per DOF, Hz (applied after
+    /// `acceleration_scale`); default [`DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ`].
+    pub acceleration_crossover_max_hz: f64,
     /// Fraction of the pole-cancelling velocity feed-forward `Kp / p` applied (0..1).
     pub feedforward_fraction: f64,
     /// Delta-P gain per actuator, command per Pa (0 by default: the acceleration term damps).
@@ -134,6 +144,7 @@ impl Default for BaseDesign {
                 DEFAULT_ROTATION_PAIR_DAMPING,
             ]),
             acceleration_scale: DEFAULT_ACCELERATION_SCALE,
+            acceleration_crossover_max_hz: DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ,
             feedforward_fraction: DEFAULT_FEEDFORWARD_FRACTION,
             delta_p_gain: 0.0,
             ifs_hz: DEFAULT_IFS_HZ,
@@ -265,6 +276,12 @@ pub fn place_poles(
     Ok((kp, kp / p, ka))
 }
 
+/// `ka` limited so that the acceleration loop's crossover `Kq Ka w_h²` stays at or below
+/// `max_hz` (module doc of [`DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ`]).
+pub fn capped_acceleration_gain(ka: f64, kq: f64, w_h: f64, max_hz: f64) -> f64 {
+    ka.min(std::f64::consts::TAU * max_hz / (kq * w_h * w_h))
+}
+
 impl BaseLoopParams {
     /// Base-loop parameters for table `table` of a plant built from `params`, with the default
     /// [`BaseDesign`] (module doc). Builds the plant once to read its static load.
@@ -280,6 +297,14 @@ impl BaseLoopParams {
         design: &BaseDesign,
     ) -> Result<Self, BaseDesignError> {
         let physics = TablePhysics::of(plant, table)?;
+        let max_hz = design.acceleration_crossover_max_hz;
+        if !(max_hz.is_finite() && max_hz > 0.0) {
+            return Err(BaseDesignError::Design {
+                field: "acceleration_crossover_max_hz",
+                value: max_hz,
+                reason: "must be finite and > 0",
+            });
+        }
         let params = plant.params();
         let ts = params.period;
         let mut out = BaseLoopParams::paper_defaults(ts);
@@ -296,7 +321,12 @@ impl BaseLoopParams {
             )?;
             kp[d] = p;
             kv_ff[d] = v * design.feedforward_fraction;
-            ka[d] = a * design.acceleration_scale;
+            ka[d] = capped_acceleration_gain(
+                a * design.acceleration_scale,
+                physics.dof_velocity_gain[d],
+                physics.oil_column_rad_s[d],
+                design.acceleration_crossover_max_hz,
+            );
         }
         out.tvc.kp = kp;
         out.tvc.kv_ff = kv_ff;
