@@ -155,9 +155,9 @@ pub fn dof_estimate(h: &DofMatrices, now: &TableMeasurement, before: &TableMeasu
     let clean = |v: &ActVec| v.map(|x| if x.is_finite() { x } else { 0.0 });
     let x = clean(&now.lvdt);
     DofState {
-        position: h.to_dof(&x),
-        velocity: h.to_dof(&((x - clean(&before.lvdt)) / T)),
-        acceleration: h.to_dof(&clean(&now.accel)),
+        pos: h.to_dof(&x),
+        vel: h.to_dof(&((x - clean(&before.lvdt)) / T)),
+        acc: h.to_dof(&clean(&now.accel)),
     }
 }
 

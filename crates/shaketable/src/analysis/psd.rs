@@ -92,7 +92,7 @@ mod tests {
         let sigma = 0.3;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let x: Vec<f64> = (0..200_000)
-            .map(|_| sigma * StandardNormal.sample(&mut rng) as f64)
+            .map(|_| sigma * Distribution::<f64>::sample(&StandardNormal, &mut rng))
             .collect();
         let p = welch_psd(&x, fs, 1024).unwrap();
         let inner = &p.density[10..500];

@@ -49,17 +49,10 @@ pub enum InterlockError {
     },
 }
 
-/// Rigid-body motion estimate of one table in DOF space (as the controller computes it from the
-/// LVDTs through H_h, eq. (40), and from the accelerometers).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct DofState {
-    /// Position `[x, y, z, rx, ry, rz]`, m and rad.
-    pub position: DofVec,
-    /// Velocity, m/s and rad/s.
-    pub velocity: DofVec,
-    /// Acceleration, m/s^2 and rad/s^2.
-    pub acceleration: DofVec,
-}
+/// Rigid-body motion estimate of one table in DOF space (position, velocity, acceleration), as the
+/// controller computes it from the LVDTs through H_h, eq. (40), and from the accelerometers: the
+/// same type the base loop estimates (`BaseLoop::dof_state`).
+pub use crate::control::dof_state::DofState;
 
 /// Health of the I/O link this tick (from the network plant; all zero offline).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -625,9 +618,9 @@ impl Interlock {
             }
             let d = &input.dof[j];
             let dof_checks = [
-                (TripCause::DofPosition, &d.position, &p.dof_position),
-                (TripCause::DofVelocity, &d.velocity, &p.dof_velocity),
-                (TripCause::DofAcceleration, &d.acceleration, &p.dof_acceleration),
+                (TripCause::DofPosition, &d.pos, &p.dof_position),
+                (TripCause::DofVelocity, &d.vel, &p.dof_velocity),
+                (TripCause::DofAcceleration, &d.acc, &p.dof_acceleration),
             ];
             for (cause, values, limits) in dof_checks {
                 for k in 0..N_DOF {
@@ -637,9 +630,9 @@ impl Interlock {
                 }
             }
             if j > 0 {
-                let reference = &input.dof[0].position;
+                let reference = &input.dof[0].pos;
                 for k in 0..N_DOF {
-                    let e = d.position[k] - reference[k];
+                    let e = d.pos[k] - reference[k];
                     if exceeds(e, p.sync_error[k]) {
                         return trip(TripCause::SyncError, Some(j), Some(k), e, p.sync_error[k]);
                     }
@@ -1110,22 +1103,22 @@ mod tests {
         assert_eq!(rig.tick().unwrap().cause, TripCause::ActuatorAcceleration);
 
         let mut rig = Rig::new();
-        rig.d[0].velocity[1] = 0.6;
+        rig.d[0].vel[1] = 0.6;
         let trip = rig.tick().unwrap();
         assert_eq!((trip.cause, trip.channel), (TripCause::DofVelocity, Some(1)));
 
         let mut rig = Rig::new();
-        rig.d[1].acceleration[5] = f64::NAN;
+        rig.d[1].acc[5] = f64::NAN;
         assert_eq!(rig.tick().unwrap().cause, TripCause::DofAcceleration);
     }
 
     #[test]
     fn sync_error_between_tables_trips() {
         let mut rig = Rig::new();
-        rig.d[0].position[0] = 0.010;
-        rig.d[1].position[0] = 0.0119; // 1.9 mm apart: below the 2 mm limit
+        rig.d[0].pos[0] = 0.010;
+        rig.d[1].pos[0] = 0.0119; // 1.9 mm apart: below the 2 mm limit
         assert_eq!(rig.tick(), None);
-        rig.d[1].position[0] = 0.0121; // 2.1 mm apart
+        rig.d[1].pos[0] = 0.0121; // 2.1 mm apart
         let trip = rig.tick().unwrap();
         assert_eq!(trip.cause, TripCause::SyncError);
         assert_eq!(trip.table, Some(1));

@@ -105,6 +105,10 @@ pub struct ClosedLoop {
     states: Vec<DofState>,
     corrections: Vec<DofVec>,
     tracked_reference: Vec<DofVec>,
+    /// Reference that replaces the tracking chain's output while `overridden` (the interlock's
+    /// ramp-down), one per table; allocated at construction.
+    override_reference: Vec<DofVec>,
+    overridden: bool,
     initial: Box<ClosedLoopInitial>,
 }
 
@@ -151,6 +155,8 @@ impl ClosedLoop {
             states: vec![DofState::default(); n],
             corrections: vec![DofVec::zeros(); n],
             tracked_reference: vec![DofVec::zeros(); n],
+            override_reference: vec![DofVec::zeros(); n],
+            overridden: false,
             initial,
         })
     }
@@ -192,6 +198,15 @@ impl ClosedLoop {
             None => self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros()),
         }
         for i in 0..n.min(measurements.len()).min(commands.len()) {
+            if self.overridden {
+                // Ramp-down after an interlock trip: the override goes straight to the reference
+                // generator and the base loop, with the sync correction still added.
+                let pos = self.override_reference[i];
+                self.tracked_reference[i] = pos;
+                let loop_reference = self.generators[i].step(&pos);
+                commands[i] = self.base[i].step(&loop_reference, &self.corrections[i], &measurements[i]);
+                continue;
+            }
             let mut pos = r.pos;
             for (j, channel) in self.tracking[i].iter_mut().enumerate() {
                 let Some(ch) = channel else { continue };
@@ -230,6 +245,22 @@ impl ClosedLoop {
         &self.tracked_reference[i]
     }
 
+    /// From the next tick on, feed `reference` (one DOF position per table; extra or missing
+    /// tables are ignored) to every table's reference generator and base loop instead of the
+    /// tracking chain (feed-forward and observer), sync control kept on: the interlock's
+    /// synchronized ramp-down. Call it every tick with the ramp's value. Allocation-free.
+    pub fn override_reference(&mut self, reference: &[DofVec]) {
+        for (o, r) in self.override_reference.iter_mut().zip(reference) {
+            *o = *r;
+        }
+        self.overridden = true;
+    }
+
+    /// True once [`ClosedLoop::override_reference`] has been called (until `reset`).
+    pub fn is_overridden(&self) -> bool {
+        self.overridden
+    }
+
     /// Switch IFS on every table (phases of the paper's Figs. 15-16).
     pub fn set_ifs_enabled(&mut self, on: bool) {
         self.base.iter_mut().for_each(|b| b.set_ifs_enabled(on));
@@ -247,6 +278,7 @@ impl ClosedLoop {
         self.sync = self.initial.sync.clone();
         self.tracking = self.initial.tracking.clone();
         self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros());
+        self.overridden = false;
     }
 }
 

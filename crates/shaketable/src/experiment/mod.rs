@@ -7,4 +7,5 @@ pub mod recording;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod supervised;
 pub mod variant;

@@ -1,0 +1,560 @@
+//! Supervised runs: the closed loop of [`ClosedLoop`] with the safety interlock in the loop, for
+//! any plant (the simulated one offline, the network plant in real time). One implementation for
+//! both: [`Supervised::tick`] is one controller period, [`run_supervised`] the offline loop around
+//! it, and `shaketable control` calls the same `tick` from its 1 kHz loop.
+//!
+//! ```text
+//!  tick k (t = k T):
+//!    tripped?  ── yes ─► ramp reference r_j(t) = q_j(t0) s(t) ─► ClosedLoop::override_reference
+//!    ClosedLoop::tick(k, y[k], u[k])            (tracking chain, sync control, base loops)
+//!    plant.step(u[k]) -> y[k+1]
+//!    record sample k (pose: ground truth when the plant has it, else H_h * LVDT)
+//!    SafetySupervisor::check(y[k+1], u[k], DOF estimates, link flags, timing flags, t)
+//!      first trip ─► log cause and time, start the ramp from every table's reference in force
+//!  stop: after the reference (no trip), or when the ramp has reached rest (trip)
+//! ```
+//!
+//! Without a trip the samples are exactly those of [`super::runner::run`] (same order of plant
+//! steps and controller ticks), so a supervised run that never trips reproduces an unsupervised
+//! one bit for bit. After a trip the ramp-down goes to the same base loops, sync control kept on
+//! (the ramp's common shape `s(t)` only shrinks the reference sync error; see
+//! [`crate::control::interlock::RampDown`]). Tracking and force metrics cover the samples before
+//! the trip (the scenario reference no longer applies after it); the sync error during the
+//! ramp-down is reported in [`TripReport`]. [`Supervised::tick`] does not allocate: the recording
+//! is reserved for the reference plus the ramp.
+
+use serde::Serialize;
+
+use crate::Plant;
+use crate::control::interlock::{
+    InterlockError, InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, SupervisorMode,
+    TimingFlags, Trip,
+};
+use crate::kinematics::DofMatrices;
+use crate::plant::{MultiTablePlant, TableCommand, TableMeasurement};
+use crate::types::{ActVec, DofVec, N_DOF};
+
+use super::closed_loop::ClosedLoop;
+use super::metrics::{DofValues, ForceMaxima};
+use super::recording::Recording;
+use super::runner::{RunMetrics, metrics_of};
+
+/// Ground truth of one table after a plant step (only a simulated plant knows it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrueState {
+    /// True DOF pose, m / rad.
+    pub pose: DofVec,
+    /// Piston (output) force of each actuator, N.
+    pub piston_force: ActVec,
+}
+
+/// A plant that may know its true state (the simulated plant; a plant behind the link when the
+/// server sends truth frames). Real hardware returns `None` and the run records the measured pose.
+pub trait GroundTruth {
+    /// True state of table `table` after the last step, if known.
+    fn ground_truth(&self, table: usize) -> Option<TrueState> {
+        let _ = table;
+        None
+    }
+}
+
+impl GroundTruth for MultiTablePlant {
+    fn ground_truth(&self, table: usize) -> Option<TrueState> {
+        (table < crate::Plant::num_tables(self)).then(|| {
+            let t = self.truth(table);
+            TrueState {
+                pose: t.pose,
+                piston_force: t.piston_force,
+            }
+        })
+    }
+}
+
+/// Where the recorded (and scored) pose came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseSource {
+    /// The plant's true state (simulation).
+    Truth,
+    /// H_h times the LVDTs (hardware: no truth exists); forces are then not known (0).
+    Measured,
+}
+
+/// Errors of a supervised run.
+#[derive(Debug, thiserror::Error)]
+pub enum SupervisedError<E: std::error::Error + 'static> {
+    /// The plant failed a step.
+    #[error("plant at t = {time_s:.3} s: {source}")]
+    Plant {
+        time_s: f64,
+        #[source]
+        source: E,
+    },
+    /// Controller and plant disagree on the number of tables.
+    #[error("the controller has {controller} tables but the plant has {plant}")]
+    TableMismatch { controller: usize, plant: usize },
+    /// Bad interlock parameters or inputs.
+    #[error("interlock: {0}")]
+    Interlock(#[from] InterlockError),
+}
+
+/// How to supervise a run.
+#[derive(Debug, Clone)]
+pub struct SupervisedSetup {
+    /// Interlock limits.
+    pub interlock: InterlockParams,
+    /// Ramp-down duration T_r, s.
+    pub ramp_s: f64,
+    /// Controller periods to run without a trip (None: the reference length).
+    pub samples: Option<usize>,
+    /// Samples left out of the metrics at the start.
+    pub skip: usize,
+    /// DOF matrices of the table geometry (H_h for the measured pose, H_if for inner forces).
+    pub dof: DofMatrices,
+}
+
+impl SupervisedSetup {
+    /// The paper's limits (`InterlockParams::paper_defaults`) with a 2 s ramp-down.
+    pub fn paper_defaults(period_s: f64, dof: DofMatrices) -> Self {
+        Self {
+            interlock: InterlockParams::paper_defaults(period_s),
+            ramp_s: 2.0,
+            samples: None,
+            skip: 0,
+            dof,
+        }
+    }
+}
+
+/// A trip as logged by the supervised run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TripReport {
+    /// What, where, how much, when.
+    #[serde(flatten)]
+    pub trip: Trip,
+    /// Index of the recorded sample whose measurement tripped.
+    pub sample: usize,
+    /// Time at which the ramp reached rest, s (None if the run ended first).
+    pub rest_time_s: Option<f64>,
+    /// Largest |q_2 - q_1| per DOF (neighbouring tables; recorded pose) from the trip to the end.
+    pub ramp_sync_error_max: DofValues,
+}
+
+/// What a tick did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TickStatus {
+    /// Keep going.
+    Continue,
+    /// The run is over (reference played without a trip, or ramp at rest after one).
+    Done,
+}
+
+/// The closed loop under the safety supervisor, stepwise. Build with [`Supervised::new`], call
+/// [`Supervised::start`] once (the first measurement), then [`Supervised::tick`] every period
+/// until it returns [`TickStatus::Done`], then [`Supervised::finish`].
+pub struct Supervised {
+    controller: ClosedLoop,
+    supervisor: SafetySupervisor,
+    setup: SupervisedSetup,
+    dt: f64,
+    samples: usize,
+    recording: Recording,
+    commands: Vec<TableCommand>,
+    measurements: Vec<TableMeasurement>,
+    dof_states: Vec<crate::control::dof_state::DofState>,
+    ramp: Vec<DofVec>,
+    ramp_from: Vec<DofVec>,
+    forces: ForceMaxima,
+    trip: Option<TripReport>,
+    pose_source: PoseSource,
+    k: usize,
+}
+
+impl Supervised {
+    /// Supervise `controller` at period `dt`. Allocates the recording (reference + ramp).
+    pub fn new(controller: ClosedLoop, setup: SupervisedSetup, dt: f64) -> Result<Self, InterlockError> {
+        let n_tables = controller.num_tables();
+        let supervisor = SafetySupervisor::new(setup.interlock.clone(), setup.ramp_s, n_tables)?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(InterlockError::InvalidParam {
+                field: "dt",
+                reason: "must be finite and > 0",
+            });
+        }
+        let samples = setup.samples.unwrap_or(controller.len());
+        let capacity = samples + (setup.ramp_s / dt).ceil() as usize + 2;
+        Ok(Self {
+            supervisor,
+            dt,
+            samples,
+            recording: Recording::with_capacity(n_tables, capacity, dt),
+            commands: vec![TableCommand::default(); n_tables],
+            measurements: vec![TableMeasurement::default(); n_tables],
+            dof_states: vec![Default::default(); n_tables],
+            ramp: vec![DofVec::zeros(); n_tables],
+            ramp_from: vec![DofVec::zeros(); n_tables],
+            forces: ForceMaxima::default(),
+            trip: None,
+            pose_source: PoseSource::Truth,
+            k: 0,
+            controller,
+            setup,
+        })
+    }
+
+    /// The first measurement: one plant step with zero commands (the plant at rest), as
+    /// [`super::runner::run`] does.
+    pub fn start<P>(&mut self, plant: &mut P) -> Result<(), SupervisedError<P::Error>>
+    where
+        P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+        P::Error: std::error::Error + 'static,
+    {
+        if plant.num_tables() != self.controller.num_tables() {
+            return Err(SupervisedError::TableMismatch {
+                controller: self.controller.num_tables(),
+                plant: plant.num_tables(),
+            });
+        }
+        self.pose_source = if plant.ground_truth(0).is_some() {
+            PoseSource::Truth
+        } else {
+            PoseSource::Measured
+        };
+        plant
+            .step(&self.commands, &mut self.measurements)
+            .map_err(|source| SupervisedError::Plant { time_s: 0.0, source })
+    }
+
+    /// One controller period: reference (or ramp), controller, plant step, record, interlock.
+    /// `link` and `timing` are the health flags of the real-time host (default offline).
+    /// Allocation-free.
+    pub fn tick<P>(
+        &mut self,
+        plant: &mut P,
+        link: LinkFlags,
+        timing: TimingFlags,
+    ) -> Result<TickStatus, SupervisedError<P::Error>>
+    where
+        P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+        P::Error: std::error::Error + 'static,
+    {
+        let k = self.k;
+        let t = k as f64 * self.dt;
+        let mode = self.supervisor.reference(t, &mut self.ramp)?;
+        if mode != SupervisorMode::Running {
+            self.controller.override_reference(&self.ramp);
+        }
+        self.controller.tick(k, &self.measurements, &mut self.commands);
+        plant
+            .step(&self.commands, &mut self.measurements)
+            .map_err(|source| SupervisedError::Plant { time_s: t, source })?;
+        self.record(plant, k, t);
+        for (i, d) in self.dof_states.iter_mut().enumerate() {
+            *d = *self.controller.base(i).dof_state();
+        }
+        if self.trip.is_none() {
+            for (i, r) in self.ramp_from.iter_mut().enumerate() {
+                *r = *self.controller.tracked_reference(i);
+            }
+            let input = InterlockInput {
+                time_s: t,
+                measurements: &self.measurements,
+                commands: &self.commands,
+                dof: &self.dof_states,
+                link,
+                timing,
+            };
+            if let Some(trip) = self.supervisor.check(&input, &self.ramp_from)? {
+                self.trip = Some(TripReport {
+                    trip,
+                    sample: k,
+                    rest_time_s: None,
+                    ramp_sync_error_max: DofValues::default(),
+                });
+                self.track_ramp_sync();
+            }
+        } else {
+            // Keep the interlock's memory current during the ramp (its latch holds the first trip).
+            let input = InterlockInput {
+                time_s: t,
+                measurements: &self.measurements,
+                commands: &self.commands,
+                dof: &self.dof_states,
+                link,
+                timing,
+            };
+            self.supervisor.check(&input, &self.ramp_from)?;
+            self.track_ramp_sync();
+        }
+        self.k += 1;
+        let done = match (&mut self.trip, mode) {
+            (Some(report), SupervisorMode::AtRest) => {
+                report.rest_time_s.get_or_insert(t);
+                true
+            }
+            (Some(_), _) => self.recording.len() >= self.recording.time.capacity(),
+            (None, _) => self.k >= self.samples,
+        };
+        Ok(if done { TickStatus::Done } else { TickStatus::Continue })
+    }
+
+    fn record<P: GroundTruth>(&mut self, plant: &P, k: usize, t: f64) {
+        let rec = &mut self.recording;
+        if rec.time.len() == rec.time.capacity() {
+            return; // never reached: the capacity covers the reference and the ramp
+        }
+        let reference = self.controller.reference();
+        rec.time.push(t);
+        rec.reference.push(reference[k.min(reference.len() - 1)].pos);
+        let h = &self.setup.dof;
+        let scored = self.trip.is_none() && k >= self.setup.skip;
+        for (i, table) in rec.tables.iter_mut().enumerate() {
+            let base = self.controller.base(i);
+            let truth = plant.ground_truth(i).unwrap_or_else(|| TrueState {
+                pose: h.h_h * self.measurements[i].lvdt,
+                piston_force: ActVec::zeros(),
+            });
+            let inner = h.h_if * truth.piston_force;
+            table.pose.push(truth.pose);
+            table.measured.push(base.dof_state().pos);
+            table.loop_reference.push(base.status().corrected_reference);
+            table.sync_correction.push(*self.controller.sync_correction(i));
+            table.actuator_force.push(truth.piston_force);
+            table.inner_force.push(inner);
+            table.valve_command.push(self.commands[i].valve);
+            if scored {
+                self.forces.update(&truth.piston_force, &inner);
+            }
+        }
+    }
+
+    fn track_ramp_sync(&mut self) {
+        let Some(report) = &mut self.trip else { return };
+        let tables = &self.recording.tables;
+        let mut worst = DofVec::from(report.ramp_sync_error_max);
+        for pair in tables.windows(2) {
+            if let (Some(a), Some(b)) = (pair[0].pose.last(), pair[1].pose.last()) {
+                for j in 0..N_DOF {
+                    worst[j] = worst[j].max((b[j] - a[j]).abs());
+                }
+            }
+        }
+        report.ramp_sync_error_max = worst.into();
+    }
+
+    /// Controller periods ticked so far.
+    pub fn ticks(&self) -> usize {
+        self.k
+    }
+
+    /// Samples to play without a trip.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The recording so far (flush it to disk even when the run fails).
+    pub fn recording(&self) -> &Recording {
+        &self.recording
+    }
+
+    /// The trip, once latched.
+    pub fn trip(&self) -> Option<&TripReport> {
+        self.trip.as_ref()
+    }
+
+    /// True once tripped (the status bit `TRIPPED` of the link).
+    pub fn is_tripped(&self) -> bool {
+        self.trip.is_some()
+    }
+
+    /// Where the recorded pose comes from.
+    pub fn pose_source(&self) -> PoseSource {
+        self.pose_source
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &ClosedLoop {
+        &self.controller
+    }
+
+    /// Metrics of the samples before the trip (all of them without one).
+    pub fn metrics(&self) -> RunMetrics {
+        match &self.trip {
+            None => metrics_of(&self.recording, self.setup.skip, self.forces),
+            Some(t) => metrics_of(&truncated(&self.recording, t.sample), self.setup.skip, self.forces),
+        }
+    }
+
+    /// The recording, the metrics and the trip.
+    pub fn finish(self) -> (Recording, RunMetrics, Option<TripReport>) {
+        let metrics = self.metrics();
+        (self.recording, metrics, self.trip)
+    }
+}
+
+/// The first `n` samples of a recording.
+fn truncated(rec: &Recording, n: usize) -> Recording {
+    let n = n.min(rec.len());
+    let mut out = Recording::with_capacity(rec.tables.len(), n, rec.dt);
+    out.time.extend_from_slice(&rec.time[..n]);
+    out.reference.extend_from_slice(&rec.reference[..n]);
+    for (o, t) in out.tables.iter_mut().zip(&rec.tables) {
+        o.pose.extend_from_slice(&t.pose[..n]);
+        o.measured.extend_from_slice(&t.measured[..n]);
+        o.loop_reference.extend_from_slice(&t.loop_reference[..n]);
+        o.sync_correction.extend_from_slice(&t.sync_correction[..n]);
+        o.actuator_force.extend_from_slice(&t.actuator_force[..n]);
+        o.inner_force.extend_from_slice(&t.inner_force[..n]);
+        o.valve_command.extend_from_slice(&t.valve_command[..n]);
+    }
+    out
+}
+
+/// A supervised run that failed, with everything recorded up to the failure.
+#[derive(Debug, thiserror::Error)]
+#[error("{error}")]
+pub struct Interrupted<E: std::error::Error + 'static> {
+    /// What failed.
+    #[source]
+    pub error: SupervisedError<E>,
+    /// Every sample up to the failure.
+    pub recording: Box<Recording>,
+    /// The trip, if one was latched before.
+    pub trip: Option<TripReport>,
+}
+
+/// Offline supervised run of `controller` on `plant` (the same `tick` as in real time), calling
+/// `progress(k)` every 1000 ticks. Same results as [`super::runner::run`] plus the trip; on a
+/// plant failure the error carries the recording up to it.
+pub fn run_supervised<P>(
+    plant: &mut P,
+    controller: ClosedLoop,
+    setup: SupervisedSetup,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Recording, RunMetrics, Option<TripReport>), Box<Interrupted<P::Error>>>
+where
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+    P::Error: std::error::Error + 'static,
+{
+    let dt = plant.period();
+    let mut sup = Supervised::new(controller, setup, dt).map_err(|e| {
+        Box::new(Interrupted {
+            error: SupervisedError::Interlock(e),
+            recording: Box::default(),
+            trip: None,
+        })
+    })?;
+    let fail = |sup: Supervised, error| {
+        Box::new(Interrupted {
+            error,
+            trip: sup.trip,
+            recording: Box::new(sup.recording),
+        })
+    };
+    if let Err(e) = sup.start(plant) {
+        return Err(fail(sup, e));
+    }
+    loop {
+        match sup.tick(plant, LinkFlags::default(), TimingFlags::default()) {
+            Ok(TickStatus::Continue) => {}
+            Ok(TickStatus::Done) => break,
+            Err(e) => return Err(fail(sup, e)),
+        }
+        if sup.ticks() % 1000 == 0 {
+            progress(sup.ticks());
+        }
+    }
+    Ok(sup.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::base::BaseLoopParams;
+    use crate::control::dof_state::DofState;
+    use crate::control::interlock::TripCause;
+    use crate::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    use crate::experiment::runner::run;
+    use crate::plant::PlantParams;
+    use crate::types::DofVec;
+
+    /// z step through a 200 ms cosine from t = 0.1 s (gentle: the 50 ms one of the runner test
+    /// rings the horizontal accelerometers past the 2.2 g limit).
+    fn step_reference(n: usize, dt: f64, amplitude: f64) -> Vec<DofState> {
+        (0..n)
+            .map(|k| {
+                let s = ((k as f64 * dt - 0.1) / 0.2).clamp(0.0, 1.0);
+                let mut pos = DofVec::zeros();
+                pos[2] = amplitude * 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
+                DofState::at_rest(pos)
+            })
+            .collect()
+    }
+
+    fn controller(n: usize, dt: f64) -> ClosedLoop {
+        let setup = ClosedLoopSetup {
+            base: vec![BaseLoopParams::paper_defaults(dt); 2],
+            // No sync law: on main the SMC/ASMC defaults saturate (2 mm correction) within 10 ms
+            // on the full plant even at rest (reported to the integrator); the supervision does
+            // not depend on it.
+            sync: None,
+            tracking: TrackingSetup::default(),
+            ts: dt,
+        };
+        ClosedLoop::try_new(&setup, step_reference(n, dt, 2e-3)).unwrap()
+    }
+
+    #[test]
+    fn without_a_trip_it_is_the_unsupervised_run_bit_for_bit() {
+        // Independent reference: `runner::run`, the unsupervised loop, on an identical plant.
+        let params = PlantParams::default();
+        let dt = params.period;
+        let n = 400;
+        let mut plant_a = MultiTablePlant::try_new(params.clone()).unwrap();
+        let mut plant_b = MultiTablePlant::try_new(params).unwrap();
+        let (rec_a, metrics_a) = run(&mut plant_a, &mut controller(n, dt), None, 50, &mut |_| {}).unwrap();
+        let mut setup = SupervisedSetup::paper_defaults(dt, plant_b.dof_matrices().clone());
+        setup.skip = 50;
+        let (rec_b, metrics_b, trip) =
+            run_supervised(&mut plant_b, controller(n, dt), setup, &mut |_| {}).unwrap();
+        assert!(trip.is_none(), "{trip:?}");
+        assert_eq!(rec_a.len(), rec_b.len());
+        for t in 0..2 {
+            assert_eq!(rec_a.tables[t].pose, rec_b.tables[t].pose);
+            assert_eq!(rec_a.tables[t].valve_command, rec_b.tables[t].valve_command);
+        }
+        assert_eq!(metrics_a, metrics_b);
+    }
+
+    #[test]
+    fn a_position_limit_trips_and_both_tables_ramp_down_together() {
+        // A 1 mm z limit against a 2 mm step: the trip must come on the first sample whose DOF
+        // estimate exceeds 1 mm (recomputed here from the recorded estimates, not through the
+        // interlock), then both tables ramp to rest in T_r with the sync error under 2 mm.
+        let params = PlantParams::default();
+        let dt = params.period;
+        let mut plant = MultiTablePlant::try_new(params).unwrap();
+        let mut setup = SupervisedSetup::paper_defaults(dt, plant.dof_matrices().clone());
+        setup.interlock.dof_position[2] = 1e-3;
+        setup.ramp_s = 0.3;
+        let (rec, _metrics, trip) = run_supervised(&mut plant, controller(1000, dt), setup, &mut |_| {}).unwrap();
+        let trip = trip.expect("must trip");
+        assert_eq!(trip.trip.cause, TripCause::DofPosition);
+        assert_eq!(trip.trip.channel, Some(2));
+        // The estimate checked at sample k is the base loop's after tick k (recorded `measured`).
+        let first = (0..rec.len())
+            .find(|&k| rec.tables.iter().any(|t| t.measured[k][2].abs() > 1e-3))
+            .unwrap();
+        assert_eq!(trip.sample, first);
+        assert!((trip.trip.time_s - first as f64 * dt).abs() < 1e-12);
+        // Contiguous recording from 0 through the ramp.
+        assert!(rec.time.windows(2).all(|w| ((w[1] - w[0]) - dt).abs() < 1e-12));
+        let rest = trip.rest_time_s.expect("ramp completes");
+        assert!((rest - trip.trip.time_s - 0.3).abs() < 1.5 * dt);
+        assert!(trip.ramp_sync_error_max.z < 2e-3);
+        for t in &rec.tables {
+            // At rest near zero: within 0.3 mm of 0 at the end of a 0.3 s ramp from ~1 mm.
+            assert!(t.pose.last().unwrap()[2].abs() < 0.3e-3, "{:?}", t.pose.last());
+        }
+    }
+}
