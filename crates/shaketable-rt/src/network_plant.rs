@@ -17,8 +17,10 @@ use std::time::Duration;
 
 use shaketable::Plant;
 use shaketable::control::interlock::LinkFlags;
+use shaketable::experiment::supervised::{GroundTruth, LinkHealth, TrueState};
 use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::types::{ActVec, DofVec};
 
 use crate::RtError;
 use crate::clock::monotonic_ns;
@@ -41,6 +43,9 @@ pub struct NetworkPlantConfig {
     pub fail_after_consecutive_stale: Option<u32>,
     /// Faults to inject into the command frames sent (tests only; `delay` is ignored here).
     pub faults: FaultPlan,
+    /// Ask the server for the plant's ground truth (a `Truth` frame per step; simulated plants
+    /// only). [`GroundTruth::ground_truth`] then returns it.
+    pub want_truth: bool,
 }
 
 impl Default for NetworkPlantConfig {
@@ -51,6 +56,7 @@ impl Default for NetworkPlantConfig {
             handshake_timeout: Duration::from_secs(2),
             fail_after_consecutive_stale: Some(1_000),
             faults: FaultPlan::default(),
+            want_truth: false,
         }
     }
 }
@@ -80,6 +86,10 @@ pub struct NetworkPlant {
     consecutive_stale: u32,
     freshness: Freshness,
     command_status: u32,
+    truth_in: Vec<f64>,
+    truth: Vec<TrueState>,
+    /// Sequence number of the last truth frame received (None: the server sends none).
+    truth_seq: Option<u64>,
 }
 
 impl NetworkPlant {
@@ -129,6 +139,9 @@ impl NetworkPlant {
             consecutive_stale: 0,
             freshness: Freshness::Fresh,
             command_status: 0,
+            truth_in: vec![0.0; protocol::TRUTH_VALUES * n],
+            truth: vec![TrueState::default(); n],
+            truth_seq: None,
             config,
         };
         plant.handshake(server)?;
@@ -141,7 +154,11 @@ impl NetworkPlant {
             num_tables: self.config.num_tables as u8,
             sequence: 0,
             timestamp_ns: monotonic_ns(),
-            status: 0,
+            status: if self.config.want_truth {
+                status::WANT_TRUTH
+            } else {
+                0
+            },
         };
         let start = monotonic_ns();
         let limit = self.config.handshake_timeout.as_nanos() as u64;
@@ -288,6 +305,28 @@ impl NetworkPlant {
     }
 }
 
+impl NetworkPlant {
+    /// Sequence number of the last step whose ground truth arrived (None: no truth frames).
+    pub fn truth_sequence(&self) -> Option<u64> {
+        self.truth_seq
+    }
+}
+
+/// The ground truth sent by a simulated plant server (when `want_truth`); `None` from a DAQ.
+/// If a step's truth frame is lost, the previous one is held (as measurements are).
+impl GroundTruth for NetworkPlant {
+    fn ground_truth(&self, table: usize) -> Option<TrueState> {
+        self.truth_seq.and_then(|_| self.truth.get(table).copied())
+    }
+}
+
+/// Link health for the interlock (as [`NetworkPlant::link_flags`]).
+impl LinkHealth for NetworkPlant {
+    fn link_flags(&self) -> LinkFlags {
+        NetworkPlant::link_flags(self)
+    }
+}
+
 impl Plant for NetworkPlant {
     type Command = TableCommand;
     type Measurement = TableMeasurement;
@@ -331,6 +370,24 @@ impl Plant for NetworkPlant {
             let Some(len) = self.recv_until(deadline)? else {
                 break false;
             };
+            if let Ok(h) = protocol::decode_header(&self.rx[..len])
+                && h.kind == FrameKind::Truth
+            {
+                if protocol::decode_into(&self.rx[..len], n, &mut self.truth_in).is_ok()
+                    && h.sequence == sequence
+                {
+                    for (t, chunk) in self
+                        .truth
+                        .iter_mut()
+                        .zip(self.truth_in.chunks_exact(protocol::TRUTH_VALUES))
+                    {
+                        t.pose = DofVec::from_column_slice(&chunk[..6]);
+                        t.piston_force = ActVec::from_column_slice(&chunk[6..]);
+                    }
+                    self.truth_seq = Some(sequence);
+                }
+                continue;
+            }
             let header = match protocol::decode_into(&self.rx[..len], n, &mut self.payload_in) {
                 Ok(h) if h.kind == FrameKind::Measurement => h,
                 Ok(_) => continue, // e.g. a late HelloAck: harmless

@@ -50,7 +50,13 @@ pub mod status {
     pub const REPLAY: u32 = 1 << 9;
     /// Measurement frame: commands were missing before this one (sequence gap seen by the server).
     pub const GAP_BEFORE: u32 = 1 << 10;
+    /// Hello frame: the controller asks for a `Truth` frame before each measurement (simulated
+    /// plants only; a plant without ground truth ignores it).
+    pub const WANT_TRUTH: u32 = 1 << 16;
 }
+
+/// Values per table in a `Truth` frame: true DOF pose (6), piston forces (8).
+pub const TRUTH_VALUES: usize = 14;
 
 /// What a frame carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -66,6 +72,9 @@ pub enum FrameKind {
     HelloAck = 4,
     /// Controller -> plant: end the session and stop serving; no payload.
     Shutdown = 5,
+    /// Plant -> controller (simulated plants, on request): the ground truth after step n, sent
+    /// just before Measurement n with the same sequence number; [`TRUTH_VALUES`] per table.
+    Truth = 6,
 }
 
 impl FrameKind {
@@ -77,6 +86,7 @@ impl FrameKind {
             3 => Self::Hello,
             4 => Self::HelloAck,
             5 => Self::Shutdown,
+            6 => Self::Truth,
             _ => return None,
         })
     }
@@ -86,6 +96,7 @@ impl FrameKind {
         match self {
             Self::Command => COMMAND_CHANNELS * num_tables,
             Self::Measurement => MEASUREMENT_CHANNELS * num_tables,
+            Self::Truth => TRUTH_VALUES * num_tables,
             Self::HelloAck => 1,
             Self::Hello | Self::Shutdown => 0,
         }
@@ -268,7 +279,10 @@ pub fn decode_into(bytes: &[u8], expected_tables: usize, out: &mut [f64]) -> Res
     let header = decode_header(bytes)?;
     let got = usize::from(header.num_tables);
     // Hello and Shutdown carry no per-table data and may be sent before the count is known.
-    let per_table = matches!(header.kind, FrameKind::Command | FrameKind::Measurement);
+    let per_table = matches!(
+        header.kind,
+        FrameKind::Command | FrameKind::Measurement | FrameKind::Truth
+    );
     if per_table && got != expected_tables {
         return Err(FrameError::WrongTableCount {
             got,

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 use serde::Serialize;
 use shaketable::Plant;
+use shaketable::experiment::supervised::GroundTruth;
 use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::plant::{TableCommand, TableMeasurement};
 
@@ -72,7 +73,7 @@ pub struct ServeSummary {
 /// A plant served over UDP. All buffers are allocated in [`PlantServer::new`].
 pub struct PlantServer<P>
 where
-    P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
 {
     plant: P,
     socket: UdpSocket,
@@ -94,11 +95,15 @@ where
     steps: u64,
     plant_errors: u64,
     sessions: u64,
+    /// The session asked for truth frames and the plant has ground truth.
+    want_truth: bool,
+    truth_out: Vec<f64>,
+    truth_tx: Vec<u8>,
 }
 
 impl<P> PlantServer<P>
 where
-    P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
 {
     /// Bind `bind` (e.g. `127.0.0.1:0` for any free port) and get ready to serve `plant`.
     pub fn new(plant: P, bind: impl ToSocketAddrs, config: ServerConfig) -> Result<Self, RtError> {
@@ -139,6 +144,9 @@ where
             steps: 0,
             plant_errors: 0,
             sessions: 0,
+            want_truth: false,
+            truth_out: vec![0.0; protocol::TRUTH_VALUES * num_tables],
+            truth_tx: Vec::with_capacity(protocol::frame_len(FrameKind::Truth, num_tables)),
         })
     }
 
@@ -217,6 +225,8 @@ where
                 self.window.reset();
                 self.last_reply_seq = None;
                 self.sessions += 1;
+                self.want_truth =
+                    header.status & status::WANT_TRUTH != 0 && self.plant.ground_truth(0).is_some();
                 let reply = FrameHeader {
                     kind: FrameKind::HelloAck,
                     num_tables: self.num_tables as u8,
@@ -243,7 +253,7 @@ where
                 Arrival::Reordered | Arrival::TooOld => self.stats.frames_reordered += 1,
             },
             // Frames a server should never receive.
-            FrameKind::Measurement | FrameKind::HelloAck => {
+            FrameKind::Measurement | FrameKind::HelloAck | FrameKind::Truth => {
                 self.stats.frames_received -= 1;
                 self.stats.frames_malformed += 1;
             }
@@ -272,7 +282,34 @@ where
         }
         self.last_reply_seq = Some(sequence);
         self.last_reply_status = flags;
+        if self.want_truth && flags & status::PLANT_ERROR == 0 {
+            self.send_truth(sequence, from)?;
+        }
         self.reply(sequence, flags, from)
+    }
+
+    /// The ground truth of this step, just before its measurement (not subject to the fault
+    /// plan: it is the simulation's instrument, not part of the I/O being tested).
+    fn send_truth(&mut self, sequence: u64, to: SocketAddr) -> Result<(), RtError> {
+        for (j, chunk) in self
+            .truth_out
+            .chunks_exact_mut(protocol::TRUTH_VALUES)
+            .enumerate()
+        {
+            let truth = self.plant.ground_truth(j).unwrap_or_default();
+            chunk[..6].copy_from_slice(truth.pose.as_slice());
+            chunk[6..].copy_from_slice(truth.piston_force.as_slice());
+        }
+        let header = FrameHeader {
+            kind: FrameKind::Truth,
+            num_tables: self.num_tables as u8,
+            sequence,
+            timestamp_ns: monotonic_ns(),
+            status: 0,
+        };
+        protocol::encode(&header, &self.truth_out, &mut self.truth_tx)?;
+        self.stats.frames_sent += 1;
+        send_ignoring_refused(&self.socket, &self.truth_tx, to)
     }
 
     fn reply(&mut self, sequence: u64, flags: u32, to: SocketAddr) -> Result<(), RtError> {

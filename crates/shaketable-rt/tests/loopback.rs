@@ -304,6 +304,10 @@ struct FailingPlant {
 #[error("state is not finite")]
 struct Diverged;
 
+/// No ground truth: the server sends no truth frames.
+impl shaketable::experiment::supervised::GroundTruth for FailingPlant {}
+impl shaketable::experiment::supervised::LinkHealth for FailingPlant {}
+
 impl Plant for FailingPlant {
     type Command = TableCommand;
     type Measurement = TableMeasurement;

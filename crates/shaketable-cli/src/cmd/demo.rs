@@ -41,7 +41,10 @@ enum Comparison {
     /// Table 5 / Fig. 18: z synchronization error, mm (max, then RMS if given).
     Sync { max: [f64; 3], rms: Option<[f64; 3]> },
     /// Table 6 / Fig. 24: z tracking error per table, mm (max, then RMS if given).
-    Tracking { max: [[f64; 2]; 3], rms: Option<[[f64; 2]; 3]> },
+    Tracking {
+        max: [[f64; 2]; 3],
+        rms: Option<[[f64; 2]; 3]>,
+    },
     /// No paper table (smoke tests, compound run).
     None,
 }
@@ -96,12 +99,28 @@ fn render(t: &TableOut, md: bool) -> String {
     let mut s = String::new();
     let cols = t.columns.join(" / ");
     if md {
-        let _ = writeln!(s, "**{}**\n\n| | paper ({cols}) | ours ({cols}) |\n|---|---|---|", t.title);
+        let _ = writeln!(
+            s,
+            "**{}**\n\n| | paper ({cols}) | ours ({cols}) |\n|---|---|---|",
+            t.title
+        );
     } else {
-        let _ = writeln!(s, "{}\n  {:<28} {:<40} {}", t.title, "", format!("paper ({cols})"), format!("ours ({cols})"));
+        let _ = writeln!(
+            s,
+            "{}\n  {:<28} {:<40} {}",
+            t.title,
+            "",
+            format!("paper ({cols})"),
+            format!("ours ({cols})")
+        );
     }
     for r in &t.rows {
-        let paper = r.paper.iter().map(|v| v.map_or("-".to_string(), fmt)).collect::<Vec<_>>().join(" / ");
+        let paper = r
+            .paper
+            .iter()
+            .map(|v| v.map_or("-".to_string(), fmt))
+            .collect::<Vec<_>>()
+            .join(" / ");
         let ours = r.ours.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" / ");
         if md {
             let _ = writeln!(s, "| {} | {paper} | {ours} |", r.label);
@@ -118,7 +137,12 @@ fn compare(title: &str, c: Comparison, doc: &RunReport) -> Option<TableOut> {
     let rows = match c {
         Comparison::None => return None,
         Comparison::Forces { paper } => {
-            let labels = ["horizontal output [N]", "horizontal inner [N]", "vertical output [N]", "vertical inner [N]"];
+            let labels = [
+                "horizontal output [N]",
+                "horizontal inner [N]",
+                "vertical output [N]",
+                "vertical inner [N]",
+            ];
             labels
                 .iter()
                 .enumerate()
@@ -130,7 +154,12 @@ fn compare(title: &str, c: Comparison, doc: &RunReport) -> Option<TableOut> {
                         .iter()
                         .map(|v| {
                             let f = &v.metrics.forces;
-                            [f.horizontal_output_max_n, f.horizontal_inner_max_n, f.vertical_output_max_n, f.vertical_inner_max_n][k]
+                            [
+                                f.horizontal_output_max_n,
+                                f.horizontal_inner_max_n,
+                                f.vertical_output_max_n,
+                                f.vertical_inner_max_n,
+                            ][k]
                         })
                         .collect(),
                 })
@@ -155,25 +184,39 @@ fn compare(title: &str, c: Comparison, doc: &RunReport) -> Option<TableOut> {
             let mut rows = Vec::new();
             for t in 0..2 {
                 let pick = |p: [[f64; 2]; 3]| {
-                    (0..doc.variants.len()).map(|v| p.get(v).map(|c| c[t])).collect::<Vec<_>>()
+                    (0..doc.variants.len())
+                        .map(|v| p.get(v).map(|c| c[t]))
+                        .collect::<Vec<_>>()
                 };
                 rows.push(RowOut {
                     label: format!("max tracking z, table {} [mm]", t + 1),
                     paper: pick(max),
-                    ours: doc.variants.iter().map(|v| v.metrics.tracking[t].max.z * mm).collect(),
+                    ours: doc
+                        .variants
+                        .iter()
+                        .map(|v| v.metrics.tracking[t].max.z * mm)
+                        .collect(),
                 });
                 if let Some(rms) = rms {
                     rows.push(RowOut {
                         label: format!("RMS tracking z, table {} [mm]", t + 1),
                         paper: pick(rms),
-                        ours: doc.variants.iter().map(|v| v.metrics.tracking[t].rms.z * mm).collect(),
+                        ours: doc
+                            .variants
+                            .iter()
+                            .map(|v| v.metrics.tracking[t].rms.z * mm)
+                            .collect(),
                     });
                 }
             }
             rows
         }
     };
-    Some(TableOut { title: title.to_string(), columns: names, rows })
+    Some(TableOut {
+        title: title.to_string(),
+        columns: names,
+        rows,
+    })
 }
 
 fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
@@ -199,7 +242,14 @@ fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
         "{within} of {} section-2 numbers with a paper value agree within 1 %; the others are documented readings (docs/design.md).",
         with_paper.len()
     );
-    Ok((note, TableOut { title: "Section 2 design (eqs 1-13)".into(), columns: vec!["value".into()], rows }))
+    Ok((
+        note,
+        TableOut {
+            title: "Section 2 design (eqs 1-13)".into(),
+            columns: vec!["value".into()],
+            rows,
+        },
+    ))
 }
 
 /// Run `shaketable demo`.
@@ -219,7 +269,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     say(1, "hydraulic design of section 2");
     let (note, design) = design_summary(&args.out.join("design"))?;
-    let _ = writeln!(doc, "## Section 2: hydraulic design\n\n{note} Full report: [design/design.md](design/design.md).\n");
+    let _ = writeln!(
+        doc,
+        "## Section 2: hydraulic design\n\n{note} Full report: [design/design.md](design/design.md).\n"
+    );
     doc += &render(&design, true);
     tables.push(design);
 
@@ -256,7 +309,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
             .collect(),
     };
-    let _ = writeln!(doc, "\n## Valve tuning (4.1)\n\nStep plots: [valves/](valves/).\n");
+    let _ = writeln!(
+        doc,
+        "\n## Valve tuning (4.1)\n\nStep plots: [valves/](valves/).\n"
+    );
     doc += &render(&valve_table, true);
     tables.push(valve_table);
 
@@ -268,14 +324,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             params_file: Some(params.clone()),
             ..Overrides::default()
         };
-        let scn = from_text(e.text, &format!("examples/{}.toml", e.key), &examples_dir, &overrides)?;
+        let scn = from_text(
+            e.text,
+            &format!("examples/{}.toml", e.key),
+            &examples_dir,
+            &overrides,
+        )?;
         let t0 = Instant::now();
         let runs = run_scenario(&scn, args.quiet).with_context(|| format!("experiment {}", e.key))?;
         let rd = report_of(&scn, &runs, t0.elapsed().as_secs_f64());
         let dir = args.out.join(e.key);
         ensure_dir(&dir)?;
         report::write_run_report(&dir, &scn, &runs, &rd)?;
-        let _ = writeln!(doc, "\n## {}\n\nReport: [{}/report.md]({}/report.md).\n", e.title, e.key, e.key);
+        let _ = writeln!(
+            doc,
+            "\n## {}\n\nReport: [{}/report.md]({}/report.md).\n",
+            e.title, e.key, e.key
+        );
         if let Some(t) = compare(e.title, e.comparison, &rd) {
             doc += &render(&t, true);
             tables.push(t);
@@ -284,7 +349,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let wall = start.elapsed().as_secs_f64();
-    let _ = writeln!(doc, "\nTotal wall time {wall:.1} s{}.", if args.quick { " (--quick)" } else { "" });
+    let _ = writeln!(
+        doc,
+        "\nTotal wall time {wall:.1} s{}.",
+        if args.quick { " (--quick)" } else { "" }
+    );
     write_text(&args.out.join("demo.md"), &doc)?;
     match args.format {
         Format::Json => print_json(&tables)?,
@@ -292,7 +361,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             for t in &tables {
                 println!("{}", render(t, md));
             }
-            println!("demo finished in {wall:.1} s; report: {}", args.out.join("demo.md").display());
+            println!(
+                "demo finished in {wall:.1} s; report: {}",
+                args.out.join("demo.md").display()
+            );
         }
     }
     Ok(())

@@ -64,6 +64,10 @@ impl LagPlant {
     }
 }
 
+/// The fixture's truth is its `history`; it sends no truth frames.
+impl shaketable::experiment::supervised::GroundTruth for LagPlant {}
+impl shaketable::experiment::supervised::LinkHealth for LagPlant {}
+
 impl Plant for LagPlant {
     type Command = TableCommand;
     type Measurement = TableMeasurement;

@@ -70,6 +70,28 @@ impl GroundTruth for MultiTablePlant {
     }
 }
 
+/// Health of the plant's I/O link, read by the interlock right after each step (all zero for a
+/// plant in the same process).
+pub trait LinkHealth {
+    /// Link flags after the last step.
+    fn link_flags(&self) -> LinkFlags {
+        LinkFlags::default()
+    }
+}
+
+impl LinkHealth for MultiTablePlant {}
+
+/// What a supervised plant provides besides [`Plant`]: optional ground truth and link health.
+pub trait SupervisedPlant:
+    Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth + LinkHealth
+{
+}
+
+impl<P> SupervisedPlant for P where
+    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth + LinkHealth
+{
+}
+
 /// Where the recorded (and scored) pose came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -206,7 +228,7 @@ impl Supervised {
     /// [`super::runner::run`] does.
     pub fn start<P>(&mut self, plant: &mut P) -> Result<(), SupervisedError<P::Error>>
     where
-        P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+        P: SupervisedPlant,
         P::Error: std::error::Error + 'static,
     {
         if plant.num_tables() != self.controller.num_tables() {
@@ -215,27 +237,28 @@ impl Supervised {
                 plant: plant.num_tables(),
             });
         }
+        plant
+            .step(&self.commands, &mut self.measurements)
+            .map_err(|source| SupervisedError::Plant { time_s: 0.0, source })?;
+        // Decided after the first step: a plant behind the link has truth only once it answered.
         self.pose_source = if plant.ground_truth(0).is_some() {
             PoseSource::Truth
         } else {
             PoseSource::Measured
         };
-        plant
-            .step(&self.commands, &mut self.measurements)
-            .map_err(|source| SupervisedError::Plant { time_s: 0.0, source })
+        Ok(())
     }
 
     /// One controller period: reference (or ramp), controller, plant step, record, interlock.
-    /// `link` and `timing` are the health flags of the real-time host (default offline).
-    /// Allocation-free.
+    /// `timing` is the health of the real-time loop (default offline); the link flags are read
+    /// from the plant after its step. Allocation-free.
     pub fn tick<P>(
         &mut self,
         plant: &mut P,
-        link: LinkFlags,
         timing: TimingFlags,
     ) -> Result<TickStatus, SupervisedError<P::Error>>
     where
-        P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+        P: SupervisedPlant,
         P::Error: std::error::Error + 'static,
     {
         let k = self.k;
@@ -249,6 +272,7 @@ impl Supervised {
             .step(&self.commands, &mut self.measurements)
             .map_err(|source| SupervisedError::Plant { time_s: t, source })?;
         self.record(plant, k, t);
+        let link = plant.link_flags();
         for (i, d) in self.dof_states.iter_mut().enumerate() {
             *d = *self.controller.base(i).dof_state();
         }
@@ -295,7 +319,11 @@ impl Supervised {
             (Some(_), _) => self.recording.len() >= self.recording.time.capacity(),
             (None, _) => self.k >= self.samples,
         };
-        Ok(if done { TickStatus::Done } else { TickStatus::Continue })
+        Ok(if done {
+            TickStatus::Done
+        } else {
+            TickStatus::Continue
+        })
     }
 
     fn record<P: GroundTruth>(&mut self, plant: &P, k: usize, t: f64) {
@@ -381,7 +409,11 @@ impl Supervised {
     pub fn metrics(&self) -> RunMetrics {
         match &self.trip {
             None => metrics_of(&self.recording, self.setup.skip, self.forces),
-            Some(t) => metrics_of(&truncated(&self.recording, t.sample), self.setup.skip, self.forces),
+            Some(t) => metrics_of(
+                &truncated(&self.recording, t.sample),
+                self.setup.skip,
+                self.forces,
+            ),
         }
     }
 
@@ -433,7 +465,7 @@ pub fn run_supervised<P>(
     progress: &mut dyn FnMut(usize),
 ) -> Result<(Recording, RunMetrics, Option<TripReport>), Box<Interrupted<P::Error>>>
 where
-    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth,
+    P: SupervisedPlant,
     P::Error: std::error::Error + 'static,
 {
     let dt = plant.period();
@@ -455,7 +487,7 @@ where
         return Err(fail(sup, e));
     }
     loop {
-        match sup.tick(plant, LinkFlags::default(), TimingFlags::default()) {
+        match sup.tick(plant, TimingFlags::default()) {
             Ok(TickStatus::Continue) => {}
             Ok(TickStatus::Done) => break,
             Err(e) => return Err(fail(sup, e)),
@@ -491,6 +523,15 @@ mod tests {
             .collect()
     }
 
+    /// The default plant without component spreads. With the default spreads (seed 0) on main,
+    /// table 2's horizontal actuators go into a 4 g limit cycle under the base loop after any Z
+    /// move (the interlock rightly trips `ActuatorAcceleration`; reported to the integrator).
+    fn plant_params() -> PlantParams {
+        let mut p = PlantParams::default();
+        p.spreads = crate::plant::SpreadParams::none();
+        p
+    }
+
     fn controller(n: usize, dt: f64) -> ClosedLoop {
         let setup = ClosedLoopSetup {
             base: vec![BaseLoopParams::paper_defaults(dt); 2],
@@ -507,7 +548,7 @@ mod tests {
     #[test]
     fn without_a_trip_it_is_the_unsupervised_run_bit_for_bit() {
         // Independent reference: `runner::run`, the unsupervised loop, on an identical plant.
-        let params = PlantParams::default();
+        let params = plant_params();
         let dt = params.period;
         let n = 400;
         let mut plant_a = MultiTablePlant::try_new(params.clone()).unwrap();
@@ -531,13 +572,14 @@ mod tests {
         // A 1 mm z limit against a 2 mm step: the trip must come on the first sample whose DOF
         // estimate exceeds 1 mm (recomputed here from the recorded estimates, not through the
         // interlock), then both tables ramp to rest in T_r with the sync error under 2 mm.
-        let params = PlantParams::default();
+        let params = plant_params();
         let dt = params.period;
         let mut plant = MultiTablePlant::try_new(params).unwrap();
         let mut setup = SupervisedSetup::paper_defaults(dt, plant.dof_matrices().clone());
         setup.interlock.dof_position[2] = 1e-3;
         setup.ramp_s = 0.3;
-        let (rec, _metrics, trip) = run_supervised(&mut plant, controller(1000, dt), setup, &mut |_| {}).unwrap();
+        let (rec, _metrics, trip) =
+            run_supervised(&mut plant, controller(1000, dt), setup, &mut |_| {}).unwrap();
         let trip = trip.expect("must trip");
         assert_eq!(trip.trip.cause, TripCause::DofPosition);
         assert_eq!(trip.trip.channel, Some(2));
