@@ -1,10 +1,277 @@
-//! `shaketable control`.
+//! `shaketable control`: the full controller of one scenario variant in real time (fixed-rate
+//! loop, default 1 kHz) against a plant over the UDP I/O link, with the safety interlock in the
+//! loop; every channel recorded, metrics as `run` prints them plus a `timing` object.
+//!
+//! The controller, its supervision and its recording are exactly those of the offline
+//! supervised run (`experiment::supervised::Supervised::tick`); only the plant is remote. The
+//! plant server steps once per command frame, so with the same scenario and seed the numbers
+//! equal the offline run's unless frames are lost.
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use serde::Serialize;
+use shaketable::control::interlock::{InterlockParams, TimingFlags};
+use shaketable::experiment::closed_loop::ClosedLoop;
+use shaketable::experiment::supervised::{
+    PoseSource, Supervised, SupervisedError, SupervisedSetup, TickStatus, TripReport,
+};
+use shaketable::experiment::variant::setup_for;
+use shaketable::plant::MultiTablePlant;
+use shaketable_rt::protocol::status;
+use shaketable_rt::{FixedRateLoop, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, RtError, TimingSummary};
+
+use crate::cmd::run::{RunReport, VariantRun, report_of};
+use crate::output::{Format, ensure_dir, print_json};
+use crate::report;
+use crate::scenario_io::{LoadedScenario, Overrides, load};
 
 /// Arguments of `shaketable control`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario file (TOML): reference and controller variants (as for `run`).
+    pub scenario: PathBuf,
+    /// Address of the plant server (`shaketable plant-server`) or DAQ speaking the protocol.
+    #[arg(long)]
+    pub plant: String,
+    /// Output directory for the CSV of every channel and `report.md` (default: `out/<scenario>-hil`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Variant to run (default: the first of the scenario).
+    #[arg(long)]
+    pub variant: Option<String>,
+    /// Loop rate, Hz (1 kHz default; the plant still steps one of its periods per command).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// SCHED_FIFO priority of the loop thread (needs CAP_SYS_NICE; refused = warning).
+    #[arg(long)]
+    pub rt_priority: Option<i32>,
+    /// Pin the loop thread to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Lock the process memory (mlockall).
+    #[arg(long)]
+    pub lock_memory: bool,
+    /// Override the scenario's seed (must match the plant server's for a like-for-like run).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Controller parameter file instead of the scenario's.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Ramp-down duration after an interlock trip, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub ramp: f64,
+    /// How long each step waits for its measurement, µs (then the last one is held, stale).
+    #[arg(long, default_value_t = 800)]
+    pub reply_timeout_us: u64,
+    /// Disable the link and timing trips (link loss, late frames, overruns): for timing
+    /// measurements on a loaded host. Every other interlock stays on.
+    #[arg(long)]
+    pub no_timing_trips: bool,
+    /// Do not write the CSV file.
+    #[arg(long)]
+    pub no_csv: bool,
+    /// Output format of the metrics on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// The JSON document of `control --format json`: `run`'s document plus `timing`, the trip and
+/// the link counters (a contract: add keys, rename none).
+#[derive(Debug, Serialize)]
+pub struct ControlReport {
+    #[serde(flatten)]
+    pub run: RunReport,
+    /// Loop timing and frames lost.
+    pub timing: TimingSummary,
+    /// The interlock trip, if any (cause, table, channel, value, limit, time_s, ...).
+    pub trip: Option<TripJson>,
+    /// Where the scored pose came from (`truth` from a simulated plant server, else `measured`).
+    pub pose_source: PoseSource,
+    /// Client-side link counters.
+    pub link: LinkStats,
+    /// Real-time settings the OS refused.
+    pub warnings: Vec<String>,
+    /// Controller periods run.
+    pub ticks: usize,
+}
+
+/// A trip with its channel name.
+#[derive(Debug, Serialize)]
+pub struct TripJson {
+    #[serde(flatten)]
+    pub report: TripReport,
+    /// Channel name, e.g. `lvdt.X2`.
+    pub channel_name: String,
+}
+
+fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usize> {
+    match name {
+        None => Ok(0),
+        Some(n) => scn.spec.variants.iter().position(|v| v.name == n).ok_or_else(|| {
+            let names: Vec<&str> = scn.spec.variants.iter().map(|v| v.name.as_str()).collect();
+            anyhow::anyhow!("{}: no variant named `{n}` (have: {})", scn.source, names.join(", "))
+        }),
+    }
+}
 
 /// Run `shaketable control`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable control` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let overrides = Overrides {
+        duration_s: args.duration,
+        seed: args.seed,
+        params: args.params.clone(),
+    };
+    let scn = load(&args.scenario, &overrides)?;
+    let v = pick_variant(&scn, args.variant.as_deref())?;
+    let spec = &scn.spec.variants[v];
+    let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
+    let controller = ClosedLoop::try_new(&setup, scn.reference.clone())
+        .with_context(|| format!("variant `{}`", spec.name))?;
+    let dt = scn.plant.period;
+    let dof = MultiTablePlant::try_new(scn.plant.clone())
+        .context("invalid plant parameters")?
+        .dof_matrices()
+        .clone();
+    let mut interlock = InterlockParams::paper_defaults(dt);
+    if args.no_timing_trips {
+        interlock.max_consecutive_stale = u32::MAX;
+        interlock.max_late_frames = u64::MAX;
+        interlock.max_consecutive_overruns = u32::MAX;
+    }
+    let supervised_setup = SupervisedSetup {
+        interlock,
+        ramp_s: args.ramp,
+        samples: None,
+        skip: (scn.spec.settle_s / dt).round() as usize,
+        dof,
+    };
+    let mut sup = Supervised::new(controller, supervised_setup, dt).context("interlock parameters")?;
+    let mut net = NetworkPlant::connect(
+        args.plant.as_str(),
+        NetworkPlantConfig {
+            num_tables: scn.plant.num_tables,
+            reply_timeout: Duration::from_micros(args.reply_timeout_us),
+            want_truth: true,
+            ..NetworkPlantConfig::default()
+        },
+    )
+    .with_context(|| format!("cannot reach the plant at {}", args.plant))?;
+    if (net.period() - dt).abs() > 1e-12 * dt {
+        bail!(
+            "the plant at {} runs at {} s per step but the scenario's controller period is {} s",
+            args.plant,
+            net.period(),
+            dt
+        );
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{}-hil", scn.spec.name)));
+    ensure_dir(&out)?;
+    let start = Instant::now();
+    let mut failure: Option<SupervisedError<RtError>> = sup.start(&mut net).err();
+    let mut lp = FixedRateLoop::new(LoopConfig {
+        rate_hz: args.rate,
+        realtime_priority: args.rt_priority,
+        cpu: args.cpu,
+        lock_memory: args.lock_memory,
+        max_ticks: None,
+    })
+    .context("loop configuration")?;
+    let loop_report = if failure.is_some() {
+        None
+    } else {
+        Some(lp.run(|tick| {
+            let timing = TimingFlags {
+                consecutive_overruns: tick.consecutive_overruns,
+            };
+            match sup.tick(&mut net, timing) {
+                Ok(TickStatus::Continue) => {
+                    if sup.is_tripped() {
+                        net.set_command_status(status::TRIPPED);
+                    }
+                    ControlFlow::Continue(())
+                }
+                Ok(TickStatus::Done) => ControlFlow::Break(()),
+                Err(e) => {
+                    failure = Some(e);
+                    ControlFlow::Break(())
+                }
+            }
+        }))
+    };
+    let _ = net.shutdown();
+    let wall = start.elapsed().as_secs_f64();
+    let csv = out.join(format!("{}.csv", report::slug(&spec.name)));
+    if let Some(e) = failure {
+        // Flush what was recorded up to the failure before reporting it.
+        if !sup.recording().is_empty() {
+            report::write_recording_csv(&csv, sup.recording())?;
+            eprintln!("wrote {} ({} samples up to the failure)", csv.display(), sup.recording().len());
+        }
+        return Err(e).with_context(|| format!("variant `{}` over {}", spec.name, args.plant));
+    }
+    let loop_report = loop_report.expect("the loop ran");
+    let link = net.stats();
+    let timing = loop_report.timing.with_link(&link);
+    let ticks = sup.ticks();
+    let pose_source = sup.pose_source();
+    let (recording, metrics, trip) = sup.finish();
+    if !args.no_csv {
+        report::write_recording_csv(&csv, &recording)?;
+    }
+    let runs = [VariantRun {
+        name: spec.name.clone(),
+        recording,
+        metrics,
+        wall_time_s: wall,
+    }];
+    let doc = ControlReport {
+        run: report_of(&scn, &runs, wall),
+        timing,
+        trip: trip.map(|t| TripJson {
+            channel_name: t.trip.channel_name(),
+            report: t,
+        }),
+        pose_source,
+        link,
+        warnings: loop_report.warnings,
+        ticks,
+    };
+    report::write_run_report(&out, &scn, &runs, &doc.run)?;
+    match args.format {
+        Format::Json => print_json(&doc)?,
+        _ => {
+            print!("{}", report::metrics_text(&doc.run));
+            let t = &doc.timing;
+            println!(
+                "timing: {} ticks at {} Hz, jitter p50 {:.0} us p99 {:.0} us max {:.0} us, {} overruns, tick median {:.1} us p99 {:.1} us, {} frames lost",
+                t.ticks,
+                args.rate,
+                t.jitter_p50_us,
+                t.jitter_p99_us,
+                t.jitter_max_us,
+                t.overruns,
+                t.tick_compute_median_us,
+                t.tick_compute_p99_us,
+                t.frames_lost
+            );
+            match &doc.trip {
+                Some(t) => println!("interlock TRIPPED: {} ({})", t.report.trip, t.channel_name),
+                None => println!("interlock: no trip"),
+            }
+            for w in &doc.warnings {
+                println!("warning: {w}");
+            }
+            println!("wrote {}", out.display());
+        }
+    }
+    Ok(())
 }

@@ -1,10 +1,105 @@
-//! `shaketable plant-server`.
+//! `shaketable plant-server`: the simulated plant behind the UDP I/O link (hardware in the loop).
+//!
+//! One controller period per command frame (docs/protocol.md); it sends the plant's ground truth
+//! too when the controller asks for it (`Truth` frames), so `control` can score true poses.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+use shaketable::plant::{MultiTablePlant, PlantParams};
+use shaketable_rt::{PlantServer, ServerConfig};
+
+use crate::output::{Format, print_json, read_text};
+use crate::scenario_io::{Overrides, from_text};
 
 /// Arguments of `shaketable plant-server`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Address to listen on (UDP). Port 0 picks a free port; the bound address is printed.
+    #[arg(long, default_value = "127.0.0.1:9000")]
+    pub bind: String,
+    /// Plant parameters (TOML, the `PlantParams` fields) or a scenario file (its `[plant]` table
+    /// and seed are used). Default: the paper's dual-table plant.
+    pub config: Option<PathBuf>,
+    /// Override the seed of the plant (spreads, sensor noise).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Stop after this many seconds without any frame.
+    #[arg(long, default_value_t = 10.0)]
+    pub idle_timeout: f64,
+    /// Output format of the address line and of the summary printed at the end.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Plant parameters from a plant file or a scenario file (told apart by its keys).
+pub fn plant_params(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<PlantParams> {
+    let Some(path) = path else {
+        let mut p = PlantParams::default();
+        if let Some(s) = seed {
+            p.seed = s;
+        }
+        return Ok(p);
+    };
+    let text = read_text(path)?;
+    let value: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: invalid TOML", path.display()))?;
+    let is_scenario = ["variant", "reference", "duration_s"]
+        .iter()
+        .any(|k| value.contains_key(*k));
+    let mut params = if is_scenario {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let overrides = Overrides {
+            seed,
+            ..Overrides::default()
+        };
+        from_text(&text, &path.display().to_string(), &dir, &overrides)?.plant
+    } else {
+        toml::Value::Table(value)
+            .try_into::<PlantParams>()
+            .with_context(|| format!("{}: invalid plant parameters", path.display()))?
+    };
+    if let (Some(s), false) = (seed, is_scenario) {
+        params.seed = s;
+    }
+    params
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(params)
+}
 
 /// Run `shaketable plant-server`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`shaketable plant-server` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
+        anyhow::bail!("--idle-timeout must be > 0 s, got {}", args.idle_timeout);
+    }
+    let params = plant_params(args.config.as_deref(), args.seed)?;
+    let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
+    let config = ServerConfig {
+        idle_timeout: Duration::from_secs_f64(args.idle_timeout),
+        ..ServerConfig::default()
+    };
+    let mut server = PlantServer::new(plant, args.bind.as_str(), config)
+        .with_context(|| format!("cannot serve on {}", args.bind))?;
+    let addr = server.local_addr()?;
+    match args.format {
+        Format::Json => println!("{}", serde_json::json!({ "listening": addr.to_string() })),
+        _ => println!("listening on {addr}"),
+    }
+    std::io::stdout().flush().ok();
+    let summary = server.serve().context("plant server")?;
+    match args.format {
+        Format::Json => print_json(&summary)?,
+        _ => println!(
+            "stopped ({:?}): {} steps, {} plant errors, {} sessions, {} malformed frames",
+            summary.stop_reason,
+            summary.steps,
+            summary.plant_errors,
+            summary.sessions,
+            summary.link.frames_malformed
+        ),
+    }
+    Ok(())
 }

@@ -162,6 +162,9 @@ pub struct TripReport {
     pub ramp_sync_error_max: DofValues,
 }
 
+/// A finished supervised run: the recording, its metrics (before any trip) and the trip.
+pub type SupervisedOutcome = (Recording, RunMetrics, Option<TripReport>);
+
 /// What a tick did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TickStatus {
@@ -196,7 +199,7 @@ impl Supervised {
     /// Supervise `controller` at period `dt`. Allocates the recording (reference + ramp).
     pub fn new(controller: ClosedLoop, setup: SupervisedSetup, dt: f64) -> Result<Self, InterlockError> {
         let n_tables = controller.num_tables();
-        let supervisor = SafetySupervisor::new(setup.interlock.clone(), setup.ramp_s, n_tables)?;
+        let supervisor = SafetySupervisor::new(setup.interlock, setup.ramp_s, n_tables)?;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(InterlockError::InvalidParam {
                 field: "dt",
@@ -418,7 +421,7 @@ impl Supervised {
     }
 
     /// The recording, the metrics and the trip.
-    pub fn finish(self) -> (Recording, RunMetrics, Option<TripReport>) {
+    pub fn finish(self) -> SupervisedOutcome {
         let metrics = self.metrics();
         (self.recording, metrics, self.trip)
     }
@@ -463,7 +466,7 @@ pub fn run_supervised<P>(
     controller: ClosedLoop,
     setup: SupervisedSetup,
     progress: &mut dyn FnMut(usize),
-) -> Result<(Recording, RunMetrics, Option<TripReport>), Box<Interrupted<P::Error>>>
+) -> Result<SupervisedOutcome, Box<Interrupted<P::Error>>>
 where
     P: SupervisedPlant,
     P::Error: std::error::Error + 'static,
@@ -527,9 +530,10 @@ mod tests {
     /// table 2's horizontal actuators go into a 4 g limit cycle under the base loop after any Z
     /// move (the interlock rightly trips `ActuatorAcceleration`; reported to the integrator).
     fn plant_params() -> PlantParams {
-        let mut p = PlantParams::default();
-        p.spreads = crate::plant::SpreadParams::none();
-        p
+        PlantParams {
+            spreads: crate::plant::SpreadParams::none(),
+            ..PlantParams::default()
+        }
     }
 
     fn controller(n: usize, dt: f64) -> ClosedLoop {
