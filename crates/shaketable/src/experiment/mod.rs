@@ -2,6 +2,7 @@
 
 pub mod base_defaults;
 pub mod closed_loop;
+pub mod commission;
 pub mod metrics;
 pub mod params_file;
 pub mod recording;
@@ -9,4 +10,5 @@ pub mod reference;
 pub mod runner;
 pub mod scenario;
 pub mod supervised;
+pub mod sync_tuning;
 pub mod variant;
