@@ -9,5 +9,6 @@ pub mod recording;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod supervised;
 pub mod sync_tuning;
 pub mod variant;
