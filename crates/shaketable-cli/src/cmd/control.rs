@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use serde::Serialize;
+use shaketable::Plant;
 use shaketable::control::interlock::{InterlockParams, TimingFlags};
 use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::supervised::{
@@ -126,6 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         duration_s: args.duration,
         seed: args.seed,
         params: args.params.clone(),
+        params_file: None,
     };
     let scn = load(&args.scenario, &overrides)?;
     let v = pick_variant(&scn, args.variant.as_deref())?;
