@@ -91,19 +91,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let scn = load(&args.scenario, &overrides)?;
     let (report, file) = commission_loaded(&scn, &args)?;
-    ensure_dir(&args.out)?;
-    save_params(&args.out.join("params.toml"), &file)?;
-    let md = markdown(&report, &scn.spec.name);
-    write_text(&args.out.join("commission.md"), &md)?;
-    for m in &report.models {
-        save(
-            &frf_panels(m),
-            &args.out.join(format!("frf-table{}-{}", m.table, m.dof.name())),
-        )?;
-    }
+    write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {
         Format::Json => print_json(&report)?,
-        _ => print!("{md}"),
+        _ => print!("{}", markdown(&report, &scn.spec.name)),
     }
     Ok(())
 }
@@ -320,4 +311,24 @@ pub(crate) fn commission_loaded(
     let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
 
     Ok((report, file))
+}
+
+/// Write `params.toml`, `commission.md` and the FRF plots of a commissioning run into `out`.
+pub(crate) fn write_outputs(
+    out: &Path,
+    report: &shaketable::experiment::commission::CommissionReport,
+    file: &ControllerParamsFile,
+    name: &str,
+) -> anyhow::Result<()> {
+    ensure_dir(out)?;
+    save_params(&out.join("params.toml"), file)?;
+    let md = markdown(report, name);
+    write_text(&out.join("commission.md"), &md)?;
+    for m in &report.models {
+        save(
+            &frf_panels(m),
+            &out.join(format!("frf-table{}-{}", m.table, m.dof.name())),
+        )?;
+    }
+    Ok(())
 }

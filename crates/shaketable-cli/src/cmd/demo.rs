@@ -57,7 +57,23 @@ struct Experiment {
     comparison: Comparison,
     /// Duration used with `--quick`, s.
     quick_s: f64,
+    /// Which controller parameters the experiment runs with.
+    params: ParamsSource,
 }
+
+/// Controller parameters of an experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ParamsSource {
+    /// None needed (base loop only).
+    None,
+    /// The tuned sync gains shipped in `examples/sync-params.toml` (`shaketable tune-sync`).
+    TunedSync,
+    /// The models identified by the demo's own commissioning run (with the tuned sync gains).
+    Commissioned,
+}
+
+/// The tuned synchronization gains (output of `shaketable tune-sync`), embedded.
+const SYNC_PARAMS: &str = include_str!("../../../../examples/sync-params.toml");
 
 const EXPERIMENTS: &[Experiment] = &[
     Experiment {
@@ -66,6 +82,7 @@ const EXPERIMENTS: &[Experiment] = &[
         text: include_str!("../../../../examples/plant-step.toml"),
         comparison: Comparison::None,
         quick_s: 3.0,
+        params: ParamsSource::None,
     },
     Experiment {
         key: "paper-ifs-gbc-static",
@@ -79,7 +96,8 @@ const EXPERIMENTS: &[Experiment] = &[
                 [2.7e4, 2000.0, 1000.0],
             ],
         },
-        quick_s: 4.0,
+        quick_s: 16.0,
+        params: ParamsSource::None,
     },
     Experiment {
         key: "paper-ifs-gbc-random",
@@ -93,7 +111,60 @@ const EXPERIMENTS: &[Experiment] = &[
                 [2.2e4, 1000.0, 1000.0],
             ],
         },
-        quick_s: 4.0,
+        quick_s: 16.0,
+        params: ParamsSource::None,
+    },
+    Experiment {
+        key: "paper-sync-sine-12hz",
+        title: "Fig. 18: max synchronization error, 2 mm 12 Hz sine (none / SMC / ASMC)",
+        text: include_str!("../../../../examples/paper-sync-sine-12hz.toml"),
+        comparison: Comparison::Sync {
+            max: [1.301, 0.866, 0.3],
+            rms: None,
+        },
+        quick_s: 2.0,
+        params: ParamsSource::TunedSync,
+    },
+    Experiment {
+        key: "paper-sync-random",
+        title: "Table 5: synchronization error, +-1 mm 0.1-30 Hz random (none / SMC / ASMC)",
+        text: include_str!("../../../../examples/paper-sync-random.toml"),
+        comparison: Comparison::Sync {
+            max: [0.2888, 0.1994, 0.0306],
+            rms: Some([0.0854, 0.056, 0.0089]),
+        },
+        quick_s: 3.0,
+        params: ParamsSource::TunedSync,
+    },
+    Experiment {
+        key: "paper-tracking-sine-20hz",
+        title: "Fig. 24: max tracking error, 1.5 mm 20 Hz sine (traditional / FF / FF+DOB / preview+DOB)",
+        text: include_str!("../../../../examples/paper-tracking-sine-20hz.toml"),
+        comparison: Comparison::Tracking {
+            max: [[2.328, 2.18], [0.7435, 0.5042], [0.3169, 0.2109]],
+            rms: None,
+        },
+        quick_s: 2.0,
+        params: ParamsSource::Commissioned,
+    },
+    Experiment {
+        key: "paper-tracking-random",
+        title: "Table 6: tracking error, random (traditional / FF / FF+DOB / preview+DOB)",
+        text: include_str!("../../../../examples/paper-tracking-random.toml"),
+        comparison: Comparison::Tracking {
+            max: [[0.735, 0.8015], [0.4405, 0.4848], [0.181, 0.2331]],
+            rms: Some([[0.2425, 0.2514], [0.1173, 0.1227], [0.0454, 0.05]]),
+        },
+        quick_s: 3.0,
+        params: ParamsSource::Commissioned,
+    },
+    Experiment {
+        key: "paper-compound-elcentro",
+        title: "Figs. 26-27: compound control on El Centro (traditional / proposed / ours)",
+        text: include_str!("../../../../examples/paper-compound-elcentro.toml"),
+        comparison: Comparison::None,
+        quick_s: 6.0,
+        params: ParamsSource::Commissioned,
     },
 ];
 
@@ -276,6 +347,58 @@ fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
     ))
 }
 
+/// Step 2-5 of section 3 on the random tracking scenario, starting from the tuned sync gains;
+/// writes `commission/` and returns the parameter file with the models.
+fn commission_step(
+    args: &Args,
+    examples_dir: &Path,
+    tuned_sync: &ControllerParamsFile,
+    doc: &mut String,
+) -> anyhow::Result<ControllerParamsFile> {
+    let text = include_str!("../../../../examples/paper-tracking-random.toml");
+    let overrides = Overrides {
+        params_file: Some(tuned_sync.clone()),
+        ..Overrides::default()
+    };
+    let scn = from_text(
+        text,
+        "examples/paper-tracking-random.toml",
+        examples_dir,
+        &overrides,
+    )?;
+    let cargs = crate::cmd::commission::Args {
+        scenario: PathBuf::from("examples/paper-tracking-random.toml"),
+        out: args.out.join("commission"),
+        sync: crate::cmd::commission::SyncChoice::Asmc,
+        na: 6,
+        nb: 7,
+        delay: 0,
+        ident_duration: 8.0,
+        ident_f2: 100.0,
+        batch: false,
+        f_q: 48.0,
+        no_verify: true,
+        format: Format::Text,
+    };
+    let (report, file) = crate::cmd::commission::commission_loaded(&scn, &cargs)?;
+    crate::cmd::commission::write_outputs(&cargs.out, &report, &file, &scn.spec.name)?;
+    let _ = writeln!(
+        doc,
+        "\n## Commissioning (section 3)\n\nIdentified models, FRFs and inverses: [commission/commission.md](commission/commission.md).\n"
+    );
+    for m in &report.models {
+        let _ = writeln!(
+            doc,
+            "- table {} {}: RLS fit {:.1} %, {} unstable zeros (paper G_d: 4)",
+            m.table,
+            m.dof.name(),
+            m.rls.fit_percent,
+            m.unstable_count
+        );
+    }
+    Ok(file)
+}
+
 /// Run `shaketable demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
@@ -285,6 +408,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut tables: Vec<TableOut> = Vec::new();
     let mut doc = String::from("# shaketable demo: the paper's system end to end\n\n");
     let steps = 2 + EXPERIMENTS.len();
+    let _ = ParamsSource::None;
     let say = |k: usize, what: &str| {
         if !args.quiet {
             eprintln!("[{k}/{steps}] {what}");
@@ -340,12 +464,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     doc += &render(&valve_table, true);
     tables.push(valve_table);
 
-    let params = ControllerParamsFile::default();
+    let tuned_sync: ControllerParamsFile =
+        toml::from_str(SYNC_PARAMS).context("embedded examples/sync-params.toml")?;
+    let mut commissioned: Option<ControllerParamsFile> = None;
     for (k, e) in EXPERIMENTS.iter().enumerate() {
+        if e.params == ParamsSource::Commissioned && commissioned.is_none() {
+            say(
+                3 + k,
+                "commissioning (section 3, steps 1-5): identify both tables with ASMC on, design ZPETC, add DOB",
+            );
+            let file = commission_step(&args, &examples_dir, &tuned_sync, &mut doc)?;
+            commissioned = Some(file);
+        }
         say(3 + k, e.title);
+        let params = match e.params {
+            ParamsSource::None => ControllerParamsFile::default(),
+            ParamsSource::TunedSync => tuned_sync.clone(),
+            ParamsSource::Commissioned => commissioned.clone().unwrap_or_default(),
+        };
         let overrides = Overrides {
             duration_s: args.quick.then_some(e.quick_s),
-            params_file: Some(params.clone()),
+            params_file: Some(params),
             ..Overrides::default()
         };
         let scn = from_text(
