@@ -305,42 +305,73 @@ pub fn write_run_report(
             let _ = writeln!(md, "![frequency response {name}](frf-{name}.png)\n");
         }
     }
-    // Response spectra of achieved vs reference acceleration for record references (Fig. 27).
+    // Response spectra of achieved vs reference acceleration for record references (Fig. 27:
+    // 2 % damping over 0.03-0.3 s; and 5 % over 0.03-3 s as test standards use).
     for (j, _) in &scn.records {
         let j = *j;
         let name = DOF_NAMES[j];
-        let periods = log_spaced(0.03, 3.0, 60);
-        let mut p = Panel::new(
-            &format!("response spectrum {name}, 5 % damping"),
-            "T [s]",
-            "PSA [g]",
-        )
-        .log_x();
-        if let Some(r) = runs.first() {
-            let rec = &r.recording;
+        let _ = writeln!(
+            md,
+            "### Response spectra, {name} (table 1 achieved vs reference)\n"
+        );
+        let _ = writeln!(
+            md,
+            "| variant | damping | periods | max abs. PSA error | RMS PSA error |\n|---|---|---|---:|---:|"
+        );
+        let mut panels = Vec::new();
+        for (damping, t0, t1) in [(0.02, 0.03, 0.3), (0.05, 0.03, 3.0)] {
+            let periods = log_spaced(t0, t1, 60);
+            let mut p = Panel::new(
+                &format!("response spectrum {name}, {:.0} % damping", damping * 100.0),
+                "T [s]",
+                "PSA [g]",
+            )
+            .log_x();
             let acc_ref: Vec<f64> = scn.reference.iter().map(|s| s.acc[j]).collect();
-            if let Ok(rs) = response_spectrum(&acc_ref, rec.dt, &periods, 0.05) {
-                p = p.with(Series::new(
-                    "reference",
-                    &rs.periods(),
-                    &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
-                ));
+            let dt = scn.plant.period;
+            let Ok(reference) = response_spectrum(&acc_ref, dt, &periods, damping) else {
+                continue;
+            };
+            p = p.with(Series::new(
+                "reference",
+                &reference.periods(),
+                &reference.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
+            ));
+            for r in runs {
+                let rec = &r.recording;
+                let pos: Vec<f64> = rec.tables[0].pose.iter().map(|v| v[j]).collect();
+                let acc = shaketable::signals::trajectory::Trajectory::from_position(pos, rec.dt).acc;
+                if let Ok(rs) = response_spectrum(&acc, rec.dt, &periods, damping) {
+                    let rel: Vec<f64> = rs
+                        .psa()
+                        .iter()
+                        .zip(reference.psa())
+                        .map(|(a, b)| (a - b) / b)
+                        .collect();
+                    let max = rel.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    let rms = (rel.iter().map(|v| v * v).sum::<f64>() / rel.len() as f64).sqrt();
+                    let _ = writeln!(
+                        md,
+                        "| {} | {:.0} % | {t0}-{t1} s | {:.1} % | {:.1} % |",
+                        r.name,
+                        damping * 100.0,
+                        max * 100.0,
+                        rms * 100.0
+                    );
+                    p = p.with(Series::new(
+                        format!("{} t1", r.name),
+                        &rs.periods(),
+                        &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
+                    ));
+                }
             }
+            panels.push(p);
         }
-        for r in runs {
-            let rec = &r.recording;
-            let pos: Vec<f64> = rec.tables[0].pose.iter().map(|v| v[j]).collect();
-            let acc = shaketable::signals::trajectory::Trajectory::from_position(pos, rec.dt).acc;
-            if let Ok(rs) = response_spectrum(&acc, rec.dt, &periods, 0.05) {
-                p = p.with(Series::new(
-                    format!("{} t1", r.name),
-                    &rs.periods(),
-                    &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
-                ));
-            }
-        }
-        save(&[p], &out.join(format!("response-spectrum-{name}")))?;
-        let _ = writeln!(md, "![response spectrum {name}](response-spectrum-{name}.png)\n");
+        save(&panels, &out.join(format!("response-spectrum-{name}")))?;
+        let _ = writeln!(
+            md,
+            "\n![response spectrum {name}](response-spectrum-{name}.png)\n"
+        );
     }
     let _ = writeln!(
         md,

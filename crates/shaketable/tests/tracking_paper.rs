@@ -92,8 +92,8 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
         sync_source: "test".into(),
     };
     let rec = identification_run(&target, &params, Dof::Z).unwrap();
-    for t in 0..2 {
-        let model: &DiscreteTf = models[t][Dof::Z.index()].as_ref().unwrap();
+    for (t, table_models) in models.iter().enumerate().take(2) {
+        let model: &DiscreteTf = table_models[Dof::Z.index()].as_ref().unwrap();
         // The installed model has an inverse (step 3).
         assert!(Zpetc::design(model).is_ok());
         let est = welch_h1(&rec.input, &rec.outputs[t], 1.0 / rec.dt, 1024).unwrap();

@@ -207,7 +207,7 @@ fn render(t: &TableOut, md: bool) -> String {
         );
     } else {
         let paper = format!("paper ({cols})");
-        let _ = writeln!(s, "{}\n  {:<28} {paper:<40} ours ({cols})", t.title, "");
+        let _ = writeln!(s, "{}\n  {:<34} {paper:<44} ours ({cols})", t.title, "");
     }
     for r in &t.rows {
         let paper = r
@@ -220,7 +220,7 @@ fn render(t: &TableOut, md: bool) -> String {
         if md {
             let _ = writeln!(s, "| {} | {paper} | {ours} |", r.label);
         } else {
-            let _ = writeln!(s, "  {:<28} {:<40} {ours}", r.label, paper);
+            let _ = writeln!(s, "  {:<34} {:<44} {ours}", r.label, paper);
         }
     }
     s
@@ -407,8 +407,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let examples_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let mut tables: Vec<TableOut> = Vec::new();
     let mut doc = String::from("# shaketable demo: the paper's system end to end\n\n");
-    let steps = 2 + EXPERIMENTS.len();
-    let _ = ParamsSource::None;
+    let steps = 3 + EXPERIMENTS.len();
     let say = |k: usize, what: &str| {
         if !args.quiet {
             eprintln!("[{k}/{steps}] {what}");
@@ -476,7 +475,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let file = commission_step(&args, &examples_dir, &tuned_sync, &mut doc)?;
             commissioned = Some(file);
         }
-        say(3 + k, e.title);
+        say(3 + k + usize::from(commissioned.is_some()), e.title);
         let params = match e.params {
             ParamsSource::None => ControllerParamsFile::default(),
             ParamsSource::TunedSync => tuned_sync.clone(),
