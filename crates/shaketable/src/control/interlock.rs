@@ -194,7 +194,10 @@ impl InterlockParams {
             sync_error: DofVec::from_column_slice(&[2e-3, 2e-3, 2e-3, 2e-3, 2e-3, 2e-3]),
             chamber_pressure_min_pa: 0.2e6,
             chamber_pressure_max_pa: 25e6 * MARGIN,
-            balance_pressure_min_pa: 1.373e6 / MARGIN,
+            // Below the first-stage accumulator's gas pre-charge (eq 8: P10 = 0.85 P1min with
+            // P1min = 0.88 x 1.56 MPa = 1.373 MPa) the accumulator has emptied and the balance is
+            // lost; the chambers legitimately sit at the pre-charge before GBC charges them.
+            balance_pressure_min_pa: 0.85 * 1.373e6 / MARGIN,
             balance_pressure_max_pa: 4.68e6 * MARGIN,
             sensor_ranges: SensorRanges {
                 lvdt_m: 0.15,
