@@ -68,7 +68,8 @@
 //! | [`link_stats`] | sequence window, loss/duplicate/reorder/late counters |
 //! | [`server`] | `PlantServer<P>` |
 //! | [`network_plant`] | `NetworkPlant`, a `shaketable::Plant` over the link |
-//! | [`fault`] | fault injection by sequence number |
+//! | [`fault`] | link fault injection by sequence number |
+//! | [`plant_faults`] | plant faults (valve stuck, supply loss, LVDT dropout) from a given step |
 
 pub mod clock;
 pub mod error;
@@ -77,6 +78,7 @@ pub mod fixed_rate;
 pub mod histogram;
 pub mod link_stats;
 pub mod network_plant;
+pub mod plant_faults;
 pub mod protocol;
 pub mod server;
 pub mod timing;
@@ -86,5 +88,6 @@ pub use fault::{FaultAction, FaultPlan};
 pub use fixed_rate::{FixedRateLoop, LoopConfig, LoopReport, Tick, apply_realtime_settings};
 pub use link_stats::{Arrival, LinkStats, SequenceWindow};
 pub use network_plant::{Freshness, NetworkPlant, NetworkPlantConfig};
+pub use plant_faults::{FaultyPlant, PlantFault};
 pub use server::{PlantServer, ServeSummary, ServerConfig, StopReason};
 pub use timing::{TimingStats, TimingSummary};

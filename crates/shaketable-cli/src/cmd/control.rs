@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use serde::Serialize;
+use shaketable::Plant;
 use shaketable::control::interlock::{InterlockParams, TimingFlags};
 use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::supervised::{
@@ -21,7 +22,9 @@ use shaketable::experiment::supervised::{
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
-use shaketable_rt::{FixedRateLoop, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, RtError, TimingSummary};
+use shaketable_rt::{
+    FixedRateLoop, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, RtError, TimingSummary,
+};
 
 use crate::cmd::run::{RunReport, VariantRun, report_of};
 use crate::output::{Format, ensure_dir, print_json};
@@ -115,7 +118,11 @@ fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usiz
         None => Ok(0),
         Some(n) => scn.spec.variants.iter().position(|v| v.name == n).ok_or_else(|| {
             let names: Vec<&str> = scn.spec.variants.iter().map(|v| v.name.as_str()).collect();
-            anyhow::anyhow!("{}: no variant named `{n}` (have: {})", scn.source, names.join(", "))
+            anyhow::anyhow!(
+                "{}: no variant named `{n}` (have: {})",
+                scn.source,
+                names.join(", ")
+            )
         }),
     }
 }
@@ -126,6 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         duration_s: args.duration,
         seed: args.seed,
         params: args.params.clone(),
+        params_file: None,
     };
     let scn = load(&args.scenario, &overrides)?;
     let v = pick_variant(&scn, args.variant.as_deref())?;
@@ -214,7 +222,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // Flush what was recorded up to the failure before reporting it.
         if !sup.recording().is_empty() {
             report::write_recording_csv(&csv, sup.recording())?;
-            eprintln!("wrote {} ({} samples up to the failure)", csv.display(), sup.recording().len());
+            eprintln!(
+                "wrote {} ({} samples up to the failure)",
+                csv.display(),
+                sup.recording().len()
+            );
         }
         return Err(e).with_context(|| format!("variant `{}` over {}", spec.name, args.plant));
     }

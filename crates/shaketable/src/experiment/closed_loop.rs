@@ -327,7 +327,11 @@ fn build_tracking(
                     // Preview form: the observer's nominal model is the pure delay the loop
                     // shows it, the inverse's preview plus the one tick by which the DOF state
                     // it reads is older than the reference it feeds (see `tick`).
-                    p.nominal_delay = if preview > 0 { preview + OBSERVER_MEASUREMENT_LAG } else { 0 };
+                    p.nominal_delay = if preview > 0 {
+                        preview + OBSERVER_MEASUREMENT_LAG
+                    } else {
+                        0
+                    };
                     Some(DisturbanceObserver::new(p).map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };

@@ -90,7 +90,10 @@ pub fn sync_params_for(
 ) -> Result<Option<SyncParams>, VariantError> {
     let p = sync_params(&spec.sync, params);
     if let Some(s) = &p {
-        s.validate().map_err(|e| VariantError::Invalid { variant: spec.name.clone(), reason: format!("sync: {e}") })?;
+        s.validate().map_err(|e| VariantError::Invalid {
+            variant: spec.name.clone(),
+            reason: format!("sync: {e}"),
+        })?;
     }
     Ok(p)
 }

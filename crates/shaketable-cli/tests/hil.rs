@@ -1,0 +1,508 @@
+//! Hardware in the loop on 127.0.0.1: the real plant behind the UDP link, the real controller
+//! (base loops, ASMC sync) under the interlock.
+//!
+//! 1. `shaketable control` against `shaketable plant-server` gives the metrics of the offline
+//!    `shaketable run` of the same scenario and seed (independent source: the offline run; the
+//!    issue's tolerance is 1 %, bit-identical is expected because the server steps once per
+//!    command frame).
+//! 2. Each fault of issue 8 over the link (plant faults via `FaultyPlant` behind `PlantServer`,
+//!    link faults via the server's `FaultPlan`): the interlock trips within 10 ms of the fault
+//!    being observable, the recording holds every sample up to the trip, and (where the tables
+//!    stay controllable) the true sync error during the ramp-down stays below the 2 mm / 2 mrad
+//!    specimen limit. (Late frames are tested over the link with the fixture plant in
+//!    `crates/shaketable-rt/tests/faults.rs`: their observability is a count, not a sample.)
+//!    "Observable" is recomputed here from the logged raw measurements with the
+//!    limits written out, not through the interlock.
+
+// Fault plans are lists of sequence ranges; one range in a list is what is meant.
+#![allow(clippy::single_range_in_vec_init)]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use serde_json::Value;
+use shaketable::Plant;
+use shaketable::control::interlock::{InterlockParams, LinkFlags, TimingFlags, TripCause};
+use shaketable::experiment::closed_loop::ClosedLoop;
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::scenario::ScenarioSpec;
+use shaketable::experiment::supervised::{
+    GroundTruth, LinkHealth, Supervised, SupervisedSetup, TickStatus, TripReport, TrueState,
+};
+use shaketable::experiment::variant::setup_for;
+use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::types::N_DOF;
+use shaketable_rt::{
+    FaultPlan, FaultyPlant, Freshness, NetworkPlant, NetworkPlantConfig, PlantFault, PlantServer, RtError,
+    ServerConfig,
+};
+
+const BIN: &str = env!("CARGO_BIN_EXE_shaketable");
+/// Issue 8: trip within 10 ms = 10 ticks at 1 kHz of the fault being observable.
+const MAX_LATENCY: usize = 10;
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shaketable-hil-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn json_of(out: &std::process::Output) -> Value {
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// Every number under `v`, with its path.
+fn leaves(v: &Value, path: String, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Number(n) => out.push((path, n.as_f64().unwrap())),
+        Value::Object(m) => m.iter().for_each(|(k, x)| leaves(x, format!("{path}.{k}"), out)),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| leaves(x, format!("{path}[{i}]"), out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn control_over_loopback_matches_the_offline_run() {
+    let scenario = data("hil-sine.toml");
+    let offline = json_of(
+        &Command::new(BIN)
+            .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
+            .arg(tmp("offline"))
+            .arg(&scenario)
+            .output()
+            .unwrap(),
+    );
+    let mut server = Command::new(BIN)
+        .args(["plant-server", "--bind", "127.0.0.1:0", "--idle-timeout", "20"])
+        .arg(&scenario)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    // Kept open until the server exits (it prints a summary at the end).
+    let mut server_out = BufReader::new(server.stdout.take().unwrap());
+    server_out.read_line(&mut line).unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("address line")
+        .to_string();
+    let out_dir = tmp("hil");
+    // A long reply timeout: on this shared machine a late answer must not turn into a held
+    // (stale) measurement, which would change the numbers; timing is not what is tested here.
+    let hil = Command::new(BIN)
+        .args([
+            "control",
+            "--plant",
+            &addr,
+            "--format",
+            "json",
+            "--reply-timeout-us",
+            "200000",
+        ])
+        .args(["--no-timing-trips", "--out"])
+        .arg(&out_dir)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    let mut summary = String::new();
+    server_out.read_line(&mut summary).unwrap();
+    let status = server.wait().unwrap();
+    assert!(summary.contains("2001 steps"), "{summary}");
+    let hil = json_of(&hil);
+    assert!(status.success(), "plant server exit {status:?}");
+    assert_eq!(hil["trip"], Value::Null, "{}", hil["trip"]);
+    assert_eq!(hil["pose_source"], "truth");
+    for key in [
+        "jitter_p50_us",
+        "jitter_p99_us",
+        "jitter_max_us",
+        "overruns",
+        "tick_compute_median_us",
+        "tick_compute_p99_us",
+        "frames_lost",
+    ] {
+        assert!(hil["timing"][key].is_number(), "timing.{key} missing");
+    }
+    assert_eq!(hil["timing"]["frames_lost"], 0);
+    let variant = |doc: &Value| {
+        doc["variants"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|v| v["name"] == "ASMC")
+            .cloned()
+            .unwrap()
+    };
+    let (a, b) = (variant(&offline), variant(&hil));
+    let mut la = Vec::new();
+    let mut lb = Vec::new();
+    for key in ["tracking", "sync", "forces"] {
+        leaves(&a[key], key.into(), &mut la);
+        leaves(&b[key], key.into(), &mut lb);
+    }
+    assert_eq!(la.len(), lb.len());
+    assert!(la.len() >= 42); // 2 x (1 + 12) tracking, 12 sync, 4 forces
+    let mut worst = 0.0f64;
+    for ((path, x), (_, y)) in la.iter().zip(&lb) {
+        let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+        worst = worst.max(if x == y { 0.0 } else { rel });
+        assert!(rel <= 0.01 || x == y, "{path}: offline {x}, HIL {y}");
+    }
+    eprintln!(
+        "{} metrics compared, largest relative difference {worst:e}",
+        la.len()
+    );
+    // Every sample recorded: 2 s at 1 kHz (header + 2000 rows).
+    let csv = std::fs::read_to_string(out_dir.join("asmc.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2001);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Faults over the link.
+
+/// The network plant with every measurement logged (test instrument; allocation is fine here).
+struct Logged {
+    net: NetworkPlant,
+    log: Vec<(Vec<TableMeasurement>, bool)>,
+}
+
+impl Plant for Logged {
+    type Command = TableCommand;
+    type Measurement = TableMeasurement;
+    type Error = RtError;
+    fn num_tables(&self) -> usize {
+        self.net.num_tables()
+    }
+    fn period(&self) -> f64 {
+        self.net.period()
+    }
+    fn step(&mut self, c: &[TableCommand], m: &mut [TableMeasurement]) -> Result<(), RtError> {
+        let r = self.net.step(c, m);
+        self.log
+            .push((m.to_vec(), self.net.freshness() == Freshness::Stale));
+        r
+    }
+}
+impl GroundTruth for Logged {
+    fn ground_truth(&self, t: usize) -> Option<TrueState> {
+        self.net.ground_truth(t)
+    }
+}
+impl LinkHealth for Logged {
+    fn link_flags(&self) -> LinkFlags {
+        self.net.link_flags()
+    }
+}
+
+struct Outcome {
+    trip: TripReport,
+    samples: usize,
+    /// Raw measurement of each recorded sample k (log entry k + 1: entry 0 is the at-rest step).
+    log: Vec<(Vec<TableMeasurement>, bool)>,
+    times: Vec<f64>,
+}
+
+const SCENARIO: &str = r#"
+name = "fault"
+duration_s = 1.5
+seed = 1
+[reference.z]
+signal = "sine"
+amplitude = 2.0
+freq_hz = 2.0
+fade_s = 0.1
+[[variant]]
+name = "ASMC"
+base = { ifs = true, gbc = true }
+sync = { law = "asmc", k = 0.004998146467597248, beta = 0.0011085248943111586, eps = 0.005440797450907098, tau = 0.4847687071727001, lambda = 200.30363881550875, boundary_layer = 0.1 }
+"#;
+
+/// Run the scenario (z amplitude scaled by `gain`) over the link against the plant with `fault`
+/// from plant step `at_step`, the server applying `link_faults` to its measurement frames.
+fn run_fault(
+    fault: Option<PlantFault>,
+    at_step: u64,
+    link_faults: FaultPlan,
+    gain: f64,
+    reply: Duration,
+) -> Outcome {
+    let spec = ScenarioSpec::from_toml(SCENARIO).unwrap();
+    let params = PlantParams {
+        seed: spec.seed,
+        ..PlantParams::default()
+    };
+    let dt = params.period;
+    let n = (spec.duration_s / dt).round() as usize;
+    let mut tracked = [false; N_DOF];
+    let mut trajectories = Vec::new();
+    for (dof, signal) in spec.references() {
+        let mut t = signal_trajectory(dof, &signal, n, dt, spec.seed, None).unwrap();
+        t.pos
+            .iter_mut()
+            .chain(t.vel.iter_mut())
+            .chain(t.acc.iter_mut())
+            .for_each(|v| *v *= gain);
+        tracked[dof.index()] = true;
+        trajectories.push((dof, t));
+    }
+    let setup = setup_for(
+        &spec.variants[0],
+        &ControllerParamsFile::default(),
+        &params,
+        tracked,
+    )
+    .unwrap();
+    let controller = ClosedLoop::try_new(&setup, assemble(n, &trajectories)).unwrap();
+    let plant = MultiTablePlant::try_new(params).unwrap();
+    let dof = plant.dof_matrices().clone();
+    let plant = FaultyPlant::new(
+        plant,
+        fault.unwrap_or(PlantFault::LvdtDropout {
+            table: 0,
+            actuator: 0,
+        }),
+        if fault.is_some() { at_step } else { u64::MAX },
+    );
+    let mut server = PlantServer::new(
+        plant,
+        "127.0.0.1:0",
+        ServerConfig {
+            idle_timeout: Duration::from_secs(5),
+            faults: link_faults,
+        },
+    )
+    .unwrap();
+    let addr = server.local_addr().unwrap();
+    let handle = std::thread::spawn(move || server.serve().unwrap());
+    let net = NetworkPlant::connect(
+        addr,
+        NetworkPlantConfig {
+            reply_timeout: reply,
+            want_truth: true,
+            fail_after_consecutive_stale: None,
+            ..NetworkPlantConfig::default()
+        },
+    )
+    .unwrap();
+    let mut plant = Logged {
+        net,
+        log: Vec::with_capacity(4 * n),
+    };
+    let setup = SupervisedSetup {
+        ramp_s: 0.5,
+        ..SupervisedSetup::paper_defaults(dt, dof)
+    };
+    let mut sup = Supervised::new(controller, setup, dt).unwrap();
+    sup.start(&mut plant).unwrap();
+    while sup.tick(&mut plant, TimingFlags::default()).unwrap() == TickStatus::Continue {}
+    plant.net.shutdown().unwrap();
+    handle.join().unwrap();
+    let trip = *sup.trip().expect("the fault must trip the interlock");
+    let samples = sup.recording().len();
+    let times = sup.recording().time.clone();
+    Outcome {
+        trip,
+        samples,
+        log: plant.log,
+        times,
+    }
+}
+
+/// First recorded sample at which the fault is visible in the raw measurements, with the limits
+/// written out again (paper_defaults: Table 1 + 10 %, 0.2 MPa minimum chamber pressure).
+fn first_observable(out: &Outcome, p: &InterlockParams) -> usize {
+    let t = p.period_s;
+    for k in 0..out.samples {
+        let (m, stale) = &out.log[k + 1];
+        if *stale {
+            return k;
+        }
+        let (prev, _) = &out.log[k];
+        for (j, table) in m.iter().enumerate() {
+            for a in 0..8 {
+                let x = table.lvdt[a];
+                if !x.is_finite()
+                    || x.abs() > p.actuator_stroke_m[a]
+                    || ((x - prev[j].lvdt[a]) / t).abs() > p.actuator_velocity_ms[a]
+                    || table.accel[a].abs() > p.actuator_acceleration_ms2[a]
+                    || table.pressure_a[a] < p.chamber_pressure_min_pa
+                    || table.pressure_b[a] < p.chamber_pressure_min_pa
+                {
+                    return k;
+                }
+            }
+        }
+    }
+    panic!("the fault never became observable");
+}
+
+fn check(out: &Outcome, causes: &[TripCause], fault_sample: usize) -> usize {
+    let p = InterlockParams::paper_defaults(1e-3);
+    let observable = first_observable(out, &p);
+    let k = out.trip.sample;
+    eprintln!(
+        "trip {} at sample {k}; fault at {fault_sample}, observable at {observable}; ramp sync max {:?}",
+        out.trip.trip, out.trip.ramp_sync_error_max
+    );
+    assert!(
+        causes.contains(&out.trip.trip.cause),
+        "tripped on {}",
+        out.trip.trip
+    );
+    assert!(k >= fault_sample, "tripped before the fault");
+    assert!(
+        observable >= fault_sample,
+        "observable before the fault: the healthy run is not clean"
+    );
+    assert!(
+        k <= observable + MAX_LATENCY,
+        "trip {} ms after observable",
+        k - observable
+    );
+    // Every sample from 0 through the trip, contiguous, then the ramp to rest.
+    assert!(out.samples > k);
+    assert!(
+        out.times
+            .iter()
+            .enumerate()
+            .all(|(i, &t)| (t - i as f64 * 1e-3).abs() < 1e-9)
+    );
+    assert!(out.trip.rest_time_s.is_some(), "ramp-down must complete");
+    observable
+}
+
+fn assert_ramp_in_sync(out: &Outcome) {
+    let s = out.trip.ramp_sync_error_max;
+    for (name, v, limit) in [
+        ("x", s.x, 2e-3),
+        ("y", s.y, 2e-3),
+        ("z", s.z, 2e-3),
+        ("rx", s.rx, 2e-3),
+        ("ry", s.ry, 2e-3),
+        ("rz", s.rz, 2e-3),
+    ] {
+        assert!(v < limit, "sync error {name} = {v} during the ramp-down");
+    }
+}
+
+const LONG: Duration = Duration::from_millis(200);
+/// Fault at plant step 501 = recorded sample 500 (0.5 s, mid-sine).
+const AT: u64 = 501;
+const AT_SAMPLE: usize = 500;
+
+#[test]
+fn lvdt_dropout_trips_at_once_and_the_ramp_stays_in_sync() {
+    let out = run_fault(
+        Some(PlantFault::LvdtDropout {
+            table: 0,
+            actuator: 2,
+        }),
+        AT,
+        FaultPlan::default(),
+        1.0,
+        LONG,
+    );
+    assert_eq!(out.trip.trip.cause, TripCause::SensorNotFinite);
+    assert_eq!(out.trip.trip.channel_name(), "lvdt.X2");
+    let obs = check(&out, &[TripCause::SensorNotFinite], AT_SAMPLE);
+    assert_eq!(out.trip.sample, obs);
+    assert_ramp_in_sync(&out);
+}
+
+#[test]
+fn valve_stuck_open_trips_within_10_ms() {
+    let out = run_fault(
+        Some(PlantFault::ValveStuck {
+            table: 1,
+            actuator: 4,
+            opening: 1.0,
+        }),
+        AT,
+        FaultPlan::default(),
+        1.0,
+        LONG,
+    );
+    // A table whose valve is stuck wide open has lost control: its motion is what trips.
+    check(
+        &out,
+        &[
+            TripCause::ActuatorVelocity,
+            TripCause::ActuatorAcceleration,
+            TripCause::ActuatorStroke,
+            TripCause::ChamberPressureLow,
+            TripCause::DofVelocity,
+            TripCause::DofAcceleration,
+            TripCause::SyncError,
+        ],
+        AT_SAMPLE,
+    );
+}
+
+#[test]
+fn supply_loss_trips_on_chamber_pressure() {
+    let out = run_fault(
+        Some(PlantFault::SupplyLoss {
+            table: 1,
+            pressure_pa: 0.5e6,
+        }),
+        AT,
+        FaultPlan::default(),
+        1.0,
+        LONG,
+    );
+    check(
+        &out,
+        &[TripCause::ChamberPressureLow, TripCause::BalancePressureLow],
+        AT_SAMPLE,
+    );
+}
+
+#[test]
+fn packet_loss_burst_trips_link_loss_on_the_fifth_stale_tick() {
+    // Measurement frames 502..542 dropped by the server (sequence n answers plant step n; the
+    // at-rest step is sequence 1, so frame 502 is recorded sample 500).
+    let plan = FaultPlan {
+        drop: vec![502..542],
+        ..FaultPlan::default()
+    };
+    let out = run_fault(None, 0, plan, 1.0, Duration::from_millis(20));
+    let obs = check(&out, &[TripCause::LinkLoss], AT_SAMPLE);
+    assert_eq!(out.trip.sample, obs + 4, "5 stale ticks in a row");
+    assert_ramp_in_sync(&out);
+}
+
+#[test]
+fn over_limit_drive_trips_on_a_motion_limit() {
+    // 30 x the 2 mm, 2 Hz sine: 60 mm, 0.75 m/s peak, beyond the 0.55 m/s limit.
+    let out = run_fault(None, 0, FaultPlan::default(), 30.0, LONG);
+    check(
+        &out,
+        &[
+            TripCause::ActuatorVelocity,
+            TripCause::ActuatorAcceleration,
+            TripCause::DofVelocity,
+            TripCause::DofAcceleration,
+        ],
+        0,
+    );
+    assert_ramp_in_sync(&out);
+}
