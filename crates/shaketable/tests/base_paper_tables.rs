@@ -96,7 +96,17 @@ fn check_paper_ordering(p: &[ForceMaxima; 3]) {
 #[test]
 fn table_2_at_rest_ifs_then_gbc_cut_the_forces() {
     let reference = vec![DofState::default(); PHASE_SAMPLES];
-    check_paper_ordering(&three_phases(&reference));
+    let p = three_phases(&reference);
+    check_paper_ordering(&p);
+    // At rest the horizontal cylinders must not ring with IFS on (paper: 2.8e4 -> 500 N). With
+    // the 40 Hz acceleration-crossover cap the yaw loop no longer limit-cycles at 104 Hz
+    // (6.4 kN left, measured; 53 kN before): what remains is static, the two tables pushing
+    // against each other through the stiff specimen over their LVDT offsets.
+    assert!(
+        p[1].horizontal_output_max_n < 0.15 * p[0].horizontal_output_max_n,
+        "{p:?}"
+    );
+    assert!(p[1].horizontal_inner_max_n < 1000.0, "{p:?}");
 }
 
 #[test]

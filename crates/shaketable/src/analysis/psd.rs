@@ -66,7 +66,7 @@ pub fn welch_psd(x: &[f64], fs: f64, nperseg: usize) -> Result<Psd, AnalysisErro
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            let one_sided = if k == 0 || (n % 2 == 0 && k == bins - 1) {
+            let one_sided = if k == 0 || (n.is_multiple_of(2) && k == bins - 1) {
                 1.0
             } else {
                 2.0

@@ -44,7 +44,10 @@
 //! valve, the sample-and-hold and the estimator lags gives the shape of the paper's G_d (eq 43):
 //! unity at low frequency, -3 dB near 20 Hz, about -120 deg at 20 Hz. `w_n < w_h` is required
 //! (p > 0). Defaults: [`DEFAULT_PAIR_HZ`], [`DEFAULT_PAIR_DAMPING`] for every DOF (the
-//! measurements behind them are in `docs/base-results.md`).
+//! measurements behind them are in `docs/base-results.md`). The placed Ka is then scaled by
+//! [`DEFAULT_ACCELERATION_SCALE`] and capped so that the acceleration loop's crossover
+//! `Kq Ka w_h²` stays below [`DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ`] (only the stiff yaw column
+//! needs it: placed at 88 Hz it limit-cycled at 104 Hz through the loop delay).
 //!
 //! ## Other parts
 //! IFS: the blocked-actuator force rate `G = k_i Kq,i` sets `K_if = 2π f_if / G` (f_if =
@@ -358,5 +361,60 @@ impl BaseLoopParams {
         };
         out.validate()?;
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn capped_acceleration_gain_limits_the_crossover() {
+        // Hand computation: Kq = 1 m/s, w_h = 2π·50 rad/s, cap 40 Hz:
+        // Ka_max = 2π·40 / (2π·50)² = 40 / (2π·2500) = 2.546e-3 s².
+        let w_h = std::f64::consts::TAU * 50.0;
+        let ka_max = 40.0 / (std::f64::consts::TAU * 2500.0);
+        assert!((capped_acceleration_gain(1.0, 1.0, w_h, 40.0) - ka_max).abs() < 1e-12);
+        // Below the cap the gain is kept.
+        assert_eq!(capped_acceleration_gain(1e-3, 1.0, w_h, 40.0), 1e-3);
+    }
+
+    #[test]
+    fn default_design_keeps_every_acceleration_loop_below_the_cap_and_caps_only_yaw() {
+        // Crossover Kq Ka w_h² from the design's own physics: the halved placement gives
+        // x 26.5 Hz, rz 88 Hz (module doc of DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ).
+        let params = PlantParams::default();
+        let plant = MultiTablePlant::try_new(params.clone()).unwrap();
+        let physics = TablePhysics::of(&plant, 0).unwrap();
+        let design = BaseDesign::default();
+        let b = BaseLoopParams::for_built_plant(&plant, 0, &design).unwrap();
+        for d in 0..N_DOF {
+            let w_h = physics.oil_column_rad_s[d];
+            let crossover_hz = physics.dof_velocity_gain[d] * b.tvc.ka[d] * w_h * w_h / std::f64::consts::TAU;
+            let (_, _, placed) = place_poles(
+                physics.dof_velocity_gain[d],
+                w_h,
+                std::f64::consts::TAU * design.pair_hz[d],
+                design.pair_damping[d],
+            )
+            .unwrap();
+            let capped = b.tvc.ka[d] < 0.999 * placed * design.acceleration_scale;
+            assert!(
+                crossover_hz <= DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ + 1e-9,
+                "dof {d}: {crossover_hz}"
+            );
+            assert_eq!(capped, d == 5, "dof {d}: crossover {crossover_hz} Hz");
+        }
+    }
+
+    #[test]
+    fn non_positive_crossover_cap_is_rejected() {
+        let plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
+        let design = BaseDesign {
+            acceleration_crossover_max_hz: 0.0,
+            ..BaseDesign::default()
+        };
+        let e = BaseLoopParams::for_built_plant(&plant, 0, &design).unwrap_err();
+        assert!(e.to_string().contains("acceleration_crossover_max_hz"), "{e}");
     }
 }

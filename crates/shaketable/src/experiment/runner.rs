@@ -109,7 +109,7 @@ pub fn metrics_of(rec: &Recording, skip: usize, forces: ForceMaxima) -> RunMetri
         }
         worst
     } else {
-        DofErrorStats::of(&vec![DofVec::zeros(); 1], 0)
+        DofErrorStats::of(&[DofVec::zeros(); 1], 0)
     };
     RunMetrics {
         tracking,
