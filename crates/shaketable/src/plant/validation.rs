@@ -230,7 +230,10 @@ fn default_substep_is_inside_the_rk4_stability_region_of_the_linearised_plant() 
     // Source: eigenvalues of the finite-difference Jacobian of the whole right-hand side (dual
     // table + specimen, 134 states) at rest and in motion; RK4 is stable for |R(λh)| <= 1. The
     // guard's pole estimate must bound the spectrum, so that the refined step is stable too.
-    let p = PlantParams::default().ideal();
+    // The balance chambers start charged to the static load, so that "at rest" is an
+    // equilibrium (from the pre-charge start the table is still settling onto its cylinders).
+    let mut p = PlantParams::default().ideal();
+    p.balance.initial_charge = crate::plant::balance::InitialBalanceCharge::StaticLoad;
     let h = p.substep();
     let mut plant = MultiTablePlant::try_new(p).unwrap();
     let mut cmds = vec![TableCommand::default(); 2];
