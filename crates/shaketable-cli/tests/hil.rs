@@ -246,10 +246,12 @@ fn run_fault(
     reply: Duration,
 ) -> Outcome {
     let spec = ScenarioSpec::from_toml(SCENARIO).unwrap();
-    let params = PlantParams {
+    let mut params = PlantParams {
         seed: spec.seed,
         ..PlantParams::default()
     };
+    // As the scenario's [plant] table: the run starts balanced (GBC charged during start-up).
+    params.balance.initial_charge = shaketable::plant::balance::InitialBalanceCharge::StaticLoad;
     let dt = params.period;
     let n = (spec.duration_s / dt).round() as usize;
     let mut tracked = [false; N_DOF];

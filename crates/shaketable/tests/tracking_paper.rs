@@ -16,6 +16,25 @@ use shaketable::experiment::scenario::SignalSpec;
 use shaketable::plant::PlantParams;
 use shaketable::types::{Dof, N_DOF};
 
+/// ASMC with the gains tuned by `shaketable tune-sync` on this plant (Table 4's own gains make the
+/// sync loop unstable here, see docs/sync-results.md).
+fn tuned_asmc() -> SyncParams {
+    let file: ControllerParamsFile =
+        toml::from_str(include_str!("../../../examples/sync-params.toml")).unwrap();
+    let spec = shaketable::experiment::scenario::SyncSpec {
+        law: shaketable::experiment::scenario::SyncLaw::Asmc,
+        ..Default::default()
+    };
+    shaketable::experiment::variant::sync_params(&spec, &file).unwrap()
+}
+
+/// The default plant, starting balanced (GBC charged the chambers during start-up).
+fn balanced_plant() -> PlantParams {
+    let mut p = PlantParams::default();
+    p.balance.initial_charge = shaketable::plant::balance::InitialBalanceCharge::StaticLoad;
+    p
+}
+
 fn commissioned(plant: &PlantParams, sync: Option<SyncParams>) -> (ControllerParamsFile, CommissionParams) {
     let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
     let target = CommissionTarget {
@@ -79,7 +98,7 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
     // separately seeded identification run, against the installed ARX model. Sync is off here:
     // with the current ASMC defaults its switching correction drops the coherence to 0.2-0.8
     // (measured, docs/tracking-results.md), which no linear model can match.
-    let plant = PlantParams::default();
+    let plant = balanced_plant();
     let (file, mut params) = commissioned(&plant, None);
     let models = file.model_table(plant.num_tables).unwrap();
     assert_eq!(file.models.len(), 2, "one z model per table");
@@ -127,7 +146,7 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
 fn feed_forward_beats_traditional_on_the_20_hz_sine_with_asmc() {
     // Threshold from the paper: Table 6's maximum tracking error of FF over traditional is
     // 0.4405/0.735 = 0.60 (table 1); the 20 Hz sine of Fig. 24 must do at least as well.
-    let r = tracking_results(&PlantParams::default(), Some(SyncParams::paper_asmc()));
+    let r = tracking_results(&balanced_plant(), Some(tuned_asmc()));
     let (trad, ff) = (find(&r, "traditional"), find(&r, "feed-forward"));
     for t in 0..2 {
         let ratio = ff.metrics.tracking[t].max.z / trad.metrics.tracking[t].max.z;
@@ -139,8 +158,8 @@ fn feed_forward_beats_traditional_on_the_20_hz_sine_with_asmc() {
 fn preview_beats_causal_feed_forward() {
     // The causal ZPETC leaves a p-sample lag (eq 30: phase -p w T); the preview form removes it,
     // so its error must be smaller. Measured with sync on and off.
-    for sync in [None, Some(SyncParams::paper_asmc())] {
-        let r = tracking_results(&PlantParams::default(), sync);
+    for sync in [None, Some(tuned_asmc())] {
+        let r = tracking_results(&balanced_plant(), sync);
         let (causal, preview) = (find(&r, "feed-forward"), find(&r, "preview"));
         for t in 0..2 {
             let (c, p) = (
