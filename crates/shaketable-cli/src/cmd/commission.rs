@@ -105,24 +105,61 @@ fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
         m.frf.iter().map(g).collect::<Vec<f64>>()
     };
     let title = format!(
-        "table {} {}: identified closed loop vs Welch H1",
+        "table {} {}: identified closed loop vs Welch H1 and the paper's eq 43",
         m.table,
         m.dof.name()
     );
+    // The paper's identified model of the same table (eq 43: G_d for table 1, G_d2 for table 2,
+    // its printed gain sign corrected, see NOTES.md), for the shape comparison of issue 4.
+    let paper = if m.table == 1 {
+        shaketable::control::zpetc::paper::g_d()
+    } else {
+        shaketable::control::zpetc::paper::g_d2()
+    };
+    let paper_label = if m.table == 1 {
+        "paper G_d (eq 43)"
+    } else {
+        "paper G_d2 (eq 43)"
+    };
+    let paper_mag: Vec<f64> = f.iter().map(|&x| paper.freq_response(x).norm()).collect();
+    let paper_phase: Vec<f64> = unwrap_deg(f.iter().map(|&x| paper.freq_response(x).arg().to_degrees()));
     vec![
         Panel::new(&title, "frequency (Hz)", "|G|")
             .log_x()
             .log_y()
             .with(Series::new("measured (H1)", &f, &col(|p| p.measured_mag)))
-            .with(Series::new("model (ARX)", &f, &col(|p| p.model_mag))),
+            .with(Series::new("model (ARX)", &f, &col(|p| p.model_mag)))
+            .with(Series::new(paper_label, &f, &paper_mag)),
         Panel::new("phase", "frequency (Hz)", "phase (deg)")
             .log_x()
-            .with(Series::new("measured (H1)", &f, &col(|p| p.measured_phase_deg)))
-            .with(Series::new("model (ARX)", &f, &col(|p| p.model_phase_deg))),
+            .with(Series::new(
+                "measured (H1)",
+                &f,
+                &unwrap_deg(col(|p| p.measured_phase_deg).into_iter()),
+            ))
+            .with(Series::new(
+                "model (ARX)",
+                &f,
+                &unwrap_deg(col(|p| p.model_phase_deg).into_iter()),
+            ))
+            .with(Series::new(paper_label, &f, &paper_phase)),
         Panel::new("coherence", "frequency (Hz)", "gamma^2")
             .log_x()
             .with(Series::new("coherence", &f, &col(|p| p.coherence))),
     ]
+}
+
+/// Unwrap a phase sequence in degrees (remove 360-degree jumps) for plotting.
+fn unwrap_deg(phases: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for p in phases {
+        let v = match out.last() {
+            Some(&prev) => p - 360.0 * ((p - prev) / 360.0).round(),
+            None => p,
+        };
+        out.push(v);
+    }
+    out
 }
 
 fn roots(v: &[[f64; 2]]) -> String {
