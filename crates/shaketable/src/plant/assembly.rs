@@ -27,7 +27,8 @@ use super::signals_io::{TableCommand, TableMeasurement};
 use super::spreads::SpreadSampler;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
-    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, SupplyParams, ValveTuning,
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, PreparedRates,
+    SupplyParams, ValveTuning,
 };
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
@@ -552,7 +553,11 @@ impl MultiTablePlant {
     /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
     fn substep(&mut self, h: f64) {
         self.freeze_geometry();
-        let m = ((self.stiffest_pole() * h / RK4_STEP_LIMIT).ceil() as usize).clamp(1, MAX_REFINEMENT);
+        let m = if self.one_step_is_stable(h) {
+            1
+        } else {
+            ((self.stiffest_pole() * h / RK4_STEP_LIMIT).ceil() as usize).clamp(1, MAX_REFINEMENT)
+        };
         self.refinements += m - 1;
         let hm = h / m as f64;
         for j in 0..m {
@@ -605,6 +610,49 @@ impl MultiTablePlant {
             }
         }
         worst
+    }
+
+    /// Cheap sufficient condition for [`Self::substep`] taking one RK4 step of `h`:
+    /// `stiffest_pole() * h <= RK4_STEP_LIMIT`, shown from upper bounds of every pole that need
+    /// no square root or division ([`crate::hydraulics::ActuatorKernel::chamber_pole_within`]; a
+    /// balance chamber's land slope is at most `1/sqrt(p_t)` and its volume at least the one at
+    /// the frozen extension). `false` means only that the exact poles must be computed.
+    fn one_step_is_stable(&self, h: f64) -> bool {
+        let limit = RK4_STEP_LIMIT / h;
+        let valves_within = self.model.fixed_pole <= limit;
+        if !valves_within {
+            return false;
+        }
+        let bal = &self.model.balance;
+        let beta = self.model.bulk_modulus;
+        let balance_peak_slope = 1.0 / BALANCE_LAMINAR_TRANSITION.sqrt();
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let ys = &self.state[base..base + TABLE_STATES];
+            let f = &self.frozen[t];
+            for i in 0..N_ACT {
+                let o = ACT + i * ACTUATOR_STATES;
+                let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
+                    .try_into()
+                    .expect("ACTUATOR_STATES-long slice");
+                if !table.kernels[i].chamber_pole_within(st, f.ext0[i], beta, self.model.stuck[t][i], limit) {
+                    return false;
+                }
+            }
+            for j in 0..N_BALANCE {
+                let xb = ys[BAL_X + j];
+                let s = table.actuators[4 + j].cylinder.half_stroke;
+                let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                let dq = self.model.balance_line_conductance
+                    + table.balance_valve_gain * xb.abs() * balance_peak_slope
+                    + bal.external_leakage;
+                let within = beta * dq * (1.0 + 1e-9) <= limit * vol;
+                if !within {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Number of extra RK4 steps the stiffness guard of [`Self::substep`] has taken since the
@@ -825,7 +873,10 @@ fn eval(
         let out = &mut outputs[t];
         let mut q_line_total = 0.0;
         let p_acc = ys[ACC];
-        for i in 0..N_ACT {
+        // Three passes so the square roots and divisions of the 8 actuators and 4 balance
+        // chambers run back to back (independent, they overlap in the pipeline instead of each
+        // actuator's sqrt→div chain stalling the next): prepare, quotients, finish.
+        let prepared: [PreparedRates; N_ACT] = std::array::from_fn(|i| {
             let (u, m) = (f.dir[i], f.arm[i]);
             let ext =
                 f.ext0[i] + u.x * dq[0] + u.y * dq[1] + u.z * dq[2] + m.x * dq[3] + m.y * dq[4] + m.z * dq[5];
@@ -834,40 +885,51 @@ fn eval(
             let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
                 .try_into()
                 .expect("ACTUATOR_STATES-long slice");
-            let a = &table.actuators[i];
-            let r = table.kernels[i].rates(
+            table.kernels[i].prepare(
                 st,
                 cmd.valve[i],
                 [ext, vel],
                 &table.supply,
                 model.bulk_modulus,
                 model.stuck[t][i],
-            );
+            )
+        });
+        let (sp, sr, pt) = (
+            table.supply.supply_pressure,
+            table.supply.return_pressure,
+            BALANCE_LAMINAR_TRANSITION,
+        );
+        let roots: [[f64; 3]; N_ACT] = std::array::from_fn(|i| {
+            let p = &prepared[i];
+            std::array::from_fn(|k| p.root_numerator[k] / p.root_argument[k].sqrt())
+        });
+        let ratio: [f64; N_ACT] =
+            std::array::from_fn(|i| prepared[i].ratio_numerator / prepared[i].ratio_denominator);
+        // Balance chambers: the open land of the 3-way valve (opening > 0 connects supply,
+        // < 0 return; at 0 the flow `K x_b (...)` vanishes) and `β/V_b`.
+        let mut balance_root = [0.0; N_BALANCE];
+        let mut balance_beta_over_volume = [0.0; N_BALANCE];
+        for j in 0..N_BALANCE {
+            let (pb, xb) = (ys[BAL_P + j], ys[BAL_X + j]);
+            let s = table.actuators[4 + j].cylinder.half_stroke;
+            let vol = bal.dead_volume + bal.area * (s + prepared[4 + j].motion()[0].clamp(-s, s));
+            balance_root[j] = regularised_sqrt(if xb < 0.0 { pb - sr } else { sp - pb }, pt);
+            balance_beta_over_volume[j] = model.bulk_modulus / vol;
+        }
+        for i in 0..N_ACT {
+            let (u, m) = (f.dir[i], f.arm[i]);
+            let [ext, vel] = prepared[i].motion();
+            let o = ACT + i * ACTUATOR_STATES;
+            let r = table.kernels[i].finish(&prepared[i], roots[i], ratio[i], &table.supply);
             dy[base + o..base + o + ACTUATOR_STATES].copy_from_slice(&r.d_state);
             let mut line_force = r.output_force;
             if i >= 4 {
                 let j = i - 4;
                 let pb = ys[BAL_P + j];
                 let xb = ys[BAL_X + j];
-                let vol = bal.dead_volume
-                    + bal.area
-                        * (a.cylinder.half_stroke
-                            + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
                 let q_line = (p_acc - pb) * model.balance_line_conductance;
-                let (sp, sr, pt) = (
-                    table.supply.supply_pressure,
-                    table.supply.return_pressure,
-                    BALANCE_LAMINAR_TRANSITION,
-                );
-                // 3-way valve: opening > 0 connects supply, < 0 return (only one land is open).
-                let q_valve = if xb > 0.0 {
-                    table.balance_valve_gain * xb * regularised_sqrt(sp - pb, pt)
-                } else if xb < 0.0 {
-                    table.balance_valve_gain * xb * regularised_sqrt(pb - sr, pt)
-                } else {
-                    0.0
-                };
-                let mut dpb = model.bulk_modulus / vol
+                let q_valve = table.balance_valve_gain * xb * balance_root[j];
+                let mut dpb = balance_beta_over_volume[j]
                     * (q_line + q_valve - bal.area * vel - bal.external_leakage * pb);
                 if pb <= table.supply.cavitation_pressure && dpb < 0.0 {
                     dpb = 0.0;
