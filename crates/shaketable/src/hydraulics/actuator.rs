@@ -171,20 +171,26 @@ impl ActuatorKernel {
     #[inline]
     pub fn valve_flows(&self, xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
         let pt = self.laminar_transition;
-        let (land_a, land_b) = open_lands(xv, pa, pb, ps, pr);
-        let (leak_a, leak_b) = self.null_leakage_flows(pa, pb, ps, pr);
-        (
-            self.gain_a * xv * regularised_sqrt(land_a, pt) + leak_a,
-            -self.gain_b * xv * regularised_sqrt(land_b, pt) + leak_b,
-        )
-    }
-
-    /// Laminar null leakage into the chambers `(C_n (r_a (p_s - p_a) - (p_a - p_r)),
-    /// C_n ((p_s - p_b) - r_a (p_b - p_r)))`, module documentation.
-    #[inline(always)]
-    fn null_leakage_flows(&self, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
-        let (r, cn) = (self.null_ratio, self.null_leakage);
-        (cn * (r * (ps - pa) - (pa - pr)), cn * ((ps - pb) - r * (pb - pr)))
+        let (ka, kb) = (self.gain_a, self.gain_b);
+        let r = self.null_ratio;
+        let cn = self.null_leakage;
+        let leak_a = cn * (r * (ps - pa) - (pa - pr));
+        let leak_b = cn * ((ps - pb) - r * (pb - pr));
+        // Only the lands that are open carry orifice flow (critically lapped spool).
+        let (qa, qb) = if xv > 0.0 {
+            (
+                ka * xv * regularised_sqrt(ps - pa, pt),
+                -kb * xv * regularised_sqrt(pb - pr, pt),
+            )
+        } else if xv < 0.0 {
+            (
+                ka * xv * regularised_sqrt(pa - pr, pt),
+                -kb * xv * regularised_sqrt(ps - pb, pt),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        (qa + leak_a, qb + leak_b)
     }
 
     /// The larger of the two chamber-pressure poles `λ = β/V (∂Q/∂p)` at piston position `x`
@@ -230,7 +236,7 @@ impl ActuatorKernel {
     /// Cheap test that [`Self::chamber_pole`] is at most `limit` (1/s), with no square root or
     /// division: the land slope `(|Δp|/2 + p_t)/(|Δp| + p_t)^{3/2}` is largest, `1/sqrt(p_t)`, at
     /// `Δp = 0`, so `λ <= β (max(K_a, K_b) |x_v|/sqrt(p_t) + C) / min(V_a, V_b)` (C the linear
-    /// leakage coefficients). `true` guarantees the bound (with a 1e-9 relative margin for
+    /// leakage coefficient). `true` guarantees the bound (with a 1e-9 relative margin for
     /// rounding); `false` only means the exact pole must be computed.
     #[inline]
     pub fn chamber_pole_within(
@@ -254,9 +260,8 @@ impl ActuatorKernel {
     /// and valve command `command`: valve states ([`ValveKernel::derivatives`]), chamber
     /// continuity ([`CylinderParams`], Merritt eq. 6-4), pressure force, friction, end stop.
     /// `stuck_opening`: when `Some`, the valve is stuck at that opening (fault injection).
-    /// [`Self::prepare`], the quotients of [`PreparedRates`], then [`Self::finish`]; loops over
-    /// many actuators call the three phases themselves so the square roots and divisions of all
-    /// actuators are evaluated back to back (independent, they then overlap in the pipeline).
+    /// Always inlined: called out of line, the freshly stored `state`/`motion` arguments are
+    /// reloaded as 16-byte pairs that miss store-to-load forwarding (measured with `perf`).
     #[inline(always)]
     pub fn rates(
         &self,
@@ -267,73 +272,21 @@ impl ActuatorKernel {
         bulk_modulus: f64,
         stuck_opening: Option<f64>,
     ) -> ActuatorRates {
-        let p = self.prepare(state, command, motion, supply, bulk_modulus, stuck_opening);
-        let roots = std::array::from_fn(|k| p.root_numerator[k] / p.root_argument[k].sqrt());
-        let ratio = p.ratio_numerator / p.ratio_denominator;
-        self.finish(&p, roots, ratio, supply)
-    }
-
-    /// First phase of [`Self::rates`]: everything before its square roots and divisions.
-    /// Always inlined: called out of line, the freshly stored `state`/`motion` arguments are
-    /// reloaded as 16-byte pairs that miss store-to-load forwarding (measured with `perf`).
-    #[inline(always)]
-    pub fn prepare(
-        &self,
-        state: &[f64; ACTUATOR_STATES],
-        command: f64,
-        motion: [f64; 2],
-        supply: &SupplyParams,
-        bulk_modulus: f64,
-        stuck_opening: Option<f64>,
-    ) -> PreparedRates {
         let [x, v] = motion;
         let valve_state = [state[0], state[1], state[2]];
-        let valve_rates = self.valve.derivatives(&valve_state, command);
+        let dv = self.valve.derivatives(&valve_state, command);
         let xv = match stuck_opening {
             Some(o) => o.clamp(-1.0, 1.0),
             None => self.valve.opening(&valve_state),
         };
         let (pa, pb) = (state[3], state[4]);
-        let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
-        let (land_a, land_b) = open_lands(xv, pa, pb, ps, pr);
-        let pt = self.laminar_transition;
-        let vc = self.cylinder.coulomb_velocity;
-        let (va, vb) = self.cylinder.volumes(x);
-        PreparedRates {
-            valve_rates,
-            opening: xv,
-            pressures: [pa, pb],
-            motion,
-            volumes: [va, vb],
-            root_numerator: [land_a, land_b, self.cylinder.coulomb_friction * v],
-            root_argument: [land_a.abs() + pt, land_b.abs() + pt, v * v + vc * vc],
-            ratio_numerator: bulk_modulus,
-            ratio_denominator: va * vb,
-        }
-    }
-
-    /// Last phase of [`Self::rates`], given `roots[k] = root_numerator[k] / sqrt(root_argument[k])`
-    /// and `ratio = ratio_numerator / ratio_denominator` of `p`.
-    #[inline(always)]
-    pub fn finish(
-        &self,
-        p: &PreparedRates,
-        roots: [f64; 3],
-        ratio: f64,
-        supply: &SupplyParams,
-    ) -> ActuatorRates {
-        let [x, v] = p.motion;
-        let [pa, pb] = p.pressures;
-        let [va, vb] = p.volumes;
-        let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
-        let xv = p.opening;
-        // Valve flows (module documentation): open lands plus laminar null leakage.
-        let (leak_a, leak_b) = self.null_leakage_flows(pa, pb, ps, pr);
-        let qa = self.gain_a * xv * roots[0] + leak_a;
-        let qb = -self.gain_b * xv * roots[1] + leak_b;
+        let ps = supply.supply_pressure;
+        let pr = supply.return_pressure;
+        let (qa, qb) = self.valve_flows(xv, pa, pb, ps, pr);
         let c = &self.cylinder;
+        let (va, vb) = c.volumes(x);
         // β/V_a = β V_b/(V_a V_b): one division for both chambers.
-        let beta_over_vavb = ratio;
+        let beta_over_vavb = bulk_modulus / (va * vb);
         let leak_i = c.internal_leakage * (pa - pb);
         let mut dpa = beta_over_vavb * vb * (qa - c.area_a * v - leak_i - c.external_leakage * pa);
         let mut dpb = beta_over_vavb * va * (qb + c.area_b * v + leak_i - c.external_leakage * pb);
@@ -345,57 +298,14 @@ impl ActuatorKernel {
             dpb = 0.0;
         }
         let pressure_force = c.pressure_force(pa, pb);
-        // Seal friction `b v + F_c v / sqrt(v² + v_c²)` ([`CylinderParams::friction`]).
-        let friction = c.viscous_friction * v + roots[2];
-        let [dxp, dxm, dcf] = p.valve_rates;
         ActuatorRates {
-            d_state: [dxp, dxm, dcf, dpa, dpb],
+            d_state: [dv[0], dv[1], dv[2], dpa, dpb],
             pressure_force,
-            output_force: pressure_force - friction + c.end_stop(x, v),
+            output_force: pressure_force - c.friction(v) + c.end_stop(x, v),
             flow_a: qa,
             flow_b: qb,
         }
     }
-}
-
-impl PreparedRates {
-    /// Piston motion `[x, v]` it was prepared at, m and m/s.
-    #[inline(always)]
-    pub fn motion(&self) -> [f64; 2] {
-        self.motion
-    }
-}
-
-/// Pressure drops `(Δp_a, Δp_b)` over the metering lands open at `x_v`: supply→A and B→return
-/// for `x_v >= 0`, A→return and supply→B for `x_v < 0`. Only these carry orifice flow
-/// (critically lapped spool); at `x_v = 0` the flows `K x_v (...)` vanish whichever pair is taken.
-#[inline(always)]
-fn open_lands(xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
-    if xv < 0.0 {
-        (pa - pr, ps - pb)
-    } else {
-        (ps - pa, pb - pr)
-    }
-}
-
-/// One actuator's right-hand side between [`ActuatorKernel::prepare`] and
-/// [`ActuatorKernel::finish`]: the state-dependent values and the operands of its three square
-/// roots (two orifice lands, the smooth Coulomb sign) and one division (`β/(V_a V_b)`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PreparedRates {
-    valve_rates: [f64; VALVE_STATES],
-    opening: f64,
-    pressures: [f64; 2],
-    motion: [f64; 2],
-    volumes: [f64; 2],
-    /// Numerators `n_k` of the quotients `n_k / sqrt(a_k)`.
-    pub root_numerator: [f64; 3],
-    /// Arguments `a_k > 0` of the square roots.
-    pub root_argument: [f64; 3],
-    /// Numerator of the one division.
-    pub ratio_numerator: f64,
-    /// Denominator of the one division.
-    pub ratio_denominator: f64,
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ pub mod rig;
 pub mod valve;
 
 pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage};
-pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates, PreparedRates};
+pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
 pub use cylinder::CylinderParams;
 pub use error::ParamError;
 pub use oil::{OilParams, SupplyParams};

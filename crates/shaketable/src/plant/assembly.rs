@@ -27,8 +27,7 @@ use super::signals_io::{TableCommand, TableMeasurement};
 use super::spreads::SpreadSampler;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
-    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, PreparedRates,
-    SupplyParams, ValveTuning,
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, SupplyParams, ValveTuning,
 };
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
@@ -873,10 +872,7 @@ fn eval(
         let out = &mut outputs[t];
         let mut q_line_total = 0.0;
         let p_acc = ys[ACC];
-        // Three passes so the square roots and divisions of the 8 actuators and 4 balance
-        // chambers run back to back (independent, they overlap in the pipeline instead of each
-        // actuator's sqrt→div chain stalling the next): prepare, quotients, finish.
-        let prepared: [PreparedRates; N_ACT] = std::array::from_fn(|i| {
+        for i in 0..N_ACT {
             let (u, m) = (f.dir[i], f.arm[i]);
             let ext =
                 f.ext0[i] + u.x * dq[0] + u.y * dq[1] + u.z * dq[2] + m.x * dq[3] + m.y * dq[4] + m.z * dq[5];
@@ -885,51 +881,40 @@ fn eval(
             let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
                 .try_into()
                 .expect("ACTUATOR_STATES-long slice");
-            table.kernels[i].prepare(
+            let a = &table.actuators[i];
+            let r = table.kernels[i].rates(
                 st,
                 cmd.valve[i],
                 [ext, vel],
                 &table.supply,
                 model.bulk_modulus,
                 model.stuck[t][i],
-            )
-        });
-        let (sp, sr, pt) = (
-            table.supply.supply_pressure,
-            table.supply.return_pressure,
-            BALANCE_LAMINAR_TRANSITION,
-        );
-        let roots: [[f64; 3]; N_ACT] = std::array::from_fn(|i| {
-            let p = &prepared[i];
-            std::array::from_fn(|k| p.root_numerator[k] / p.root_argument[k].sqrt())
-        });
-        let ratio: [f64; N_ACT] =
-            std::array::from_fn(|i| prepared[i].ratio_numerator / prepared[i].ratio_denominator);
-        // Balance chambers: the open land of the 3-way valve (opening > 0 connects supply,
-        // < 0 return; at 0 the flow `K x_b (...)` vanishes) and `β/V_b`.
-        let mut balance_root = [0.0; N_BALANCE];
-        let mut balance_beta_over_volume = [0.0; N_BALANCE];
-        for j in 0..N_BALANCE {
-            let (pb, xb) = (ys[BAL_P + j], ys[BAL_X + j]);
-            let s = table.actuators[4 + j].cylinder.half_stroke;
-            let vol = bal.dead_volume + bal.area * (s + prepared[4 + j].motion()[0].clamp(-s, s));
-            balance_root[j] = regularised_sqrt(if xb < 0.0 { pb - sr } else { sp - pb }, pt);
-            balance_beta_over_volume[j] = model.bulk_modulus / vol;
-        }
-        for i in 0..N_ACT {
-            let (u, m) = (f.dir[i], f.arm[i]);
-            let [ext, vel] = prepared[i].motion();
-            let o = ACT + i * ACTUATOR_STATES;
-            let r = table.kernels[i].finish(&prepared[i], roots[i], ratio[i], &table.supply);
+            );
             dy[base + o..base + o + ACTUATOR_STATES].copy_from_slice(&r.d_state);
             let mut line_force = r.output_force;
             if i >= 4 {
                 let j = i - 4;
                 let pb = ys[BAL_P + j];
                 let xb = ys[BAL_X + j];
+                let vol = bal.dead_volume
+                    + bal.area
+                        * (a.cylinder.half_stroke
+                            + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
                 let q_line = (p_acc - pb) * model.balance_line_conductance;
-                let q_valve = table.balance_valve_gain * xb * balance_root[j];
-                let mut dpb = balance_beta_over_volume[j]
+                let (sp, sr, pt) = (
+                    table.supply.supply_pressure,
+                    table.supply.return_pressure,
+                    BALANCE_LAMINAR_TRANSITION,
+                );
+                // 3-way valve: opening > 0 connects supply, < 0 return (only one land is open).
+                let q_valve = if xb > 0.0 {
+                    table.balance_valve_gain * xb * regularised_sqrt(sp - pb, pt)
+                } else if xb < 0.0 {
+                    table.balance_valve_gain * xb * regularised_sqrt(pb - sr, pt)
+                } else {
+                    0.0
+                };
+                let mut dpb = model.bulk_modulus / vol
                     * (q_line + q_valve - bal.area * vel - bal.external_leakage * pb);
                 if pb <= table.supply.cavitation_pressure && dpb < 0.0 {
                     dpb = 0.0;
