@@ -516,33 +516,37 @@ impl MultiTablePlant {
 
     fn measure(&mut self, t: usize, m: &mut TableMeasurement) {
         let sensors = &self.params.sensors;
+        let (lvdt, accel, pressure, balance) = (
+            sensors.lvdt,
+            sensors.accel,
+            sensors.pressure,
+            sensors.balance_pressure,
+        );
+        let (q_lvdt, q_accel, q_pressure, q_balance) = (
+            lvdt.quantum(),
+            accel.quantum(),
+            pressure.quantum(),
+            balance.quantum(),
+        );
         let table = &self.model.tables[t];
         let tr = &self.truth[t];
         let f = &self.frozen[t];
+        let rng = &mut self.noise;
         for i in 0..N_ACT {
             let j = [
                 f.dir[i].x, f.dir[i].y, f.dir[i].z, f.arm[i].x, f.arm[i].y, f.arm[i].z,
             ];
             let a_line: f64 = (0..6).map(|k| j[k] * tr.acceleration[k]).sum();
-            m.lvdt[i] = sensors
-                .lvdt
-                .sample(tr.extension[i], table.lvdt_offset[i], &mut self.noise);
-            m.accel[i] = sensors
-                .accel
-                .sample(a_line, table.accel_offset[i], &mut self.noise);
-            m.pressure_a[i] = sensors
-                .pressure
-                .sample(tr.pressure_a[i], table.pa_offset[i], &mut self.noise);
-            m.pressure_b[i] = sensors
-                .pressure
-                .sample(tr.pressure_b[i], table.pb_offset[i], &mut self.noise);
+            m.lvdt[i] = lvdt.sample_with_quantum(tr.extension[i], table.lvdt_offset[i], q_lvdt, rng);
+            m.accel[i] = accel.sample_with_quantum(a_line, table.accel_offset[i], q_accel, rng);
+            m.pressure_a[i] =
+                pressure.sample_with_quantum(tr.pressure_a[i], table.pa_offset[i], q_pressure, rng);
+            m.pressure_b[i] =
+                pressure.sample_with_quantum(tr.pressure_b[i], table.pb_offset[i], q_pressure, rng);
         }
         for j in 0..N_BALANCE {
-            m.balance_pressure[j] = sensors.balance_pressure.sample(
-                tr.balance_pressure[j],
-                table.balance_offset[j],
-                &mut self.noise,
-            );
+            m.balance_pressure[j] =
+                balance.sample_with_quantum(tr.balance_pressure[j], table.balance_offset[j], q_balance, rng);
         }
     }
 
@@ -977,6 +981,7 @@ impl crate::Plant for MultiTablePlant {
             });
         }
         let dac = self.params.sensors.dac;
+        let q_dac = dac.quantum();
         for (t, c) in commands.iter().enumerate() {
             if !c.is_finite() {
                 return Err(PlantError::NonFiniteCommand { table: t });
@@ -984,11 +989,16 @@ impl crate::Plant for MultiTablePlant {
             let table = &self.model.tables[t];
             let eff = &mut self.model.commands[t];
             for i in 0..N_ACT {
-                eff.valve[i] = dac.sample(c.valve[i], table.dac_offset[i], &mut self.noise);
+                eff.valve[i] =
+                    dac.sample_with_quantum(c.valve[i], table.dac_offset[i], q_dac, &mut self.noise);
             }
             for j in 0..N_BALANCE {
-                eff.balance_valve[j] =
-                    dac.sample(c.balance_valve[j], table.dac_offset[N_ACT + j], &mut self.noise);
+                eff.balance_valve[j] = dac.sample_with_quantum(
+                    c.balance_valve[j],
+                    table.dac_offset[N_ACT + j],
+                    q_dac,
+                    &mut self.noise,
+                );
             }
         }
         let h = self.params.substep();

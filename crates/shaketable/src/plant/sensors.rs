@@ -59,6 +59,13 @@ impl ChannelParams {
     /// Convert `value` (+ fixed `offset`) with noise from `rng`: clip to full scale, round to the quantum.
     #[inline]
     pub fn sample(&self, value: f64, offset: f64, rng: &mut ChaCha8Rng) -> f64 {
+        self.sample_with_quantum(value, offset, self.quantum(), rng)
+    }
+
+    /// [`Self::sample`] with the channel's [`Self::quantum`] `q` computed once by the caller
+    /// (it costs a division and an integer conversion per call otherwise).
+    #[inline]
+    pub fn sample_with_quantum(&self, value: f64, offset: f64, q: f64, rng: &mut ChaCha8Rng) -> f64 {
         let noise = if self.noise_rms > 0.0 {
             let n: f64 = StandardNormal.sample(rng);
             n * self.noise_rms
@@ -66,7 +73,6 @@ impl ChannelParams {
             0.0
         };
         let v = (value + offset + noise).clamp(-self.full_scale, self.full_scale);
-        let q = self.quantum();
         if q > 0.0 { round_to_integer(v / q) * q } else { v }
     }
 }
