@@ -339,4 +339,40 @@ mod tests {
         let expected = 400e-3 / 60.0 * (3.5e6 / (3.5e6 + 0.3e6)) / (3.5e6f64 / (3.5e6 + 0.3e6)).sqrt() / 1.0;
         assert!((q_orifice - expected).abs() < 1e-9, "{q_orifice} vs {expected}");
     }
+
+    #[test]
+    fn division_free_guard_bound_never_understates_the_exact_chamber_pole() {
+        // Independent source: the exact pole `chamber_pole` (land-slope formula). Whenever the
+        // pole exceeds a limit, `chamber_pole_within` must answer false; with the limit at the
+        // bound's closed form `β (max K |x_v|/sqrt(p_t) + C)/min V` (slope at Δp = 0) plus 1 %,
+        // it must answer true.
+        let supply = SupplyParams::default();
+        let beta = 1.4e9;
+        for p in [ActuatorParams::horizontal(), ActuatorParams::vertical()] {
+            let k = ActuatorKernel::new(&p);
+            let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
+            for &xm in &[-1.0, -0.5, -0.01, 0.0, 0.02, 0.3, 1.0] {
+                for &pa in &[pr, 0.5 * ps, ps] {
+                    for &pb in &[pr, 0.3 * ps, ps] {
+                        for &x in &[-1.0, -0.05, 0.0, 0.1, 1.0] {
+                            let st = [0.0, xm, 0.0, pa, pb];
+                            let pole = k.chamber_pole(&st, x, &supply, beta, None);
+                            assert!(!k.chamber_pole_within(&st, x, beta, None, pole * (1.0 - 1e-6)));
+                            let xv = (xm + p.valve.main_null_bias).clamp(-1.0, 1.0);
+                            let (va, vb) = p.cylinder.volumes(x);
+                            let slope = 1.0 / p.valve.laminar_transition.sqrt();
+                            let linear = p.valve.null_leakage * (1.0 + p.null_ratio())
+                                + p.cylinder.internal_leakage
+                                + p.cylinder.external_leakage;
+                            let bound = beta
+                                * (p.valve.gain_a().max(p.valve.gain_b()) * xv.abs() * slope + linear)
+                                / va.min(vb);
+                            assert!(pole <= bound * (1.0 + 1e-9));
+                            assert!(k.chamber_pole_within(&st, x, beta, None, bound * 1.01));
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
