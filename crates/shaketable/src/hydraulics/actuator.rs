@@ -142,6 +142,10 @@ pub struct ActuatorKernel {
     null_ratio: f64,
     null_leakage: f64,
     laminar_transition: f64,
+    /// `max(K_a, K_b)/sqrt(p_t)`, for [`Self::chamber_pole_within`].
+    peak_land_slope_gain: f64,
+    /// `C_n (1 + r_a) + C_i + C_e`, the chamber's linear leakage coefficient.
+    linear_leakage: f64,
     cylinder: CylinderParams,
 }
 
@@ -155,6 +159,10 @@ impl ActuatorKernel {
             null_ratio: p.null_ratio(),
             null_leakage: p.valve.null_leakage,
             laminar_transition: p.valve.laminar_transition,
+            peak_land_slope_gain: p.valve.gain_a().max(p.valve.gain_b()) / p.valve.laminar_transition.sqrt(),
+            linear_leakage: p.valve.null_leakage * (1.0 + p.null_ratio())
+                + p.cylinder.internal_leakage
+                + p.cylinder.external_leakage,
             cylinder: p.cylinder,
         }
     }
@@ -207,7 +215,7 @@ impl ActuatorKernel {
         let (pa, pb) = (state[3], state[4]);
         let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
         let c = &self.cylinder;
-        let linear = self.null_leakage * (1.0 + self.null_ratio) + c.internal_leakage + c.external_leakage;
+        let linear = self.linear_leakage;
         let (land_a, land_b) = if xv >= 0.0 {
             (ps - pa, pb - pr)
         } else {
@@ -223,6 +231,29 @@ impl ActuatorKernel {
         let qa = self.gain_a * open * slope(land_a) + linear;
         let qb = self.gain_b * open * slope(land_b) + linear;
         bulk_modulus * (qa / va).max(qb / vb)
+    }
+
+    /// Cheap test that [`Self::chamber_pole`] is at most `limit` (1/s), with no square root or
+    /// division: the land slope `(|Δp|/2 + p_t)/(|Δp| + p_t)^{3/2}` is largest, `1/sqrt(p_t)`, at
+    /// `Δp = 0`, so `λ <= β (max(K_a, K_b) |x_v|/sqrt(p_t) + C) / min(V_a, V_b)` (C the linear
+    /// leakage coefficient). `true` guarantees the bound (with a 1e-9 relative margin for
+    /// rounding); `false` only means the exact pole must be computed.
+    #[inline]
+    pub fn chamber_pole_within(
+        &self,
+        state: &[f64; ACTUATOR_STATES],
+        x: f64,
+        bulk_modulus: f64,
+        stuck_opening: Option<f64>,
+        limit: f64,
+    ) -> bool {
+        let xv = match stuck_opening {
+            Some(o) => o.clamp(-1.0, 1.0),
+            None => self.valve.opening(&[state[0], state[1], state[2]]),
+        };
+        let (va, vb) = self.cylinder.volumes(x);
+        let bound_times_volume = bulk_modulus * (self.peak_land_slope_gain * xv.abs() + self.linear_leakage);
+        bound_times_volume * (1.0 + 1e-9) <= limit * va.min(vb)
     }
 
     /// Right-hand side at piston `motion = [x, v]` (position from mid stroke, velocity; m, m/s)
@@ -307,5 +338,41 @@ mod tests {
         // regularisation: sqrt(3.5e6) vs 3.5e6/sqrt(3.8e6)
         let expected = 400e-3 / 60.0 * (3.5e6 / (3.5e6 + 0.3e6)) / (3.5e6f64 / (3.5e6 + 0.3e6)).sqrt() / 1.0;
         assert!((q_orifice - expected).abs() < 1e-9, "{q_orifice} vs {expected}");
+    }
+
+    #[test]
+    fn division_free_guard_bound_never_understates_the_exact_chamber_pole() {
+        // Independent source: the exact pole `chamber_pole` (land-slope formula). Whenever the
+        // pole exceeds a limit, `chamber_pole_within` must answer false; with the limit at the
+        // bound's closed form `β (max K |x_v|/sqrt(p_t) + C)/min V` (slope at Δp = 0) plus 1 %,
+        // it must answer true.
+        let supply = SupplyParams::default();
+        let beta = 1.4e9;
+        for p in [ActuatorParams::horizontal(), ActuatorParams::vertical()] {
+            let k = ActuatorKernel::new(&p);
+            let (ps, pr) = (supply.supply_pressure, supply.return_pressure);
+            for &xm in &[-1.0, -0.5, -0.01, 0.0, 0.02, 0.3, 1.0] {
+                for &pa in &[pr, 0.5 * ps, ps] {
+                    for &pb in &[pr, 0.3 * ps, ps] {
+                        for &x in &[-1.0, -0.05, 0.0, 0.1, 1.0] {
+                            let st = [0.0, xm, 0.0, pa, pb];
+                            let pole = k.chamber_pole(&st, x, &supply, beta, None);
+                            assert!(!k.chamber_pole_within(&st, x, beta, None, pole * (1.0 - 1e-6)));
+                            let xv = (xm + p.valve.main_null_bias).clamp(-1.0, 1.0);
+                            let (va, vb) = p.cylinder.volumes(x);
+                            let slope = 1.0 / p.valve.laminar_transition.sqrt();
+                            let linear = p.valve.null_leakage * (1.0 + p.null_ratio())
+                                + p.cylinder.internal_leakage
+                                + p.cylinder.external_leakage;
+                            let bound = beta
+                                * (p.valve.gain_a().max(p.valve.gain_b()) * xv.abs() * slope + linear)
+                                / va.min(vb);
+                            assert!(pole <= bound * (1.0 + 1e-9));
+                            assert!(k.chamber_pole_within(&st, x, beta, None, bound * 1.01));
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -516,33 +516,37 @@ impl MultiTablePlant {
 
     fn measure(&mut self, t: usize, m: &mut TableMeasurement) {
         let sensors = &self.params.sensors;
+        let (lvdt, accel, pressure, balance) = (
+            sensors.lvdt,
+            sensors.accel,
+            sensors.pressure,
+            sensors.balance_pressure,
+        );
+        let (q_lvdt, q_accel, q_pressure, q_balance) = (
+            lvdt.quantum(),
+            accel.quantum(),
+            pressure.quantum(),
+            balance.quantum(),
+        );
         let table = &self.model.tables[t];
         let tr = &self.truth[t];
         let f = &self.frozen[t];
+        let rng = &mut self.noise;
         for i in 0..N_ACT {
             let j = [
                 f.dir[i].x, f.dir[i].y, f.dir[i].z, f.arm[i].x, f.arm[i].y, f.arm[i].z,
             ];
             let a_line: f64 = (0..6).map(|k| j[k] * tr.acceleration[k]).sum();
-            m.lvdt[i] = sensors
-                .lvdt
-                .sample(tr.extension[i], table.lvdt_offset[i], &mut self.noise);
-            m.accel[i] = sensors
-                .accel
-                .sample(a_line, table.accel_offset[i], &mut self.noise);
-            m.pressure_a[i] = sensors
-                .pressure
-                .sample(tr.pressure_a[i], table.pa_offset[i], &mut self.noise);
-            m.pressure_b[i] = sensors
-                .pressure
-                .sample(tr.pressure_b[i], table.pb_offset[i], &mut self.noise);
+            m.lvdt[i] = lvdt.sample_with_quantum(tr.extension[i], table.lvdt_offset[i], q_lvdt, rng);
+            m.accel[i] = accel.sample_with_quantum(a_line, table.accel_offset[i], q_accel, rng);
+            m.pressure_a[i] =
+                pressure.sample_with_quantum(tr.pressure_a[i], table.pa_offset[i], q_pressure, rng);
+            m.pressure_b[i] =
+                pressure.sample_with_quantum(tr.pressure_b[i], table.pb_offset[i], q_pressure, rng);
         }
         for j in 0..N_BALANCE {
-            m.balance_pressure[j] = sensors.balance_pressure.sample(
-                tr.balance_pressure[j],
-                table.balance_offset[j],
-                &mut self.noise,
-            );
+            m.balance_pressure[j] =
+                balance.sample_with_quantum(tr.balance_pressure[j], table.balance_offset[j], q_balance, rng);
         }
     }
 
@@ -552,7 +556,11 @@ impl MultiTablePlant {
     /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
     fn substep(&mut self, h: f64) {
         self.freeze_geometry();
-        let m = ((self.stiffest_pole() * h / RK4_STEP_LIMIT).ceil() as usize).clamp(1, MAX_REFINEMENT);
+        let m = if self.one_step_is_stable(h) {
+            1
+        } else {
+            ((self.stiffest_pole() * h / RK4_STEP_LIMIT).ceil() as usize).clamp(1, MAX_REFINEMENT)
+        };
         self.refinements += m - 1;
         let hm = h / m as f64;
         for j in 0..m {
@@ -605,6 +613,49 @@ impl MultiTablePlant {
             }
         }
         worst
+    }
+
+    /// Cheap sufficient condition for [`Self::substep`] taking one RK4 step of `h`:
+    /// `stiffest_pole() * h <= RK4_STEP_LIMIT`, shown from upper bounds of every pole that need
+    /// no square root or division ([`crate::hydraulics::ActuatorKernel::chamber_pole_within`]; a
+    /// balance chamber's land slope is at most `1/sqrt(p_t)` and its volume at least the one at
+    /// the frozen extension). `false` means only that the exact poles must be computed.
+    fn one_step_is_stable(&self, h: f64) -> bool {
+        let limit = RK4_STEP_LIMIT / h;
+        let valves_within = self.model.fixed_pole <= limit;
+        if !valves_within {
+            return false;
+        }
+        let bal = &self.model.balance;
+        let beta = self.model.bulk_modulus;
+        let balance_peak_slope = 1.0 / BALANCE_LAMINAR_TRANSITION.sqrt();
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let ys = &self.state[base..base + TABLE_STATES];
+            let f = &self.frozen[t];
+            for i in 0..N_ACT {
+                let o = ACT + i * ACTUATOR_STATES;
+                let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
+                    .try_into()
+                    .expect("ACTUATOR_STATES-long slice");
+                if !table.kernels[i].chamber_pole_within(st, f.ext0[i], beta, self.model.stuck[t][i], limit) {
+                    return false;
+                }
+            }
+            for j in 0..N_BALANCE {
+                let xb = ys[BAL_X + j];
+                let s = table.actuators[4 + j].cylinder.half_stroke;
+                let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                let dq = self.model.balance_line_conductance
+                    + table.balance_valve_gain * xb.abs() * balance_peak_slope
+                    + bal.external_leakage;
+                let within = beta * dq * (1.0 + 1e-9) <= limit * vol;
+                if !within {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Number of extra RK4 steps the stiffness guard of [`Self::substep`] has taken since the
@@ -930,6 +981,7 @@ impl crate::Plant for MultiTablePlant {
             });
         }
         let dac = self.params.sensors.dac;
+        let q_dac = dac.quantum();
         for (t, c) in commands.iter().enumerate() {
             if !c.is_finite() {
                 return Err(PlantError::NonFiniteCommand { table: t });
@@ -937,11 +989,16 @@ impl crate::Plant for MultiTablePlant {
             let table = &self.model.tables[t];
             let eff = &mut self.model.commands[t];
             for i in 0..N_ACT {
-                eff.valve[i] = dac.sample(c.valve[i], table.dac_offset[i], &mut self.noise);
+                eff.valve[i] =
+                    dac.sample_with_quantum(c.valve[i], table.dac_offset[i], q_dac, &mut self.noise);
             }
             for j in 0..N_BALANCE {
-                eff.balance_valve[j] =
-                    dac.sample(c.balance_valve[j], table.dac_offset[N_ACT + j], &mut self.noise);
+                eff.balance_valve[j] = dac.sample_with_quantum(
+                    c.balance_valve[j],
+                    table.dac_offset[N_ACT + j],
+                    q_dac,
+                    &mut self.noise,
+                );
             }
         }
         let h = self.params.substep();
