@@ -202,12 +202,15 @@ fn render(t: &TableOut, md: bool) -> String {
     if md {
         let _ = writeln!(
             s,
-            "**{}**\n\n| | paper ({cols}) | ours ({cols}) |\n|---|---|---|",
+            "**{}**\n\nColumns: {cols}.\n\n| | paper | ours |\n|---|---|---|",
             t.title
         );
     } else {
-        let paper = format!("paper ({cols})");
-        let _ = writeln!(s, "{}\n  {:<34} {paper:<44} ours ({cols})", t.title, "");
+        let _ = writeln!(
+            s,
+            "{}\n  columns: {cols}\n  {:<34} {:<44} ours",
+            t.title, "", "paper"
+        );
     }
     for r in &t.rows {
         let paper = r
