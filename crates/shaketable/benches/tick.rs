@@ -17,7 +17,9 @@ use shaketable::Plant;
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::dob::{DobParams, QFilterKind};
 use shaketable::control::dof_state::DofState;
-use shaketable::control::interlock::{InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, TimingFlags};
+use shaketable::control::interlock::{
+    InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, TimingFlags,
+};
 use shaketable::control::sync::SyncParams;
 use shaketable::control::zpetc::paper;
 use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
@@ -30,7 +32,8 @@ const N: usize = 200_000;
 fn controller(dt: f64) -> ClosedLoop {
     let mut tracked = [false; N_DOF];
     tracked[2] = true;
-    let mut models: Vec<[Option<shaketable::dsp::tf::DiscreteTf>; N_DOF]> = vec![Default::default(), Default::default()];
+    let mut models: Vec<[Option<shaketable::dsp::tf::DiscreteTf>; N_DOF]> =
+        vec![Default::default(), Default::default()];
     models[0][2] = Some(paper::g_d());
     models[1][2] = Some(paper::g_d2());
     let setup = ClosedLoopSetup {
@@ -67,7 +70,8 @@ fn bench(c: &mut Criterion) {
     for k in 0..500 {
         ctl.tick(k, &meas, &mut cmds);
         // Valve commands clipped: this is a measurement source, not a closed-loop study.
-        cmds.iter_mut().for_each(|c| c.valve.iter_mut().for_each(|v| *v = v.clamp(-1.0, 1.0)));
+        cmds.iter_mut()
+            .for_each(|c| c.valve.iter_mut().for_each(|v| *v = v.clamp(-1.0, 1.0)));
         plant.step(&cmds, &mut meas).expect("plant");
         recorded.push(meas.clone());
     }
@@ -95,12 +99,15 @@ fn bench(c: &mut Criterion) {
         };
         black_box(sup.check(&input, &refs).expect("check"));
     };
-    c.bench_function("full dual-table tick (base+ASMC+preview ZPETC+DOB+interlock)", |b| {
-        b.iter(|| {
-            tick(k, &mut ctl, &mut supervisor, &mut cmds);
-            k += 1;
-        })
-    });
+    c.bench_function(
+        "full dual-table tick (base+ASMC+preview ZPETC+DOB+interlock)",
+        |b| {
+            b.iter(|| {
+                tick(k, &mut ctl, &mut supervisor, &mut cmds);
+                k += 1;
+            })
+        },
+    );
     let mut times = Vec::with_capacity(100_000);
     for _ in 0..100_000 {
         let t0 = Instant::now();
