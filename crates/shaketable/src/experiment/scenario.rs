@@ -130,6 +130,33 @@ pub struct SyncSpec {
     pub boundary_layer: Option<f64>,
 }
 
+impl SyncSpec {
+    /// A spec of `law` with the given gains (absent gains: parameter file, then Table 4).
+    pub fn from_gains(law: SyncLaw, g: &super::params_file::SyncGains) -> Self {
+        Self {
+            law,
+            k: g.k,
+            beta: g.beta,
+            eps: g.eps,
+            tau: g.tau,
+            lambda: g.lambda,
+            boundary_layer: g.boundary_layer,
+        }
+    }
+
+    /// The gains this spec writes inline.
+    pub fn gains(&self) -> super::params_file::SyncGains {
+        super::params_file::SyncGains {
+            k: self.k,
+            beta: self.beta,
+            eps: self.eps,
+            tau: self.tau,
+            lambda: self.lambda,
+            boundary_layer: self.boundary_layer,
+        }
+    }
+}
+
 /// Feed-forward form of a variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -274,15 +274,7 @@ impl SyncExperiment {
         gains: &SyncGains,
         baseline: Option<&SyncEvaluation>,
     ) -> Result<SyncEvaluation, SyncTuningError> {
-        let spec = SyncSpec {
-            law,
-            k: gains.k,
-            beta: gains.beta,
-            eps: gains.eps,
-            tau: gains.tau,
-            lambda: gains.lambda,
-            boundary_layer: gains.boundary_layer,
-        };
+        let spec = SyncSpec::from_gains(law, gains);
         let variant = self.variant("candidate", spec);
         match self.run_variant(&variant, &ControllerParamsFile::default()) {
             Ok((rec, metrics)) => Ok(self.score(&rec, &metrics, baseline)),
@@ -379,15 +371,7 @@ pub fn resolved_gains(law: SyncLaw, gains: &SyncGains) -> Result<SyncGains, Sync
     let spec = VariantSpec {
         name: "gains".into(),
         base: BaseSpec::default(),
-        sync: SyncSpec {
-            law,
-            k: gains.k,
-            beta: gains.beta,
-            eps: gains.eps,
-            tau: gains.tau,
-            lambda: gains.lambda,
-            boundary_layer: gains.boundary_layer,
-        },
+        sync: SyncSpec::from_gains(law, gains),
         tracking: TrackingSpec::default(),
     };
     let p: SyncParams =

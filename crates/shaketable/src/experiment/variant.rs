@@ -66,15 +66,7 @@ pub fn sync_params(spec: &SyncSpec, params: &ControllerParamsFile) -> Option<Syn
     if let Some(t) = tuned {
         overlay(&mut p, &t);
     }
-    let own = SyncGains {
-        k: spec.k,
-        beta: spec.beta,
-        eps: spec.eps,
-        tau: spec.tau,
-        lambda: spec.lambda,
-        boundary_layer: spec.boundary_layer,
-    };
-    overlay(&mut p, &own);
+    overlay(&mut p, &spec.gains());
     if spec.law == SyncLaw::Smc {
         // The classical law of eq 17 (NOTES.md: c = gamma = 0 means eq 17).
         p.eps = DofVec::zeros();
