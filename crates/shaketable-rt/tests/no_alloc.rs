@@ -123,3 +123,62 @@ fn the_per_tick_paths_do_not_allocate() {
     handle.join().unwrap();
     assert_eq!(n, 0, "NetworkPlant::step allocated {n} times");
 }
+
+#[test]
+fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
+    use shaketable::control::base::BaseLoopParams;
+    use shaketable::control::dob::{DobParams, QFilterKind};
+    use shaketable::control::dof_state::DofState as RefState;
+    use shaketable::control::sync::SyncParams;
+    use shaketable::control::zpetc::paper;
+    use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+    use shaketable::experiment::scenario::FeedForward;
+    use shaketable::plant::{MultiTablePlant, PlantParams};
+    use shaketable::types::DofVec;
+
+    // The whole Fig. 9 stack: two base loops (TVC, IFS, GBC), ASMC, preview ZPETC of eq 43's
+    // models and the observer, driving the simulated plant.
+    let ts = 1e-3;
+    let mut models: Vec<[Option<shaketable::dsp::tf::DiscreteTf>; 6]> =
+        vec![Default::default(), Default::default()];
+    models[0][2] = Some(paper::g_d());
+    models[1][2] = Some(paper::g_d2());
+    let mut tracked = [false; 6];
+    tracked[2] = true;
+    let setup = ClosedLoopSetup {
+        base: vec![BaseLoopParams::paper_defaults(ts); 2],
+        sync: Some(SyncParams::paper_asmc()),
+        tracking: TrackingSetup {
+            feedforward: FeedForward::Preview,
+            observer: Some(DobParams::try_new(48.0, QFilterKind::Eq37, ts, 0).unwrap()),
+            models,
+            tracked,
+        },
+        ts,
+    };
+    let reference: Vec<RefState> = (0..2000)
+        .map(|k| {
+            let mut p = DofVec::zeros();
+            p[2] = 1e-4 * (std::f64::consts::TAU * 5.0 * k as f64 * ts).sin();
+            RefState::at_rest(p)
+        })
+        .collect();
+    let mut ctl = ClosedLoop::try_new(&setup, reference).unwrap();
+    let mut plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
+    let mut cmds = vec![TableCommand::default(); 2];
+    let mut meas = vec![TableMeasurement::default(); 2];
+    for k in 0..100 {
+        ctl.tick(k, &meas, &mut cmds);
+        plant.step(&cmds, &mut meas).unwrap();
+    }
+    let n = count_allocations(|| {
+        for k in 100..600 {
+            ctl.tick(k, &meas, &mut cmds);
+            plant.step(&cmds, &mut meas).unwrap();
+        }
+    });
+    assert_eq!(
+        n, 0,
+        "the controller tick or the plant step allocated {n} times in 500 periods"
+    );
+}
