@@ -111,6 +111,21 @@ pub fn metrics_text(doc: &RunReport) -> String {
         }
         s += &row("sync RMS".into(), arr(&v.metrics.sync.rms));
         s += &row("sync max".into(), arr(&v.metrics.sync.max));
+        if let Some(t) = &v.trip {
+            let _ = writeln!(
+                s,
+                "  TRIPPED at {:.3} s: {:?}, table {}, channel {}, value {:.4e} over limit {:.4e} (metrics cover the samples before the trip)",
+                t.report.trip.time_s,
+                t.report.trip.cause,
+                t.report
+                    .trip
+                    .table
+                    .map_or("-".to_string(), |i| (i + 1).to_string()),
+                t.channel_name,
+                t.report.trip.value,
+                t.report.trip.limit
+            );
+        }
         let f = &v.metrics.forces;
         let _ = writeln!(
             s,

@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use serde::Serialize;
 use shaketable::Plant;
-use shaketable::control::interlock::{InterlockParams, TimingFlags};
+use shaketable::control::interlock::TimingFlags;
 use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::supervised::{
-    PoseSource, Supervised, SupervisedError, SupervisedSetup, TickStatus, TripReport,
+    PoseSource, Supervised, SupervisedError, SupervisedSetup, TickStatus,
 };
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
@@ -26,7 +26,7 @@ use shaketable_rt::{
     FixedRateLoop, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, RtError, TimingSummary,
 };
 
-use crate::cmd::run::{RunReport, VariantRun, report_of};
+use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
 use crate::output::{Format, ensure_dir, print_json};
 use crate::report;
 use crate::scenario_io::{LoadedScenario, Overrides, load};
@@ -104,15 +104,6 @@ pub struct ControlReport {
     pub ticks: usize,
 }
 
-/// A trip with its channel name.
-#[derive(Debug, Serialize)]
-pub struct TripJson {
-    #[serde(flatten)]
-    pub report: TripReport,
-    /// Channel name, e.g. `lvdt.X2`.
-    pub channel_name: String,
-}
-
 fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usize> {
     match name {
         None => Ok(0),
@@ -146,7 +137,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .context("invalid plant parameters")?
         .dof_matrices()
         .clone();
-    let mut interlock = InterlockParams::paper_defaults(dt);
+    let mut interlock = scn.spec.interlock.params(dt);
     if args.no_timing_trips {
         interlock.max_consecutive_stale = u32::MAX;
         interlock.max_late_frames = u64::MAX;
@@ -244,14 +235,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         recording,
         metrics,
         wall_time_s: wall,
+        trip,
     }];
     let doc = ControlReport {
         run: report_of(&scn, &runs, wall),
         timing,
-        trip: trip.map(|t| TripJson {
-            channel_name: t.trip.channel_name(),
-            report: t,
-        }),
+        trip: trip.map(TripJson::from),
         pose_source,
         link,
         warnings: loop_report.warnings,

@@ -11,7 +11,7 @@ use anyhow::Context;
 use shaketable::design::DesignReport;
 use shaketable::experiment::params_file::ControllerParamsFile;
 
-use crate::cmd::run::{RunReport, report_of, run_scenario};
+use crate::cmd::run::{RunReport, Supervision, report_of, run_scenario};
 use crate::output::{Format, ensure_dir, print_json, write_text};
 use crate::report;
 use crate::scenario_io::{Overrides, from_text};
@@ -496,7 +496,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             &overrides,
         )?;
         let t0 = Instant::now();
-        let runs = run_scenario(&scn, args.quiet).with_context(|| format!("experiment {}", e.key))?;
+        let runs = run_scenario(&scn, Supervision::Interlocks, args.quiet)
+            .with_context(|| format!("experiment {}", e.key))?;
         let rd = report_of(&scn, &runs, t0.elapsed().as_secs_f64());
         let dir = args.out.join(e.key);
         ensure_dir(&dir)?;

@@ -9,6 +9,7 @@ use serde::Serialize;
 use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
+use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 
@@ -41,6 +42,10 @@ pub struct Args {
     /// Do not write the CSV files (metrics, plots and report only).
     #[arg(long)]
     pub no_csv: bool,
+    /// Run without the safety interlocks (by default every variant runs supervised, as on the
+    /// real table: a trip ramps the tables to rest and the metrics cover the samples before it).
+    #[arg(long)]
+    pub no_interlocks: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -62,6 +67,35 @@ pub struct VariantReport {
     #[serde(flatten)]
     pub metrics: RunMetrics,
     pub wall_time_s: f64,
+    /// The interlock trip, if one ended the variant early (null otherwise).
+    pub trip: Option<TripJson>,
+}
+
+/// A trip with its channel name.
+#[derive(Debug, Clone, Serialize)]
+pub struct TripJson {
+    #[serde(flatten)]
+    pub report: TripReport,
+    /// Channel name, e.g. `lvdt.X2`.
+    pub channel_name: String,
+}
+
+impl From<TripReport> for TripJson {
+    fn from(report: TripReport) -> Self {
+        Self {
+            channel_name: report.trip.channel_name(),
+            report,
+        }
+    }
+}
+
+/// Whether the offline run is supervised by the interlocks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Supervision {
+    /// Interlocks with the paper's limits (`InterlockParams::paper_defaults`), 2 s ramp-down.
+    Interlocks,
+    /// The bare loop (`runner::run`): nothing stops a diverging variant.
+    None,
 }
 
 /// One variant's run: its recording and metrics.
@@ -70,10 +104,16 @@ pub struct VariantRun {
     pub recording: Recording,
     pub metrics: RunMetrics,
     pub wall_time_s: f64,
+    /// The interlock trip, if any.
+    pub trip: Option<TripReport>,
 }
 
 /// Run every variant of a loaded scenario (two at a time, one per core).
-pub fn run_scenario(scn: &LoadedScenario, quiet: bool) -> anyhow::Result<Vec<VariantRun>> {
+pub fn run_scenario(
+    scn: &LoadedScenario,
+    supervision: Supervision,
+    quiet: bool,
+) -> anyhow::Result<Vec<VariantRun>> {
     let n = scn.reference.len();
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
@@ -88,7 +128,7 @@ pub fn run_scenario(scn: &LoadedScenario, quiet: bool) -> anyhow::Result<Vec<Var
                 .iter()
                 .map(|&v| {
                     let bar = bar.clone();
-                    s.spawn(move || run_variant(scn, v, skip, &mut |_| bar.inc(1000)))
+                    s.spawn(move || run_variant(scn, v, skip, supervision, &mut |_| bar.inc(1000)))
                 })
                 .collect();
             for (&v, h) in chunk.iter().zip(handles) {
@@ -107,6 +147,7 @@ fn run_variant(
     scn: &LoadedScenario,
     v: usize,
     skip: usize,
+    supervision: Supervision,
     progress: &mut dyn FnMut(usize),
 ) -> anyhow::Result<VariantRun> {
     let spec = &scn.spec.variants[v];
@@ -115,13 +156,34 @@ fn run_variant(
     let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())
         .with_context(|| format!("variant `{}`", spec.name))?;
     let mut plant = MultiTablePlant::try_new(scn.plant.clone()).context("invalid plant parameters")?;
-    let (recording, metrics) = run_loop(&mut plant, &mut controller, None, skip, progress)
-        .with_context(|| format!("variant `{}`", spec.name))?;
+    let (recording, metrics, trip) = match supervision {
+        Supervision::None => {
+            let (recording, metrics) = run_loop(&mut plant, &mut controller, None, skip, progress)
+                .with_context(|| format!("variant `{}`", spec.name))?;
+            (recording, metrics, None)
+        }
+        Supervision::Interlocks => {
+            let setup = SupervisedSetup {
+                interlock: scn.spec.interlock.params(scn.plant.period),
+                skip,
+                ..SupervisedSetup::paper_defaults(scn.plant.period, plant.dof_matrices().clone())
+            };
+            run_supervised(&mut plant, controller, setup, progress).map_err(|e| {
+                anyhow::anyhow!(
+                    "variant `{}`: {} (after {} samples)",
+                    spec.name,
+                    e.error,
+                    e.recording.len()
+                )
+            })?
+        }
+    };
     Ok(VariantRun {
         name: spec.name.clone(),
         recording,
         metrics,
         wall_time_s: start.elapsed().as_secs_f64(),
+        trip,
     })
 }
 
@@ -137,6 +199,7 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
                 name: r.name.clone(),
                 metrics: r.metrics.clone(),
                 wall_time_s: r.wall_time_s,
+                trip: r.trip.map(TripJson::from),
             })
             .collect(),
     }
@@ -152,7 +215,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let scn = load(&args.scenario, &overrides)?;
     let start = Instant::now();
-    let runs = run_scenario(&scn, args.quiet)?;
+    let supervision = if args.no_interlocks {
+        Supervision::None
+    } else {
+        Supervision::Interlocks
+    };
+    let runs = run_scenario(&scn, supervision, args.quiet)?;
     let wall = start.elapsed().as_secs_f64();
     let out = args
         .out

@@ -23,7 +23,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::types::Dof;
+use crate::control::interlock::InterlockParams;
+use crate::types::{Dof, DofVec};
 
 /// Errors in a scenario, naming the field.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -259,8 +260,73 @@ pub struct ScenarioSpec {
     /// Parameter file (tuned sync gains, identified models), relative to the scenario.
     #[serde(default)]
     pub params: Option<String>,
+    /// Interlock limits of this test (an `[interlock]` table), over the paper's defaults.
+    #[serde(default)]
+    pub interlock: InterlockSpec,
     #[serde(default, rename = "variant")]
     pub variants: Vec<VariantSpec>,
+}
+
+/// Per-test interlock limits (an `[interlock]` table), in the units a test engineer sets them:
+/// g, m/s, mm, MPa. Every field is optional; unset fields keep
+/// [`InterlockParams::paper_defaults`] (Table 1's ratings plus 10 %).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterlockSpec {
+    /// Platform acceleration limit, g, along every actuator line and for the translational DOFs
+    /// (rotational DOF limits scale by the same factor). Default 2.2 g.
+    pub acceleration_g: Option<f64>,
+    /// Piston and translational DOF velocity limit, m/s (rotations scale alike). Default 0.55.
+    pub velocity_ms: Option<f64>,
+    /// Largest admissible synchronization error between the tables, mm (mrad). Default 2.
+    pub sync_error_mm: Option<f64>,
+    /// Lowest admissible gravity-balance pressure, MPa. Default: the eq-8 gas pre-charge.
+    pub balance_pressure_min_mpa: Option<f64>,
+}
+
+impl InterlockSpec {
+    /// The interlock parameters at controller period `period_s`: the paper's defaults with this
+    /// spec's limits applied, SI.
+    pub fn params(&self, period_s: f64) -> InterlockParams {
+        let mut p = InterlockParams::paper_defaults(period_s);
+        if let Some(g) = self.acceleration_g {
+            let scale = g * crate::units::G / p.actuator_acceleration_ms2[0];
+            p.actuator_acceleration_ms2 *= scale;
+            p.dof_acceleration *= scale;
+        }
+        if let Some(v) = self.velocity_ms {
+            let scale = v / p.actuator_velocity_ms[0];
+            p.actuator_velocity_ms *= scale;
+            p.dof_velocity *= scale;
+        }
+        if let Some(e) = self.sync_error_mm {
+            p.sync_error = DofVec::repeat(e * 1e-3);
+        }
+        if let Some(b) = self.balance_pressure_min_mpa {
+            p.balance_pressure_min_pa = b * 1e6;
+        }
+        p
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        let fields = [
+            ("interlock.acceleration_g", self.acceleration_g),
+            ("interlock.velocity_ms", self.velocity_ms),
+            ("interlock.sync_error_mm", self.sync_error_mm),
+            (
+                "interlock.balance_pressure_min_mpa",
+                self.balance_pressure_min_mpa,
+            ),
+        ];
+        for (name, value) in fields {
+            if let Some(v) = value
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(invalid(name, "must be a positive number"));
+            }
+        }
+        Ok(())
+    }
 }
 
 fn default_seed() -> u64 {
@@ -281,6 +347,7 @@ impl ScenarioSpec {
         if !(self.settle_s.is_finite() && self.settle_s >= 0.0 && self.settle_s < self.duration_s) {
             return Err(invalid("settle_s", "must be >= 0 and shorter than duration_s"));
         }
+        self.interlock.validate()?;
         if self.variants.is_empty() {
             return Err(invalid("variant", "at least one [[variant]] is needed"));
         }
@@ -432,6 +499,35 @@ name = "ASMC"
 sync = { law = "asmc", k = 8.6 }
 tracking = { feedforward = "preview", dob = true }
 "#;
+
+    #[test]
+    fn interlock_table_sets_the_tests_limits_in_si() {
+        let text = format!(
+            "{SINE}[interlock]\nacceleration_g = 3.0\nsync_error_mm = 1.5\nbalance_pressure_min_mpa = 0.8\n"
+        );
+        let spec = ScenarioSpec::from_toml(&text).unwrap();
+        spec.validate().unwrap();
+        let p = spec.interlock.params(1e-3);
+        let d = InterlockParams::paper_defaults(1e-3);
+        // 3 g with g = 9.8 m/s^2 (units::G), on every actuator line.
+        assert!((p.actuator_acceleration_ms2[5] - 29.4).abs() < 1e-12);
+        // Rotational DOF limits scale with the translational ones: 3 g / 2.2 g.
+        assert!((p.dof_acceleration[3] / d.dof_acceleration[3] - 3.0 / 2.2).abs() < 1e-12);
+        assert_eq!(p.sync_error[2], 1.5e-3);
+        assert_eq!(p.balance_pressure_min_pa, 0.8e6);
+        // Unset fields keep the defaults.
+        assert_eq!(p.actuator_velocity_ms, d.actuator_velocity_ms);
+        // No table at all: the defaults.
+        let plain = ScenarioSpec::from_toml(SINE).unwrap();
+        assert_eq!(plain.interlock.params(1e-3).dof_acceleration, d.dof_acceleration);
+    }
+
+    #[test]
+    fn bad_interlock_limit_names_its_field() {
+        let text = format!("{SINE}[interlock]\nvelocity_ms = 0.0\n");
+        let err = ScenarioSpec::from_toml(&text).unwrap().validate().unwrap_err();
+        assert!(err.to_string().contains("interlock.velocity_ms"), "{err}");
+    }
 
     #[test]
     fn parses_references_and_variants() {

@@ -16,11 +16,14 @@ use super::scenario::{BaseMode, SyncLaw, SyncSpec, VariantSpec};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
 pub const DEFAULT_F_Q_HZ: f64 = 48.0;
-/// Gain of the per-actuator proportional smoke-test loop, valve command per metre of error
+/// Gain of the per-actuator proportional smoke-test loop, valve command per metre of error.
 /// A P loop on a valve-cylinder has no damping of its own: it is stable only while
-/// Kq K < 2 zeta w_h of the oil column (about 35 Hz, zeta ~ 0.1 here), so the gain is low:
-/// crossover Kq K / (2 pi) = 1.8 Hz with the vertical Kq of 0.55 m/s.
-pub const ACTUATOR_P_GAIN: f64 = 20.0;
+/// Kq K < 2 zeta w_h of the oil column (zeta ~ 0.1 or less), so the gain is low: crossover
+/// Kq K / (2 pi) = 0.9 Hz with the vertical Kq of 0.55 m/s. Measured on the loaded dual table
+/// (`examples/plant-step.toml`, `run --no-interlocks`): K = 20 grows a 29 Hz horizontal
+/// oscillation after the step (X1 valve command rms 0.0004 -> 0.019 over 10 s, the interlock
+/// trips at 2.2 g after 4.6 s); K = 10 settles (rms 2e-5 after 1 s).
+pub const ACTUATOR_P_GAIN: f64 = 10.0;
 
 /// Errors building a variant, naming the variant and the field.
 #[derive(Debug, thiserror::Error)]
