@@ -10,6 +10,7 @@ pub mod first_order;
 pub mod gbc;
 pub mod ifs;
 pub mod interlock;
+pub mod nelder_mead;
 pub mod param_error;
 pub mod sync;
 pub mod tvc;

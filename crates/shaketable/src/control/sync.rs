@@ -50,6 +50,7 @@
 
 use crate::control::dof_state::DofState;
 use crate::control::param_error::{ControlParamError, check_non_negative_all, check_positive};
+use crate::dsp::filter::Sos;
 use crate::types::{DofVec, N_DOF};
 
 /// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, near the base loop's
@@ -63,6 +64,12 @@ pub const DEFAULT_OUTPUT_UNIT: f64 = 1e-4;
 pub const DEFAULT_BOUNDARY_LAYER: f64 = 0.1;
 /// Default output limit per DOF, m (rad).
 pub const DEFAULT_OUTPUT_LIMIT: f64 = 2e-3;
+/// Default corner of the surface filter, Hz (see [`SurfaceFilter`]).
+pub const DEFAULT_FILTER_CORNER_HZ: f64 = 10.0;
+/// Default damping of the surface filter (Butterworth).
+pub const DEFAULT_FILTER_DAMPING: f64 = std::f64::consts::FRAC_1_SQRT_2;
+/// Default controller period, s (paper section 4: 1 ms).
+pub const DEFAULT_PERIOD: f64 = 1e-3;
 
 /// Table 4, traditional SMC: (k_s, beta_s, c, gamma).
 pub const PAPER_SMC: ReachingGains = ReachingGains {
@@ -164,6 +171,69 @@ pub fn normalised_surface(sync_error: &DofState, lambda: &DofVec) -> DofVec {
     })
 }
 
+impl Default for SurfaceFilter {
+    /// [`DEFAULT_FILTER_CORNER_HZ`], Butterworth damping.
+    fn default() -> Self {
+        Self::new(DEFAULT_FILTER_CORNER_HZ, DEFAULT_FILTER_DAMPING)
+    }
+}
+
+/// Second-order low-pass on the normalised surface, `F(s) = w_c^2 / (s^2 + 2 zeta w_c s + w_c^2)`,
+/// discretised with the bilinear transform pre-warped at `w_c = 2 pi corner_hz` (so the corner
+/// and its -3 dB point for zeta = 1/sqrt 2 sit exactly at `corner_hz`; unit gain at DC).
+///
+/// Not in the paper: the surface `(1 + s/lambda)^2 e` rises as `w^2` above lambda, and the
+/// acceleration it reads is noisy and lags, so without it any useful reaching gain destabilises
+/// the differential mode above the oil column (docs/sync-results.md). Above `corner_hz` the
+/// filtered surface stays flat instead of rising as `w^2`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SurfaceFilter {
+    /// Corner frequency, Hz.
+    pub corner_hz: f64,
+    /// Damping ratio zeta (1/sqrt 2: Butterworth).
+    pub damping: f64,
+}
+
+impl SurfaceFilter {
+    /// A filter with the given corner and damping.
+    pub fn new(corner_hz: f64, damping: f64) -> Self {
+        Self { corner_hz, damping }
+    }
+
+    /// Check the fields for sample period `ts` (the corner must lie below Nyquist).
+    pub fn validate(&self, ts: f64) -> Result<(), ControlParamError> {
+        check_positive("filter.corner_hz", self.corner_hz)?;
+        check_positive("filter.damping", self.damping)?;
+        if self.corner_hz >= 0.5 / ts {
+            return Err(ControlParamError::scalar(
+                "filter.corner_hz",
+                self.corner_hz,
+                "must lie below the Nyquist frequency",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The discrete section at sample period `ts` (bilinear, pre-warped at the corner).
+    pub fn section(&self, ts: f64) -> Sos {
+        let w = std::f64::consts::TAU * self.corner_hz;
+        let k = w / (w * ts / 2.0).tan();
+        let z = self.damping;
+        let d0 = k * k + 2.0 * z * w * k + w * w;
+        let g = w * w / d0;
+        Sos {
+            b: [g, 2.0 * g, g],
+            a: [2.0 * (w * w - k * k) / d0, (k * k - 2.0 * z * w * k + w * w) / d0],
+        }
+    }
+
+    /// Frequency response of the discrete filter at `w` rad/s, sample period `ts`.
+    pub fn response(&self, w: f64, ts: f64) -> realfft::num_complex::Complex64 {
+        let (re, im) = self.section(ts).response(w * ts);
+        realfft::num_complex::Complex64::new(re, im)
+    }
+}
+
 /// Parameters of [`SyncController`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SyncParams {
@@ -187,6 +257,13 @@ pub struct SyncParams {
     pub output_limit: DofVec,
     /// How N > 2 tables are coupled.
     pub coupling: Coupling,
+    /// Low-pass on σ before the reaching law (None: the static map of eq 19 on σ itself).
+    pub filter: Option<SurfaceFilter>,
+    /// DOFs the law acts on (the others get no correction). Default: the translations x, y, z
+    /// (the paper synchronizes X/Y/Z); experiments narrow it to the DOFs with a reference.
+    pub active: [bool; N_DOF],
+    /// Controller period, s (for the filter).
+    pub period: f64,
 }
 
 impl SyncParams {
@@ -205,6 +282,9 @@ impl SyncParams {
             },
             output_limit: DofVec::repeat(DEFAULT_OUTPUT_LIMIT),
             coupling: Coupling::MeanOfOthers,
+            filter: Some(SurfaceFilter::default()),
+            active: [true, true, true, false, false, false],
+            period: DEFAULT_PERIOD,
         }
     }
 
@@ -257,6 +337,10 @@ impl SyncParams {
         if let Switching::BoundaryLayer { width } = self.switching {
             check_positive("switching.width", width)?;
         }
+        check_positive("period", self.period)?;
+        if let Some(f) = &self.filter {
+            f.validate(self.period)?;
+        }
         Ok(())
     }
 }
@@ -280,6 +364,8 @@ pub struct SyncTableStatus {
     pub sync_error: DofState,
     /// Normalised surface s / lambda^2, m (rad).
     pub surface: DofVec,
+    /// The surface after the filter (what the reaching law sees), m (rad).
+    pub filtered: DofVec,
     /// -output_unit * exponential term, m (rad).
     pub exponential: DofVec,
     /// -output_unit * switching term, m (rad).
@@ -295,6 +381,10 @@ pub struct SyncTableStatus {
 pub struct SyncController {
     params: SyncParams,
     status: Vec<SyncTableStatus>,
+    /// The filter's discrete section (None: unfiltered).
+    section: Option<Sos>,
+    /// Transposed-direct-form-II state of the filter, per table and DOF.
+    filter_state: Vec<[[f64; 2]; N_DOF]>,
 }
 
 impl SyncController {
@@ -309,8 +399,10 @@ impl SyncController {
             ));
         }
         Ok(Self {
+            section: params.filter.map(|f| f.section(params.period)),
             params,
             status: vec![SyncTableStatus::default(); n_tables],
+            filter_state: vec![[[0.0; 2]; N_DOF]; n_tables],
         })
     }
 
@@ -381,7 +473,15 @@ impl SyncController {
                 ..SyncTableStatus::default()
             };
             for j in 0..N_DOF {
-                let sigma = surface[j] / p.surface_unit[j];
+                if !p.active[j] {
+                    continue;
+                }
+                let raw_sigma = surface[j] / p.surface_unit[j];
+                let sigma = match &self.section {
+                    Some(sos) => filter_step(sos, &mut self.filter_state[i][j], raw_sigma),
+                    None => raw_sigma,
+                };
+                st.filtered[j] = sigma * p.surface_unit[j];
                 let terms = reaching_terms(&p.gains(j), p.switching, sigma);
                 st.exponential[j] = -p.output_unit[j] * terms.exponential;
                 st.switching[j] = -p.output_unit[j] * terms.switching;
@@ -407,6 +507,18 @@ impl SyncController {
     }
 }
 
+/// One sample of a second-order section, transposed direct form II. A non-finite input
+/// leaves the state untouched and returns NaN (the caller then gives no correction).
+fn filter_step(sos: &Sos, state: &mut [f64; 2], x: f64) -> f64 {
+    if !x.is_finite() {
+        return f64::NAN;
+    }
+    let y = sos.b[0] * x + state[0];
+    state[0] = sos.b[1] * x - sos.a[0] * y + state[1];
+    state[1] = sos.b[2] * x - sos.a[1] * y;
+    y
+}
+
 fn add(a: &DofState, b: &DofState) -> DofState {
     DofState::new(a.pos + b.pos, a.vel + b.vel, a.acc + b.acc)
 }
@@ -425,8 +537,11 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// The static map of eq 19 with sign switching (no surface filter), all DOFs active.
     fn sign_law(mut p: SyncParams) -> SyncParams {
         p.switching = Switching::Sign;
+        p.filter = None;
+        p.active = [true; N_DOF];
         p
     }
 
@@ -534,6 +649,7 @@ mod tests {
         for coupling in [Coupling::MeanOfOthers, Coupling::Neighbours] {
             let mut p = SyncParams::paper_asmc();
             p.coupling = coupling;
+            p.filter = None;
             let mut c = SyncController::try_new(p, 2).unwrap();
             let mut out = [DofVec::zeros(); 2];
             c.step(&[a, b], &mut out).unwrap();
@@ -573,6 +689,61 @@ mod tests {
         assert_relative_eq!(e[0], 1e-3, epsilon = 1e-18);
         assert_relative_eq!(e[1], 0.5e-3, epsilon = 1e-18);
         assert_relative_eq!(e[2], -2e-3, epsilon = 1e-18);
+    }
+
+    #[test]
+    fn surface_filter_has_unit_dc_gain_and_the_designed_corner() {
+        // Bilinear transform pre-warped at w_c maps s = j w_c to z = e^{j w_c T} exactly, so the
+        // discrete filter's gain there is the analog one, 1 / (2 zeta) (closed form of
+        // w_c^2 / (s^2 + 2 zeta w_c s + w_c^2) at s = j w_c), phase -90 deg; DC gain 1.
+        for (fc, zeta) in [(10.0, std::f64::consts::FRAC_1_SQRT_2), (3.0, 0.5), (150.0, 1.0)] {
+            let f = SurfaceFilter::new(fc, zeta);
+            let ts = 1e-3;
+            let at_corner = f.response(std::f64::consts::TAU * fc, ts);
+            assert_relative_eq!(at_corner.norm(), 1.0 / (2.0 * zeta), epsilon = 1e-9);
+            assert_relative_eq!(at_corner.arg(), -std::f64::consts::FRAC_PI_2, epsilon = 1e-9);
+            assert_relative_eq!(f.response(0.0, ts).re, 1.0, epsilon = 1e-12);
+        }
+        let e = SurfaceFilter::new(600.0, 0.7).validate(1e-3).unwrap_err();
+        assert_eq!(e.field, "filter.corner_hz");
+    }
+
+    #[test]
+    fn filtered_law_settles_to_the_static_map_and_keeps_u2_minus_u1() {
+        // A constant 0.3 mm lead of table 1: the filtered surface tends to the raw one (DC gain
+        // 1), so the correction tends to eq 17's -0.287 mm (hand value above); every step
+        // u_2 = -u_1 (the filter is linear and sees -σ on table 2).
+        let mut p = SyncParams::paper_smc();
+        p.switching = Switching::Sign;
+        let mut c = SyncController::try_new(p, 2).unwrap();
+        let mut out = [DofVec::zeros(); 2];
+        let first = {
+            c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
+            out[0][2]
+        };
+        // First sample of a TDF-II section from rest: b0 σ (sign(b0 σ) = 1 for the switching).
+        let b0 = p.filter.unwrap().section(p.period).b[0];
+        assert_relative_eq!(first, -1e-4 * (6.4 * b0 * 0.3 + 0.95), epsilon = 1e-15);
+        for _ in 0..2000 {
+            c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
+            assert_eq!(out[1], -out[0]);
+        }
+        assert_relative_eq!(out[0][2], -0.287e-3, epsilon = 1e-12);
+        // Rotations are not synchronized by default.
+        assert_eq!(out[0][3], 0.0);
+        assert_eq!(c.status()[0].filtered[3], 0.0);
+    }
+
+    #[test]
+    fn inactive_dofs_get_no_correction() {
+        let mut p = sign_law(SyncParams::paper_smc());
+        p.active = [false, false, true, false, false, false];
+        let mut c = SyncController::try_new(p, 2).unwrap();
+        let mut out = [DofVec::zeros(); 2];
+        c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
+        for j in 0..N_DOF {
+            assert_eq!(out[0][j] != 0.0, j == 2, "dof {j}");
+        }
     }
 
     #[test]

@@ -350,7 +350,15 @@ pub fn tune_valve(
         initial.velocity_gain / GAIN_SCALE[1],
         initial.feedforward_gain / GAIN_SCALE[2],
     ];
-    let (best, evaluations) = nelder_mead(&mut cost, x0, [0.3, 0.5, 0.5], settings.max_evaluations);
+    let mut cost_slice = |x: &[f64]| cost(&[x[0], x[1], x[2]]);
+    let (best, evaluations) = crate::control::nelder_mead::minimize(
+        &mut cost_slice,
+        &x0,
+        &[0.3, 0.5, 0.5],
+        settings.max_evaluations,
+        1e-9,
+    );
+    let best = [best[0], best[1], best[2]];
     let tuned = null_offsets(params, with_gains(offsets, &best), settings.substep)?;
     let after = measure_valve(params, tuned, settings)?;
     Ok(ValveTuningReport {
@@ -360,75 +368,6 @@ pub fn tune_valve(
         tuned,
         evaluations,
     })
-}
-
-/// Minimal Nelder-Mead (standard coefficients 1, 2, 0.5, 0.5) in 3 dimensions.
-/// Returns the best point and the number of evaluations used.
-fn nelder_mead(
-    f: &mut dyn FnMut(&[f64; 3]) -> f64,
-    x0: [f64; 3],
-    step: [f64; 3],
-    max_evaluations: usize,
-) -> ([f64; 3], usize) {
-    let mut simplex: Vec<([f64; 3], f64)> = Vec::with_capacity(4);
-    let mut evals = 0;
-    let mut eval = |x: [f64; 3], evals: &mut usize| {
-        *evals += 1;
-        (x, f(&x))
-    };
-    simplex.push(eval(x0, &mut evals));
-    for i in 0..3 {
-        let mut x = x0;
-        x[i] += step[i];
-        simplex.push(eval(x, &mut evals));
-    }
-    let lin = |a: &[f64; 3], b: &[f64; 3], t: f64| {
-        [
-            a[0] + t * (b[0] - a[0]),
-            a[1] + t * (b[1] - a[1]),
-            a[2] + t * (b[2] - a[2]),
-        ]
-    };
-    while evals < max_evaluations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        if (simplex[3].1 - simplex[0].1).abs() < 1e-9 * simplex[0].1.abs().max(1e-12) {
-            break;
-        }
-        let mut c = [0.0; 3];
-        for (x, _) in &simplex[..3] {
-            for k in 0..3 {
-                c[k] += x[k] / 3.0;
-            }
-        }
-        let worst = simplex[3];
-        let reflected = eval(lin(&c, &worst.0, -1.0), &mut evals);
-        if reflected.1 < simplex[0].1 {
-            let expanded = eval(lin(&c, &worst.0, -2.0), &mut evals);
-            simplex[3] = if expanded.1 < reflected.1 {
-                expanded
-            } else {
-                reflected
-            };
-        } else if reflected.1 < simplex[2].1 {
-            simplex[3] = reflected;
-        } else {
-            let contracted = if reflected.1 < worst.1 {
-                eval(lin(&c, &reflected.0, 0.5), &mut evals)
-            } else {
-                eval(lin(&c, &worst.0, 0.5), &mut evals)
-            };
-            if contracted.1 < worst.1.min(reflected.1) {
-                simplex[3] = contracted;
-            } else {
-                let best = simplex[0].0;
-                for item in simplex.iter_mut().skip(1) {
-                    *item = eval(lin(&best, &item.0, 0.5), &mut evals);
-                }
-            }
-        }
-    }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    (simplex[0].0, evals)
 }
 
 #[cfg(test)]

@@ -32,6 +32,8 @@ pub struct SyncGains {
     pub tau: Option<f64>,
     pub lambda: Option<f64>,
     pub boundary_layer: Option<f64>,
+    /// Corner of the surface low-pass, Hz (`control::sync::SurfaceFilter`).
+    pub filter_hz: Option<f64>,
 }
 
 /// Tuned gains of the two laws.

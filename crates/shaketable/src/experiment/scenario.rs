@@ -128,6 +128,8 @@ pub struct SyncSpec {
     pub tau: Option<f64>,
     pub lambda: Option<f64>,
     pub boundary_layer: Option<f64>,
+    /// Corner of the surface low-pass, Hz.
+    pub filter_hz: Option<f64>,
 }
 
 impl SyncSpec {
@@ -141,6 +143,7 @@ impl SyncSpec {
             tau: g.tau,
             lambda: g.lambda,
             boundary_layer: g.boundary_layer,
+            filter_hz: g.filter_hz,
         }
     }
 
@@ -153,6 +156,7 @@ impl SyncSpec {
             tau: self.tau,
             lambda: self.lambda,
             boundary_layer: self.boundary_layer,
+            filter_hz: self.filter_hz,
         }
     }
 }

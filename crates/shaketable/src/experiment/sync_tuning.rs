@@ -30,6 +30,7 @@
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
+use crate::control::nelder_mead::minimize;
 use crate::control::sync::{Switching, SyncParams};
 use crate::plant::{MultiTablePlant, PlantParams};
 use crate::types::{N_ACT, N_DOF};
@@ -56,6 +57,9 @@ pub const SATURATION_ALLOWANCE: f64 = 0.01;
 pub const CHATTER_LIMIT: f64 = 2e-6;
 /// Relative worsening of the tracking RMS tolerated before the penalty starts.
 pub const TRACKING_ALLOWANCE: f64 = 0.05;
+
+/// Highest surface-filter corner the tuner tries, Hz.
+pub const MAX_FILTER_HZ: f64 = 200.0;
 
 /// Errors of the tuning routines.
 #[derive(Debug, thiserror::Error)]
@@ -386,6 +390,7 @@ pub fn resolved_gains(law: SyncLaw, gains: &SyncGains) -> Result<SyncGains, Sync
             Switching::BoundaryLayer { width } => Some(width),
             Switching::Sign => None,
         },
+        filter_hz: p.filter.map(|f| f.corner_hz),
     })
 }
 
@@ -397,12 +402,20 @@ enum Knob {
     Eps,
     Tau,
     Lambda,
+    FilterHz,
 }
 
 fn knobs(law: SyncLaw) -> &'static [Knob] {
     match law {
-        SyncLaw::Smc => &[Knob::K, Knob::Beta, Knob::Lambda],
-        SyncLaw::Asmc => &[Knob::K, Knob::Beta, Knob::Eps, Knob::Tau, Knob::Lambda],
+        SyncLaw::Smc => &[Knob::K, Knob::Beta, Knob::Lambda, Knob::FilterHz],
+        SyncLaw::Asmc => &[
+            Knob::K,
+            Knob::Beta,
+            Knob::Eps,
+            Knob::Tau,
+            Knob::Lambda,
+            Knob::FilterHz,
+        ],
         SyncLaw::None => &[],
     }
 }
@@ -414,6 +427,7 @@ fn get(g: &SyncGains, knob: Knob) -> f64 {
         Knob::Eps => g.eps,
         Knob::Tau => g.tau,
         Knob::Lambda => g.lambda,
+        Knob::FilterHz => g.filter_hz,
     }
     .unwrap_or(0.0)
 }
@@ -425,6 +439,7 @@ fn set(g: &mut SyncGains, knob: Knob, v: f64) {
         Knob::Eps => &mut g.eps,
         Knob::Tau => &mut g.tau,
         Knob::Lambda => &mut g.lambda,
+        Knob::FilterHz => &mut g.filter_hz,
     };
     *slot = Some(v);
 }
@@ -458,6 +473,7 @@ fn first_value(knob: Knob) -> f64 {
         Knob::Eps => 0.05,
         Knob::Tau => 0.5,
         Knob::Lambda => crate::control::sync::DEFAULT_LAMBDA,
+        Knob::FilterHz => crate::control::sync::DEFAULT_FILTER_CORNER_HZ,
     }
 }
 
@@ -482,6 +498,7 @@ pub fn tune_manual(
         tau: Some(first_value(Knob::Tau)),
         lambda: Some(first_value(Knob::Lambda)),
         boundary_layer: None,
+        filter_hz: Some(first_value(Knob::FilterHz)),
     };
     let mut evaluations = 0;
     let mut eval = |g: &SyncGains, n: &mut usize| -> Result<SyncEvaluation, SyncTuningError> {
@@ -494,7 +511,7 @@ pub fn tune_manual(
     for &knob in knobs(law) {
         let bounded = knob == Knob::Tau;
         let directions: &[f64] = match knob {
-            Knob::Tau | Knob::Lambda => &[1.0, -1.0],
+            Knob::Tau | Knob::Lambda | Knob::FilterHz => &[1.0, -1.0],
             _ => &[1.0],
         };
         for &dir in directions {
@@ -561,6 +578,8 @@ fn from_coords(law: SyncLaw, base: &SyncGains, x: &[f64]) -> SyncGains {
     for (&knob, &c) in knobs(law).iter().zip(x) {
         let v = match knob {
             Knob::Tau => 1.0 / (1.0 + (-c).exp()),
+            // The filter corner stays well below Nyquist (the filter validates it).
+            Knob::FilterHz => c.exp().min(MAX_FILTER_HZ),
             _ => c.exp(),
         };
         set(&mut g, knob, v);
@@ -607,7 +626,7 @@ pub fn tune_optimize(
     };
     // Initial simplex: each gain x1.5 (tau: logit + 0.5).
     let step = vec![0.4; x0.len()];
-    nelder_mead(&mut f, &x0, &step, settings.max_evaluations);
+    minimize(&mut f, &x0, &step, settings.max_evaluations, 1e-4);
     if let Some(e) = error {
         return Err(e);
     }
@@ -618,73 +637,6 @@ pub fn tune_optimize(
         tuned,
         evaluations,
     })
-}
-
-/// Nelder-Mead (coefficients 1, 2, 0.5, 0.5) in any dimension; returns the best point.
-fn nelder_mead(
-    f: &mut dyn FnMut(&[f64]) -> f64,
-    x0: &[f64],
-    step: &[f64],
-    max_evaluations: usize,
-) -> Vec<f64> {
-    let n = x0.len();
-    let mut evals = 0;
-    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    let mut eval = |x: Vec<f64>, evals: &mut usize| {
-        *evals += 1;
-        let c = f(&x);
-        (x, c)
-    };
-    simplex.push(eval(x0.to_vec(), &mut evals));
-    for i in 0..n {
-        let mut x = x0.to_vec();
-        x[i] += step[i];
-        simplex.push(eval(x, &mut evals));
-    }
-    let lin = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> {
-        a.iter().zip(b).map(|(a, b)| a + t * (b - a)).collect()
-    };
-    while evals < max_evaluations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        if (simplex[n].1 - simplex[0].1).abs() <= 1e-4 * simplex[0].1.abs() {
-            break;
-        }
-        let mut c = vec![0.0; n];
-        for (x, _) in &simplex[..n] {
-            for k in 0..n {
-                c[k] += x[k] / n as f64;
-            }
-        }
-        let worst = simplex[n].clone();
-        let reflected = eval(lin(&c, &worst.0, -1.0), &mut evals);
-        if reflected.1 < simplex[0].1 {
-            let expanded = eval(lin(&c, &worst.0, -2.0), &mut evals);
-            simplex[n] = if expanded.1 < reflected.1 {
-                expanded
-            } else {
-                reflected
-            };
-        } else if reflected.1 < simplex[n - 1].1 {
-            simplex[n] = reflected;
-        } else {
-            let contracted = if reflected.1 < worst.1 {
-                eval(lin(&c, &reflected.0, 0.5), &mut evals)
-            } else {
-                eval(lin(&c, &worst.0, 0.5), &mut evals)
-            };
-            if contracted.1 < worst.1.min(reflected.1) {
-                simplex[n] = contracted;
-            } else {
-                let best = simplex[0].0.clone();
-                for item in simplex.iter_mut().skip(1) {
-                    let x = lin(&best, &item.0, 0.5);
-                    *item = eval(x, &mut evals);
-                }
-            }
-        }
-    }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    simplex.swap_remove(0).0
 }
 
 /// Store tuned gains in the parameter file (`[sync.smc]` / `[sync.asmc]`).
@@ -701,21 +653,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn nelder_mead_finds_the_minimum_of_a_shifted_quadratic() {
-        // Closed form: the minimum of sum (x_i - i)^2 (1 + i) is at x_i = i.
-        let mut f = |x: &[f64]| {
-            x.iter()
-                .enumerate()
-                .map(|(i, v)| (v - i as f64).powi(2) * (1.0 + i as f64))
-                .sum()
-        };
-        let x = nelder_mead(&mut f, &[3.0, -2.0, 0.5, 1.0], &[0.5; 4], 2000);
-        for (i, v) in x.iter().enumerate() {
-            assert!((v - i as f64).abs() < 1e-2, "{x:?}");
-        }
-    }
-
-    #[test]
     fn coordinates_round_trip() {
         let g = SyncGains {
             k: Some(8.6),
@@ -724,6 +661,7 @@ mod tests {
             tau: Some(0.6),
             lambda: Some(125.0),
             boundary_layer: Some(0.1),
+            filter_hz: Some(7.0),
         };
         let back = from_coords(SyncLaw::Asmc, &g, &to_coords(SyncLaw::Asmc, &g));
         for knob in knobs(SyncLaw::Asmc) {

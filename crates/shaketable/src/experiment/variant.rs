@@ -6,7 +6,7 @@
 
 use crate::control::base::{BaseLoopParams, BaseMode as LoopMode};
 use crate::control::dob::{DobParams, QFilterKind};
-use crate::control::sync::{Switching, SyncParams};
+use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
 use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
@@ -53,6 +53,12 @@ fn overlay(base: &mut SyncParams, g: &SyncGains) {
     }
     if let Some(w) = g.boundary_layer {
         base.switching = Switching::BoundaryLayer { width: w };
+    }
+    if let Some(f) = g.filter_hz {
+        base.filter = Some(SurfaceFilter {
+            corner_hz: f,
+            ..base.filter.unwrap_or_default()
+        });
     }
 }
 
@@ -122,7 +128,14 @@ pub fn setup_for(
         b.validate().map_err(|e| invalid(e.to_string()))?;
         base.push(b);
     }
-    let sync = sync_params_for(spec, params)?;
+    let mut sync = sync_params_for(spec, params)?;
+    if let Some(s) = &mut sync {
+        // The law acts on the DOFs that have a reference (all translations when none has).
+        s.period = ts;
+        if tracked.iter().any(|&t| t) {
+            s.active = tracked;
+        }
+    }
     let observer = if spec.tracking.dob {
         let f_q = spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ);
         Some(

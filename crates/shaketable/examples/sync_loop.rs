@@ -1,0 +1,274 @@
+//! The loop the synchronization controller closes: the differential mode of the two tables.
+//!
+//! 1. No-sync run of a scenario (base loop only): the sync error `e_d = q1 - q2` (true poses) and
+//!    its spectrum.
+//! 2. The same run with a differential correction `+c` on table 1 and `-c` on table 2 (the sync
+//!    law's input point, Fig. 9) on one DOF: Welch H1 of `c -> q1 - q2` (true), and of `c` to the
+//!    estimated position, velocity and acceleration differences the sync law reads.
+//!    The difference to run 1 is used as the output (same seed, so the reference's own sync
+//!    error cancels and only the injection's response is left).
+//! 3. For the linearised law (inside the boundary layer) `c = -g F(z) z^-1 σ`,
+//!    `σ = T_pos + 2 T_vel/λ + T_acc/λ²`, `L = g F z^-1 T_σ`: the sensitivity `|1/(1+L)|` and
+//!    the predicted RMS ratio `sqrt(Σ |S|² P_ed / Σ P_ed)` for a grid of gains; the Nyquist
+//!    winding of `1 + L` decides stability.
+//!
+//! `cargo run --release -p shaketable --example sync_loop -- SCENARIO.toml [DOF=2] [--csv DIR]`
+use std::f64::consts::{PI, TAU};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use realfft::num_complex::Complex64;
+use shaketable::Plant;
+use shaketable::analysis::frf::welch_h1;
+use shaketable::analysis::psd::welch_psd;
+use shaketable::control::base::BaseLoop;
+use shaketable::control::dof_state::{ReferenceGenerator, ReferenceGeneratorParams};
+use shaketable::control::sync::SurfaceFilter;
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::scenario::ScenarioSpec;
+use shaketable::experiment::sync_tuning::{scenario_plant, scenario_reference};
+use shaketable::experiment::variant::setup_for;
+use shaketable::plant::{MultiTablePlant, TableCommand, TableMeasurement};
+use shaketable::types::{DofVec, N_DOF};
+
+/// Differences of one DOF between the tables, per sample.
+struct Diff {
+    truth: Vec<f64>,
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+    acc: Vec<f64>,
+}
+
+fn simulate(spec: &ScenarioSpec, dof: usize, injection: &[f64]) -> Result<Diff, Box<dyn std::error::Error>> {
+    let plant_params = scenario_plant(spec)?;
+    let dt = plant_params.period;
+    let n = injection.len();
+    let reference = scenario_reference(spec, n, dt, &[])?;
+    let mut tracked = [false; N_DOF];
+    for s in &reference {
+        for (j, t) in tracked.iter_mut().enumerate() {
+            *t |= s.pos[j] != 0.0;
+        }
+    }
+    let setup = setup_for(
+        &spec.variants[0],
+        &ControllerParamsFile::default(),
+        &plant_params,
+        tracked,
+    )?;
+    let mut plant = MultiTablePlant::try_new(plant_params.clone())?;
+    let mut base: Vec<BaseLoop> = setup
+        .base
+        .iter()
+        .map(|p| BaseLoop::try_new(p.clone()))
+        .collect::<Result<_, _>>()?;
+    let mut generators: Vec<ReferenceGenerator> = (0..2)
+        .map(|_| ReferenceGenerator::try_new(ReferenceGeneratorParams::new(dt)))
+        .collect::<Result<_, _>>()?;
+    let mut commands = vec![TableCommand::default(); 2];
+    let mut meas = vec![TableMeasurement::default(); 2];
+    plant.step(&commands, &mut meas)?;
+    let mut d = Diff {
+        truth: Vec::with_capacity(n),
+        pos: Vec::with_capacity(n),
+        vel: Vec::with_capacity(n),
+        acc: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        for i in 0..2 {
+            let mut corr = DofVec::zeros();
+            corr[dof] = if i == 0 { injection[k] } else { -injection[k] };
+            let r = generators[i].step(&reference[k].pos);
+            commands[i] = base[i].step(&r, &corr, &meas[i]);
+        }
+        plant.step(&commands, &mut meas)?;
+        let (a, b) = (base[0].dof_state(), base[1].dof_state());
+        d.truth.push(plant.truth(0).pose[dof] - plant.truth(1).pose[dof]);
+        d.pos.push(a.pos[dof] - b.pos[dof]);
+        d.vel.push(a.vel[dof] - b.vel[dof]);
+        d.acc.push(a.acc[dof] - b.acc[dof]);
+    }
+    Ok(d)
+}
+
+fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let spec = ScenarioSpec::from_toml(&std::fs::read_to_string(&args[1])?)?;
+    let dof: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(2);
+    let csv_dir = args
+        .iter()
+        .position(|a| a == "--csv")
+        .and_then(|i| args.get(i + 1));
+    let dt = scenario_plant(&spec)?.period;
+    let fs = 1.0 / dt;
+    let duration: f64 = args
+        .iter()
+        .position(|a| a == "--duration")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(spec.duration_s);
+    let n = (duration / dt).round() as usize;
+    let skip = (spec.settle_s / dt).round() as usize;
+    // Injection: white Gaussian noise, first-order low-passed at 150 Hz, 20 µm rms.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let a = (-TAU * 150.0 * dt).exp();
+    let mut y = 0.0;
+    let mut c: Vec<f64> = (0..n)
+        .map(|_| {
+            let w: f64 = StandardNormal.sample(&mut rng);
+            y = a * y + (1.0 - a) * w;
+            y
+        })
+        .collect();
+    let rms = (c.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+    c.iter_mut().for_each(|v| *v *= 20e-6 / rms);
+
+    let zero = vec![0.0; n];
+    let none = simulate(&spec, dof, &zero)?;
+    let inj = simulate(&spec, dof, &c)?;
+    let nper = 1000;
+    let ci = &c[skip..];
+    let t_true = welch_h1(ci, &sub(&inj.truth, &none.truth)[skip..], fs, nper)?;
+    let t_pos = welch_h1(ci, &sub(&inj.pos, &none.pos)[skip..], fs, nper)?;
+    let t_vel = welch_h1(ci, &sub(&inj.vel, &none.vel)[skip..], fs, nper)?;
+    let t_acc = welch_h1(ci, &sub(&inj.acc, &none.acc)[skip..], fs, nper)?;
+    let p_ed = welch_psd(&none.truth[skip..], fs, nper)?;
+    let ed_rms = (none.truth[skip..].iter().map(|v| v * v).sum::<f64>() / (n - skip) as f64).sqrt();
+    println!("no-sync sync error (dof {dof}): rms {:.4} mm", ed_rms * 1e3);
+    println!("f_hz |T_true| ph_deg |T_pos| |T_vel|/w |T_acc|/w^2 coh  sqrtP_ed(um/sqrtHz)");
+    for k in [1, 2, 5, 10, 15, 20, 25, 30, 40, 50, 60, 80, 100, 150, 200] {
+        let w = TAU * t_true.freq_hz[k];
+        println!(
+            "{:5.0} {:.3} {:7.1} {:.3} {:.3} {:.3} {:.3} {:.3}",
+            t_true.freq_hz[k],
+            t_true.h[k].norm(),
+            t_true.phase_deg(k),
+            t_pos.h[k].norm(),
+            t_vel.h[k].norm() / w,
+            t_acc.h[k].norm() / (w * w),
+            t_true.coherence[k],
+            p_ed.density[k].sqrt() * 1e6
+        );
+    }
+    // Where the no-sync error's power sits.
+    let mean = none.truth[skip..].iter().sum::<f64>() / (n - skip) as f64;
+    let df = p_ed.freq_hz[1];
+    let band = |lo: f64, hi: f64| {
+        let p: f64 = (0..p_ed.freq_hz.len())
+            .filter(|&k| p_ed.freq_hz[k] >= lo && p_ed.freq_hz[k] < hi)
+            .map(|k| p_ed.density[k] * df)
+            .sum();
+        p.sqrt() * 1e3
+    };
+    let est_mean = none.pos[skip..].iter().sum::<f64>() / (n - skip) as f64;
+    println!(
+        "estimated (what the law reads) mean difference {:.4} mm",
+        est_mean * 1e3
+    );
+    println!(
+        "no-sync error: mean {:.4} mm; rms in bands (mm): 0-5 Hz {:.4}, 5-15 {:.4}, 15-25 {:.4}, 25-35 {:.4}, 35-60 {:.4}, 60-500 {:.4}",
+        mean * 1e3,
+        band(0.0, 5.0),
+        band(5.0, 15.0),
+        band(15.0, 25.0),
+        band(25.0, 35.0),
+        band(35.0, 60.0),
+        band(60.0, 501.0)
+    );
+    if let Some(dir) = csv_dir {
+        let mut s = String::from("f_hz,t_true_re,t_true_im,t_sigma_re,t_sigma_im,p_ed\n");
+        for k in 0..t_true.freq_hz.len() {
+            s += &format!(
+                "{},{},{},{},{},{}\n",
+                t_true.freq_hz[k],
+                t_true.h[k].re,
+                t_true.h[k].im,
+                t_pos.h[k].re,
+                t_pos.h[k].im,
+                p_ed.density[k]
+            );
+        }
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(format!("{dir}/diff_mode.csv"), s)?;
+    }
+    // Linearised law: gain g (m of correction per m of surface) with surface lambda and filter.
+    let predict = |g: f64, lambda: f64, filter: Option<SurfaceFilter>| -> (f64, f64, i64) {
+        let mut num = 0.0;
+        let mut den = 0.0;
+        let mut min_dist = f64::INFINITY;
+        let mut phase_total = 0.0;
+        let mut prev: Option<Complex64> = None;
+        for k in 1..t_true.freq_hz.len() {
+            let f = t_true.freq_hz[k];
+            let w = TAU * f;
+            let t_sigma = t_pos.h[k] + t_vel.h[k] * (2.0 / lambda) + t_acc.h[k] / (lambda * lambda);
+            let delay = Complex64::from_polar(1.0, -w * dt);
+            let filt = filter.map_or(Complex64::new(1.0, 0.0), |fl| fl.response(w, dt));
+            let l = t_sigma * delay * filt * g;
+            let one_plus = l + 1.0;
+            min_dist = min_dist.min(one_plus.norm());
+            if let Some(p) = prev {
+                phase_total += (one_plus / p).arg();
+            }
+            prev = Some(one_plus);
+            let s = 1.0 / one_plus;
+            num += s.norm_sqr() * p_ed.density[k] * df;
+            den += p_ed.density[k];
+        }
+        // Winding of 1+L around 0 over [0, Nyquist] (half the full contour): 0 for stable.
+        let winding = (phase_total / PI).round() as i64;
+        // The static offset: the law sees only the measured part `est_mean` (S(0) = 1 / (1 + 2 g),
+        // T_pos(0) = 2); the rest (sensor offsets) stays in the true sync error.
+        let s0 = 1.0 / (1.0 + 2.0 * g);
+        let residual_mean = mean - est_mean + est_mean * s0;
+        (
+            ((num + residual_mean * residual_mean) / (den * df + mean * mean)).sqrt(),
+            min_dist,
+            winding,
+        )
+    };
+    println!("linearised law: g (mm/mm), lambda, filter -> predicted rms ratio, min|1+L|, winding");
+    let mut best = (f64::INFINITY, 0.0, 0.0, 0.0);
+    for &lambda_hz in &[5.0, 10.0, 20.0, 40.0, 1e3] {
+        for &fc in &[0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0] {
+            for i in 0..40 {
+                let g = 0.05 * 1.2f64.powi(i);
+                let (r, m, wnd) = predict(
+                    g,
+                    TAU * lambda_hz,
+                    Some(SurfaceFilter::new(fc, std::f64::consts::FRAC_1_SQRT_2)),
+                );
+                if wnd == 0 && m > 0.5 && r < best.0 {
+                    best = (r, g, lambda_hz, fc);
+                }
+            }
+        }
+    }
+    let floor = (mean - est_mean).abs() / ed_rms;
+    println!(
+        "floor: the true offset the sensors do not see, {:.4} mm = {:.3} of the no-sync rms",
+        (mean - est_mean).abs() * 1e3,
+        floor
+    );
+    println!(
+        "best stable (min|1+L| > 0.5) predicted ratio {:.3} at g {:.3}, lambda 2pi {} Hz, filter {} Hz",
+        best.0, best.1, best.2, best.3
+    );
+    for &lambda in &[125.7, 250.0, 1e4] {
+        for &fc in &[0.0, 40.0, 20.0] {
+            let filter = (fc > 0.0).then(|| SurfaceFilter::new(fc, std::f64::consts::FRAC_1_SQRT_2));
+            let mut line = format!("lambda {lambda:7.1} filter {fc:4.0} Hz:");
+            for &g in &[0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0] {
+                let (r, m, wnd) = predict(g, lambda, filter);
+                line += &format!(" g{g}: {r:.3}/{m:.2}/{wnd}");
+            }
+            println!("{line}");
+        }
+    }
+    Ok(())
+}
