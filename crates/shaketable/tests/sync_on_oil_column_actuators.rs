@@ -76,8 +76,15 @@ fn sync_error_mm(sync: Option<SyncParams>) -> (f64, f64) {
 #[test]
 fn smc_and_asmc_reduce_the_sync_error_of_a_12_hz_sine() {
     let none = sync_error_mm(None);
-    let smc = sync_error_mm(Some(SyncParams::paper_smc()));
-    let asmc = sync_error_mm(Some(SyncParams::paper_asmc()));
+    // Table 4's gains on the unfiltered surface (the paper's static map of eq 19): on this ideal
+    // bench the surface's lead is what closes the loop at 12 Hz; the physics plant needs the
+    // filter (docs/sync-results.md).
+    let unfiltered = |mut p: SyncParams| {
+        p.filter = None;
+        p
+    };
+    let smc = sync_error_mm(Some(unfiltered(SyncParams::paper_smc())));
+    let asmc = sync_error_mm(Some(unfiltered(SyncParams::paper_asmc())));
     println!("z sync error, rms/max mm: none {none:.4?}  smc {smc:.4?}  asmc {asmc:.4?}");
     // Without sync the two loops differ by the 20 % valve mismatch: a sizeable error.
     assert!(none.1 > 0.2, "bench must produce a sync error: {none:?}");

@@ -111,7 +111,7 @@ mod tests {
             x[0] * x[0] + x[1] * x[1]
         };
         let (_, evals) = minimize(&mut f, &[5.0, 5.0], &[1.0, 1.0], 10, 0.0);
-        assert!(evals <= 12 && evals >= 10, "{evals}");
+        assert!((10..=12).contains(&evals), "{evals}");
         assert_eq!(calls, evals);
     }
 }

@@ -741,8 +741,8 @@ mod tests {
         let mut c = SyncController::try_new(p, 2).unwrap();
         let mut out = [DofVec::zeros(); 2];
         c.step(&[pos_state(0.3e-3), pos_state(0.0)], &mut out).unwrap();
-        for j in 0..N_DOF {
-            assert_eq!(out[0][j] != 0.0, j == 2, "dof {j}");
+        for (j, u) in out[0].iter().enumerate() {
+            assert_eq!(*u != 0.0, j == 2, "dof {j}");
         }
     }
 

@@ -566,6 +566,10 @@ fn to_coords(law: SyncLaw, g: &SyncGains) -> Vec<f64> {
             let v = get(g, knob);
             match knob {
                 Knob::Tau => (v / (1.0 - v)).ln(),
+                // eps = 0 (the manual search left the adaptive law off) starts at 1, where eq 19
+                // is close to the classical law for |σ| < 1 (a small eps would blow the switching
+                // term beta |σ|^tau / eps up).
+                Knob::Eps if v == 0.0 => 0.0,
                 // A zero gain (switched off by the manual search) starts from a small value.
                 _ => v.max(first_value(knob) * 0.1).ln(),
             }
@@ -603,9 +607,11 @@ pub fn tune_optimize(
     }
     let start = resolved_gains(law, start)?;
     let x0 = to_coords(law, &start);
-    let mut evaluations = 0;
     let mut error = None;
-    let mut best: Option<(f64, SyncEvaluation, SyncGains)> = None;
+    // The start itself is a candidate: the optimizer never returns worse than it was given.
+    let at_start = exp.evaluate(law, &start, Some(baseline))?;
+    let mut evaluations = 1;
+    let mut best: Option<(f64, SyncEvaluation, SyncGains)> = Some((at_start.cost, at_start, start));
     let mut f = |x: &[f64]| -> f64 {
         let g = from_coords(law, &start, x);
         evaluations += 1;
