@@ -9,7 +9,8 @@
 //!   s_i   = q''_ise + 2 lambda q'_ise + lambda^2 q_ise = (d/dt + lambda)^2 q_ise  eq (16)
 //!   s~_i  = s_i / lambda^2            (our normalisation: s~ is in reference units, m or rad;
 //!                                      for a pure position error s~ = q_ise)
-//!   σ     = s~_i / surface_unit       (dimensionless; default surface_unit = 1 mm / 1 mrad)
+//!   σ     = F(z) s~_i / surface_unit  (dimensionless; default surface_unit = 1 mm / 1 mrad;
+//!                                      F: optional 2nd-order low-pass, [`SurfaceFilter`], ours)
 //!   u_i   = -output_unit [ k (1 + eps |σ|^(1/tau)) σ + beta (1 + |σ|^tau / eps) sw(σ) ]  eq (19)
 //!   u_i   = -output_unit [ k σ + beta sw(σ) ]   when eps = 0 (classical, eq 17 form)
 //!                                     (default output_unit = 0.1 mm / 0.1 mrad)

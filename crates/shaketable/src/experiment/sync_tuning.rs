@@ -6,7 +6,8 @@
 //! `shaketable run` does):
 //!
 //! * [`tune_manual`]: that procedure, automated. Gains start at zero; each parameter in turn (k,
-//!   beta, then eps and tau for the ASMC, then lambda) is raised geometrically while the cost
+//!   beta, then eps and tau for the ASMC, then lambda, then the surface filter's corner, the
+//!   last two also downwards) is raised geometrically while the cost
 //!   keeps falling, and left at its best value.
 //! * [`tune_optimize`]: Nelder-Mead in log-gain space (tau through a logit), started from the
 //!   manual result, on the same cost.
