@@ -146,10 +146,9 @@ fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
             est.magnitude_db(k20),
             est.phase_deg(k20)
         );
-        // Issue 4: within +-3 dB and +-20 deg of G_d over 0.1-30 Hz. The phase holds (measured
-        // 15.7 / 16.9 deg with the Fig. 17 table differences); the magnitude misses by 0.3 dB on
-        // table 2 at 29 Hz (measured 2.95 / 3.30 dB, docs/base-results.md): we allow 3.5 dB.
-        assert!(worst_db < 3.5, "table {t}: {worst_db} dB");
+        // Issue 4: within +-3 dB and +-20 deg of G_d over 0.1-30 Hz, with the Fig. 17 table
+        // differences (docs/base-results.md has the measured figures).
+        assert!(worst_db < 3.0, "table {t}: {worst_db} dB");
         assert!(worst_deg < 20.0, "table {t}: {worst_deg} deg");
         // Near 20 Hz G_d is -2.9 dB; the two tables straddle it (-1.0 / -4.5 dB, Fig. 17).
         assert!(
