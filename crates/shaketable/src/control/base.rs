@@ -12,6 +12,15 @@
 //! reference position, "to the reference input port of the fundamental close-loop control"
 //! (section 3, Fig. 9). [`BaseMode::ActuatorP`] replaces TVC/IFS by a plain proportional
 //! loop per actuator on `H_f r` for plant smoke tests.
+//!
+//! **Feedback zero at installation** ([`BaseLoopParams::feedback_zero_samples`]): a lab bolts the
+//! specimen to the tables where they stand and zeroes the DOF feedback there, so the controller
+//! holds the pose the specimen was mounted at instead of each table's own sensor zero. Without
+//! it, two tables joined by a stiff specimen fight over the difference of their LVDT offsets
+//! (10 µm each by default: ~6 kN of horizontal force at rest and a static sync error of
+//! ~0.03 mm that no controller acting on the sensors can see). The zero is taken in DOF space
+//! (the mean of `H_h lvdt` over the first samples), so the actuator offsets' inner-force part
+//! (the null space of `H_h`) stays: IFS still has its job.
 
 use crate::control::dof_state::{DofEstimator, DofEstimatorParams, DofState};
 use crate::control::gbc::{GbcParams, GbcStatus, GravityBalance};
@@ -54,7 +63,15 @@ pub struct BaseLoopParams {
     pub gbc_enabled: bool,
     /// Which loop drives the valves.
     pub mode: BaseMode,
+    /// Feedback zero at installation: the DOF pose estimate averaged over this many first
+    /// samples becomes the origin of the loop's DOF coordinates (0: the sensors' own zero).
+    /// DOF mode only. See the module doc.
+    pub feedback_zero_samples: usize,
 }
+
+/// Default [`BaseLoopParams::feedback_zero_samples`] for a table in service: 100 samples
+/// (0.1 s at 1 kHz; LVDT noise 2 µm averages to ~0.1 µm of DOF origin).
+pub const DEFAULT_FEEDBACK_ZERO_SAMPLES: usize = 10;
 
 impl BaseLoopParams {
     /// The documented defaults of every part, IFS and GBC on, at period `ts`.
@@ -68,6 +85,7 @@ impl BaseLoopParams {
             ifs_enabled: true,
             gbc_enabled: true,
             mode: BaseMode::Dof,
+            feedback_zero_samples: 0,
         }
     }
 
@@ -114,6 +132,12 @@ pub struct BaseLoop {
     ifs: InnerForceSuppression,
     gbc: GravityBalance,
     status: BaseLoopStatus,
+    /// DOF origin of the feedback zero (running mean while it is being taken).
+    origin: DofVec,
+    /// Samples averaged into `origin` so far.
+    zero_samples_taken: usize,
+    /// The estimate in the loop's coordinates (minus `origin`).
+    state: DofState,
 }
 
 impl BaseLoop {
@@ -126,6 +150,9 @@ impl BaseLoop {
             ifs: InnerForceSuppression::try_new(params.ifs)?,
             gbc: GravityBalance::try_new(params.gbc)?,
             status: BaseLoopStatus::default(),
+            origin: DofVec::zeros(),
+            zero_samples_taken: 0,
+            state: DofState::default(),
             params,
         })
     }
@@ -164,7 +191,15 @@ impl BaseLoop {
             return TableCommand::default();
         }
         let m = &self.params.matrices;
-        let estimate = self.estimator.step(m, meas);
+        let mut estimate = self.estimator.step(m, meas);
+        if self.params.mode == BaseMode::Dof {
+            if self.zero_samples_taken < self.params.feedback_zero_samples {
+                self.zero_samples_taken += 1;
+                self.origin += (estimate.pos - self.origin) / self.zero_samples_taken as f64;
+            }
+            estimate.pos -= self.origin;
+        }
+        self.state = estimate;
         let corrected = DofState {
             pos: reference.pos + sync_correction,
             ..*reference
@@ -210,9 +245,15 @@ impl BaseLoop {
         TableCommand { valve, balance_valve }
     }
 
-    /// The latest DOF state estimate (input to the sync controller).
+    /// The latest DOF state estimate in the loop's coordinates (after the feedback zero; input
+    /// to the sync controller).
     pub fn dof_state(&self) -> &DofState {
-        self.estimator.state()
+        &self.state
+    }
+
+    /// The DOF origin of the feedback zero (zero when it is off).
+    pub fn feedback_origin(&self) -> &DofVec {
+        &self.origin
     }
 
     /// Everything the last step did.
@@ -226,6 +267,9 @@ impl BaseLoop {
         self.tvc.reset();
         self.ifs.reset();
         self.status = BaseLoopStatus::default();
+        self.origin = DofVec::zeros();
+        self.zero_samples_taken = 0;
+        self.state = DofState::default();
     }
 }
 

@@ -52,7 +52,7 @@ use crate::control::param_error::{
     ControlParamError, check_corner_frequency, check_non_negative_all, check_positive,
 };
 use crate::kinematics::DofMatrices;
-use crate::types::{ActActMat, ActVec, DofVec, N_ACT};
+use crate::types::{ActActMat, ActVec, DofVec, N_ACT, N_DOF};
 use crate::units::lpm_to_m3s;
 
 /// Default displacement-loop crossover, Hz.
@@ -69,6 +69,9 @@ pub const DEFAULT_ADDED_DAMPING: f64 = 0.15;
 pub const DEFAULT_DELTA_P_GAIN: f64 = 1e-8;
 /// Default high-pass corner of the delta-P term, Hz.
 pub const DEFAULT_DELTA_P_HIGH_PASS_HZ: f64 = 2.0;
+/// Default anti-windup clamp of the integral term, valve command: 2 % of full opening, ten
+/// times the largest null bias of the default plant (0.2 % pilot, 0.1 % main, 0.1 % D/A).
+pub const DEFAULT_INTEGRAL_LIMIT: f64 = 0.02;
 
 /// Velocity gain Kq = Q_r / A of a valve-cylinder pair, m/s per unit command.
 pub fn velocity_gain(rated_flow_lpm: f64, area_m2: f64) -> f64 {
@@ -118,6 +121,13 @@ pub struct TvcParams {
     pub delta_p_high_pass_hz: f64,
     /// How the delta-P term is applied.
     pub delta_p_mode: DeltaPMode,
+    /// Corner of the integral action on the displacement error per DOF, Hz: the displacement
+    /// term becomes `Kp (1 + w_i / s) (r - x)` (zero: the paper's proportional TVC). Not in
+    /// the paper: it removes the static error a valve null bias leaves in a proportional loop,
+    /// which is what makes two specimen-coupled tables fight at rest (docs/base-results.md).
+    pub integral_corner_hz: DofVec,
+    /// Largest |integral term| per DOF, valve command (anti-windup clamp).
+    pub integral_limit: f64,
 }
 
 impl TvcParams {
@@ -135,6 +145,8 @@ impl TvcParams {
             delta_p_gain: ActVec::repeat(DEFAULT_DELTA_P_GAIN),
             delta_p_high_pass_hz: DEFAULT_DELTA_P_HIGH_PASS_HZ,
             delta_p_mode: DeltaPMode::DofProjected,
+            integral_corner_hz: DofVec::zeros(),
+            integral_limit: DEFAULT_INTEGRAL_LIMIT,
         }
     }
 
@@ -147,6 +159,8 @@ impl TvcParams {
         check_non_negative_all("ka_ff", self.ka_ff.as_slice())?;
         check_non_negative_all("ka", self.ka.as_slice())?;
         check_non_negative_all("delta_p_gain", self.delta_p_gain.as_slice())?;
+        check_non_negative_all("integral_corner_hz", self.integral_corner_hz.as_slice())?;
+        check_non_negative_all("integral_limit", &[self.integral_limit])?;
         check_corner_frequency("delta_p_high_pass_hz", self.delta_p_high_pass_hz, self.ts)
     }
 }
@@ -156,6 +170,8 @@ impl TvcParams {
 pub struct TvcStatus {
     /// Kp (r - x), DOF space.
     pub displacement: DofVec,
+    /// Kp w_i ∫(r - x) dt (clamped), DOF space.
+    pub integral: DofVec,
     /// Kv_ff v_r.
     pub velocity_feedforward: DofVec,
     /// -Kv v.
@@ -215,12 +231,19 @@ impl Tvc {
     ) -> ActVec {
         let p = &self.params;
         let s = &mut self.status;
-        s.displacement = p.kp.component_mul(&(reference.pos - estimate.pos));
+        let error = reference.pos - estimate.pos;
+        s.displacement = p.kp.component_mul(&error);
+        for j in 0..N_DOF {
+            let w_i = std::f64::consts::TAU * p.integral_corner_hz[j];
+            s.integral[j] =
+                (s.integral[j] + p.kp[j] * w_i * p.ts * error[j]).clamp(-p.integral_limit, p.integral_limit);
+        }
         s.velocity_feedforward = p.kv_ff.component_mul(&reference.vel);
         s.velocity_feedback = -p.kv.component_mul(&estimate.vel);
         s.acceleration_feedforward = p.ka_ff.component_mul(&reference.acc);
         s.acceleration_feedback = -p.ka.component_mul(&estimate.acc);
         s.dof_command = s.displacement
+            + s.integral
             + s.velocity_feedforward
             + s.velocity_feedback
             + s.acceleration_feedforward

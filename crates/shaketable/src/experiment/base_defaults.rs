@@ -132,7 +132,15 @@ pub struct BaseDesign {
     pub delta_p_gain: f64,
     /// Proportional IFS bandwidth, Hz.
     pub ifs_hz: f64,
+    /// Corner of the TVC's integral action on the displacement error, Hz (all DOFs; 0: the
+    /// paper's proportional TVC). [`DEFAULT_INTEGRAL_CORNER_HZ`].
+    pub integral_corner_hz: f64,
 }
+
+/// Default [`BaseDesign::integral_corner_hz`]: 0.5 Hz, a decade below the 0.1-100 Hz test band's
+/// first octaves and 30x below the 16 Hz position pair, so the loop's FRF and step barely change
+/// while a valve null bias no longer leaves a static error (docs/base-results.md).
+pub const DEFAULT_INTEGRAL_CORNER_HZ: f64 = 0.1;
 
 impl Default for BaseDesign {
     fn default() -> Self {
@@ -151,6 +159,7 @@ impl Default for BaseDesign {
             feedforward_fraction: DEFAULT_FEEDFORWARD_FRACTION,
             delta_p_gain: 0.0,
             ifs_hz: DEFAULT_IFS_HZ,
+            integral_corner_hz: DEFAULT_INTEGRAL_CORNER_HZ,
         }
     }
 }
@@ -312,6 +321,8 @@ impl BaseLoopParams {
         let ts = params.period;
         let mut out = BaseLoopParams::paper_defaults(ts);
         out.matrices = plant.dof_matrices().clone();
+        out.feedback_zero_samples = crate::control::base::DEFAULT_FEEDBACK_ZERO_SAMPLES;
+        out.tvc.integral_corner_hz = DofVec::repeat(design.integral_corner_hz);
         let mut kp = DofVec::zeros();
         let mut kv_ff = DofVec::zeros();
         let mut ka = DofVec::zeros();

@@ -201,6 +201,10 @@ pub struct BaseSpec {
     /// Gravity-balance control on.
     #[serde(default = "yes")]
     pub gbc: bool,
+    /// Zero the DOF feedback at installation (the first 0.1 s), as a lab does with the
+    /// specimen bolted on (`control::base` module doc). `false`: the sensors' own zero.
+    #[serde(default = "yes")]
+    pub zero: bool,
 }
 
 fn yes() -> bool {
@@ -213,6 +217,7 @@ impl Default for BaseSpec {
             mode: BaseMode::Dof,
             ifs: true,
             gbc: true,
+            zero: true,
         }
     }
 }

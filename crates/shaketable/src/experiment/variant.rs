@@ -122,6 +122,9 @@ pub fn setup_for(
             .map_err(|e| invalid(format!("base loop of table {}: {e}", t + 1)))?;
         b.ifs_enabled = spec.base.ifs;
         b.gbc_enabled = spec.base.gbc;
+        if !spec.base.zero {
+            b.feedback_zero_samples = 0;
+        }
         b.mode = match spec.base.mode {
             BaseMode::Dof => LoopMode::Dof,
             BaseMode::ActuatorP => LoopMode::ActuatorP {
