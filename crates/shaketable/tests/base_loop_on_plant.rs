@@ -252,13 +252,13 @@ fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
     // Single-bin DFT over the last 12 whole periods (1000 samples).
     let response = |t: usize| {
         let (mut re, mut im, mut rr, mut ri) = (0.0, 0.0, 0.0, 0.0);
-        for k in skip..n {
+        for (k, rk) in r.iter().enumerate().take(n).skip(skip) {
             let (s, c) = (w * k as f64 * 1e-3).sin_cos();
             let y = rec.tables[t].pose[k][2];
             re += y * c;
             im -= y * s;
-            rr += r[k] * c;
-            ri -= r[k] * s;
+            rr += rk * c;
+            ri -= rk * s;
         }
         let d = rr * rr + ri * ri;
         ((re * rr + im * ri) / d, (im * rr - re * ri) / d)
