@@ -21,26 +21,40 @@ fn bench(c: &mut Criterion) {
     let mut plant = MultiTablePlant::try_new(PlantParams::default()).expect("default params");
     let mut cmds = vec![TableCommand::default(); 2];
     let mut meas = vec![TableMeasurement::default(); 2];
-    // The machine may be shared: report wall time and this thread's CPU time
-    // (/proc/thread-self/schedstat, first field in ns) over 5 simulated seconds.
+    // The machine may be shared: report the median over 11 runs of one simulated second of the
+    // wall-clock speed and of this thread's CPU time (/proc/thread-self/schedstat, first field
+    // in ns), then criterion's own statistics.
     let cpu = || {
         std::fs::read_to_string("/proc/thread-self/schedstat")
             .ok()
             .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
             .map(|ns| ns * 1e-9)
     };
-    let (start, cpu0) = (std::time::Instant::now(), cpu());
-    for _ in 0..5 {
+    one_second(&mut plant, &mut cmds, &mut meas);
+    let (mut wall, mut busy) = (Vec::new(), Vec::new());
+    for _ in 0..11 {
+        let (start, cpu0) = (std::time::Instant::now(), cpu());
         one_second(&mut plant, &mut cmds, &mut meas);
+        wall.push(1.0 / start.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (cpu0, cpu()) {
+            busy.push(1.0 / (b - a));
+        }
     }
-    let wall = start.elapsed().as_secs_f64();
-    match (cpu0, cpu()) {
-        (Some(a), Some(b)) => eprintln!(
-            "dual table + specimen: {:.0}x real time (wall), {:.0}x real time (CPU time of one core)",
-            5.0 / wall,
-            5.0 / (b - a)
-        ),
-        _ => eprintln!("dual table + specimen: {:.0}x real time (wall)", 5.0 / wall),
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    eprintln!(
+        "dual table + specimen: median {:.0}x real time (wall), min {:.0}x, max {:.0}x over 11 simulated s",
+        median(&mut wall),
+        wall[0],
+        wall[wall.len() - 1]
+    );
+    if busy.len() == 11 {
+        eprintln!(
+            "dual table + specimen: median {:.0}x real time (CPU time of one core)",
+            median(&mut busy)
+        );
     }
     let mut group = c.benchmark_group("plant");
     group.sample_size(10);

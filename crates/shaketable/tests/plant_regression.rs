@@ -96,7 +96,12 @@ fn run(params: PlantParams) -> (Vec<String>, Vec<Vec<f64>>) {
                 row.push(tr.accumulator_pressure);
                 row.extend(m.lvdt.iter());
             }
-            row.extend(plant.specimen_pose(0).expect("default plant has a specimen").iter());
+            row.extend(
+                plant
+                    .specimen_pose(0)
+                    .expect("default plant has a specimen")
+                    .iter(),
+            );
             row.push(plant.refinements() as f64);
             assert_eq!(row.len(), header.len());
             rows.push(row);

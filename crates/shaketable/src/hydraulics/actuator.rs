@@ -167,8 +167,46 @@ impl ActuatorKernel {
         }
     }
 
+    /// Number of `f64` constants of the kernel ([`Self::fields`], [`Self::from_fields`]).
+    pub const FIELDS: usize = ValveKernel::FIELDS + 7 + CylinderParams::FIELDS;
+
+    /// The constants as a flat array (for a structure-of-arrays [`super::ActuatorBank`]).
+    pub fn fields(&self) -> [f64; Self::FIELDS] {
+        let mut f = [0.0; Self::FIELDS];
+        let v = ValveKernel::FIELDS;
+        f[..v].copy_from_slice(&self.valve.fields());
+        f[v..v + 7].copy_from_slice(&[
+            self.gain_a,
+            self.gain_b,
+            self.null_ratio,
+            self.null_leakage,
+            self.laminar_transition,
+            self.peak_land_slope_gain,
+            self.linear_leakage,
+        ]);
+        f[v + 7..].copy_from_slice(&self.cylinder.fields());
+        f
+    }
+
+    /// Inverse of [`Self::fields`]: field `f` is `get(f)`.
+    #[inline(always)]
+    pub fn from_fields(get: impl Fn(usize) -> f64) -> Self {
+        let v = ValveKernel::FIELDS;
+        Self {
+            valve: ValveKernel::from_fields(&get),
+            gain_a: get(v),
+            gain_b: get(v + 1),
+            null_ratio: get(v + 2),
+            null_leakage: get(v + 3),
+            laminar_transition: get(v + 4),
+            peak_land_slope_gain: get(v + 5),
+            linear_leakage: get(v + 6),
+            cylinder: CylinderParams::from_fields(|f| get(v + 7 + f)),
+        }
+    }
+
     /// Valve flows `(Q_a, Q_b)` into the chambers at opening `xv` (m^3/s), module documentation.
-    #[inline]
+    #[inline(always)]
     pub fn valve_flows(&self, xv: f64, pa: f64, pb: f64, ps: f64, pr: f64) -> (f64, f64) {
         let pt = self.laminar_transition;
         let (ka, kb) = (self.gain_a, self.gain_b);
@@ -176,20 +214,15 @@ impl ActuatorKernel {
         let cn = self.null_leakage;
         let leak_a = cn * (r * (ps - pa) - (pa - pr));
         let leak_b = cn * ((ps - pb) - r * (pb - pr));
-        // Only the lands that are open carry orifice flow (critically lapped spool).
-        let (qa, qb) = if xv > 0.0 {
-            (
-                ka * xv * regularised_sqrt(ps - pa, pt),
-                -kb * xv * regularised_sqrt(pb - pr, pt),
-            )
-        } else if xv < 0.0 {
-            (
-                ka * xv * regularised_sqrt(pa - pr, pt),
-                -kb * xv * regularised_sqrt(ps - pb, pt),
-            )
-        } else {
-            (0.0, 0.0)
-        };
+        // Only the lands that are open carry orifice flow (critically lapped spool): x_v > 0
+        // meters supply -> A and B -> return, x_v < 0 A -> return and supply -> B. Both chosen by
+        // selects, not branches (the plant evaluates its actuators in SIMD lanes).
+        let extending = xv > 0.0;
+        let land_a = if extending { ps - pa } else { pa - pr };
+        let land_b = if extending { pb - pr } else { ps - pb };
+        let qa = ka * xv * regularised_sqrt(land_a, pt);
+        let qb = -kb * xv * regularised_sqrt(land_b, pt);
+        let (qa, qb) = if xv != 0.0 { (qa, qb) } else { (0.0, 0.0) };
         (qa + leak_a, qb + leak_b)
     }
 
@@ -291,10 +324,12 @@ impl ActuatorKernel {
         let mut dpa = beta_over_vavb * vb * (qa - c.area_a * v - leak_i - c.external_leakage * pa);
         let mut dpb = beta_over_vavb * va * (qb + c.area_b * v + leak_i - c.external_leakage * pb);
         // Pressures live between cavitation and relief: at a bound, only inward rates survive.
-        if (pa <= supply.cavitation_pressure && dpa < 0.0) || (pa >= supply.relief_pressure && dpa > 0.0) {
+        // (`&`/`|` on the comparisons: selects, not branches.)
+        let (cav, relief) = (supply.cavitation_pressure, supply.relief_pressure);
+        if ((pa <= cav) & (dpa < 0.0)) | ((pa >= relief) & (dpa > 0.0)) {
             dpa = 0.0;
         }
-        if (pb <= supply.cavitation_pressure && dpb < 0.0) || (pb >= supply.relief_pressure && dpb > 0.0) {
+        if ((pb <= cav) & (dpb < 0.0)) | ((pb >= relief) & (dpb > 0.0)) {
             dpb = 0.0;
         }
         let pressure_force = c.pressure_force(pa, pb);

@@ -98,7 +98,7 @@ impl CylinderParams {
     #[inline]
     pub fn volumes(&self, x: f64) -> (f64, f64) {
         let s = self.half_stroke;
-        let xc = x.clamp(-s, s);
+        let xc = clamp_select(x, -s, s);
         (
             self.dead_volume_a + self.area_a * (s + xc),
             self.dead_volume_b + self.area_b * (s - xc),
@@ -124,12 +124,55 @@ impl CylinderParams {
     #[inline]
     pub fn end_stop(&self, x: f64, v: f64) -> f64 {
         let s = self.half_stroke;
+        // Both sides computed and selected (no branch: the plant evaluates actuators in SIMD lanes).
+        let extended = -self.end_stop_stiffness * (x - s) - self.end_stop_damping * v.max(0.0);
+        let retracted = self.end_stop_stiffness * (-s - x) - self.end_stop_damping * v.min(0.0);
         if x > s {
-            -self.end_stop_stiffness * (x - s) - self.end_stop_damping * v.max(0.0)
+            extended
         } else if x < -s {
-            self.end_stop_stiffness * (-s - x) - self.end_stop_damping * v.min(0.0)
+            retracted
         } else {
             0.0
+        }
+    }
+
+    /// Number of `f64` fields ([`Self::fields`], [`Self::from_fields`]).
+    pub const FIELDS: usize = 12;
+
+    /// The fields as a flat array (for a structure-of-arrays bank of actuators).
+    pub fn fields(&self) -> [f64; Self::FIELDS] {
+        [
+            self.area_a,
+            self.area_b,
+            self.half_stroke,
+            self.dead_volume_a,
+            self.dead_volume_b,
+            self.internal_leakage,
+            self.external_leakage,
+            self.viscous_friction,
+            self.coulomb_friction,
+            self.coulomb_velocity,
+            self.end_stop_stiffness,
+            self.end_stop_damping,
+        ]
+    }
+
+    /// Inverse of [`Self::fields`]: field `f` is `get(f)`.
+    #[inline(always)]
+    pub fn from_fields(get: impl Fn(usize) -> f64) -> Self {
+        Self {
+            area_a: get(0),
+            area_b: get(1),
+            half_stroke: get(2),
+            dead_volume_a: get(3),
+            dead_volume_b: get(4),
+            internal_leakage: get(5),
+            external_leakage: get(6),
+            viscous_friction: get(7),
+            coulomb_friction: get(8),
+            coulomb_velocity: get(9),
+            end_stop_stiffness: get(10),
+            end_stop_damping: get(11),
         }
     }
 
@@ -138,6 +181,14 @@ impl CylinderParams {
         let (va, vb) = self.volumes(x);
         bulk_modulus * (self.area_a.powi(2) / va + self.area_b.powi(2) / vb)
     }
+}
+
+/// `x.clamp(lo, hi)` for `lo <= hi` as selects, without `f64::clamp`'s bounds assertion (which
+/// keeps a loop over actuators with per-lane bounds from vectorising). Same result, NaN included.
+#[inline(always)]
+pub fn clamp_select(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi { hi } else { x }
 }
 
 impl Default for CylinderParams {

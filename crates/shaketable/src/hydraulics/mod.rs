@@ -16,6 +16,7 @@
 
 pub mod accumulator;
 pub mod actuator;
+pub mod bank;
 pub mod cylinder;
 pub mod error;
 pub mod oil;
@@ -25,6 +26,7 @@ pub mod valve;
 
 pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage};
 pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
+pub use bank::{ActuatorBank, BankRates};
 pub use cylinder::CylinderParams;
 pub use error::ParamError;
 pub use oil::{OilParams, SupplyParams};

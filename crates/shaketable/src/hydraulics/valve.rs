@@ -299,6 +299,38 @@ impl ValveKernel {
     pub fn opening(&self, state: &[f64; VALVE_STATES]) -> f64 {
         (state[1] + self.main_null_bias).clamp(-1.0, 1.0)
     }
+
+    /// Number of `f64` constants of the kernel ([`Self::fields`], [`Self::from_fields`]).
+    pub const FIELDS: usize = 8;
+
+    /// The constants as a flat array (for a structure-of-arrays bank of kernels).
+    pub fn fields(&self) -> [f64; Self::FIELDS] {
+        [
+            self.displacement_gain,
+            self.velocity_feedback,
+            self.feedforward_gain,
+            self.pilot_bias,
+            self.inv_pilot_time_constant,
+            self.inv_filter_time_constant,
+            self.main_spool_rate,
+            self.main_null_bias,
+        ]
+    }
+
+    /// Inverse of [`Self::fields`]: field `f` is `get(f)`.
+    #[inline(always)]
+    pub fn from_fields(get: impl Fn(usize) -> f64) -> Self {
+        Self {
+            displacement_gain: get(0),
+            velocity_feedback: get(1),
+            feedforward_gain: get(2),
+            pilot_bias: get(3),
+            inv_pilot_time_constant: get(4),
+            inv_filter_time_constant: get(5),
+            main_spool_rate: get(6),
+            main_null_bias: get(7),
+        }
+    }
 }
 
 /// A standalone valve a tuner can step (fixed-step RK4, sub-stepped inside `dt`).

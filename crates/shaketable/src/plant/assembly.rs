@@ -7,9 +7,15 @@
 //!  sensors (LVDT, accel, pressures; offset, noise, 16 bit) ─► TableMeasurement[t]
 //! ```
 //!
-//! State layout per table (61 values): pose q (6), velocity q̇ (6), 8 actuators x
-//! `[x_p, x_m, c_f, p_a, p_b]`, 4 balance pressures, 4 balance-valve spools, accumulator
-//! pressure; then 12 per specimen (position, rotation, velocity, angular velocity).
+//! State layout per table (61 values): pose q (6), velocity q̇ (6), the actuator states by kind
+//! (structure of arrays: 8 `x_p`, 8 `x_m`, 8 `c_f`, 8 `p_a`, 8 `p_b`, so the right-hand side
+//! evaluates the 8 actuators in SIMD lanes, [`ActuatorBank`]), 4 balance pressures, 4
+//! balance-valve spools, accumulator pressure; then 12 per specimen (position, rotation,
+//! velocity, angular velocity).
+//!
+//! Speed (docs/plant.md, "Speed"): on x86-64 CPUs with AVX2 (detected at run time) the
+//! right-hand side is compiled a second time with AVX2 enabled; no operation is fused or
+//! reordered, so both versions give bitwise the same results (tested).
 //!
 //! Geometry is evaluated exactly at the start of every sub-step (rotation, hinge positions,
 //! line directions and leg lengths) and held for the four RK4 stages, in which leg extensions
@@ -25,9 +31,11 @@ use super::body::RigidMass;
 use super::params::PlantParams;
 use super::signals_io::{TableCommand, TableMeasurement};
 use super::spreads::SpreadSampler;
+use crate::hydraulics::cylinder::clamp_select;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
-    ACTUATOR_STATES, AccumulatorCurve, ActuatorKernel, ActuatorParams, ParamError, SupplyParams, ValveTuning,
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, ParamError,
+    SupplyParams, ValveTuning,
 };
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
@@ -42,6 +50,18 @@ const BAL_P: usize = ACT + N_ACT * ACTUATOR_STATES;
 const BAL_X: usize = BAL_P + N_BALANCE;
 const ACC: usize = BAL_X + N_BALANCE;
 const SPECIMEN_STATES: usize = 12;
+
+/// Index in a table's states of actuator state `s` (`[x_p, x_m, c_f, p_a, p_b]`) of actuator `i`.
+#[inline(always)]
+const fn act(s: usize, i: usize) -> usize {
+    ACT + s * N_ACT + i
+}
+
+/// Actuator `i`'s states `[x_p, x_m, c_f, p_a, p_b]` from a table's states.
+#[inline]
+fn actuator_state(ys: &[f64], i: usize) -> [f64; ACTUATOR_STATES] {
+    std::array::from_fn(|s| ys[act(s, i)])
+}
 
 /// Errors of the simulated plant.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -114,6 +134,8 @@ struct TableModel {
     actuators: [ActuatorParams; N_ACT],
     /// `actuators` precomputed for the right-hand side (rebuilt when a tuning changes).
     kernels: [ActuatorKernel; N_ACT],
+    /// `kernels` as structure of arrays, with the stuck-valve faults, for [`eval`].
+    bank: ActuatorBank<N_ACT>,
     geometry: TableGeometry,
     rest_length: [f64; N_ACT],
     body: RigidMass,
@@ -132,8 +154,9 @@ struct TableModel {
 /// Geometry frozen over one sub-step.
 #[derive(Debug, Clone, Copy, Default)]
 struct Frozen {
-    dir: [Vector3<f64>; N_ACT],
-    arm: [Vector3<f64>; N_ACT],
+    /// Rows of the leg Jacobian by DOF (structure of arrays): `jac[k][i]` is component k of
+    /// `[u, r x u]` (line direction, moment arm) of actuator i, so `l̇_i = Σ_k jac[k][i] q̇_k`.
+    jac: [[f64; N_ACT]; 6],
     ext0: [f64; N_ACT],
     q0: DofVec,
     gravity_arm: Vector3<f64>,
@@ -184,6 +207,8 @@ struct Model {
     fixed_pole: f64,
     commands: Vec<TableCommand>,
     stuck: Vec<[Option<f64>; N_ACT]>,
+    /// Evaluate the right-hand side with the AVX2 build of [`eval`] (set only if the CPU has it).
+    avx2: bool,
 }
 
 /// The simulated multi-table electro-hydraulic plant.
@@ -243,6 +268,7 @@ impl MultiTablePlant {
             tables.push(TableModel {
                 actuators,
                 kernels: actuators.map(|a| ActuatorKernel::new(&a)),
+                bank: ActuatorBank::new(&actuators.map(|a| ActuatorKernel::new(&a))),
                 geometry: geometry.clone(),
                 rest_length,
                 body,
@@ -327,6 +353,7 @@ impl MultiTablePlant {
             fixed_pole: fixed_pole(&tables, &params.balance),
             commands: vec![TableCommand::default(); n],
             stuck: vec![[None; N_ACT]; n],
+            avx2: avx2_detected(),
             tables,
         };
         let mut plant = Self {
@@ -357,8 +384,9 @@ impl MultiTablePlant {
             let base = t * TABLE_STATES;
             for (i, a) in table.actuators.iter().enumerate() {
                 let rest = a.rest_state(&table.supply);
-                let o = base + ACT + i * ACTUATOR_STATES;
-                y[o..o + ACTUATOR_STATES].copy_from_slice(&rest);
+                for (s, v) in rest.into_iter().enumerate() {
+                    y[base + act(s, i)] = v;
+                }
             }
             let p0 = self
                 .params
@@ -413,6 +441,7 @@ impl MultiTablePlant {
         self.actuator_mut(t, i)?.valve.tuning = tuning;
         let table = &mut self.model.tables[t];
         table.kernels[i] = ActuatorKernel::new(&table.actuators[i]);
+        table.bank.set_kernel(i, &table.kernels[i]);
         self.model.fixed_pole = fixed_pole(&self.model.tables, &self.model.balance);
         Ok(())
     }
@@ -430,6 +459,7 @@ impl MultiTablePlant {
     pub fn set_valve_stuck(&mut self, t: usize, i: usize, opening: Option<f64>) -> Result<(), PlantError> {
         self.actuator_mut(t, i)?;
         self.model.stuck[t][i] = opening;
+        self.model.tables[t].bank.set_stuck(i, opening);
         Ok(())
     }
     /// Fault: change the supply pressure of table `t`, Pa.
@@ -458,6 +488,7 @@ impl MultiTablePlant {
         self.model.tables[t].initial_balance_pressure * N_BALANCE as f64 * self.params.balance.area
     }
 
+    #[inline(always)]
     fn freeze_geometry(&mut self) {
         for (t, table) in self.model.tables.iter().enumerate() {
             let base = t * TABLE_STATES;
@@ -470,8 +501,11 @@ impl MultiTablePlant {
                 let line = r + p - table.geometry.base_hinge[i];
                 let len = line.norm();
                 let dir = line / len;
-                f.dir[i] = dir;
-                f.arm[i] = r.cross(&dir);
+                let arm = r.cross(&dir);
+                for k in 0..3 {
+                    f.jac[k][i] = dir[k];
+                    f.jac[3 + k][i] = arm[k];
+                }
                 f.ext0[i] = len - table.rest_length[i];
             }
             f.q0 = q;
@@ -479,6 +513,7 @@ impl MultiTablePlant {
         }
     }
 
+    #[inline(always)]
     fn refresh_outputs(&mut self) {
         self.freeze_geometry();
         eval(
@@ -501,10 +536,9 @@ impl MultiTablePlant {
             tr.piston_force = out.piston_force;
             tr.balance_force = out.balance_force;
             for i in 0..N_ACT {
-                let o = ACT + i * ACTUATOR_STATES;
-                tr.spool[i] = s[o + 1];
-                tr.pressure_a[i] = s[o + 3];
-                tr.pressure_b[i] = s[o + 4];
+                tr.spool[i] = s[act(1, i)];
+                tr.pressure_a[i] = s[act(3, i)];
+                tr.pressure_b[i] = s[act(4, i)];
             }
             for j in 0..N_BALANCE {
                 tr.balance_pressure[j] = s[BAL_P + j];
@@ -514,6 +548,7 @@ impl MultiTablePlant {
         }
     }
 
+    #[inline(always)]
     fn measure(&mut self, t: usize, m: &mut TableMeasurement) {
         let sensors = &self.params.sensors;
         let (lvdt, accel, pressure, balance) = (
@@ -533,10 +568,7 @@ impl MultiTablePlant {
         let f = &self.frozen[t];
         let rng = &mut self.noise;
         for i in 0..N_ACT {
-            let j = [
-                f.dir[i].x, f.dir[i].y, f.dir[i].z, f.arm[i].x, f.arm[i].y, f.arm[i].z,
-            ];
-            let a_line: f64 = (0..6).map(|k| j[k] * tr.acceleration[k]).sum();
+            let a_line: f64 = (0..6).map(|k| f.jac[k][i] * tr.acceleration[k]).sum();
             m.lvdt[i] = lvdt.sample_with_quantum(tr.extension[i], table.lvdt_offset[i], q_lvdt, rng);
             m.accel[i] = accel.sample_with_quantum(a_line, table.accel_offset[i], q_accel, rng);
             m.pressure_a[i] =
@@ -554,6 +586,7 @@ impl MultiTablePlant {
     /// `λ_max` is the largest pole magnitude from [`Self::stiffest_pole`] at the sub-step's start:
     /// every step then has `|λ h| <= 2.5`, inside RK4's stability region (its boundary is at least
     /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
+    #[inline(always)]
     fn substep(&mut self, h: f64) {
         self.freeze_geometry();
         let m = if self.one_step_is_stable(h) {
@@ -586,12 +619,14 @@ impl MultiTablePlant {
             let ys = &self.state[base..base + TABLE_STATES];
             let f = &self.frozen[t];
             for i in 0..N_ACT {
-                let o = ACT + i * ACTUATOR_STATES;
-                let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
-                    .try_into()
-                    .expect("ACTUATOR_STATES-long slice");
-                let pole =
-                    table.kernels[i].chamber_pole(st, f.ext0[i], &table.supply, beta, self.model.stuck[t][i]);
+                let st = actuator_state(ys, i);
+                let pole = table.kernels[i].chamber_pole(
+                    &st,
+                    f.ext0[i],
+                    &table.supply,
+                    beta,
+                    self.model.stuck[t][i],
+                );
                 worst = worst.max(pole);
             }
             for j in 0..N_BALANCE {
@@ -620,6 +655,7 @@ impl MultiTablePlant {
     /// no square root or division ([`crate::hydraulics::ActuatorKernel::chamber_pole_within`]; a
     /// balance chamber's land slope is at most `1/sqrt(p_t)` and its volume at least the one at
     /// the frozen extension). `false` means only that the exact poles must be computed.
+    #[inline(always)]
     fn one_step_is_stable(&self, h: f64) -> bool {
         let limit = RK4_STEP_LIMIT / h;
         let valves_within = self.model.fixed_pole <= limit;
@@ -634,11 +670,9 @@ impl MultiTablePlant {
             let ys = &self.state[base..base + TABLE_STATES];
             let f = &self.frozen[t];
             for i in 0..N_ACT {
-                let o = ACT + i * ACTUATOR_STATES;
-                let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
-                    .try_into()
-                    .expect("ACTUATOR_STATES-long slice");
-                if !table.kernels[i].chamber_pole_within(st, f.ext0[i], beta, self.model.stuck[t][i], limit) {
+                let st = actuator_state(ys, i);
+                if !table.kernels[i].chamber_pole_within(&st, f.ext0[i], beta, self.model.stuck[t][i], limit)
+                {
                     return false;
                 }
             }
@@ -666,13 +700,27 @@ impl MultiTablePlant {
 
     /// Finite-difference Jacobian `∂ẏ/∂y` of the right-hand side at the current state, geometry
     /// frozen at it (central differences, step `1e-6 max(|y_i|, 1e-3)`). For stability analysis.
+    /// Rows and columns are in the per-actuator order (`[x_p, x_m, c_f, p_a, p_b]` of actuator
+    /// 0, then of actuator 1, ...), whatever the internal state layout.
     pub fn state_jacobian(&mut self) -> nalgebra::DMatrix<f64> {
         self.freeze_geometry();
         let n = self.state.len();
+        // `index[c]`: state index of Jacobian row/column c.
+        let index: Vec<usize> = (0..n)
+            .map(|c| {
+                let (t, l) = (c / TABLE_STATES, c % TABLE_STATES);
+                if c < self.model.tables.len() * TABLE_STATES && (ACT..BAL_P).contains(&l) {
+                    let (i, s) = ((l - ACT) / ACTUATOR_STATES, (l - ACT) % ACTUATOR_STATES);
+                    t * TABLE_STATES + act(s, i)
+                } else {
+                    c
+                }
+            })
+            .collect();
         let mut jac = nalgebra::DMatrix::zeros(n, n);
         let mut y = self.state.clone();
         let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
-        for i in 0..n {
+        for (col, &i) in index.iter().enumerate() {
             let d = 1e-6 * y[i].abs().max(1e-3);
             let y0 = y[i];
             y[i] = y0 + d;
@@ -694,16 +742,16 @@ impl MultiTablePlant {
                 &mut self.link_wrench,
             );
             y[i] = y0;
-            for r in 0..n {
-                jac[(r, i)] = (plus[r] - minus[r]) / (2.0 * d);
+            for (row, &r) in index.iter().enumerate() {
+                jac[(row, col)] = (plus[r] - minus[r]) / (2.0 * d);
             }
         }
         self.refresh_outputs();
         jac
     }
 
+    #[inline(always)]
     fn rk4_step(&mut self, h: f64) {
-        let n = self.state.len();
         let [k1, k2, k3, k4] = &mut self.k;
         let y = &self.state;
         let stage = &mut self.stage;
@@ -715,9 +763,7 @@ impl MultiTablePlant {
             &mut self.outputs,
             &mut self.link_wrench,
         );
-        for i in 0..n {
-            stage[i] = y[i] + 0.5 * h * k1[i];
-        }
+        axpy(stage, y, 0.5 * h, k1);
         eval(
             &self.model,
             &self.frozen,
@@ -726,9 +772,7 @@ impl MultiTablePlant {
             &mut self.outputs,
             &mut self.link_wrench,
         );
-        for i in 0..n {
-            stage[i] = y[i] + 0.5 * h * k2[i];
-        }
+        axpy(stage, y, 0.5 * h, k2);
         eval(
             &self.model,
             &self.frozen,
@@ -737,9 +781,7 @@ impl MultiTablePlant {
             &mut self.outputs,
             &mut self.link_wrench,
         );
-        for i in 0..n {
-            stage[i] = y[i] + h * k3[i];
-        }
+        axpy(stage, y, h, k3);
         eval(
             &self.model,
             &self.frozen,
@@ -749,14 +791,27 @@ impl MultiTablePlant {
             &mut self.link_wrench,
         );
         let y = &mut self.state;
-        for i in 0..n {
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let w = h / 6.0;
+        for ((((yi, a), b), c), d) in y
+            .iter_mut()
+            .zip(k1.iter())
+            .zip(k2.iter())
+            .zip(k3.iter())
+            .zip(k4.iter())
+        {
+            *yi += w * (a + 2.0 * b + 2.0 * c + d);
         }
         for (t, table) in self.model.tables.iter().enumerate() {
             let base = t * TABLE_STATES;
-            for (i, a) in table.actuators.iter().enumerate() {
-                let o = base + ACT + i * ACTUATOR_STATES;
-                a.clamp_state(&mut y[o..o + ACTUATOR_STATES], &table.supply);
+            // As `ActuatorParams::clamp_state`, on the structure-of-arrays layout.
+            let (cav, relief) = (table.supply.cavitation_pressure, table.supply.relief_pressure);
+            for i in 0..N_ACT {
+                let xm = &mut y[base + act(1, i)];
+                *xm = xm.clamp(-1.0, 1.0);
+                for s in [3, 4] {
+                    let p = &mut y[base + act(s, i)];
+                    *p = p.clamp(cav, relief);
+                }
             }
             for j in 0..N_BALANCE {
                 let p = &mut y[base + BAL_P + j];
@@ -807,8 +862,67 @@ fn valve_pole(v: &crate::hydraulics::ValveParams) -> f64 {
         .max(1.0 / v.command_filter_time_constant)
 }
 
-/// Right-hand side of the whole assembly.
+/// `out = y + a k` elementwise (an RK4 stage), as one vectorisable loop.
+#[inline]
+fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
+    for ((o, yi), ki) in out.iter_mut().zip(y).zip(k) {
+        *o = yi + a * ki;
+    }
+}
+
+/// Whether this CPU runs the AVX2 build of the right-hand side.
+fn avx2_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Right-hand side of the whole assembly ([`eval_body`]), in its AVX2 build when the CPU has it.
 fn eval(
+    model: &Model,
+    frozen: &[Frozen],
+    y: &[f64],
+    dy: &mut [f64],
+    outputs: &mut [TableOutputs],
+    link_wrench: &mut [[f64; 6]],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if model.avx2 {
+        // SAFETY: `model.avx2` is true only if `is_x86_feature_detected!("avx2")` said so.
+        unsafe { eval_avx2(model, frozen, y, dy, outputs, link_wrench) };
+        return;
+    }
+    eval_body(model, frozen, y, dy, outputs, link_wrench);
+}
+
+/// [`eval_body`] compiled with AVX2 (4 actuator lanes per instruction). No FMA: the
+/// operations are those of the baseline build, so the results are bitwise equal.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn eval_avx2(
+    model: &Model,
+    frozen: &[Frozen],
+    y: &[f64],
+    dy: &mut [f64],
+    outputs: &mut [TableOutputs],
+    link_wrench: &mut [[f64; 6]],
+) {
+    eval_body(model, frozen, y, dy, outputs, link_wrench);
+}
+
+/// Right-hand side of the whole assembly: specimens and their links, then per table the leg
+/// motions, the actuators ([`ActuatorBank::rates`]), the balance chambers, the accumulator
+/// group and the rigid-body accelerations.
+#[inline(always)]
+fn eval_body(
     model: &Model,
     frozen: &[Frozen],
     y: &[f64],
@@ -855,9 +969,15 @@ fn eval(
         }
     }
     let bal = &model.balance;
+    let beta = model.bulk_modulus;
     for (t, table) in model.tables.iter().enumerate() {
         let base = t * TABLE_STATES;
-        let ys = &y[base..base + TABLE_STATES];
+        let ys: &[f64; TABLE_STATES] = y[base..base + TABLE_STATES]
+            .try_into()
+            .expect("TABLE_STATES-long slice");
+        let dys: &mut [f64; TABLE_STATES] = (&mut dy[base..base + TABLE_STATES])
+            .try_into()
+            .expect("TABLE_STATES-long slice");
         let f = &frozen[t];
         let mut dq = [0.0; 6];
         let mut qd = [0.0; 6];
@@ -874,76 +994,83 @@ fn eval(
         }
         let cmd = &model.commands[t];
         let out = &mut outputs[t];
-        let mut q_line_total = 0.0;
-        let p_acc = ys[ACC];
+        // Leg extensions (first order in the pose change, module documentation) and velocities.
+        let j = &f.jac;
+        let mut ext = [0.0; N_ACT];
+        let mut vel = [0.0; N_ACT];
         for i in 0..N_ACT {
-            let (u, m) = (f.dir[i], f.arm[i]);
-            let ext =
-                f.ext0[i] + u.x * dq[0] + u.y * dq[1] + u.z * dq[2] + m.x * dq[3] + m.y * dq[4] + m.z * dq[5];
-            let vel = u.x * qd[0] + u.y * qd[1] + u.z * qd[2] + m.x * qd[3] + m.y * qd[4] + m.z * qd[5];
-            let o = ACT + i * ACTUATOR_STATES;
-            let st: &[f64; ACTUATOR_STATES] = ys[o..o + ACTUATOR_STATES]
+            ext[i] = f.ext0[i]
+                + j[0][i] * dq[0]
+                + j[1][i] * dq[1]
+                + j[2][i] * dq[2]
+                + j[3][i] * dq[3]
+                + j[4][i] * dq[4]
+                + j[5][i] * dq[5];
+            vel[i] = j[0][i] * qd[0]
+                + j[1][i] * qd[1]
+                + j[2][i] * qd[2]
+                + j[3][i] * qd[3]
+                + j[4][i] * qd[4]
+                + j[5][i] * qd[5];
+        }
+        let state: [&[f64; N_ACT]; ACTUATOR_STATES] = std::array::from_fn(|s| {
+            ys[act(s, 0)..act(s, 0) + N_ACT]
                 .try_into()
-                .expect("ACTUATOR_STATES-long slice");
-            let a = &table.actuators[i];
-            let r = table.kernels[i].rates(
-                st,
-                cmd.valve[i],
-                [ext, vel],
-                &table.supply,
-                model.bulk_modulus,
-                model.stuck[t][i],
-            );
-            dy[base + o..base + o + ACTUATOR_STATES].copy_from_slice(&r.d_state);
-            let mut line_force = r.output_force;
-            if i >= 4 {
-                let j = i - 4;
-                let pb = ys[BAL_P + j];
-                let xb = ys[BAL_X + j];
-                let vol = bal.dead_volume
-                    + bal.area
-                        * (a.cylinder.half_stroke
-                            + ext.clamp(-a.cylinder.half_stroke, a.cylinder.half_stroke));
-                let q_line = (p_acc - pb) * model.balance_line_conductance;
-                let (sp, sr, pt) = (
-                    table.supply.supply_pressure,
-                    table.supply.return_pressure,
-                    BALANCE_LAMINAR_TRANSITION,
-                );
-                // 3-way valve: opening > 0 connects supply, < 0 return (only one land is open).
-                let q_valve = if xb > 0.0 {
-                    table.balance_valve_gain * xb * regularised_sqrt(sp - pb, pt)
-                } else if xb < 0.0 {
-                    table.balance_valve_gain * xb * regularised_sqrt(pb - sr, pt)
-                } else {
-                    0.0
-                };
-                let mut dpb = model.bulk_modulus / vol
-                    * (q_line + q_valve - bal.area * vel - bal.external_leakage * pb);
-                if pb <= table.supply.cavitation_pressure && dpb < 0.0 {
-                    dpb = 0.0;
-                }
-                dy[base + BAL_P + j] = dpb;
-                dy[base + BAL_X + j] =
-                    (cmd.balance_valve[j].clamp(-1.0, 1.0) - xb) * model.inv_balance_valve_time_constant;
-                q_line_total += q_line;
-                let fb = pb * bal.area;
-                out.balance_force[j] = fb;
-                line_force += fb;
+                .expect("N_ACT-long slice")
+        });
+        let command: [f64; N_ACT] = std::array::from_fn(|i| cmd.valve[i]);
+        let mut rates = BankRates::default();
+        table
+            .bank
+            .rates(state, &command, &ext, &vel, &table.supply, beta, &mut rates);
+        for (s, d) in rates.d_state.iter().enumerate() {
+            dys[act(s, 0)..act(s, 0) + N_ACT].copy_from_slice(d);
+        }
+        let mut line_force = rates.output_force;
+        // Balance chambers under Z1..Z4 (actuators 4..8): line to the accumulator group and a
+        // 3-way valve (opening > 0 connects supply, < 0 return; only one land is open).
+        let p_acc = ys[ACC];
+        let (sp, sr) = (table.supply.supply_pressure, table.supply.return_pressure);
+        let pt = BALANCE_LAMINAR_TRANSITION;
+        let mut q_line = [0.0; N_BALANCE];
+        for b in 0..N_BALANCE {
+            let i = N_ACT - N_BALANCE + b;
+            let pb = ys[BAL_P + b];
+            let xb = ys[BAL_X + b];
+            let hs = table.actuators[i].cylinder.half_stroke;
+            let vol = bal.dead_volume + bal.area * (hs + clamp_select(ext[i], -hs, hs));
+            q_line[b] = (p_acc - pb) * model.balance_line_conductance;
+            let land = if xb > 0.0 { sp - pb } else { pb - sr };
+            let q_open = table.balance_valve_gain * xb * regularised_sqrt(land, pt);
+            let q_valve = if xb != 0.0 { q_open } else { 0.0 };
+            let mut dpb = beta / vol * (q_line[b] + q_valve - bal.area * vel[i] - bal.external_leakage * pb);
+            if (pb <= table.supply.cavitation_pressure) & (dpb < 0.0) {
+                dpb = 0.0;
             }
-            out.extension[i] = ext;
-            out.piston_force[i] = r.pressure_force;
-            for k in 0..3 {
-                wrench[k] += line_force * u[k];
-                wrench[3 + k] += line_force * m[k];
+            dys[BAL_P + b] = dpb;
+            dys[BAL_X + b] =
+                (cmd.balance_valve[b].clamp(-1.0, 1.0) - xb) * model.inv_balance_valve_time_constant;
+            let fb = pb * bal.area;
+            out.balance_force[b] = fb;
+            line_force[i] += fb;
+        }
+        let mut q_line_total = 0.0;
+        for q in q_line {
+            q_line_total += q;
+        }
+        for i in 0..N_ACT {
+            out.extension[i] = ext[i];
+            out.piston_force[i] = rates.pressure_force[i];
+            for (k, w) in wrench.iter_mut().enumerate() {
+                *w += line_force[i] * j[k][i];
             }
         }
-        dy[base + ACC] = -q_line_total / model.accumulator.capacitance(p_acc.max(1.0));
+        dys[ACC] = -q_line_total / model.accumulator.capacitance(p_acc.max(1.0));
         let w = nalgebra::Vector6::from_column_slice(&wrench);
         let acc = table.mass_inv * w;
         for k in 0..6 {
-            dy[base + Q + k] = qd[k];
-            dy[base + QD + k] = acc[k];
+            dys[Q + k] = qd[k];
+            dys[QD + k] = acc[k];
         }
         out.acceleration = acc;
     }
@@ -963,6 +1090,38 @@ impl crate::Plant for MultiTablePlant {
     }
 
     fn step(
+        &mut self,
+        commands: &[TableCommand],
+        measurements: &mut [TableMeasurement],
+    ) -> Result<(), PlantError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.model.avx2 {
+            // SAFETY: `model.avx2` is true only if `is_x86_feature_detected!("avx2")` said so.
+            return unsafe { self.step_avx2(commands, measurements) };
+        }
+        self.step_body(commands, measurements)
+    }
+}
+
+impl MultiTablePlant {
+    /// [`Self::step_body`] compiled with AVX2 (the RK4 stage updates, geometry and sensors
+    /// vectorise 4-wide; no FMA, so bitwise the baseline results).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_avx2(
+        &mut self,
+        commands: &[TableCommand],
+        measurements: &mut [TableMeasurement],
+    ) -> Result<(), PlantError> {
+        self.step_body(commands, measurements)
+    }
+
+    /// One controller period ([`crate::Plant::step`]).
+    #[inline(always)]
+    fn step_body(
         &mut self,
         commands: &[TableCommand],
         measurements: &mut [TableMeasurement],
@@ -1023,5 +1182,67 @@ impl crate::Plant for MultiTablePlant {
             self.measure(t, m);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Plant;
+
+    /// 0.2 s of the default dual plant under a per-actuator P loop, with the AVX2 build of the
+    /// right-hand side on or off.
+    fn run(avx2: bool) -> Vec<TableTruth> {
+        let mut plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
+        plant.model.avx2 = avx2;
+        let mut cmds = vec![TableCommand::default(); 2];
+        let mut meas = vec![TableMeasurement::default(); 2];
+        for k in 0..200 {
+            let r = 0.002 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * 1e-3).sin();
+            for (c, m) in cmds.iter_mut().zip(meas.iter()) {
+                for i in 0..N_ACT {
+                    c.valve[i] = 20.0 * (r - m.lvdt[i]) * if i % 2 == 0 { 1.0 } else { -1.0 };
+                }
+                c.balance_valve[0] = 0.05 * r / 0.002;
+            }
+            plant.step(&cmds, &mut meas).unwrap();
+        }
+        (0..2).map(|t| *plant.truth(t)).collect()
+    }
+
+    #[test]
+    fn avx2_and_baseline_builds_give_bitwise_equal_results() {
+        // Independent source: the baseline (SSE2) build of the same right-hand side. On a CPU
+        // without AVX2 both runs use the baseline build and the test is vacuous.
+        let avx2 = avx2_detected();
+        eprintln!("AVX2 detected: {avx2}");
+        let (fast, base) = (run(avx2), run(false));
+        for (a, b) in fast.iter().zip(&base) {
+            let bits = |t: &TableTruth| {
+                let mut v: Vec<u64> = Vec::new();
+                for x in t
+                    .pose
+                    .iter()
+                    .chain(t.velocity.iter())
+                    .chain(t.acceleration.iter())
+                {
+                    v.push(x.to_bits());
+                }
+                for x in t
+                    .pressure_a
+                    .iter()
+                    .chain(t.pressure_b.iter())
+                    .chain(t.spool.iter())
+                {
+                    v.push(x.to_bits());
+                }
+                for x in t.balance_pressure.iter() {
+                    v.push(x.to_bits());
+                }
+                v.push(t.accumulator_pressure.to_bits());
+                v
+            };
+            assert_eq!(bits(a), bits(b));
+        }
     }
 }

@@ -64,7 +64,7 @@ impl ChannelParams {
 
     /// [`Self::sample`] with the channel's [`Self::quantum`] `q` computed once by the caller
     /// (it costs a division and an integer conversion per call otherwise).
-    #[inline]
+    #[inline(always)]
     pub fn sample_with_quantum(&self, value: f64, offset: f64, q: f64, rng: &mut ChaCha8Rng) -> f64 {
         let noise = if self.noise_rms > 0.0 {
             let n: f64 = StandardNormal.sample(rng);
