@@ -75,18 +75,18 @@ impl<const N: usize> ActuatorBank<N> {
     }
 
     /// [`ActuatorKernel::rates`] of every lane: `state[s][i]` is state `s` of actuator `i`,
-    /// `x`/`v` the piston positions from mid stroke and velocities.
+    /// `motion = [x, v]` the piston positions from mid stroke and velocities.
     #[inline(always)]
     pub fn rates(
         &self,
         state: [&[f64; N]; ACTUATOR_STATES],
         command: &[f64; N],
-        x: &[f64; N],
-        v: &[f64; N],
+        motion: [&[f64; N]; 2],
         supply: &SupplyParams,
         bulk_modulus: f64,
         out: &mut BankRates<N>,
     ) {
+        let [x, v] = motion;
         for i in 0..N {
             let st = [state[0][i], state[1][i], state[2][i], state[3][i], state[4][i]];
             // The kernel's `o.clamp(-1, 1)` of a stuck opening is idempotent on the pre-clamped value.
@@ -161,7 +161,7 @@ mod tests {
             let xs = std::array::from_fn(|i| x * (1.0 + 0.05 * i as f64));
             let vs = std::array::from_fn(|i| v * (1.0 - 0.1 * i as f64));
             let mut out = BankRates::default();
-            bank.rates(states.each_ref(), &command, &xs, &vs, &supply, beta, &mut out);
+            bank.rates(states.each_ref(), &command, [&xs, &vs], &supply, beta, &mut out);
             for i in 0..4 {
                 let s = std::array::from_fn(|k| states[k][i]);
                 let r = kernels[i].rates(&s, command[i], [xs[i], vs[i]], &supply, beta, stuck[i]);

@@ -1022,7 +1022,7 @@ fn eval_body(
         let mut rates = BankRates::default();
         table
             .bank
-            .rates(state, &command, &ext, &vel, &table.supply, beta, &mut rates);
+            .rates(state, &command, [&ext, &vel], &table.supply, beta, &mut rates);
         for (s, d) in rates.d_state.iter().enumerate() {
             dys[act(s, 0)..act(s, 0) + N_ACT].copy_from_slice(d);
         }
