@@ -230,18 +230,18 @@ fn main() -> anyhow::Result<()> {
     }
     for (t, est) in estimates.iter().enumerate() {
         let (mut worst_db, mut worst_deg, mut f_db, mut f_deg) = (0.0f64, 0.0f64, 0.0, 0.0);
-        for k in 1..freq.len() {
-            if freq[k] > 30.0 {
+        for (k, &f) in freq.iter().enumerate().skip(1) {
+            if f > 30.0 {
                 break;
             }
-            let g = gd.freq_response(freq[k]);
+            let g = gd.freq_response(f);
             let db = est.magnitude_db(k) - 20.0 * g.norm().log10();
             let deg = wrap_deg(est.phase_deg(k) - g.arg().to_degrees());
             if db.abs() > worst_db.abs() {
-                (worst_db, f_db) = (db, freq[k]);
+                (worst_db, f_db) = (db, f);
             }
             if deg.abs() > worst_deg.abs() {
-                (worst_deg, f_deg) = (deg, freq[k]);
+                (worst_deg, f_deg) = (deg, f);
             }
         }
         println!(
