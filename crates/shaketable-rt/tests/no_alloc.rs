@@ -153,6 +153,7 @@ fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
             observer: Some(DobParams::try_new(48.0, QFilterKind::Eq37, ts, 0).unwrap()),
             models,
             tracked,
+            ..Default::default()
         },
         ts,
     };

@@ -44,6 +44,7 @@ fn controller(dt: f64) -> ClosedLoop {
             observer: Some(DobParams::try_new(48.0, QFilterKind::Eq37, dt, 0).expect("DOB")),
             models,
             tracked,
+            ..Default::default()
         },
         ts: dt,
     };

@@ -140,26 +140,55 @@ pub struct DobStatus {
     pub error: f64,
 }
 
-/// The simplified disturbance observer of Fig. 12 (see the module docs).
+/// The simplified disturbance observer of Fig. 12 (see the module docs), with an optional
+/// nominal model of the inverse-compensated loop.
 ///
-/// Input `(v, y)`: the reference fed to the observer this tick (r, or r advanced by L when
-/// [`DobParams::nominal_delay`] = L) and the measured output. Output: the corrected reference
-/// `u' = v + c`, to feed the inverse. State preallocated; `step` does not allocate.
+/// Input `(v, y)`: the reference fed to the observer this tick (r, or r advanced when the
+/// nominal model has a delay) and the measured output. Output: the corrected reference
+/// `u' = v + c`, to feed the inverse. The nominal model is a causal FIR `P_n = sum_j h_j z^-j`:
+/// `[1]` is the paper's Fig. 12 (L = 0), `z^-L` the known delay of [`DobParams::nominal_delay`],
+/// and [`DisturbanceObserver::with_nominal_model`] takes any FIR, e.g. the nominal `G G^-1` of
+/// the ZPETC inverse times the measurement delay. Then
+/// `d_hat = Q (y - P_n u')`, `u' = v - d_hat`; the feed-through of Q and `h_0` make this an
+/// algebraic loop, solved exactly:
+/// `d_hat = (q0 (y - h_0 v - sum_{j>=1} h_j u'_{k-j}) + s_k) / (1 - q0 h_0)`.
+/// With an exact model `y = P_n v + (1 - P_n Q) d`. State preallocated; `step` does not allocate.
 #[derive(Debug, Clone)]
 pub struct DisturbanceObserver {
     params: DobParams,
     q: TfFilter,
-    /// Past corrected references `u'`, newest at `head`, for the nominal delay.
+    /// Nominal FIR taps `h_0 ..= h_n`.
+    nominal: Vec<f64>,
+    /// Past corrected references `u'_{k-1} .. u'_{k-n}`, newest at `head`.
     history: Vec<f64>,
     head: usize,
     status: DobStatus,
 }
 
 impl DisturbanceObserver {
-    /// Observer for validated parameters.
+    /// Observer for validated parameters; nominal model `z^-L`, `L = nominal_delay`.
     pub fn new(params: DobParams) -> Result<Self, DobError> {
+        let mut taps = vec![0.0; params.nominal_delay + 1];
+        taps[params.nominal_delay] = 1.0;
+        Self::with_nominal_model(params, &taps)
+    }
+
+    /// Observer with the nominal loop model `P_n = sum_j taps[j] z^-j` (params.nominal_delay is
+    /// ignored). The taps must be finite, at most 1001, and not all zero.
+    pub fn with_nominal_model(params: DobParams, taps: &[f64]) -> Result<Self, DobError> {
         let q = TfFilter::new(&params.q_discrete()?)?;
-        if params.nominal_delay == 0 && (1.0 - q.feedthrough()).abs() < 1e-9 {
+        if taps.is_empty()
+            || taps.len() > 1001
+            || taps.iter().any(|h| !h.is_finite())
+            || taps.iter().all(|h| *h == 0.0)
+        {
+            return Err(DobError::Range {
+                field: "nominal_model",
+                value: taps.len() as f64,
+                reason: "needs 1 to 1001 finite taps, not all zero",
+            });
+        }
+        if (1.0 - q.feedthrough() * taps[0]).abs() < 1e-9 {
             return Err(DobError::Range {
                 field: "f_q_hz",
                 value: params.f_q_hz,
@@ -169,7 +198,8 @@ impl DisturbanceObserver {
         Ok(Self {
             params,
             q,
-            history: vec![0.0; params.nominal_delay.max(1)],
+            nominal: taps.to_vec(),
+            history: vec![0.0; (taps.len() - 1).max(1)],
             head: 0,
             status: DobStatus::default(),
         })
@@ -178,6 +208,11 @@ impl DisturbanceObserver {
     /// Parameters.
     pub fn params(&self) -> &DobParams {
         &self.params
+    }
+
+    /// Nominal model taps `h_0 ..= h_n` of `P_n`.
+    pub fn nominal_model(&self) -> &[f64] {
+        &self.nominal
     }
 
     /// Contributions of the last step.
@@ -195,27 +230,24 @@ impl Block for DisturbanceObserver {
             // Hold the last correction on bad samples; never propagate NaN into the drive.
             return v + self.status.correction;
         }
-        let l = self.params.nominal_delay;
-        let d_hat = if l == 0 {
-            // d_hat = Q (y - u'), u' = v - d_hat: solve d_hat = q0 (y - v + d_hat) + s exactly.
-            let q0 = self.q.feedthrough();
-            let d_hat = (q0 * (y - v) + self.q.pending_output()) / (1.0 - q0);
-            let residual = y - (v - d_hat);
-            self.q.step(residual);
-            self.status.error = v - y;
-            d_hat
-        } else {
-            // u'_{k-L} is the oldest entry of the ring.
-            let oldest = self.history[(self.head + 1) % l];
-            let residual = y - oldest;
-            self.status.error = residual;
-            self.q.step(residual)
-        };
+        let len = self.history.len();
+        // sum_{j>=1} h_j u'_{k-j}; u'_{k-j} sits j-1 places behind head.
+        let past: f64 = self.nominal[1..]
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h * self.history[(self.head + len - i) % len])
+            .sum();
+        let h0 = self.nominal[0];
+        let q0 = self.q.feedthrough();
+        let d_hat = (q0 * (y - h0 * v - past) + self.q.pending_output()) / (1.0 - q0 * h0);
         let u = v - d_hat;
-        if l > 0 {
-            self.head = (self.head + 1) % l;
+        let residual = y - h0 * u - past;
+        self.q.step(residual);
+        if self.nominal.len() > 1 {
+            self.head = (self.head + 1) % len;
             self.history[self.head] = u;
         }
+        self.status.error = if self.nominal.len() == 1 { v - y } else { residual };
         self.status.correction = -d_hat;
         self.status.disturbance_estimate = d_hat;
         u

@@ -59,6 +59,14 @@ pub enum ZpetcError {
     /// Root finding or filter construction failed.
     #[error(transparent)]
     Tf(#[from] TfError),
+    /// A gain-compensation parameter is out of range.
+    #[error("gain compensation `{field}`: {reason}")]
+    Compensation {
+        /// Field name.
+        field: &'static str,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
 }
 
 /// A designed ZPETC inverse of a discrete model.
@@ -193,6 +201,43 @@ impl Zpetc {
         }
     }
 
+    /// The nominal inverse-compensated loop `G G^-1` of the causal form as a causal FIR in
+    /// `z^-1`: `z^-(p+r) N-(z) N-(z^-1) / N-(1)^2` (eqs 26-30), taps `h[j]` at delay j,
+    /// `j = 0 ..= 2p + r`, summing to 1 (unit DC gain). Its magnitude is eq 30 and its phase
+    /// `-(p+r) w T`. This is the nominal model of the loop the disturbance observer sees behind
+    /// the inverse (eqs 32-36 define `Delta` as the departure from it).
+    pub fn nominal_loop_fir(&self) -> Vec<f64> {
+        let n_minus = Poly::from_roots(&self.unstable_zeros);
+        let at_1 = n_minus.eval(1.0);
+        let sym = n_minus.mul(&n_minus.reversed()).scale(1.0 / (at_1 * at_1));
+        let mut taps = vec![0.0; self.relative_degree];
+        taps.extend_from_slice(sym.coeffs());
+        taps
+    }
+
+    /// Design the extended-bandwidth gain compensation of the preview form (see
+    /// [`GainCompensation`]) for this inverse.
+    pub fn gain_compensation(&self, params: &GainCompensationParams) -> Result<GainCompensation, ZpetcError> {
+        GainCompensation::design(params, self.model.dt, |f| self.eq30_magnitude(f))
+    }
+
+    /// The preview inverse with the gain compensation in series: `F(z) z^-M C(z)`, preview
+    /// `p + r + M`. Fed `r[k + p + r + M]` it gives `G u = C(w) eq30(w) r` with zero phase.
+    pub fn compensated_preview_inverse(&self, c: &GainCompensation) -> PreviewInverse {
+        let m = c.half_length();
+        // z^-M C(z) = sum_{k=0..2M} c_|k-M| z^-k = [c_M .. c_0 .. c_M] / z^(2M).
+        let fir: Vec<f64> = (0..=2 * m).map(|k| c.taps()[k.abs_diff(m)]).collect();
+        let num = self.inverse.num.mul(&Poly::new(fir));
+        let den = self.inverse.den.mul(&Poly::monomial(2 * m));
+        let tf = DiscreteTf::try_new(num, den, self.model.dt).expect("finite product of finite filters");
+        PreviewInverse {
+            inner: CausalInverse {
+                filter: TfFilter::new(&tf).expect("biproper by construction"),
+                lag: self.preview_samples() + m,
+            },
+        }
+    }
+
     /// Offline zero-phase inverse of a whole reference: `u[k] = F(r)[k + P]` with F the causal
     /// filter and P = [`Zpetc::preview_samples`]; the reference is extended past its end by
     /// holding its last value for the final P samples.
@@ -282,6 +327,174 @@ impl Block for PreviewInverse {
     }
     fn reset(&mut self) {
         self.inner.reset();
+    }
+}
+
+/// Parameters of the extended-bandwidth gain compensation ([`GainCompensation`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GainCompensationParams {
+    /// Upper edge of the band where `C(w) eq30(w) = 1` is asked for, Hz.
+    pub band_hz: f64,
+    /// From here up `C(w) = 1` is asked for (no amplification), Hz; above `band_hz`.
+    pub stop_hz: f64,
+    /// Half-length M of the symmetric FIR (2M + 1 taps).
+    pub half_length: usize,
+    /// Cap on the compensating gain `1/eq30` inside the band (a zero very close to the unit
+    /// circle inside the band cannot be compensated).
+    pub max_gain: f64,
+}
+
+impl GainCompensationParams {
+    /// Defaults for the tracking chain at 1 kHz: flat to 35 Hz, no gain from 80 Hz up,
+    /// M = 12 (12 ms more preview, and 12 samples more in the observer's nominal delay), gain at
+    /// most 10. (Chosen on the default plant from M = 8..24, band 30-40 Hz, stop 70-80 Hz: a
+    /// longer FIR lengthens the observer's loop delay, a narrower transition rings.)
+    pub fn tracking_defaults() -> Self {
+        Self {
+            band_hz: 35.0,
+            stop_hz: 80.0,
+            half_length: 12,
+            max_gain: 10.0,
+        }
+    }
+
+    /// Check every field at sample period `dt` (the error names it).
+    pub fn validate(&self, dt: f64) -> Result<(), ZpetcError> {
+        let nyquist = 0.5 / dt;
+        let bad = |field: &'static str, reason: &'static str| Err(ZpetcError::Compensation { field, reason });
+        if !(self.band_hz.is_finite() && self.band_hz > 0.0 && self.band_hz < nyquist) {
+            return bad("band_hz", "must be between 0 and the Nyquist frequency");
+        }
+        if !(self.stop_hz.is_finite() && self.stop_hz > self.band_hz && self.stop_hz <= nyquist) {
+            return bad(
+                "stop_hz",
+                "must be above band_hz and at most the Nyquist frequency",
+            );
+        }
+        if !(1..=500).contains(&self.half_length) {
+            return bad("half_length", "must be 1 ..= 500");
+        }
+        if !(self.max_gain.is_finite() && self.max_gain >= 1.0) {
+            return bad("max_gain", "must be at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Extended-bandwidth ZPETC (Torfs, De Schutter and Swevers 1992, "Extended bandwidth zero
+/// phase error tracking control of nonminimal phase systems", ASME JDSMC 114): a symmetric
+/// (zero-phase) FIR `C(w) = c_0 + 2 sum_{j=1..M} c_j cos(j w T)` in front of the preview
+/// inverse, fitted by weighted least squares on a frequency grid to `1/eq30(w)` over
+/// `0 <= f <= band_hz` (capped at `max_gain`) and to 1 for `f >= stop_hz` (weight 0.3; the
+/// transition band is free). ZPETC leaves the magnitude error of eq 30; an unstable zero close
+/// to the unit circle makes it large inside the band (a lightly damped anti-resonance that the
+/// identification puts just outside the circle: eq 30 is 0.77 at 20 Hz for a pair at |z| = 1.01,
+/// 65 Hz). `C` restores unit gain with zero phase, so it needs the reference M samples ahead:
+/// offline (waveform replication) it is applied to the whole reference
+/// ([`GainCompensation::apply`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GainCompensation {
+    /// `c_0 ..= c_M`.
+    taps: Vec<f64>,
+    dt: f64,
+}
+
+impl GainCompensation {
+    /// Weighted least-squares design against `eq30(f_hz)` (module docs).
+    pub fn design(
+        params: &GainCompensationParams,
+        dt: f64,
+        eq30: impl Fn(f64) -> f64,
+    ) -> Result<Self, ZpetcError> {
+        params.validate(dt)?;
+        let m = params.half_length;
+        let nyquist = 0.5 / dt;
+        let grid = 2000;
+        let mut normal = nalgebra::DMatrix::<f64>::zeros(m + 1, m + 1);
+        let mut rhs = nalgebra::DVector::<f64>::zeros(m + 1);
+        let mut basis = vec![0.0; m + 1];
+        for g in 0..=grid {
+            let f = nyquist * g as f64 / grid as f64;
+            let (target, weight) = if f <= params.band_hz {
+                let h = eq30(f);
+                let t = if h > 0.0 {
+                    (1.0 / h).min(params.max_gain)
+                } else {
+                    params.max_gain
+                };
+                (t, 1.0)
+            } else if f >= params.stop_hz {
+                (1.0, 0.3)
+            } else {
+                continue;
+            };
+            let w = 2.0 * PI * f * dt;
+            basis[0] = 1.0;
+            for (j, b) in basis.iter_mut().enumerate().skip(1) {
+                *b = 2.0 * (j as f64 * w).cos();
+            }
+            for i in 0..=m {
+                rhs[i] += weight * basis[i] * target;
+                for j in 0..=m {
+                    normal[(i, j)] += weight * basis[i] * basis[j];
+                }
+            }
+        }
+        let taps = normal
+            .svd(true, true)
+            .solve(&rhs, 1e-12)
+            .map_err(|_| ZpetcError::Compensation {
+                field: "half_length",
+                reason: "the least-squares problem is singular",
+            })?;
+        Ok(Self {
+            taps: taps.iter().copied().collect(),
+            dt,
+        })
+    }
+
+    /// Half-length M (the preview it needs).
+    pub fn half_length(&self) -> usize {
+        self.taps.len() - 1
+    }
+
+    /// `c_0 ..= c_M`.
+    pub fn taps(&self) -> &[f64] {
+        &self.taps
+    }
+
+    /// `C(w)` at `f_hz` (real: zero phase).
+    pub fn response(&self, f_hz: f64) -> f64 {
+        let w = 2.0 * PI * f_hz * self.dt;
+        self.taps[0]
+            + self.taps[1..]
+                .iter()
+                .enumerate()
+                .map(|(j, c)| 2.0 * c * ((j + 1) as f64 * w).cos())
+                .sum::<f64>()
+    }
+
+    /// Apply C to a whole signal, zero phase: `y[k] = c_0 x[k] + sum_j c_j (x[k-j] + x[k+j])`,
+    /// the signal extended by holding its first and last values.
+    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        if n == 0 {
+            return Vec::new();
+        }
+        let at = |i: isize| x[i.clamp(0, n as isize - 1) as usize];
+        (0..n as isize)
+            .map(|k| {
+                self.taps[0] * x[k as usize]
+                    + self.taps[1..]
+                        .iter()
+                        .enumerate()
+                        .map(|(j, c)| {
+                            let j = j as isize + 1;
+                            c * (at(k - j) + at(k + j))
+                        })
+                        .sum::<f64>()
+            })
+            .collect()
     }
 }
 

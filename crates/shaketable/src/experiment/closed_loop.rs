@@ -19,7 +19,8 @@ use crate::control::dob::{DisturbanceObserver, DobParams};
 use crate::control::dof_state::{DofState, ReferenceGenerator, ReferenceGeneratorParams};
 use crate::control::param_error::ControlParamError;
 use crate::control::sync::{SyncController, SyncParams};
-use crate::control::zpetc::{CausalInverse, PreviewInverse, Zpetc, ZpetcError};
+use crate::control::zpetc::{CausalInverse, GainCompensationParams, PreviewInverse, Zpetc, ZpetcError};
+use crate::dsp::filter::{BandType, Butterworth, sosfiltfilt};
 use crate::dsp::tf::DiscreteTf;
 use crate::plant::{TableCommand, TableMeasurement};
 use crate::types::{DofVec, N_DOF};
@@ -52,6 +53,8 @@ pub enum ClosedLoopError {
     },
     #[error("the reference is empty")]
     EmptyReference,
+    #[error("band limit of the drive: {0}")]
+    BandLimit(String),
 }
 
 /// Ticks by which the DOF state the tracking chain reads (the base loop's estimate from the
@@ -69,20 +72,73 @@ enum Inverse {
 struct TrackingChannel {
     inverse: Option<Inverse>,
     observer: Option<DisturbanceObserver>,
+    /// The reference of this DOF as the chain uses it (band-limited and gain-compensated when
+    /// asked for), prepared at construction; the last value is held past its end.
+    drive: Vec<f64>,
 }
 
+/// Nominal model of the disturbance observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ObserverModel {
+    /// The loop behind the inverse as a pure delay `z^-(P + 1)`: P the lag of the causal
+    /// inverse (p + r, plus M with the gain compensation), plus the one tick by which the DOF
+    /// state the chain reads is older than the reference it feeds
+    /// ([`OBSERVER_MEASUREMENT_LAG`]); `z^-1` without an inverse. Eqs 32-36 define `Delta` as
+    /// the departure of the real loop from the designed `G G^-1`, whose phase is this delay
+    /// (eq 29 read right, NOTES.md), so the observer estimates model error and disturbance, not
+    /// the inverse's own lag. (The full nominal `z^-1 G G^-1`,
+    /// [`Zpetc::nominal_loop_fir`], is not used: its eq 30 magnitude grows to 1e5 near Nyquist
+    /// for models with zeros near the unit circle, far above the real loop, and destabilises
+    /// the observer loop `1 + Q (P - P_n)`.)
+    #[default]
+    DelayMatched,
+    /// Fig. 12 as printed: nominal model 1 (`G G^-1` taken as exactly 1, L = 0). With the
+    /// causal inverse it treats the inverse's lag as a disturbance (NOTES.md, docs/tracking.md).
+    AsPrinted,
+}
+
+/// Zero-phase band limit of the drive before the inverse: 4th-order Butterworth low-pass run
+/// forward and backward (8th-order magnitude, -6 dB at the cut-off, no phase). The reference is
+/// known in advance (waveform replication), so this is drive preparation, not a live filter.
+pub const BAND_LIMIT_ORDER: usize = 4;
+
 /// How to build the tracking controller of each table.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct TrackingSetup {
     /// Feed-forward form.
     pub feedforward: FeedForward,
-    /// Disturbance-observer parameters (None: no observer). For the preview form the observer's
-    /// nominal delay is set to the inverse's preview automatically.
+    /// Disturbance-observer parameters (None: no observer); its nominal model is
+    /// [`TrackingSetup::observer_model`] (`nominal_delay` is not used here).
     pub observer: Option<DobParams>,
     /// Identified closed-loop models per table per DOF (None where not tracked).
     pub models: Vec<[Option<DiscreteTf>; N_DOF]>,
     /// DOFs that get the tracking chain (the ones with a reference).
     pub tracked: [bool; N_DOF],
+    /// Nominal model of the observer.
+    pub observer_model: ObserverModel,
+    /// Extended-bandwidth gain compensation of the preview form (None: plain ZPETC). Ignored
+    /// by the causal form (the paper's eq 25 as printed).
+    pub gain_compensation: Option<GainCompensationParams>,
+    /// Zero-phase low-pass of the drive before the inverse and observer, Hz (None: none); see
+    /// [`BAND_LIMIT_ORDER`].
+    pub band_limit_hz: Option<f64>,
+}
+
+impl Default for TrackingSetup {
+    /// No feed-forward, no observer; when feed-forward is asked for: the observer on the
+    /// inverse's nominal loop, the preview form with the default gain compensation
+    /// ([`GainCompensationParams::tracking_defaults`]), no band limit.
+    fn default() -> Self {
+        Self {
+            feedforward: FeedForward::None,
+            observer: None,
+            models: Vec::new(),
+            tracked: [false; N_DOF],
+            observer_model: ObserverModel::DelayMatched,
+            gain_compensation: Some(GainCompensationParams::tracking_defaults()),
+            band_limit_hz: None,
+        }
+    }
 }
 
 /// Everything the controller is built from.
@@ -143,7 +199,7 @@ impl ClosedLoop {
             Some(p) if n >= 2 => Some(SyncController::try_new(*p, n)?),
             _ => None,
         };
-        let tracking = build_tracking(&setup.tracking, n, &reference)?;
+        let tracking = build_tracking(&setup.tracking, n, &reference, setup.ts)?;
         let initial = Box::new(ClosedLoopInitial {
             base: base.clone(),
             generators: generators.clone(),
@@ -215,14 +271,15 @@ impl ClosedLoop {
             for (j, channel) in self.tracking[i].iter_mut().enumerate() {
                 let Some(ch) = channel else { continue };
                 let y = self.states[i].pos[j];
+                let now = ch.drive[k.min(last)];
                 pos[j] = match &mut ch.inverse {
-                    None => ch.observer.as_mut().map_or(r.pos[j], |o| o.step((r.pos[j], y))),
+                    None => ch.observer.as_mut().map_or(now, |o| o.step((now, y))),
                     Some(Inverse::Causal(f)) => {
-                        let v = ch.observer.as_mut().map_or(r.pos[j], |o| o.step((r.pos[j], y)));
+                        let v = ch.observer.as_mut().map_or(now, |o| o.step((now, y)));
                         f.step(v)
                     }
                     Some(Inverse::Preview(f, p)) => {
-                        let ahead = self.reference[(k + *p).min(last)].pos[j];
+                        let ahead = ch.drive[(k + *p).min(last)];
                         let v = ch.observer.as_mut().map_or(ahead, |o| o.step((ahead, y)));
                         f.step(v)
                     }
@@ -290,7 +347,15 @@ fn build_tracking(
     setup: &TrackingSetup,
     n: usize,
     reference: &[DofState],
+    ts: f64,
 ) -> Result<Vec<[Option<TrackingChannel>; N_DOF]>, ClosedLoopError> {
+    let band_limit = match setup.band_limit_hz {
+        None => None,
+        Some(f) => Some(
+            Butterworth::design(BAND_LIMIT_ORDER, BandType::LowPass { cutoff_hz: f }, 1.0 / ts)
+                .map_err(|e| ClosedLoopError::BandLimit(e.to_string()))?,
+        ),
+    };
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let mut channels: [Option<TrackingChannel>; N_DOF] = Default::default();
@@ -298,24 +363,35 @@ fn build_tracking(
             if !setup.tracked[j] || (setup.feedforward == FeedForward::None && setup.observer.is_none()) {
                 continue;
             }
+            let mut drive: Vec<f64> = reference.iter().map(|s| s.pos[j]).collect();
+            if let Some(lp) = &band_limit {
+                drive = sosfiltfilt(&lp.sections, &drive)
+                    .map_err(|e| ClosedLoopError::BandLimit(e.to_string()))?;
+            }
             let model = setup.models.get(i).and_then(|m| m[j].as_ref());
-            let (inverse, preview) = match setup.feedforward {
+            let inverse_error = |source| ClosedLoopError::Inverse {
+                table: i + 1,
+                dof: j,
+                source,
+            };
+            let (inverse, lag) = match setup.feedforward {
                 FeedForward::None => (None, 0),
                 form => {
                     let model = model.ok_or(ClosedLoopError::MissingModel { table: i + 1, dof: j })?;
-                    let z = Zpetc::design(model).map_err(|source| ClosedLoopError::Inverse {
-                        table: i + 1,
-                        dof: j,
-                        source,
-                    })?;
+                    let z = Zpetc::design(model).map_err(inverse_error)?;
                     if form == FeedForward::Causal {
-                        (Some(Inverse::Causal(z.causal_inverse())), 0)
+                        let f = z.causal_inverse();
+                        let lag = f.lag();
+                        (Some(Inverse::Causal(f)), lag)
                     } else {
-                        let mut f = z.preview_inverse();
+                        let mut f = match &setup.gain_compensation {
+                            Some(gc) => z.compensated_preview_inverse(
+                                &z.gain_compensation(gc).map_err(inverse_error)?,
+                            ),
+                            None => z.preview_inverse(),
+                        };
                         let p = f.preview();
-                        let first: Vec<f64> = (0..p)
-                            .map(|k| reference[k.min(reference.len() - 1)].pos[j])
-                            .collect();
+                        let first: Vec<f64> = (0..p).map(|k| drive[k.min(drive.len() - 1)]).collect();
                         f.prime(&first);
                         (Some(Inverse::Preview(f, p)), p)
                     }
@@ -323,19 +399,25 @@ fn build_tracking(
             };
             let observer = match setup.observer {
                 None => None,
-                Some(mut p) => {
-                    // Preview form: the observer's nominal model is the pure delay the loop
-                    // shows it, the inverse's preview plus the one tick by which the DOF state
-                    // it reads is older than the reference it feeds (see `tick`).
-                    p.nominal_delay = if preview > 0 {
-                        preview + OBSERVER_MEASUREMENT_LAG
-                    } else {
-                        0
+                Some(p) => {
+                    let built = match setup.observer_model {
+                        ObserverModel::AsPrinted => DisturbanceObserver::new(DobParams {
+                            nominal_delay: 0,
+                            ..p
+                        }),
+                        ObserverModel::DelayMatched => DisturbanceObserver::new(DobParams {
+                            nominal_delay: lag + OBSERVER_MEASUREMENT_LAG,
+                            ..p
+                        }),
                     };
-                    Some(DisturbanceObserver::new(p).map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
+                    Some(built.map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };
-            channels[j] = Some(TrackingChannel { inverse, observer });
+            channels[j] = Some(TrackingChannel {
+                inverse,
+                observer,
+                drive,
+            });
         }
         out.push(channels);
     }

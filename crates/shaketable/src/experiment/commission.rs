@@ -29,7 +29,7 @@ use crate::control::base::BaseLoopParams;
 use crate::control::dob::{DobParams, QFilterKind};
 use crate::control::dof_state::DofState;
 use crate::control::sync::SyncParams;
-use crate::control::zpetc::Zpetc;
+use crate::control::zpetc::{GainCompensationParams, Zpetc};
 use crate::dsp::filter::{BandType, Butterworth, sosfilt};
 use crate::dsp::tf::DiscreteTf;
 use crate::ident::{
@@ -39,7 +39,7 @@ use crate::plant::{MultiTablePlant, PlantParams};
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
 
-use super::closed_loop::{ClosedLoop, ClosedLoopError, ClosedLoopSetup, TrackingSetup};
+use super::closed_loop::{ClosedLoop, ClosedLoopError, ClosedLoopSetup, ObserverModel, TrackingSetup};
 use super::params_file::ControllerParamsFile;
 use super::recording::Recording;
 use super::runner::{RunError, RunMetrics, run};
@@ -538,17 +538,56 @@ pub fn play(
     Ok(run(&mut sim, &mut ctl, None, skip, &mut |_| {})?)
 }
 
-/// The four tracking variants of the paper's comparison (all with the sync law on):
-/// traditional, feed-forward (causal ZPETC, as the paper), feed-forward + DOB (the paper's
-/// proposed control), preview feed-forward (ours, without observer: what the DOB adds on top of
-/// it is the difference to the last) and preview feed-forward + DOB (ours).
-pub fn tracking_variants() -> [(&'static str, FeedForward, bool); 5] {
+/// One tracking variant of the comparison.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingVariant {
+    pub name: &'static str,
+    pub feedforward: FeedForward,
+    pub dob: bool,
+    /// Nominal model of the observer (when `dob`).
+    pub observer_model: ObserverModel,
+    /// Extended-bandwidth gain compensation of the preview form.
+    pub gain_compensation: bool,
+}
+
+const fn tv(
+    name: &'static str,
+    feedforward: FeedForward,
+    dob: bool,
+    observer_model: ObserverModel,
+    gain_compensation: bool,
+) -> TrackingVariant {
+    TrackingVariant {
+        name,
+        feedforward,
+        dob,
+        observer_model,
+        gain_compensation,
+    }
+}
+
+/// The tracking variants of the paper's comparison (all with the sync law on): traditional;
+/// feed-forward (causal ZPETC, as the paper); feed-forward + DOB (the paper's proposed control,
+/// the observer's nominal model the inverse's own lag, `z^-(p+1)`); the same with the observer of
+/// Fig. 12 as printed (nominal model 1), to show what the causal lag does to it; preview
+/// (Tomizuka) with the extended-bandwidth gain compensation (ours, without observer: what the
+/// DOB adds is the difference to the last); preview + DOB (ours).
+pub fn tracking_variants() -> [TrackingVariant; 6] {
+    use FeedForward::{Causal, None as Off, Preview};
+    use ObserverModel::{AsPrinted, DelayMatched};
     [
-        ("traditional", FeedForward::None, false),
-        ("feed-forward", FeedForward::Causal, false),
-        ("feed-forward + DOB", FeedForward::Causal, true),
-        ("preview", FeedForward::Preview, false),
-        ("preview + DOB", FeedForward::Preview, true),
+        tv("traditional", Off, false, DelayMatched, false),
+        tv("feed-forward", Causal, false, DelayMatched, false),
+        tv("feed-forward + DOB", Causal, true, DelayMatched, false),
+        tv(
+            "feed-forward + DOB as printed (L = 0)",
+            Causal,
+            true,
+            AsPrinted,
+            false,
+        ),
+        tv("preview", Preview, false, DelayMatched, true),
+        tv("preview + DOB", Preview, true, DelayMatched, true),
     ]
 }
 
@@ -557,17 +596,22 @@ pub fn variant_setup(
     target: &CommissionTarget,
     models: &[[Option<DiscreteTf>; N_DOF]],
     tracked: [bool; N_DOF],
-    feedforward: FeedForward,
-    observer: Option<DobParams>,
+    variant: &TrackingVariant,
+    observer: DobParams,
 ) -> ClosedLoopSetup {
     ClosedLoopSetup {
         base: target.base.to_vec(),
         sync: target.sync,
         tracking: TrackingSetup {
-            feedforward,
-            observer,
+            feedforward: variant.feedforward,
+            observer: variant.dob.then_some(observer),
             models: models.to_vec(),
             tracked,
+            observer_model: variant.observer_model,
+            gain_compensation: variant
+                .gain_compensation
+                .then(GainCompensationParams::tracking_defaults),
+            band_limit_hz: None,
         },
         ts: target.plant.period,
     }
@@ -583,14 +627,14 @@ pub fn verify(
     skip: usize,
 ) -> Result<Vec<VariantResult>, CommissionError> {
     tracking_variants()
-        .into_iter()
-        .map(|(name, ff, dob)| {
-            let setup = variant_setup(target, models, tracked, ff, dob.then_some(observer));
+        .iter()
+        .map(|v| {
+            let setup = variant_setup(target, models, tracked, v, observer);
             let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
             Ok(VariantResult {
-                name: name.to_string(),
-                feedforward: ff,
-                dob,
+                name: v.name.to_string(),
+                feedforward: v.feedforward,
+                dob: v.dob,
                 metrics,
             })
         })

@@ -181,6 +181,9 @@ pub struct TrackingSpec {
     pub dob: bool,
     /// Q-filter frequency f_q of eq 37, Hz (default 48).
     pub f_q_hz: Option<f64>,
+    /// Zero-phase low-pass of the drive before the inverse, Hz (default none): a record's
+    /// content above the table's passband is not reproducible and the inverse would amplify it.
+    pub band_limit_hz: Option<f64>,
 }
 
 /// Base-loop settings of a variant.
@@ -293,6 +296,14 @@ impl ScenarioSpec {
             {
                 return Err(invalid(
                     format!("variant[{k}].tracking.f_q_hz"),
+                    "must be positive",
+                ));
+            }
+            if let Some(f) = v.tracking.band_limit_hz
+                && !(f.is_finite() && f > 0.0)
+            {
+                return Err(invalid(
+                    format!("variant[{k}].tracking.band_limit_hz"),
                     "must be positive",
                 ));
             }

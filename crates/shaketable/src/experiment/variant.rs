@@ -146,6 +146,8 @@ pub fn setup_for(
             observer,
             models,
             tracked,
+            band_limit_hz: spec.tracking.band_limit_hz,
+            ..Default::default()
         },
         ts,
     })
