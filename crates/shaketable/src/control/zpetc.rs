@@ -345,15 +345,17 @@ pub struct GainCompensationParams {
 }
 
 impl GainCompensationParams {
-    /// Defaults for the tracking chain at 1 kHz: flat to 35 Hz, no gain from 80 Hz up,
-    /// M = 12 (12 ms more preview, and 12 samples more in the observer's nominal delay), gain at
-    /// most 10. (Chosen on the default plant from M = 8..24, band 30-40 Hz, stop 70-80 Hz: a
-    /// longer FIR lengthens the observer's loop delay, a narrower transition rings.)
+    /// Defaults for the tracking chain at 1 kHz: `C eq30 = 1` to 35 Hz, `min(eq30, 1)` from
+    /// 150 Hz up, M = 16 (16 ms more preview, and 16 samples more in the observer's nominal
+    /// delay), C at most 10. Chosen on the default plant among M = 8..24, band 30-40 Hz, stop
+    /// 70-200 Hz (docs/tracking-results.md): a longer FIR lengthens the observer's loop delay, a
+    /// narrow transition rings, and some settings (M = 16, 30/200 Hz) leave the observer loop
+    /// unstable on table 1: re-check after re-identifying a different plant.
     pub fn tracking_defaults() -> Self {
         Self {
             band_hz: 35.0,
-            stop_hz: 80.0,
-            half_length: 12,
+            stop_hz: 150.0,
+            half_length: 16,
             max_gain: 10.0,
         }
     }
@@ -383,10 +385,13 @@ impl GainCompensationParams {
 
 /// Extended-bandwidth ZPETC (Torfs, De Schutter and Swevers 1992, "Extended bandwidth zero
 /// phase error tracking control of nonminimal phase systems", ASME JDSMC 114): a symmetric
-/// (zero-phase) FIR `C(w) = c_0 + 2 sum_{j=1..M} c_j cos(j w T)` in front of the preview
-/// inverse, fitted by weighted least squares on a frequency grid to `1/eq30(w)` over
-/// `0 <= f <= band_hz` (capped at `max_gain`) and to 1 for `f >= stop_hz` (weight 0.3; the
-/// transition band is free). ZPETC leaves the magnitude error of eq 30; an unstable zero close
+/// (zero-phase) FIR `C(w) = c_0 + 2 sum_{j=1..M} c_j cos(j w T)` in series with the preview
+/// inverse, fitted by weighted least squares on a frequency grid so that the product
+/// `C(w) eq30(w)` is 1 over `0 <= f <= band_hz` (C capped at `max_gain`) and
+/// `min(eq30(w), 1)` for `f >= stop_hz` (weight 0.3; the transition band is free): above the
+/// band C leaves eq 30 alone where it is below 1 and flattens it where the reflected zeros make
+/// it grow (up to 1e5 near Nyquist for zeros close to z = 1 or the unit circle), so the inverse
+/// no longer amplifies sensor noise and the observer's correction there. ZPETC leaves the magnitude error of eq 30; an unstable zero close
 /// to the unit circle makes it large inside the band (a lightly damped anti-resonance that the
 /// identification puts just outside the circle: eq 30 is 0.77 at 20 Hz for a pair at |z| = 1.01,
 /// 65 Hz). `C` restores unit gain with zero phase, so it needs the reference M samples ahead:
@@ -415,23 +420,19 @@ impl GainCompensation {
         let mut basis = vec![0.0; m + 1];
         for g in 0..=grid {
             let f = nyquist * g as f64 / grid as f64;
+            let h = eq30(f).max(0.0);
+            // Targets for the product C(w) eq30(w).
             let (target, weight) = if f <= params.band_hz {
-                let h = eq30(f);
-                let t = if h > 0.0 {
-                    (1.0 / h).min(params.max_gain)
-                } else {
-                    params.max_gain
-                };
-                (t, 1.0)
+                ((h * params.max_gain).min(1.0), 1.0)
             } else if f >= params.stop_hz {
-                (1.0, 0.3)
+                (h.min(1.0), 0.3)
             } else {
                 continue;
             };
             let w = 2.0 * PI * f * dt;
-            basis[0] = 1.0;
+            basis[0] = h;
             for (j, b) in basis.iter_mut().enumerate().skip(1) {
-                *b = 2.0 * (j as f64 * w).cos();
+                *b = 2.0 * h * (j as f64 * w).cos();
             }
             for i in 0..=m {
                 rhs[i] += weight * basis[i] * target;
