@@ -64,12 +64,72 @@ fn sine_20hz(dt: f64) -> Vec<DofState> {
     )
 }
 
+fn random_table6(dt: f64) -> Vec<DofState> {
+    // Table 6's reference as in examples/paper-tracking-random.toml (+-1 mm 0.1-30 Hz on z,
+    // seed 1), 5 s instead of 11 s.
+    let spec = SignalSpec::Random {
+        peak: 1.0,
+        f1_hz: 0.1,
+        f2_hz: 30.0,
+        seed: Some(1),
+        fade_s: 0.5,
+    };
+    let n = (5.0 / dt) as usize;
+    assemble(
+        n,
+        &[(Dof::Z, signal_trajectory(Dof::Z, &spec, n, dt, 1, None).unwrap())],
+    )
+}
+
 fn tracking_results(plant: &PlantParams, sync: Option<SyncParams>) -> Vec<VariantResult> {
-    let (file, params) = commissioned(plant, sync);
     let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
+    let (file, params) = commissioned(plant, sync);
+    tracking_results_on(plant, &base, sync, &file, &params, sine_20hz(plant.period))
+}
+
+/// The base loops as `run` and `commission` build them for a scenario (gains designed from the
+/// built plant), and the models commissioned as `shaketable commission` does (excitation seed =
+/// scenario seed 1 + 1000).
+fn scenario_commissioned(
+    plant: &PlantParams,
+    sync: Option<SyncParams>,
+) -> (Vec<BaseLoopParams>, ControllerParamsFile, CommissionParams) {
+    let spec: shaketable::experiment::scenario::ScenarioSpec =
+        toml::from_str("name = \"t\"\nduration_s = 1.0\n[[variant]]\nname = \"v\"\n").unwrap();
+    let mut tracked = [false; N_DOF];
+    tracked[Dof::Z.index()] = true;
+    let base = shaketable::experiment::variant::setup_for(
+        &spec.variants[0],
+        &ControllerParamsFile::default(),
+        plant,
+        tracked,
+    )
+    .unwrap()
+    .base;
     let target = CommissionTarget {
         plant,
         base: &base,
+        sync,
+        sync_source: "test".into(),
+    };
+    let mut params = CommissionParams::paper();
+    params.excitation.seed = 1001;
+    let mut file = ControllerParamsFile::default();
+    commission(&target, &params, &mut file, None).unwrap();
+    (base, file, params)
+}
+
+fn tracking_results_on(
+    plant: &PlantParams,
+    base: &[BaseLoopParams],
+    sync: Option<SyncParams>,
+    file: &ControllerParamsFile,
+    params: &CommissionParams,
+    reference: Vec<DofState>,
+) -> Vec<VariantResult> {
+    let target = CommissionTarget {
+        plant,
+        base,
         sync,
         sync_source: "test".into(),
     };
@@ -82,7 +142,7 @@ fn tracking_results(plant: &PlantParams, sync: Option<SyncParams>) -> Vec<Varian
         &models,
         tracked,
         params.observer(plant.period).unwrap(),
-        &sine_20hz(plant.period),
+        &reference,
         skip,
     )
     .unwrap()
@@ -173,5 +233,60 @@ fn preview_beats_causal_feed_forward() {
                 t + 1
             );
         }
+    }
+}
+
+#[test]
+fn preview_dob_beats_the_paper_targets_with_asmc() {
+    // Independent reference: the traditional run of the same plant and reference; thresholds
+    // are the paper's own ratios of the proposed control to traditional (Table 6 random RMS
+    // 0.0454/0.2425 = 0.19 and 0.05/0.2514 = 0.20; Fig. 24 sine max 0.136 and 0.097).
+    // Measured (docs/tracking-results.md, 11 s / 3 s runs): random 0.081 / 0.104, sine
+    // 0.021 / 0.078.
+    let plant = balanced_plant();
+    let sync = Some(tuned_asmc());
+    let (base, file, params) = scenario_commissioned(&plant, sync);
+    let run = |r| tracking_results_on(&plant, &base, sync, &file, &params, r);
+    let random = run(random_table6(plant.period));
+    let sine = run(sine_20hz(plant.period));
+    for (r, metric, targets) in [(&random, "rms", [0.19, 0.20]), (&sine, "max", [0.136, 0.097])] {
+        let (trad, ours) = (find(r, "traditional"), find(r, "preview + DOB"));
+        for (t, target) in targets.iter().enumerate() {
+            let pick = |v: &VariantResult| match metric {
+                "rms" => v.metrics.tracking[t].rms.z,
+                _ => v.metrics.tracking[t].max.z,
+            };
+            let ratio = pick(ours) / pick(trad);
+            assert!(
+                ratio < *target,
+                "{metric} table {}: preview + DOB / traditional = {ratio:.3} (paper {target})",
+                t + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn delay_matched_observer_does_not_worsen_causal_feed_forward_as_the_printed_one_does() {
+    // Closed form (docs/tracking-results.md, eq 39 with 1 + Delta = z^-p eq30): at 20 Hz the
+    // printed observer (nominal model 1) raises |e/r| above the feed-forward's own (G_d:
+    // 0.49 -> 0.54), the delay-matched one (nominal z^-(p+1)) leaves it at the causal floor.
+    // Measured on the plant against the feed-forward run of the same plant.
+    let r = tracking_results(&balanced_plant(), Some(tuned_asmc()));
+    let ff = find(&r, "feed-forward");
+    let matched = find(&r, "feed-forward + DOB");
+    let printed = find(&r, "feed-forward + DOB as printed (L = 0)");
+    for t in 0..2 {
+        let (f, m, p) = (
+            ff.metrics.tracking[t].rms.z,
+            matched.metrics.tracking[t].rms.z,
+            printed.metrics.tracking[t].rms.z,
+        );
+        assert!(p > 1.3 * f, "table {}: printed {p:.3e} vs FF {f:.3e}", t + 1);
+        assert!(
+            m < 1.3 * f && m < 0.8 * p,
+            "table {}: matched {m:.3e} vs FF {f:.3e}, printed {p:.3e}",
+            t + 1
+        );
     }
 }

@@ -676,6 +676,83 @@ mod tests {
     }
 
     #[test]
+    fn nominal_loop_fir_is_model_times_causal_inverse() {
+        // Independent: the product of the two transfer functions evaluated numerically
+        // (`check`) against the FIR's DTFT summed here; taps sum to 1 (unit DC gain).
+        for g in [paper::g_d(), paper::g_d2()] {
+            let z = Zpetc::design(&g).unwrap();
+            let h = z.nominal_loop_fir();
+            assert_eq!(h.len(), 2 * z.unstable_count() + z.relative_degree() + 1);
+            assert!((h.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            for f in [1.0, 20.0, 100.0, 300.0] {
+                let w = 2.0 * PI * f * 1e-3;
+                let dtft: Complex<f64> = h
+                    .iter()
+                    .enumerate()
+                    .map(|(j, c)| Complex::from_polar(*c, -w * j as f64))
+                    .sum();
+                let want = g.freq_response(f) * z.inverse_tf().freq_response(f);
+                assert!((dtft - want).norm() < 1e-9 * want.norm().max(1.0), "{f} Hz");
+            }
+        }
+    }
+
+    #[test]
+    fn gain_compensation_flattens_eq30_in_band_and_caps_it_above() {
+        // Independent: eq 30 in closed form from the zeros (eq30_magnitude) and C's cosine sum.
+        let z = Zpetc::design(&paper::g_d()).unwrap();
+        let params = GainCompensationParams::tracking_defaults();
+        let c = z.gain_compensation(&params).unwrap();
+        assert_eq!(c.half_length(), params.half_length);
+        let mut worst: f64 = 0.0;
+        for i in 0..=35 {
+            let f = i as f64;
+            worst = worst.max((c.response(f) * z.eq30_magnitude(f) - 1.0).abs());
+        }
+        // Plain ZPETC: eq 30 is 0.974 at 20 Hz and 0.90 at 35 Hz for G_d.
+        assert!(worst < 0.01, "in-band |C eq30 - 1| = {worst}");
+        for f in [150.0, 250.0, 400.0, 500.0] {
+            let prod = c.response(f) * z.eq30_magnitude(f);
+            assert!(prod.abs() < 1.1, "{f} Hz: C eq30 = {prod}");
+        }
+        // Applied to a sine it scales it by C(f) with zero phase (interior samples).
+        let n = 2000;
+        let f = 20.0;
+        let r: Vec<f64> = (0..n).map(|k| (2.0 * PI * f * k as f64 * 1e-3).sin()).collect();
+        let y = c.apply(&r);
+        for k in 100..n - 100 {
+            assert!((y[k] - c.response(f) * r[k]).abs() < 1e-9, "k={k}");
+        }
+        // The compensated preview inverse then gives G u = C eq30 r, phase 0.
+        let mut inv = z.compensated_preview_inverse(&c);
+        let p = inv.preview();
+        assert_eq!(p, z.preview_samples() + params.half_length);
+        inv.prime(&r[..p]);
+        let u: Vec<f64> = (0..n).map(|k| inv.step(r[(k + p).min(n - 1)])).collect();
+        let out = TfFilter::new(z.model()).unwrap().filter_slice(&u);
+        let gain = c.response(f) * z.eq30_magnitude(f);
+        for k in 500..n - 100 {
+            assert!(
+                (out[k] - gain * r[k]).abs() < 1e-6,
+                "k={k}: {} vs {}",
+                out[k],
+                gain * r[k]
+            );
+        }
+    }
+
+    #[test]
+    fn gain_compensation_parameters_name_the_field() {
+        let mut p = GainCompensationParams::tracking_defaults();
+        p.stop_hz = 10.0;
+        let e = Zpetc::design(&paper::g_d())
+            .unwrap()
+            .gain_compensation(&p)
+            .unwrap_err();
+        assert!(e.to_string().contains("stop_hz"), "{e}");
+    }
+
+    #[test]
     fn causal_inverse_tracks_with_p_sample_lag_and_preview_with_none() {
         let z = Zpetc::design(&paper::g_d()).unwrap();
         let f = 20.0;
