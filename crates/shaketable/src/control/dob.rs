@@ -399,6 +399,41 @@ mod tests {
     }
 
     #[test]
+    fn fir_nominal_model_with_exact_loop_leaves_one_minus_pn_q_times_d() {
+        // Loop u' -> y is exactly the FIR P_n = 0.3 z^-1 + 0.7 z^-2 (a known delay spread) and
+        // the observer's nominal model is the same FIR. Closed form (struct docs):
+        // y = P_n v + (1 - P_n Q) d, with (1 - P_n Q) = (dq - pn nq)/dq built by polynomial
+        // algebra here (pn = 0.3 z + 0.7 over z^2).
+        let p = params(QFilterKind::Eq37, 0);
+        let taps = [0.0, 0.3, 0.7];
+        let q = p.q_discrete().unwrap();
+        let z2 = Poly::new(vec![1.0, 0.0, 0.0]);
+        let pn = Poly::new(vec![0.3, 0.7]);
+        let num = z2.mul(&q.den).sub(&pn.mul(&q.num));
+        let den = z2.mul(&q.den);
+        let sens = DiscreteTf::try_new(num, den, DT).unwrap();
+        let n = 500;
+        let v: Vec<f64> = (0..n).map(|k| (2.0 * PI * 4.0 * k as f64 * DT).sin()).collect();
+        let d: Vec<f64> = (0..n).map(|k| if k >= 80 { 0.25 } else { 0.0 }).collect();
+        let want_d = TfFilter::new(&sens).unwrap().filter_slice(&d);
+        let mut dob = DisturbanceObserver::with_nominal_model(p, &taps).unwrap();
+        let (mut u1, mut u2) = (0.0, 0.0); // u'_{k-1}, u'_{k-2}
+        let (mut v1, mut v2) = (0.0, 0.0);
+        for k in 0..n {
+            let y = 0.3 * u1 + 0.7 * u2 + d[k];
+            let want = 0.3 * v1 + 0.7 * v2 + want_d[k];
+            assert!((y - want).abs() < 1e-9, "k={k}: {y} vs {want}");
+            let u = dob.step((v[k], y));
+            (u2, u1) = (u1, u);
+            (v2, v1) = (v1, v[k]);
+        }
+        // The delay-only constructor is the FIR [0, .., 0, 1].
+        let a = DisturbanceObserver::new(params(QFilterKind::Eq37, 3)).unwrap();
+        assert_eq!(a.nominal_model(), &[0.0, 0.0, 0.0, 1.0]);
+        assert!(DisturbanceObserver::with_nominal_model(p, &[0.0, f64::NAN]).is_err());
+    }
+
+    #[test]
     fn bad_parameters_name_the_field() {
         let err = DobParams::try_new(600.0, QFilterKind::Eq37, DT, 0).unwrap_err();
         assert!(err.to_string().starts_with("f_q_hz"));
