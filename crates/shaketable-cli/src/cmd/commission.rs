@@ -4,7 +4,8 @@
 //! Writes `DIR/params.toml` (the scenario's parameter file with the identified models installed,
 //! read by `run`), `DIR/commission.md` (the report) and `DIR/frf-table<N>-<dof>.{svg,png}`
 //! (identified model vs the Welch H1 of the identification record). The scenario's reference is
-//! played as the verification run with the four tracking variants.
+//! played as the verification run with the six tracking variants
+//! (`shaketable::experiment::commission::tracking_variants`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -19,7 +19,7 @@
 //!
 //! Beside the ARX fit, the report compares each model's frequency response with an independent
 //! Welch H1 estimate ([`crate::analysis::frf`]) of the same record, and a verification run plays a
-//! reference with the traditional, feed-forward, feed-forward + DOB and preview + DOB variants.
+//! reference with the variants of [`tracking_variants`].
 
 use nalgebra::Complex;
 use serde::Serialize;
@@ -208,8 +208,8 @@ impl CommissionParams {
         Ok(())
     }
 
-    /// The observer of step 5 at controller period `dt` (the paper's Fig. 12, L = 0; the closed
-    /// loop sets L to the preview for the preview form).
+    /// The observer of step 5 at controller period `dt` (Q of eq 37; `nominal_delay` 0 here: the
+    /// closed loop sets the nominal model from the variant's `ObserverModel` and the inverse's lag).
     pub fn observer(&self, dt: f64) -> Result<DobParams, CommissionError> {
         DobParams::try_new(self.f_q_hz, QFilterKind::Eq37, dt, 0).map_err(|e| param("f_q_hz", e))
     }
@@ -643,7 +643,7 @@ pub fn verify(
 
 /// The five steps. Models are written into `file` (replacing earlier ones for the same table
 /// and DOF); `verification` (reference, samples left out of the metrics) is played with the
-/// four tracking variants when given.
+/// tracking variants of [`tracking_variants`] when given.
 pub fn commission(
     target: &CommissionTarget,
     params: &CommissionParams,
