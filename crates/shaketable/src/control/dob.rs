@@ -140,26 +140,55 @@ pub struct DobStatus {
     pub error: f64,
 }
 
-/// The simplified disturbance observer of Fig. 12 (see the module docs).
+/// The simplified disturbance observer of Fig. 12 (see the module docs), with an optional
+/// nominal model of the inverse-compensated loop.
 ///
-/// Input `(v, y)`: the reference fed to the observer this tick (r, or r advanced by L when
-/// [`DobParams::nominal_delay`] = L) and the measured output. Output: the corrected reference
-/// `u' = v + c`, to feed the inverse. State preallocated; `step` does not allocate.
+/// Input `(v, y)`: the reference fed to the observer this tick (r, or r advanced when the
+/// nominal model has a delay) and the measured output. Output: the corrected reference
+/// `u' = v + c`, to feed the inverse. The nominal model is a causal FIR `P_n = sum_j h_j z^-j`:
+/// `[1]` is the paper's Fig. 12 (L = 0), `z^-L` the known delay of [`DobParams::nominal_delay`],
+/// and [`DisturbanceObserver::with_nominal_model`] takes any FIR, e.g. the nominal `G G^-1` of
+/// the ZPETC inverse times the measurement delay. Then
+/// `d_hat = Q (y - P_n u')`, `u' = v - d_hat`; the feed-through of Q and `h_0` make this an
+/// algebraic loop, solved exactly:
+/// `d_hat = (q0 (y - h_0 v - sum_{j>=1} h_j u'_{k-j}) + s_k) / (1 - q0 h_0)`.
+/// With an exact model `y = P_n v + (1 - P_n Q) d`. State preallocated; `step` does not allocate.
 #[derive(Debug, Clone)]
 pub struct DisturbanceObserver {
     params: DobParams,
     q: TfFilter,
-    /// Past corrected references `u'`, newest at `head`, for the nominal delay.
+    /// Nominal FIR taps `h_0 ..= h_n`.
+    nominal: Vec<f64>,
+    /// Past corrected references `u'_{k-1} .. u'_{k-n}`, newest at `head`.
     history: Vec<f64>,
     head: usize,
     status: DobStatus,
 }
 
 impl DisturbanceObserver {
-    /// Observer for validated parameters.
+    /// Observer for validated parameters; nominal model `z^-L`, `L = nominal_delay`.
     pub fn new(params: DobParams) -> Result<Self, DobError> {
+        let mut taps = vec![0.0; params.nominal_delay + 1];
+        taps[params.nominal_delay] = 1.0;
+        Self::with_nominal_model(params, &taps)
+    }
+
+    /// Observer with the nominal loop model `P_n = sum_j taps[j] z^-j` (params.nominal_delay is
+    /// ignored). The taps must be finite, at most 1001, and not all zero.
+    pub fn with_nominal_model(params: DobParams, taps: &[f64]) -> Result<Self, DobError> {
         let q = TfFilter::new(&params.q_discrete()?)?;
-        if params.nominal_delay == 0 && (1.0 - q.feedthrough()).abs() < 1e-9 {
+        if taps.is_empty()
+            || taps.len() > 1001
+            || taps.iter().any(|h| !h.is_finite())
+            || taps.iter().all(|h| *h == 0.0)
+        {
+            return Err(DobError::Range {
+                field: "nominal_model",
+                value: taps.len() as f64,
+                reason: "needs 1 to 1001 finite taps, not all zero",
+            });
+        }
+        if (1.0 - q.feedthrough() * taps[0]).abs() < 1e-9 {
             return Err(DobError::Range {
                 field: "f_q_hz",
                 value: params.f_q_hz,
@@ -169,7 +198,8 @@ impl DisturbanceObserver {
         Ok(Self {
             params,
             q,
-            history: vec![0.0; params.nominal_delay.max(1)],
+            nominal: taps.to_vec(),
+            history: vec![0.0; (taps.len() - 1).max(1)],
             head: 0,
             status: DobStatus::default(),
         })
@@ -178,6 +208,11 @@ impl DisturbanceObserver {
     /// Parameters.
     pub fn params(&self) -> &DobParams {
         &self.params
+    }
+
+    /// Nominal model taps `h_0 ..= h_n` of `P_n`.
+    pub fn nominal_model(&self) -> &[f64] {
+        &self.nominal
     }
 
     /// Contributions of the last step.
@@ -195,27 +230,24 @@ impl Block for DisturbanceObserver {
             // Hold the last correction on bad samples; never propagate NaN into the drive.
             return v + self.status.correction;
         }
-        let l = self.params.nominal_delay;
-        let d_hat = if l == 0 {
-            // d_hat = Q (y - u'), u' = v - d_hat: solve d_hat = q0 (y - v + d_hat) + s exactly.
-            let q0 = self.q.feedthrough();
-            let d_hat = (q0 * (y - v) + self.q.pending_output()) / (1.0 - q0);
-            let residual = y - (v - d_hat);
-            self.q.step(residual);
-            self.status.error = v - y;
-            d_hat
-        } else {
-            // u'_{k-L} is the oldest entry of the ring.
-            let oldest = self.history[(self.head + 1) % l];
-            let residual = y - oldest;
-            self.status.error = residual;
-            self.q.step(residual)
-        };
+        let len = self.history.len();
+        // sum_{j>=1} h_j u'_{k-j}; u'_{k-j} sits j-1 places behind head.
+        let past: f64 = self.nominal[1..]
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h * self.history[(self.head + len - i) % len])
+            .sum();
+        let h0 = self.nominal[0];
+        let q0 = self.q.feedthrough();
+        let d_hat = (q0 * (y - h0 * v - past) + self.q.pending_output()) / (1.0 - q0 * h0);
         let u = v - d_hat;
-        if l > 0 {
-            self.head = (self.head + 1) % l;
+        let residual = y - h0 * u - past;
+        self.q.step(residual);
+        if self.nominal.len() > 1 {
+            self.head = (self.head + 1) % len;
             self.history[self.head] = u;
         }
+        self.status.error = if self.nominal.len() == 1 { v - y } else { residual };
         self.status.correction = -d_hat;
         self.status.disturbance_estimate = d_hat;
         u
@@ -364,6 +396,41 @@ mod tests {
         let cont = (1.0 + t / tau) * (-t / tau).exp();
         assert!((disc - cont).abs() < 0.01, "{disc} vs {cont}");
         assert!(dob.status().disturbance_estimate.abs() > 0.99 * d0.abs());
+    }
+
+    #[test]
+    fn fir_nominal_model_with_exact_loop_leaves_one_minus_pn_q_times_d() {
+        // Loop u' -> y is exactly the FIR P_n = 0.3 z^-1 + 0.7 z^-2 (a known delay spread) and
+        // the observer's nominal model is the same FIR. Closed form (struct docs):
+        // y = P_n v + (1 - P_n Q) d, with (1 - P_n Q) = (dq - pn nq)/dq built by polynomial
+        // algebra here (pn = 0.3 z + 0.7 over z^2).
+        let p = params(QFilterKind::Eq37, 0);
+        let taps = [0.0, 0.3, 0.7];
+        let q = p.q_discrete().unwrap();
+        let z2 = Poly::new(vec![1.0, 0.0, 0.0]);
+        let pn = Poly::new(vec![0.3, 0.7]);
+        let num = z2.mul(&q.den).sub(&pn.mul(&q.num));
+        let den = z2.mul(&q.den);
+        let sens = DiscreteTf::try_new(num, den, DT).unwrap();
+        let n = 500;
+        let v: Vec<f64> = (0..n).map(|k| (2.0 * PI * 4.0 * k as f64 * DT).sin()).collect();
+        let d: Vec<f64> = (0..n).map(|k| if k >= 80 { 0.25 } else { 0.0 }).collect();
+        let want_d = TfFilter::new(&sens).unwrap().filter_slice(&d);
+        let mut dob = DisturbanceObserver::with_nominal_model(p, &taps).unwrap();
+        let (mut u1, mut u2) = (0.0, 0.0); // u'_{k-1}, u'_{k-2}
+        let (mut v1, mut v2) = (0.0, 0.0);
+        for k in 0..n {
+            let y = 0.3 * u1 + 0.7 * u2 + d[k];
+            let want = 0.3 * v1 + 0.7 * v2 + want_d[k];
+            assert!((y - want).abs() < 1e-9, "k={k}: {y} vs {want}");
+            let u = dob.step((v[k], y));
+            (u2, u1) = (u1, u);
+            (v2, v1) = (v1, v[k]);
+        }
+        // The delay-only constructor is the FIR [0, .., 0, 1].
+        let a = DisturbanceObserver::new(params(QFilterKind::Eq37, 3)).unwrap();
+        assert_eq!(a.nominal_model(), &[0.0, 0.0, 0.0, 1.0]);
+        assert!(DisturbanceObserver::with_nominal_model(p, &[0.0, f64::NAN]).is_err());
     }
 
     #[test]
