@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use serde::Serialize;
 
-use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
 use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{
     SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, store, tune_manual, tune_optimize,
@@ -138,13 +138,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let bar = progress::bar(1 + per_law * laws.len() as u64, "tuning sync", args.quiet);
     let baseline = exp.baseline()?;
     bar.inc(1);
-    let mut reports = Vec::new();
+    let mut reports: Vec<LawReport> = Vec::new();
     for &law in laws {
         let manual = tune_manual(&exp, law, &baseline, &settings, &mut |_| bar.inc(1))?;
         let (result, method) = match args.method {
             Method::Manual => (manual.clone(), "manual"),
             Method::Optimize => {
-                let o = tune_optimize(&exp, law, &manual.gains, &baseline, &settings, &mut |_| {
+                // ASMC's law contains the classical one (eps = 0 selects eq 17): when SMC was
+                // tuned first and did better than ASMC's manual result, ASMC's search starts at
+                // SMC's optimum, so the comparison asks what the adaptive terms add on top.
+                let start = match reports.iter().find(|r| r.law == SyncLaw::Smc) {
+                    Some(smc) if law == SyncLaw::Asmc && smc.result.tuned.cost < manual.tuned.cost => {
+                        SyncGains {
+                            tau: Some(0.5),
+                            ..smc.result.gains
+                        }
+                    }
+                    _ => manual.gains,
+                };
+                let o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| {
                     bar.inc(1)
                 })?;
                 // The optimizer's start is the manual result, so it is never worse; keep the
