@@ -393,14 +393,19 @@ fn check(out: &Outcome, causes: &[TripCause], fault_sample: usize) -> usize {
 }
 
 fn assert_ramp_in_sync(out: &Outcome) {
+    assert_ramp_in_sync_within(out, 2e-3);
+}
+
+/// The largest sync error from the trip to rest stays below `limit` (m, rad) on every DOF.
+fn assert_ramp_in_sync_within(out: &Outcome, limit: f64) {
     let s = out.trip.ramp_sync_error_max;
-    for (name, v, limit) in [
-        ("x", s.x, 2e-3),
-        ("y", s.y, 2e-3),
-        ("z", s.z, 2e-3),
-        ("rx", s.rx, 2e-3),
-        ("ry", s.ry, 2e-3),
-        ("rz", s.rz, 2e-3),
+    for (name, v) in [
+        ("x", s.x),
+        ("y", s.y),
+        ("z", s.z),
+        ("rx", s.rx),
+        ("ry", s.ry),
+        ("rz", s.rz),
     ] {
         assert!(v < limit, "sync error {name} = {v} during the ramp-down");
     }
@@ -506,5 +511,8 @@ fn over_limit_drive_trips_on_a_motion_limit() {
         ],
         0,
     );
-    assert_ramp_in_sync(&out);
+    // The drive itself (60 mm at 2 Hz) already holds the two tables ~2.4 mm apart before the
+    // trip: the Fig. 17 table differences (plant::spreads) give |T1 - T2| ~ 0.04 at 2 Hz. The
+    // ramp must bring them to rest without tearing the specimen further: 3 mm.
+    assert_ramp_in_sync_within(&out, 3e-3);
 }

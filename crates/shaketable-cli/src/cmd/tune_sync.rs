@@ -156,9 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     }
                     _ => manual.gains,
                 };
-                let o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| {
-                    bar.inc(1)
-                })?;
+                let o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| bar.inc(1))?;
                 // The optimizer's start is the manual result, so it is never worse; keep the
                 // better anyway in case the manual point was not re-evaluated identically.
                 if o.tuned.cost <= manual.tuned.cost {
