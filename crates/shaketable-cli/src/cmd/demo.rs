@@ -174,6 +174,10 @@ struct TableOut {
     title: String,
     columns: Vec<String>,
     rows: Vec<RowOut>,
+    /// Per column: the time the interlock tripped that variant, s (its values cover the
+    /// samples before the trip).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    tripped_at_s: Vec<Option<f64>>,
 }
 
 #[derive(Debug, serde::Serialize)]
@@ -219,7 +223,16 @@ fn render(t: &TableOut, md: bool) -> String {
             .map(|v| v.map_or("-".to_string(), fmt))
             .collect::<Vec<_>>()
             .join(" / ");
-        let ours = r.ours.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(" / ");
+        let ours = r
+            .ours
+            .iter()
+            .enumerate()
+            .map(|(c, v)| match t.tripped_at_s.get(c).copied().flatten() {
+                Some(at) => format!("{} (trip {at:.2} s)", fmt(*v)),
+                None => fmt(*v),
+            })
+            .collect::<Vec<_>>()
+            .join(" / ");
         if md {
             let _ = writeln!(s, "| {} | {paper} | {ours} |", r.label);
         } else {
@@ -314,6 +327,11 @@ fn compare(title: &str, c: Comparison, doc: &RunReport) -> Option<TableOut> {
         title: title.to_string(),
         columns: names,
         rows,
+        tripped_at_s: doc
+            .variants
+            .iter()
+            .map(|v| v.trip.as_ref().map(|t| t.report.trip.time_s))
+            .collect(),
     })
 }
 
@@ -346,6 +364,7 @@ fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
             title: "Section 2 design (eqs 1-13)".into(),
             columns: vec!["value".into()],
             rows,
+            tripped_at_s: Vec::new(),
         },
     ))
 }
@@ -458,6 +477,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ]
             })
             .collect(),
+        tripped_at_s: Vec::new(),
     };
     let _ = writeln!(
         doc,
