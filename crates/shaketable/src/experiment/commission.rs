@@ -24,6 +24,7 @@
 use nalgebra::Complex;
 use serde::Serialize;
 
+use crate::Plant as _;
 use crate::analysis::frf::{FrfEstimate, welch_h1};
 use crate::control::base::BaseLoopParams;
 use crate::control::dob::{DobParams, QFilterKind};
@@ -39,7 +40,9 @@ use crate::plant::{MultiTablePlant, PlantParams};
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
 
-use super::closed_loop::{ClosedLoop, ClosedLoopError, ClosedLoopSetup, ObserverModel, TrackingSetup};
+use super::closed_loop::{
+    ClosedLoop, ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
+};
 use super::params_file::ControllerParamsFile;
 use super::recording::Recording;
 use super::runner::{RunError, RunMetrics, run};
@@ -128,6 +131,48 @@ pub struct CommissionParams {
     pub frf_max_hz: f64,
     /// The report's FRF error summary covers 0 < f <= this, Hz.
     pub frf_check_hz: f64,
+    /// Automatic choice of f_q from the measured observer loop ([`ObserverCheckParams`]);
+    /// None: `f_q_hz` for every observer, unchecked.
+    pub observer_check: Option<ObserverCheckParams>,
+}
+
+/// The observer-loop stability check of step 5 (ours, not in the paper).
+///
+/// The observer of table i sees the loop `u'_i -> y_i` behind its inverse; with the tables
+/// coupled by the sync law that loop is a matrix `P(w)` (table j's tracked reference to table
+/// i's measured DOF), measured here by two extra runs with the sync law on: the check
+/// excitation on both tables in phase (`H_c = P_i1 + P_i2`) and in anti-phase
+/// (`H_a = P_i1 - P_i2`), each a Welch H1. The return difference of the observer loops is
+/// `I + L(w)`, `L = Q(w) (e^{-jwT} P(w) F(w) - diag(e^{-jw(P_i+1)T}))` (F = diag of the installed
+/// inverses, `P_i` their lags: the delay-matched nominal model of `closed_loop`). As f_q -> 0,
+/// `L -> 0`; raising f_q, the loop can only go unstable where `det(I + L)` crosses zero, so the
+/// check keeps `min_w sigma_min(I + L) >= min_return_difference` for every candidate f_q up to
+/// the chosen one (candidates scanned from the lowest up; the first failure stops the scan).
+/// `sigma_min(I + L) >= m` bounds the SISO gain margin to `[1/(1+m), 1/(1-m)]` and the phase
+/// margin to `2 asin(m/2)` (0.5: 0.67-2, 29 deg).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverCheckParams {
+    /// Required `min sigma_min(I + L)` over the checked band.
+    pub min_return_difference: f64,
+    /// Candidate f_q, Hz, any order (the paper's 48 Hz is the highest by default).
+    pub candidates_hz: Vec<f64>,
+    /// Upper band edge of the check excitation (random, same peak as the identification), Hz;
+    /// the check covers the FFT bins `0 < f <= band_hz`.
+    pub band_hz: f64,
+    /// Length of each check run, s.
+    pub duration_s: f64,
+}
+
+impl ObserverCheckParams {
+    /// Margin 0.5, f_q from 8 to 48 Hz, check band 0.1-400 Hz, 8 s runs.
+    pub fn defaults() -> Self {
+        Self {
+            min_return_difference: 0.5,
+            candidates_hz: vec![8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 44.0, 48.0],
+            band_hz: 400.0,
+            duration_s: 8.0,
+        }
+    }
 }
 
 impl CommissionParams {
@@ -158,6 +203,7 @@ impl CommissionParams {
             frf_segment: 1024,
             frf_max_hz: 100.0,
             frf_check_hz: 30.0,
+            observer_check: Some(ObserverCheckParams::defaults()),
         }
     }
 
@@ -282,6 +328,8 @@ pub struct VariantResult {
     pub name: String,
     pub feedforward: FeedForward,
     pub dob: bool,
+    /// Q-filter frequency of the observer, Hz (None without observer).
+    pub f_q_hz: Option<f64>,
     pub metrics: RunMetrics,
 }
 
@@ -310,8 +358,10 @@ pub struct CommissionReport {
     pub forgetting: f64,
     pub p0: f64,
     pub models: Vec<IdentifiedModel>,
-    /// Observer Q filter (eq 37 reduced), Hz.
+    /// Observer Q filter (eq 37 reduced), Hz: the requested one (the check may lower it per form).
     pub f_q_hz: f64,
+    /// The observer-loop stability check (None when not asked for).
+    pub observer_check: Option<ObserverCheckReport>,
     /// Verification run on the given reference (empty when none was asked for).
     pub verification: Vec<VariantResult>,
 }
@@ -626,19 +676,377 @@ pub fn verify(
     reference: &[DofState],
     skip: usize,
 ) -> Result<Vec<VariantResult>, CommissionError> {
+    verify_with_observers(target, models, tracked, [Some(observer); 2], reference, skip)
+}
+
+/// As [`verify`] with the observer of the causal (`observers[0]`) and the preview
+/// (`observers[1]`) variants given apart; None runs that form's DOB variants without observer
+/// (no f_q met the margin of the check).
+pub fn verify_with_observers(
+    target: &CommissionTarget,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    tracked: [bool; N_DOF],
+    observers: [Option<DobParams>; 2],
+    reference: &[DofState],
+    skip: usize,
+) -> Result<Vec<VariantResult>, CommissionError> {
     tracking_variants()
         .iter()
         .map(|v| {
-            let setup = variant_setup(target, models, tracked, v, observer);
-            let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
-            Ok(VariantResult {
-                name: v.name.to_string(),
-                feedforward: v.feedforward,
-                dob: v.dob,
-                metrics,
-            })
+            let observer = observers[usize::from(v.feedforward == FeedForward::Preview)];
+            let mut v = *v;
+            v.dob &= observer.is_some();
+            let fallback = observers.iter().flatten().next().copied();
+            let Some(observer) = observer.or(fallback) else {
+                v.dob = false;
+                return play_variant(target, models, tracked, &v, None, reference, skip);
+            };
+            play_variant(target, models, tracked, &v, Some(observer), reference, skip)
         })
         .collect()
+}
+
+fn play_variant(
+    target: &CommissionTarget,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    tracked: [bool; N_DOF],
+    v: &TrackingVariant,
+    observer: Option<DobParams>,
+    reference: &[DofState],
+    skip: usize,
+) -> Result<VariantResult, CommissionError> {
+    let mut setup = variant_setup(
+        target,
+        models,
+        tracked,
+        v,
+        observer.unwrap_or(DobParams {
+            f_q_hz: 48.0,
+            kind: QFilterKind::Eq37,
+            dt: target.plant.period,
+            nominal_delay: 0,
+        }),
+    );
+    if observer.is_none() {
+        setup.tracking.observer = None;
+    }
+    let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
+    Ok(VariantResult {
+        name: v.name.to_string(),
+        feedforward: v.feedforward,
+        dob: v.dob,
+        f_q_hz: if v.dob { observer.map(|o| o.f_q_hz) } else { None },
+        metrics,
+    })
+}
+
+/// The measured loop matrix `P(w)` of one DOF (see [`ObserverCheckParams`]): `p[i][j][k]` is
+/// table j's tracked reference to table i's measured DOF (as the observer reads it one tick
+/// later) at `freq_hz[k]`, with the minimum coherence of the runs at that bin.
+#[derive(Debug, Clone)]
+pub struct LoopMatrix {
+    pub freq_hz: Vec<f64>,
+    pub p: Vec<Vec<Vec<Complex<f64>>>>,
+    pub coherence: Vec<f64>,
+}
+
+/// One run of the check: the excitation times `signs[i]` on table i (sync law on, no
+/// feed-forward), fed straight to each table's reference generator; returns the input and the
+/// measured DOF per table (mm), the settle time left out.
+fn signed_run(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    check: &ObserverCheckParams,
+    dof: Dof,
+    signs: &[f64],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), CommissionError> {
+    let dt = target.plant.period;
+    let e = &params.excitation;
+    let n = (check.duration_s / dt).round() as usize;
+    let skip = (e.settle_s / dt).round() as usize;
+    if n <= skip + 4 * params.frf_segment {
+        return Err(param(
+            "observer_check.duration_s",
+            "leaves fewer than 4 FRF segments",
+        ));
+    }
+    let signal = BandLimitedRandom {
+        f1: e.f1_hz,
+        f2: check.band_hz,
+        peak: e.peak,
+        seed: e.seed + 1,
+        fade_s: e.settle_s.min(0.5),
+    };
+    let traj = signal.trajectory(n, dt).map_err(|err| step_err(5, err))?;
+    let j = dof.index();
+    let setup = ClosedLoopSetup {
+        base: target.base.to_vec(),
+        sync: target.sync,
+        tracking: TrackingSetup::default(),
+        ts: dt,
+    };
+    let nt = target.plant.num_tables;
+    let mut sim = MultiTablePlant::try_new(target.plant.clone())
+        .map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
+    let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); n])?;
+    let mut commands = vec![crate::plant::TableCommand::default(); nt];
+    let mut measurements = vec![crate::plant::TableMeasurement::default(); nt];
+    let mut refs = vec![DofVec::zeros(); nt];
+    let mut outputs = vec![Vec::with_capacity(n); nt];
+    let plant_err = |e| CommissionError::Run(RunError::Plant(e));
+    sim.step(&commands, &mut measurements).map_err(plant_err)?;
+    for k in 0..n {
+        for (i, r) in refs.iter_mut().enumerate() {
+            r[j] = signs[i] * traj.pos[k];
+        }
+        ctl.override_reference(&refs);
+        ctl.tick(k, &measurements, &mut commands);
+        sim.step(&commands, &mut measurements).map_err(plant_err)?;
+        for (i, out) in outputs.iter_mut().enumerate() {
+            out.push(ctl.base(i).dof_state().pos[j]);
+        }
+    }
+    let centred = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        v.iter().map(|x| (x - mean) * 1e3).collect::<Vec<f64>>()
+    };
+    let input = centred(&traj.pos[skip..n]);
+    Ok((input, outputs.iter().map(|o| centred(&o[skip..])).collect()))
+}
+
+/// Measure the loop matrix of `dof` ([`ObserverCheckParams`]): in-phase and, for two tables,
+/// anti-phase runs (more tables: the in-phase run only, each table's own loop taken as
+/// `H_c`, the coupling left out).
+pub fn measure_loop_matrix(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    check: &ObserverCheckParams,
+    dof: Dof,
+) -> Result<LoopMatrix, CommissionError> {
+    let nt = target.plant.num_tables;
+    let fs = 1.0 / target.plant.period;
+    let welch = |u: &[f64], y: &[f64]| welch_h1(u, y, fs, params.frf_segment).map_err(|e| step_err(5, e));
+    let (u, yc) = signed_run(target, params, check, dof, &vec![1.0; nt])?;
+    let hc = yc.iter().map(|y| welch(&u, y)).collect::<Result<Vec<_>, _>>()?;
+    let ha = if nt == 2 {
+        let (u, ya) = signed_run(target, params, check, dof, &[1.0, -1.0])?;
+        // y_i / r with table 2 driven by -r: H_a,i = P_i1 - P_i2.
+        Some(ya.iter().map(|y| welch(&u, y)).collect::<Result<Vec<_>, _>>()?)
+    } else {
+        None
+    };
+    let keep: Vec<usize> = (0..hc[0].freq_hz.len())
+        .filter(|&k| hc[0].freq_hz[k] > 0.0 && hc[0].freq_hz[k] <= check.band_hz)
+        .collect();
+    let c = |e: &FrfEstimate, k: usize| Complex::new(e.h[k].re, e.h[k].im);
+    let mut p = vec![vec![Vec::with_capacity(keep.len()); nt]; nt];
+    let mut coherence = Vec::with_capacity(keep.len());
+    for &k in &keep {
+        let mut coh = f64::INFINITY;
+        for i in 0..nt {
+            coh = coh.min(hc[i].coherence[k]);
+            match &ha {
+                Some(ha) => {
+                    coh = coh.min(ha[i].coherence[k]);
+                    let (s, d) = (c(&hc[i], k), c(&ha[i], k));
+                    p[i][0].push((s + d) * 0.5);
+                    p[i][1].push((s - d) * 0.5);
+                }
+                None => {
+                    for (j, pij) in p[i].iter_mut().enumerate() {
+                        pij.push(if i == j {
+                            c(&hc[i], k)
+                        } else {
+                            Complex::new(0.0, 0.0)
+                        });
+                    }
+                }
+            }
+        }
+        coherence.push(coh);
+    }
+    Ok(LoopMatrix {
+        freq_hz: keep.iter().map(|&k| hc[0].freq_hz[k]).collect(),
+        p,
+        coherence,
+    })
+}
+
+/// Frequency response of an installed inverse's causal filter and its lag, samples.
+type InverseResponse = (Box<dyn Fn(f64) -> Complex<f64>>, usize);
+
+/// The installed inverse of one table as the observer sees it: its causal filter's response and
+/// its lag (samples), for the causal form or the gain-compensated preview form.
+fn inverse_response(model: &DiscreteTf, form: FeedForward) -> Result<InverseResponse, CommissionError> {
+    let z = Zpetc::design(model).map_err(|e| step_err(3, e))?;
+    let dt = model.dt;
+    let lag = z.preview_samples();
+    match form {
+        FeedForward::Preview => {
+            let c = z
+                .gain_compensation(&GainCompensationParams::tracking_defaults())
+                .map_err(|e| step_err(3, e))?;
+            let m = c.half_length();
+            Ok((
+                Box::new(move |f| {
+                    let delay = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * f * dt * m as f64);
+                    z.inverse_tf().freq_response(f) * delay * c.response(f)
+                }),
+                lag + m,
+            ))
+        }
+        _ => Ok((Box::new(move |f| z.inverse_tf().freq_response(f)), lag)),
+    }
+}
+
+/// The check of one candidate f_q for one feed-forward form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ObserverCandidate {
+    pub f_q_hz: f64,
+    /// `min_w sigma_min(I + L(w))` over the check band.
+    pub min_return_difference: f64,
+    /// Where the minimum is, Hz.
+    pub at_hz: f64,
+    /// Meets the required margin.
+    pub ok: bool,
+}
+
+/// The check of one feed-forward form (causal or preview) for one DOF.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverFormCheck {
+    pub dof: Dof,
+    pub feedforward: FeedForward,
+    /// Candidates from the lowest up, until the first failure (included).
+    pub candidates: Vec<ObserverCandidate>,
+    /// The chosen f_q (None: none meets the margin; the observer is left out).
+    pub chosen_f_q_hz: Option<f64>,
+    /// The same measure at the chosen f_q with the identified models in place of the measured
+    /// P (each table alone, no coupling): what the model alone would predict. None when no f_q
+    /// is chosen.
+    pub model_min_return_difference: Option<f64>,
+}
+
+/// The whole check (report of step 5).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverCheckReport {
+    pub params: ObserverCheckParams,
+    pub forms: Vec<ObserverFormCheck>,
+}
+
+/// `min_w sigma_min(I + L(w))` and its frequency for the loop matrix `p` (or the models, when
+/// `p` is None) with the inverses `inv` and the Q filter of `f_q`.
+fn min_return_difference(
+    lm: &LoopMatrix,
+    models: &[DiscreteTf],
+    use_models: bool,
+    inv: &[InverseResponse],
+    q: &DiscreteTf,
+    dt: f64,
+) -> (f64, f64) {
+    let nt = inv.len();
+    let (mut best, mut at) = (f64::INFINITY, 0.0);
+    for (k, &f) in lm.freq_hz.iter().enumerate() {
+        let w = 2.0 * std::f64::consts::PI * f * dt;
+        let z1 = Complex::from_polar(1.0, -w);
+        let qf = q.freq_response(f);
+        let m = nalgebra::DMatrix::<Complex<f64>>::from_fn(nt, nt, |i, j| {
+            let pij = if use_models {
+                if i == j {
+                    models[i].freq_response(f) * z1
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+            } else {
+                lm.p[i][j][k] * z1
+            };
+            let nominal = if i == j {
+                Complex::from_polar(1.0, -w * (inv[i].1 + OBSERVER_MEASUREMENT_LAG) as f64)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
+            let eye = if i == j { 1.0 } else { 0.0 };
+            Complex::new(eye, 0.0) + qf * (pij * (inv[j].0)(f) - nominal)
+        });
+        let s = m.singular_values().min();
+        if s < best {
+            (best, at) = (s, f);
+        }
+    }
+    (best, at)
+}
+
+/// Step 5's automatic choice of f_q: for each form, scan the candidates from the lowest up and
+/// keep the highest one before the first that misses the margin on the measured loop.
+pub fn check_observer(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    check: &ObserverCheckParams,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    dofs: &[Dof],
+) -> Result<ObserverCheckReport, CommissionError> {
+    let dt = target.plant.period;
+    let mut candidates = check.candidates_hz.clone();
+    candidates.sort_by(f64::total_cmp);
+    let mut forms = Vec::new();
+    for &dof in dofs {
+        let lm = measure_loop_matrix(target, params, check, dof)?;
+        let table_models: Vec<DiscreteTf> = models
+            .iter()
+            .enumerate()
+            .map(|(t, m)| {
+                m[dof.index()]
+                    .clone()
+                    .ok_or_else(|| step_err(5, format!("no model of table {} {}", t + 1, dof.name())))
+            })
+            .collect::<Result<_, _>>()?;
+        for form in [FeedForward::Causal, FeedForward::Preview] {
+            let inv = table_models
+                .iter()
+                .map(|m| inverse_response(m, form))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut out = Vec::new();
+            let mut chosen = None;
+            for &f_q in &candidates {
+                let q = DobParams::try_new(f_q, QFilterKind::Eq37, dt, 0)
+                    .map_err(|e| param("observer_check.candidates_hz", e))?
+                    .q_discrete()
+                    .map_err(|e| step_err(5, e))?;
+                let (s, at) = min_return_difference(&lm, &table_models, false, &inv, &q, dt);
+                let ok = s >= check.min_return_difference;
+                out.push(ObserverCandidate {
+                    f_q_hz: f_q,
+                    min_return_difference: s,
+                    at_hz: at,
+                    ok,
+                });
+                if !ok {
+                    break;
+                }
+                chosen = Some(f_q);
+            }
+            let model_min = match chosen {
+                Some(f_q) => {
+                    let q = DobParams::try_new(f_q, QFilterKind::Eq37, dt, 0)
+                        .map_err(|e| param("observer_check.candidates_hz", e))?
+                        .q_discrete()
+                        .map_err(|e| step_err(5, e))?;
+                    Some(min_return_difference(&lm, &table_models, true, &inv, &q, dt).0)
+                }
+                None => None,
+            };
+            forms.push(ObserverFormCheck {
+                dof,
+                feedforward: form,
+                candidates: out,
+                chosen_f_q_hz: chosen,
+                model_min_return_difference: model_min,
+            });
+        }
+    }
+    Ok(ObserverCheckReport {
+        params: check.clone(),
+        forms,
+    })
 }
 
 /// The five steps. Models are written into `file` (replacing earlier ones for the same table
@@ -687,8 +1095,30 @@ pub fn commission(
     }
     // Step 5: the observer (its parameters go with the variant; verification uses them).
     let observer = params.observer(dt)?;
+    let dofs: Vec<Dof> = params.dofs.clone();
+    let observer_check = match &params.observer_check {
+        Some(c) => Some(check_observer(target, params, c, &table, &dofs)?),
+        None => None,
+    };
+    // Per form, the lowest f_q chosen over the DOFs (None if any DOF has none).
+    let chosen = |form: FeedForward| -> Option<DobParams> {
+        let Some(rep) = &observer_check else {
+            return Some(observer);
+        };
+        let mut f_q = f64::INFINITY;
+        for f in rep.forms.iter().filter(|f| f.feedforward == form) {
+            f_q = f_q.min(f.chosen_f_q_hz?);
+        }
+        Some(DobParams {
+            f_q_hz: f_q.min(params.f_q_hz),
+            ..observer
+        })
+    };
+    let observers = [chosen(FeedForward::Causal), chosen(FeedForward::Preview)];
     let verification = match verification {
-        Some((reference, skip)) => verify(target, &table, tracked, observer, reference, skip)?,
+        Some((reference, skip)) => {
+            verify_with_observers(target, &table, tracked, observers, reference, skip)?
+        }
         None => Vec::new(),
     };
     let report = CommissionReport {
@@ -708,6 +1138,7 @@ pub fn commission(
         p0: params.p0,
         models: models_out,
         f_q_hz: params.f_q_hz,
+        observer_check,
         verification,
     };
     Ok((report, records))
