@@ -44,7 +44,8 @@ fn commissioned(plant: &PlantParams, sync: Option<SyncParams>) -> (ControllerPar
         sync,
         sync_source: "test".into(),
     };
-    let params = CommissionParams::paper();
+    let mut params = CommissionParams::paper();
+    params.observer_check = None; // the f_q check is not what these tests check; keeps them fast
     let mut file = ControllerParamsFile::default();
     commission(&target, &params, &mut file, None).unwrap();
     (file, params)
@@ -115,6 +116,7 @@ fn scenario_commissioned(
         sync_source: "test".into(),
     };
     let mut params = CommissionParams::paper();
+    params.observer_check = None;
     params.excitation.seed = 1001;
     let mut file = ControllerParamsFile::default();
     commission(&target, &params, &mut file, None).unwrap();
