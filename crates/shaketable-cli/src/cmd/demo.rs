@@ -74,6 +74,9 @@ enum ParamsSource {
 
 /// The tuned synchronization gains (output of `shaketable tune-sync`), embedded.
 const SYNC_PARAMS: &str = include_str!("../../../../examples/sync-params.toml");
+/// The sync gains the tracking scenarios commission with (`examples/tracking-params.toml`, its
+/// header says why they are not the tuned ones of `sync-params.toml`).
+const TRACKING_PARAMS: &str = include_str!("../../../../examples/tracking-params.toml");
 
 const EXPERIMENTS: &[Experiment] = &[
     Experiment {
@@ -369,7 +372,8 @@ fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
     ))
 }
 
-/// Step 2-5 of section 3 on the random tracking scenario, starting from the tuned sync gains;
+/// Step 2-5 of section 3 on the random tracking scenario, starting from the tracking scenarios'
+/// sync gains;
 /// writes `commission/` and returns the parameter file with the models.
 fn commission_step(
     args: &Args,
@@ -495,7 +499,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 3 + k,
                 "commissioning (section 3, steps 1-5): identify both tables with ASMC on, design ZPETC, add DOB",
             );
-            let file = commission_step(&args, &examples_dir, &tuned_sync, &mut doc)?;
+            let tracking: ControllerParamsFile =
+                toml::from_str(TRACKING_PARAMS).context("examples/tracking-params.toml")?;
+            let tracking_sync = ControllerParamsFile {
+                sync: tracking.sync,
+                models: Vec::new(),
+            };
+            let file = commission_step(&args, &examples_dir, &tracking_sync, &mut doc)?;
             commissioned = Some(file);
         }
         say(3 + k + usize::from(commissioned.is_some()), e.title);
