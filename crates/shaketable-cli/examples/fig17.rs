@@ -13,6 +13,11 @@
 //!    `examples/paper-sync-random.toml` (Table 5: max 0.2888 mm, RMS 0.0854 mm); the 12 Hz
 //!    responses of both tables from a single-bin DFT of the sine run.
 //!
+//! 3. Fig. 21 (issue 5 item 4): the FRF test of 1. again with the ASMC of
+//!    `examples/sync-params.toml` (`--params FILE` for another file), both tables' FRFs with and
+//!    without sync control in `DIR/fig21-frf.{png,svg}`, and |T1 - T2| at 12 Hz (FRF and the
+//!    2 mm 12 Hz sine) with and without sync. `--law smc|asmc` picks the law (default asmc).
+//!
 //! `--extra FILE.toml` appends plant overrides (e.g. a `[plant.spreads]` table) to every
 //! scenario, for exploring other spreads. The scenarios are loaded by the CLI's own loader
 //! (`scenario_io`) and run with the CLI's building blocks, so the numbers are those of
@@ -31,7 +36,7 @@ mod scenario_io;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use shaketable::analysis::frf::welch_h1;
+use shaketable::analysis::frf::{FrfEstimate, welch_h1};
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::zpetc::paper::{g_d, g_d2};
 use shaketable::experiment::base_defaults::BaseDesign;
@@ -65,6 +70,16 @@ fade_s = 0.2
 name = "none"
 base = { ifs = true, gbc = true }
 
+[[variant]]
+name = "SMC"
+base = { ifs = true, gbc = true }
+sync = { law = "smc" }
+
+[[variant]]
+name = "ASMC"
+base = { ifs = true, gbc = true }
+sync = { law = "asmc" }
+
 [plant.balance]
 initial_charge = "static_load"
 "#;
@@ -81,6 +96,10 @@ struct Options {
     /// Base-loop design other than the default (`--pair-hz`, `--pair-damping`, `--ka-scale`
     /// change the z DOF's targets), for exploring.
     design: Option<BaseDesign>,
+    /// Controller parameter file for the synchronized runs (Fig. 21), relative to the cwd.
+    params: PathBuf,
+    /// Variant name of the synchronized runs: "ASMC" or "SMC".
+    sync_variant: String,
 }
 
 fn options() -> anyhow::Result<Options> {
@@ -90,6 +109,8 @@ fn options() -> anyhow::Result<Options> {
         seed: None,
         extra: String::new(),
         design: None,
+        params: root.join("examples/sync-params.toml"),
+        sync_variant: "ASMC".into(),
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -100,6 +121,14 @@ fn options() -> anyhow::Result<Options> {
             "--extra" => {
                 let p = value()?;
                 o.extra = output::read_text(Path::new(&p))?;
+            }
+            "--params" => o.params = PathBuf::from(value()?),
+            "--law" => {
+                o.sync_variant = match value()?.to_ascii_lowercase().as_str() {
+                    "asmc" => "ASMC".into(),
+                    "smc" => "SMC".into(),
+                    other => bail!("--law {other}: expected smc or asmc"),
+                }
             }
             "--pair-hz" => o.design.get_or_insert_with(BaseDesign::default).pair_hz[2] = value()?.parse()?,
             "--pair-damping" => {
@@ -112,7 +141,7 @@ fn options() -> anyhow::Result<Options> {
             }
             "-h" | "--help" => {
                 println!(
-                    "fig17 [--out DIR] [--seed N] [--extra PLANT_OVERRIDES.toml] [--pair-hz F] [--pair-damping Z] [--ka-scale S]"
+                    "fig17 [--out DIR] [--seed N] [--extra PLANT_OVERRIDES.toml] [--params SYNC_PARAMS.toml] [--law smc|asmc] [--pair-hz F] [--pair-damping Z] [--ka-scale S]"
                 );
                 std::process::exit(0);
             }
@@ -128,6 +157,17 @@ fn run_none(
     source: &str,
     opts: &Options,
 ) -> anyhow::Result<(LoadedScenario, Recording, RunMetrics)> {
+    run_variant(text, source, opts, "none")
+}
+
+/// Load scenario text (plus the extra overrides and, for a synchronized variant, `params =
+/// opts.params`), keep the variant `name`, run it.
+fn run_variant(
+    text: &str,
+    source: &str,
+    opts: &Options,
+    name: &str,
+) -> anyhow::Result<(LoadedScenario, Recording, RunMetrics)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let overrides = Overrides {
         seed: opts.seed,
@@ -135,12 +175,15 @@ fn run_none(
     };
     let full = format!("{text}\n{}", opts.extra);
     let mut scn = from_text(&full, source, &dir, &overrides)?;
-    scn.spec.variants.retain(|v| v.name == "none");
+    if name != "none" {
+        scn.params = scenario_io::load_params(&opts.params)?;
+    }
+    scn.spec.variants.retain(|v| v.name == name);
     let spec = scn
         .spec
         .variants
         .first()
-        .context("the scenario has no variant `none`")?;
+        .with_context(|| format!("the scenario has no variant `{name}`"))?;
     let mut setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
     let mut plant = MultiTablePlant::try_new(scn.plant.clone())?;
     if let Some(design) = &opts.design {
@@ -155,6 +198,31 @@ fn run_none(
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let (rec, metrics) = run_loop(&mut plant, &mut controller, None, skip, &mut |_| {})?;
     Ok((scn, rec, metrics))
+}
+
+/// Welch H1 of reference z -> true z pose of each table, after the lead-in.
+fn table_frfs(rec: &Recording, fs: f64) -> anyhow::Result<Vec<FrfEstimate>> {
+    let r: Vec<f64> = rec.reference.iter().map(|q| q[2]).collect();
+    rec.tables
+        .iter()
+        .map(|table| {
+            let y: Vec<f64> = table.pose.iter().map(|q| q[2]).collect();
+            Ok(welch_h1(&r[FRF_SKIP..], &y[FRF_SKIP..], fs, NPERSEG)?)
+        })
+        .collect()
+}
+
+/// The 12 Hz responses of both tables (single-bin DFT of the sine run after settling).
+fn responses_at_12_hz(scn: &LoadedScenario, rec: &Recording) -> Vec<nalgebra::Complex<f64>> {
+    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
+    let r: Vec<f64> = rec.reference.iter().map(|q| q[2]).collect();
+    rec.tables
+        .iter()
+        .map(|table| {
+            let y: Vec<f64> = table.pose.iter().map(|q| q[2]).collect();
+            single_bin(&r, &y, skip, scn.plant.period, 12.0)
+        })
+        .collect()
 }
 
 /// Complex response `y/r` at `f_hz` from a single-bin DFT over samples `skip..` (whole periods).
@@ -197,20 +265,16 @@ fn main() -> anyhow::Result<()> {
     let opts = options()?;
 
     // 1. FRF of each table (Fig. 17) against eq 43.
-    let (scn, rec, _) = run_none(FRF_SCENARIO, "<fig17 FRF scenario>", &opts)?;
+    let (scn, rec, m_frf) = run_none(FRF_SCENARIO, "<fig17 FRF scenario>", &opts)?;
     let fs = 1.0 / scn.plant.period;
-    let r: Vec<f64> = rec.reference.iter().map(|q| q[2]).collect();
     let (gd, gd2) = (g_d(), g_d2());
-    let mut estimates = Vec::new();
+    let mut estimates: Vec<FrfEstimate> = Vec::new();
     println!(
         "Z FRF, random +-1 mm 0.1-100 Hz, no sync control (seed {}): reference -> true pose",
         scn.plant.seed
     );
     println!("        f (Hz) |  G_d dB  deg | table 1 dB  deg | table 2 dB  deg | |T1-T2|");
-    for t in 0..2 {
-        let y: Vec<f64> = rec.tables[t].pose.iter().map(|q| q[2]).collect();
-        estimates.push(welch_h1(&r[FRF_SKIP..], &y[FRF_SKIP..], fs, NPERSEG)?);
-    }
+    estimates.extend(table_frfs(&rec, fs)?);
     let freq = &estimates[0].freq_hz;
     for target in [1.0, 2.0, 5.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0, 50.0] {
         let k = (target * NPERSEG as f64 / fs).round() as usize;
@@ -292,14 +356,7 @@ fn main() -> anyhow::Result<()> {
     let sine_path = examples.join("paper-sync-sine-12hz.toml");
     let sine = output::read_text(&sine_path)?;
     let (scn, rec, m) = run_none(&sine, &sine_path.display().to_string(), &opts)?;
-    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
-    let r: Vec<f64> = rec.reference.iter().map(|q| q[2]).collect();
-    let t12: Vec<_> = (0..2)
-        .map(|t| {
-            let y: Vec<f64> = rec.tables[t].pose.iter().map(|q| q[2]).collect();
-            single_bin(&r, &y, skip, scn.plant.period, 12.0)
-        })
-        .collect();
+    let t12 = responses_at_12_hz(&scn, &rec);
     let g12 = gd.freq_response(12.0);
     println!(
         "2 mm 12 Hz sine, no sync (seed {}): max sync error {:.4} mm (paper 1.301 mm), rms {:.4} mm",
@@ -330,5 +387,72 @@ fn main() -> anyhow::Result<()> {
         m.sync.max.z * 1e3,
         m.sync.rms.z * 1e3
     );
+
+    // 3. Fig. 21: the same FRF test with the tuned sync law.
+    let law = &opts.sync_variant;
+    let (_, rec_sync, m_sync) = run_variant(FRF_SCENARIO, "<fig17 FRF scenario>", &opts, law)?;
+    let synced = table_frfs(&rec_sync, fs)?;
+    println!(
+        "Fig. 21: Z FRF with {law} ({}) vs without, random +-1 mm 0.1-100 Hz; sync rms none {:.4} -> {law} {:.4} mm, max {:.4} -> {:.4} mm",
+        opts.params.display(),
+        m_frf.sync.rms.z * 1e3,
+        m_sync.sync.rms.z * 1e3,
+        m_frf.sync.max.z * 1e3,
+        m_sync.sync.max.z * 1e3
+    );
+    println!(
+        "        f (Hz) | none T1 dB deg | none T2 dB deg | |T1-T2| | {law} T1 dB deg | {law} T2 dB deg | |T1-T2|"
+    );
+    for target in [1.0, 5.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0, 50.0, 100.0] {
+        let k = (target * NPERSEG as f64 / fs).round() as usize;
+        let cell = |e: &FrfEstimate| format!("{:6.2} {:6.1}", e.magnitude_db(k), e.phase_deg(k));
+        println!(
+            "        {:6.2} | {} | {} | {:.3} | {} | {} | {:.3}",
+            freq[k],
+            cell(&estimates[0]),
+            cell(&estimates[1]),
+            (estimates[0].h[k] - estimates[1].h[k]).norm(),
+            cell(&synced[0]),
+            cell(&synced[1]),
+            (synced[0].h[k] - synced[1].h[k]).norm()
+        );
+    }
+    let mut mag = Panel::new(
+        &format!("Fig. 21 (simulated): Z FRF without and with {law}, random +-1 mm 0.1-100 Hz"),
+        "frequency (Hz)",
+        "magnitude (dB)",
+    )
+    .log_x();
+    let mut phase = Panel::new("", "frequency (Hz)", "phase (deg)").log_x();
+    for (label, set) in [("no sync", &estimates), (law.as_str(), &synced)] {
+        for (t, est) in set.iter().enumerate() {
+            let db: Vec<f64> = band.iter().map(|&k| est.magnitude_db(k)).collect();
+            let deg = unwrap_deg(&band.iter().map(|&k| est.phase_deg(k)).collect::<Vec<_>>());
+            let name = format!("table {}, {label}", t + 1);
+            mag = mag.with(Series::new(name.clone(), &f, &db));
+            phase = phase.with(Series::new(name, &f, &deg));
+        }
+    }
+    mag = mag.with(Series::new("G_d (eq 43)", &f, &gd_db));
+    phase = phase.with(Series::new("G_d (eq 43)", &f, &gd_deg));
+    let [svg, png] = plot::save(&[mag, phase], &opts.out.join("fig21-frf"))?;
+    println!("wrote {} and {}", png.display(), svg.display());
+    let (scn, rec, m) = run_variant(&sine, &sine_path.display().to_string(), &opts, law)?;
+    let s12 = responses_at_12_hz(&scn, &rec);
+    println!(
+        "2 mm 12 Hz sine: |T1 - T2| at 12 Hz none {:.4} -> {law} {:.4} (max sync error {:.4} mm, rms {:.4} mm)",
+        (t12[0] - t12[1]).norm(),
+        (s12[0] - s12[1]).norm(),
+        m.sync.max.z * 1e3,
+        m.sync.rms.z * 1e3
+    );
+    for (t, h) in s12.iter().enumerate() {
+        println!(
+            "  table {} at 12 Hz with {law}: {:+.2} dB {:+.1} deg",
+            t + 1,
+            20.0 * h.norm().log10(),
+            h.arg().to_degrees()
+        );
+    }
     Ok(())
 }
