@@ -10,7 +10,20 @@
 //! 3. For the linearised law (inside the boundary layer) `c = -g F(z) z^-1 σ`,
 //!    `σ = T_pos + 2 T_vel/λ + T_acc/λ²`, `L = g F z^-1 T_σ`: the sensitivity `|1/(1+L)|` and
 //!    the predicted RMS ratio `sqrt(Σ |S|² P_ed / Σ P_ed)` for a grid of gains; the Nyquist
-//!    winding of `1 + L` decides stability.
+//!    winding of `1 + L` decides stability. The grid includes small lambda (σ dominated by the
+//!    acceleration difference, where tune-sync's optimum sits).
+//! 4. A bound for **any** causal linear feedback on the difference (not only eq 16-17's form,
+//!    exact model, no sensor noise): `T_diff` is split into its minimum-phase part (phase from
+//!    |T_diff| by the folded real cepstrum) and the excess phase, fitted as a delay `d` (plus
+//!    the law's one-sample delay). Then `S = 1 - z^-d T_mp Q` and the best sync error is the
+//!    d-step prediction error of the no-sync error (minimum-variance control): with the
+//!    spectral factor `H` of `P_ed` (Kolmogorov, cepstrum) the ratio is
+//!    `sqrt(Σ_{k<d} h_k² / Σ_k h_k²)`. That bound needs a predictor tuned to a noiseless
+//!    band-limited spectrum (infinitely fragile); the realistic one is 5.
+//! 5. The best **robust** linear feedback: internal-model control with the exact inverse of the
+//!    measured minimum-phase part, `Q = T_mp^-1 F`, `F = 1/(1 + s/w_q)^n`, so
+//!    `S = 1 - e^{j φ_excess} z^-1 F` from measured data; scan w_q and n under a sensitivity
+//!    peak `max |S| <= 2` (6 dB, the margin of any lab loop).
 //!
 //! `cargo run --release -p shaketable --example sync_loop -- SCENARIO.toml [DOF=2] [--csv DIR]`
 use std::f64::consts::{PI, TAU};
@@ -18,6 +31,7 @@ use std::f64::consts::{PI, TAU};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use realfft::RealFftPlanner;
 use realfft::num_complex::Complex64;
 use shaketable::Plant;
 use shaketable::analysis::frf::welch_h1;
@@ -90,6 +104,57 @@ fn simulate(spec: &ScenarioSpec, dof: usize, injection: &[f64]) -> Result<Diff, 
         d.acc.push(a.acc[dof] - b.acc[dof]);
     }
     Ok(d)
+}
+
+/// Folded real cepstrum of a log-magnitude given on the one-sided grid `0..=N/2` of an N-point
+/// circle: the coefficients `c_0, 2 c_1, ..., 2 c_{N/2-1}, c_{N/2}` of the minimum-phase
+/// function with that log-magnitude (`log H_mp(z) = Σ_n ĉ_n z^-n`).
+fn folded_cepstrum(log_mag: &[f64]) -> Vec<f64> {
+    let n = 2 * (log_mag.len() - 1);
+    let mut planner = RealFftPlanner::<f64>::new();
+    let inverse = planner.plan_fft_inverse(n);
+    let mut spectrum: Vec<Complex64> = log_mag.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+    let mut c = inverse.make_output_vec();
+    // The input is real and even by construction, so the transform cannot fail.
+    let _ = inverse.process(&mut spectrum, &mut c);
+    let mut folded = vec![0.0; n / 2 + 1];
+    for (k, f) in folded.iter_mut().enumerate() {
+        let v = c[k] / n as f64;
+        *f = if k == 0 || k == n / 2 { v } else { 2.0 * v };
+    }
+    folded
+}
+
+/// Phase (rad) of the minimum-phase function with the given log-magnitude, on the same grid.
+fn minimum_phase(log_mag: &[f64]) -> Vec<f64> {
+    let c = folded_cepstrum(log_mag);
+    let n = 2 * (log_mag.len() - 1);
+    (0..log_mag.len())
+        .map(|k| {
+            let w = TAU * k as f64 / n as f64;
+            -c.iter()
+                .enumerate()
+                .map(|(m, cm)| cm * (w * m as f64).sin())
+                .sum::<f64>()
+        })
+        .collect()
+}
+
+/// Impulse response `h_0..h_{len-1}` of the minimum-phase spectral factor of a one-sided PSD
+/// (`|H|² = P`), by `h = exp(Σ ĉ_n z^-n)`: `h_0 = e^{ĉ_0}`, `h_n = Σ_{k=1..n} (k/n) ĉ_k h_{n-k}`.
+fn spectral_factor(psd: &[f64], len: usize) -> Vec<f64> {
+    let peak = psd.iter().cloned().fold(0.0, f64::max);
+    // The Welch estimate removes each segment's mean: floor the DC bin (and any empty bin).
+    let log_sqrt: Vec<f64> = psd.iter().map(|&p| 0.5 * p.max(1e-12 * peak).ln()).collect();
+    let c = folded_cepstrum(&log_sqrt);
+    let mut h = vec![0.0; len];
+    h[0] = c[0].exp();
+    for m in 1..len {
+        h[m] = (1..=m.min(c.len() - 1))
+            .map(|k| k as f64 / m as f64 * c[k] * h[m - k])
+            .sum();
+    }
+    h
 }
 
 fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
@@ -234,10 +299,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     println!("linearised law: g (mm/mm), lambda, filter -> predicted rms ratio, min|1+L|, winding");
     let mut best = (f64::INFINITY, 0.0, 0.0, 0.0);
-    for &lambda_hz in &[5.0, 10.0, 20.0, 40.0, 1e3] {
-        for &fc in &[0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0] {
-            for i in 0..40 {
-                let g = 0.05 * 1.2f64.powi(i);
+    for &lambda_hz in &[0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 1e3] {
+        for &fc in &[0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0] {
+            for i in 0..80 {
+                let g = 1e-4 * 1.25f64.powi(i);
                 let (r, m, wnd) = predict(
                     g,
                     TAU * lambda_hz,
@@ -259,6 +324,122 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "best stable (min|1+L| > 0.5) predicted ratio {:.3} at g {:.3}, lambda 2pi {} Hz, filter {} Hz",
         best.0, best.1, best.2, best.3
     );
+    // 4. The bound for any causal linear feedback: excess phase of T_diff -> delay d.
+    let log_mag: Vec<f64> = t_true.h.iter().map(|h| h.norm().max(1e-9).ln()).collect();
+    let phase_mp = minimum_phase(&log_mag);
+    let (mut num_d, mut den_d) = (0.0, 0.0);
+    let mut excess_prev = 0.0;
+    let mut excess_unwrapped = Vec::new();
+    println!("excess phase of T_diff (measured - minimum phase from |T_diff|):");
+    for k in 1..t_true.freq_hz.len() {
+        let f = t_true.freq_hz[k];
+        if f > 60.0 {
+            break;
+        }
+        let mut e = t_true.h[k].arg() - phase_mp[k];
+        while e - excess_prev > PI {
+            e -= TAU;
+        }
+        while e - excess_prev < -PI {
+            e += TAU;
+        }
+        excess_prev = e;
+        excess_unwrapped.push((f, e));
+        if t_true.coherence[k] > 0.98 {
+            let w = TAU * f;
+            num_d += -e * w;
+            den_d += w * w;
+        }
+    }
+    for &(f, e) in excess_unwrapped
+        .iter()
+        .filter(|(f, _)| [5.0, 10.0, 20.0, 30.0, 40.0, 60.0].contains(f))
+    {
+        println!(
+            "  {f:4.0} Hz: {:7.1} deg = {:.2} ms",
+            e.to_degrees(),
+            -e / (TAU * f) * 1e3
+        );
+    }
+    let delay_s = num_d / den_d;
+    // Plus the law's own sample: it reads the state of step k and acts on step k + 1.
+    let d_total = delay_s / dt + 1.0;
+    let h = spectral_factor(&p_ed.density, p_ed.density.len());
+    let total: f64 = h.iter().map(|v| v * v).sum();
+    let prediction_ratio = |d: usize| (h[..d].iter().map(|v| v * v).sum::<f64>() / total).sqrt();
+    println!(
+        "T_diff excess delay (1-60 Hz fit, coherence > 0.98) {:.2} ms + the law's 1 sample = {:.2} samples",
+        delay_s * 1e3,
+        d_total
+    );
+    let d_lo = d_total.floor().max(1.0) as usize;
+    println!(
+        "minimum-variance bound (any causal LTI feedback on the difference, exact model, no noise): ratio {:.3} (d = {}), {:.3} (d = {}); d = 1: {:.3}, d = 2: {:.3}",
+        prediction_ratio(d_lo),
+        d_lo,
+        prediction_ratio(d_lo + 1),
+        d_lo + 1,
+        prediction_ratio(1),
+        prediction_ratio(2)
+    );
+    for target in [0.104f64, 0.2, 0.3, 0.45] {
+        let d = (1..h.len())
+            .find(|&d| prediction_ratio(d) > target)
+            .unwrap_or(h.len());
+        println!(
+            "  ratio {target}: needs a loop delay below {} samples ({} ms)",
+            d,
+            d as f64 * dt * 1e3
+        );
+    }
+
+    // 5. Robust IMC bound from the measured excess phase.
+    let excess: Vec<Complex64> = (0..t_true.freq_hz.len())
+        .map(|k| Complex64::from_polar(1.0, t_true.h[k].arg() - phase_mp[k]))
+        .collect();
+    let mean_residual = mean - est_mean;
+    let imc = |fq: f64, order: i32| -> (f64, f64, f64) {
+        let (mut num, mut den, mut peak, mut s_band) = (0.0, 0.0, 0.0f64, 0.0f64);
+        for k in 1..t_true.freq_hz.len() {
+            let w = TAU * t_true.freq_hz[k];
+            let filt = Complex64::new(1.0, w / (TAU * fq)).powi(-order);
+            let sens = Complex64::new(1.0, 0.0) - excess[k] * Complex64::from_polar(1.0, -w * dt) * filt;
+            peak = peak.max(sens.norm());
+            if (5.0..=25.0).contains(&t_true.freq_hz[k]) {
+                s_band = s_band.max(sens.norm());
+            }
+            num += sens.norm_sqr() * p_ed.density[k] * df;
+            den += p_ed.density[k] * df;
+        }
+        (
+            ((num + mean_residual * mean_residual) / (den + mean * mean)).sqrt(),
+            peak,
+            s_band,
+        )
+    };
+    println!(
+        "robust IMC bound (exact minimum-phase inverse, measured excess phase + 1 sample): f_q, n -> ratio, max|S|, max|S| over 5-25 Hz"
+    );
+    let mut best_imc = (f64::INFINITY, 0.0, 0, 0.0, 0.0);
+    for order in 1..=3 {
+        let mut line = format!("  n = {order}:");
+        for i in 0..80 {
+            let fq = 2.0 * 1.08f64.powi(i);
+            let (r, peak, band) = imc(fq, order);
+            if peak <= 2.0 && r < best_imc.0 {
+                best_imc = (r, fq, order, peak, band);
+            }
+            if i % 8 == 0 {
+                line += &format!(" {fq:.0} Hz {r:.3}/{peak:.2}/{band:.2}");
+            }
+        }
+        println!("{line}");
+    }
+    println!(
+        "best robust (max|S| <= 2) linear ratio {:.3} (f_q {:.1} Hz, n {}, max|S| {:.2}, max|S| over 5-25 Hz {:.2})",
+        best_imc.0, best_imc.1, best_imc.2, best_imc.3, best_imc.4
+    );
+
     for &lambda in &[125.7, 250.0, 1e4] {
         for &fc in &[0.0, 40.0, 20.0] {
             let filter = (fc > 0.0).then(|| SurfaceFilter::new(fc, std::f64::consts::FRAC_1_SQRT_2));
