@@ -161,6 +161,8 @@ fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x - y).collect()
 }
 
+// Several spectra on one bin grid are indexed together by bin.
+#[allow(clippy::needless_range_loop)]
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let spec = ScenarioSpec::from_toml(&std::fs::read_to_string(&args[1])?)?;
