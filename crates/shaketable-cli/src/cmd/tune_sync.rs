@@ -10,7 +10,8 @@ use serde::Serialize;
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
 use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{
-    SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, store, tune_manual, tune_optimize,
+    SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, asmc_fair_start, store, tune_manual,
+    tune_optimize,
 };
 use shaketable::signals::record::{Record, parse_record};
 use shaketable::types::Dof;
@@ -147,16 +148,52 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 // ASMC's law contains the classical one (eps = 0 selects eq 17): when SMC was
                 // tuned first and did better than ASMC's manual result, ASMC's search starts at
                 // SMC's optimum, so the comparison asks what the adaptive terms add on top.
-                let start = match reports.iter().find(|r| r.law == SyncLaw::Smc) {
-                    Some(smc) if law == SyncLaw::Asmc && smc.result.tuned.cost < manual.tuned.cost => {
-                        SyncGains {
+                let smc = reports
+                    .iter()
+                    .find(|r| r.law == SyncLaw::Smc)
+                    .filter(|smc| law == SyncLaw::Asmc && smc.result.tuned.cost < manual.tuned.cost);
+                // The optimizer works in ln(eps) and cannot leave eps = 0 by itself: it starts
+                // from SMC's optimum mapped into eq 19 (equal to eq 17 at a matching |σ|, the
+                // best of a few), so the adaptive terms get a fair try.
+                let start = match smc {
+                    Some(smc) => match asmc_fair_start(&exp, &smc.result.gains, &baseline)? {
+                        Some((g, _)) => g,
+                        None => SyncGains {
                             tau: Some(0.5),
                             ..smc.result.gains
-                        }
-                    }
-                    _ => manual.gains,
+                        },
+                    },
+                    None => manual.gains,
                 };
-                let o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| bar.inc(1))?;
+                let mut o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| bar.inc(1))?;
+                // Eq 19's family contains eq 17 (eps = 0): when the adaptive search ends worse
+                // than SMC's optimum, ASMC keeps SMC's gains (reported as eps = 0).
+                if let Some(smc) = smc
+                    && smc.result.tuned.cost < o.tuned.cost
+                {
+                    if !args.quiet {
+                        eprintln!(
+                            "ASMC: the adaptive search (from eps {:.3e}) ended at eps {:.3e} tau {:.3}, sync rms {:.5} mm (cost {:.4e}), not better than SMC's {:.5} mm (cost {:.4e}): keeping eps = 0",
+                            start.eps.unwrap_or(0.0),
+                            o.gains.eps.unwrap_or(0.0),
+                            o.gains.tau.unwrap_or(0.0),
+                            o.tuned.sync_rms * 1e3,
+                            o.tuned.cost,
+                            smc.result.tuned.sync_rms * 1e3,
+                            smc.result.tuned.cost
+                        );
+                    }
+                    o = SyncTuningResult {
+                        law,
+                        gains: SyncGains {
+                            tau: Some(0.5),
+                            ..smc.result.gains
+                        },
+                        ..smc.result.clone()
+                    };
+                } else if smc.is_some() && !args.quiet {
+                    eprintln!("ASMC: adaptive search from eps {:.3e}", start.eps.unwrap_or(0.0));
+                }
                 // The optimizer's start is the manual result, so it is never worse; keep the
                 // better anyway in case the manual point was not re-evaluated identically.
                 if o.tuned.cost <= manual.tuned.cost {

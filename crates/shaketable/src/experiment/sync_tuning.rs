@@ -558,6 +558,52 @@ pub fn tune_manual(
     })
 }
 
+/// Tau of the adaptive starts built by [`asmc_start_from_smc`]: near 1, so both adaptive terms
+/// of eq 19 grow only slightly faster than eq 17's away from the matching point.
+pub const ASMC_START_TAU: f64 = 0.9;
+/// Matching points |σ| tried by [`asmc_fair_start`] (σ in surface units, 1 mm; the tuned SMC's
+/// |σ| has rms 46 and median 32 on the random scenario).
+pub const ASMC_START_SIGMAS: [f64; 5] = [10.0, 30.0, 100.0, 300.0, 1000.0];
+
+/// SMC's gains mapped into eq 19 so that the adaptive law equals eq 17 at `|σ| = sigma0`, with
+/// `tau` given: `eps = sigma0^(-1/tau)`, `k' = k / 2`, `beta' = beta / (1 + sigma0^tau / eps)`,
+/// so that `k' (1 + eps sigma0^(1/tau)) = k` and `beta' (1 + sigma0^tau / eps) = beta` (lambda,
+/// boundary layer and filter kept). Below sigma0 eq 19 is gentler than eq 17, above it stronger
+/// (the adaptive law's purpose: faster reaching far from the surface).
+///
+/// The optimizer works in ln(eps), so it cannot leave eps = 0 (the classical law): this gives
+/// it an adaptive start that behaves like SMC's optimum where the law operates.
+pub fn asmc_start_from_smc(smc: &SyncGains, sigma0: f64, tau: f64) -> Result<SyncGains, SyncTuningError> {
+    let g = resolved_gains(SyncLaw::Smc, smc)?;
+    let eps = sigma0.powf(-1.0 / tau);
+    Ok(SyncGains {
+        k: g.k.map(|k| k / 2.0),
+        beta: g.beta.map(|b| b / (1.0 + sigma0.powf(tau) / eps)),
+        eps: Some(eps),
+        tau: Some(tau),
+        ..g
+    })
+}
+
+/// The best adaptive (eps > 0) start: SMC's gains mapped by [`asmc_start_from_smc`] at each of
+/// [`ASMC_START_SIGMAS`] (tau [`ASMC_START_TAU`]), each run once; the lowest cost wins
+/// (`None` when every one was rejected).
+pub fn asmc_fair_start(
+    exp: &SyncExperiment,
+    smc: &SyncGains,
+    baseline: &SyncEvaluation,
+) -> Result<Option<(SyncGains, SyncEvaluation)>, SyncTuningError> {
+    let mut best: Option<(SyncGains, SyncEvaluation)> = None;
+    for sigma0 in ASMC_START_SIGMAS {
+        let g = asmc_start_from_smc(smc, sigma0, ASMC_START_TAU)?;
+        let e = exp.evaluate(SyncLaw::Asmc, &g, Some(baseline))?;
+        if e.cost < REJECTED_COST && best.as_ref().is_none_or(|b| e.cost < b.1.cost) {
+            best = Some((g, e));
+        }
+    }
+    Ok(best)
+}
+
 /// Map between gains and the optimizer's unconstrained coordinates: ln of k, beta, eps, lambda;
 /// logit of tau.
 fn to_coords(law: SyncLaw, g: &SyncGains) -> Vec<f64> {
@@ -658,6 +704,43 @@ pub fn store(file: &mut ControllerParamsFile, result: &SyncTuningResult) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn asmc_start_equals_the_classical_law_at_the_matching_point() {
+        use crate::control::sync::{ReachingGains, Switching, reaching_terms};
+        let smc = SyncGains {
+            k: Some(0.0056),
+            beta: Some(0.0128),
+            eps: Some(0.0),
+            tau: Some(0.0),
+            lambda: Some(0.67),
+            boundary_layer: Some(0.1),
+            filter_hz: Some(5.4),
+        };
+        let a = asmc_start_from_smc(&smc, 100.0, 0.9).unwrap();
+        let gains = |g: &SyncGains| ReachingGains {
+            k: g.k.unwrap(),
+            beta: g.beta.unwrap(),
+            eps: g.eps.unwrap(),
+            tau: g.tau.unwrap(),
+        };
+        let law = Switching::BoundaryLayer { width: 0.1 };
+        // Eq 17 by hand at σ = 100: k σ + beta sat(σ / 0.1) = 0.56 + 0.0128.
+        let classical = 0.0056 * 100.0 + 0.0128;
+        for sigma in [100.0, -100.0] {
+            let t = reaching_terms(&gains(&a), law, sigma);
+            assert!((t.exponential + t.switching - classical * f64::signum(sigma)).abs() < 1e-12);
+        }
+        // eps = 100^(-1/0.9) (closed form); below the matching point eq 19 is gentler, above stronger.
+        assert!((a.eps.unwrap() - 100f64.powf(-1.0 / 0.9)).abs() < 1e-15);
+        let at = |g: &SyncGains, s: f64| {
+            let t = reaching_terms(&gains(g), law, s);
+            t.exponential + t.switching
+        };
+        assert!(at(&a, 10.0) < at(&smc, 10.0));
+        assert!(at(&a, 1000.0) > at(&smc, 1000.0));
+        assert_eq!((a.lambda, a.filter_hz), (smc.lambda, smc.filter_hz));
+    }
 
     #[test]
     fn coordinates_round_trip() {
