@@ -8,7 +8,7 @@
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{
-    SyncExperiment, TuningSettings, store, tune_manual, tune_optimize,
+    SyncExperiment, TuningSettings, asmc_fair_start, store, tune_manual, tune_optimize,
 };
 use shaketable::experiment::variant::sync_params_for;
 
@@ -55,9 +55,9 @@ fn tuned_smc_and_asmc_beat_none_and_asmc_does_not_lose_to_smc() {
         rms.push(tuned.tuned.sync_rms);
     }
     let (smc, asmc) = (rms[0], rms[1]);
-    // Table 5's direction, as far as this plant allows (docs/sync-results.md: most of the no-sync
-    // error is a static offset between the LVDTs' zero and the true poses that no feedback on the
-    // measurements can see, so the floor is ~0.7 of none): both laws at least 10 % below none.
+    // Table 5's direction, as far as this plant allows (docs/sync-results.md: the loop the law
+    // closes has 2.2 ms of excess delay, so no robust linear feedback gets below ~0.2 of none; the
+    // 8 s / 150-run tuning reaches 0.40-0.45): both laws at least 10 % below none.
     assert!(smc < 0.9 * none.sync_rms, "SMC {smc} vs none {}", none.sync_rms);
     assert!(
         asmc < 0.9 * none.sync_rms,
@@ -65,9 +65,20 @@ fn tuned_smc_and_asmc_beat_none_and_asmc_does_not_lose_to_smc() {
         none.sync_rms
     );
     // ASMC's law contains the classical one (eps = 0 selects it, and the manual procedure starts
-    // there): tuned by the same procedure it must not lose to SMC by more than 2 %. Beating it is not possible here: both
-    // sit at the offset floor.
+    // there): tuned by the same procedure it must not lose to SMC by more than 2 %.
     assert!(asmc < 1.02 * smc, "ASMC {asmc} vs SMC {smc}");
+    // The adaptive start tune-sync gives ASMC (SMC's optimum mapped into eq 19, equal to eq 17 at
+    // a matching |σ|): it has eps > 0, runs without being rejected and is still well below none
+    // (reference: the no-sync run of the same plant).
+    let (start, at_start) = asmc_fair_start(&exp, &smc_gains.unwrap(), &none)
+        .unwrap()
+        .expect("at least one adaptive start runs");
+    eprintln!(
+        "adaptive start {start:?} -> rms {:.4} mm",
+        at_start.sync_rms * 1e3
+    );
+    assert!(start.eps.unwrap() > 0.0 && !at_start.diverged);
+    assert!(at_start.sync_rms < 0.9 * none.sync_rms, "{at_start:?}");
 }
 
 #[test]
