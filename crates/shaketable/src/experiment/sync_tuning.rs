@@ -81,15 +81,20 @@ pub enum SyncTuningError {
     Reference(#[from] ReferenceError),
 }
 
-/// Plant parameters of a scenario: the defaults with its `[plant]` overrides.
+/// Plant parameters of a scenario: the defaults with its `[plant]` overrides, and the scenario's
+/// `seed` as the plant's unless `[plant]` sets one (as `shaketable run` builds it, so tune-sync
+/// tunes on the plant `run` runs).
 pub fn scenario_plant(spec: &ScenarioSpec) -> Result<PlantParams, SyncTuningError> {
-    let plant: PlantParams = match &spec.plant {
+    let mut plant: PlantParams = match &spec.plant {
         Some(table) => table
             .clone()
             .try_into()
             .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?,
         None => PlantParams::default(),
     };
+    if spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
+        plant.seed = spec.seed;
+    }
     plant
         .validate()
         .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?;
@@ -561,8 +566,8 @@ pub fn tune_manual(
 /// Tau of the adaptive starts built by [`asmc_start_from_smc`]: near 1, so both adaptive terms
 /// of eq 19 grow only slightly faster than eq 17's away from the matching point.
 pub const ASMC_START_TAU: f64 = 0.9;
-/// Matching points |σ| tried by [`asmc_fair_start`] (σ in surface units, 1 mm; the tuned SMC's
-/// |σ| has rms 46 and median 32 on the random scenario).
+/// Matching points |σ| tried by [`asmc_fair_start`] (σ in surface units, 1 mm; tuned SMCs
+/// ran at |σ| rms 2.1 and 46 on the random scenario, depending on lambda).
 pub const ASMC_START_SIGMAS: [f64; 5] = [10.0, 30.0, 100.0, 300.0, 1000.0];
 
 /// SMC's gains mapped into eq 19 so that the adaptive law equals eq 17 at `|σ| = sigma0`, with
