@@ -1150,3 +1150,84 @@ fn model_fit(m: &IdentifiedModel) -> f64 {
         ModelSource::Batch => m.batch.fit_percent,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `0.2 / (z - 0.8)`: unit DC gain, no zeros, so ZPETC inverts it exactly up to its lag.
+    fn first_order() -> DiscreteTf {
+        DiscreteTf::from_coeffs(vec![0.2], vec![1.0, -0.8], 1e-3).unwrap()
+    }
+
+    fn freqs() -> Vec<f64> {
+        (1..=400).map(|k| k as f64).collect()
+    }
+
+    /// Loop matrix `P = [[a G, c G], [c G, a G]]` at `freqs()` (the observer reads the DOF one
+    /// tick later; `min_return_difference` applies that `z^-1` itself).
+    fn loop_matrix(g: &DiscreteTf, a: f64, c: f64) -> LoopMatrix {
+        let f = freqs();
+        let entry = |s: f64| f.iter().map(|&fk| g.freq_response(fk) * s).collect::<Vec<_>>();
+        LoopMatrix {
+            freq_hz: f.clone(),
+            p: vec![vec![entry(a), entry(c)], vec![entry(c), entry(a)]],
+            coherence: vec![1.0; f.len()],
+        }
+    }
+
+    fn q(f_q: f64) -> DiscreteTf {
+        DobParams::try_new(f_q, QFilterKind::Eq37, 1e-3, 0)
+            .unwrap()
+            .q_discrete()
+            .unwrap()
+    }
+
+    fn inverses(g: &DiscreteTf, form: FeedForward) -> Vec<InverseResponse> {
+        vec![
+            inverse_response(g, form).unwrap(),
+            inverse_response(g, form).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn an_exact_model_leaves_the_return_difference_at_one() {
+        // P = G and G G^-1 = z^-lag exactly: L = Q (z^-(lag+1) - z^-(lag+1)) = 0, so
+        // sigma_min(I + L) = 1 at every frequency (closed form).
+        let g = first_order();
+        let lm = loop_matrix(&g, 1.0, 0.0);
+        let inv = inverses(&g, FeedForward::Causal);
+        let (s, _) = min_return_difference(&lm, &[g.clone(), g.clone()], false, &inv, &q(48.0), 1e-3);
+        assert!((s - 1.0).abs() < 1e-9, "{s}");
+    }
+
+    #[test]
+    fn coupling_matches_the_eigenvalues_of_the_symmetric_loop() {
+        // P = [[(1+d) G, c G], [c G, (1+d) G]]: I + L = I + Q z^-(lag+1) [[d, c], [c, d]], a
+        // normal matrix whose singular values are |1 + Q z^-(lag+1) (d ± c)| (closed form,
+        // evaluated here bin by bin without any matrix algebra).
+        let (d, c) = (0.3, 0.5);
+        let g = first_order();
+        let lm = loop_matrix(&g, 1.0 + d, c);
+        let inv = inverses(&g, FeedForward::Causal);
+        let lag = inv[0].1;
+        let qf = q(30.0);
+        let (s, at) = min_return_difference(&lm, &[g.clone(), g.clone()], false, &inv, &qf, 1e-3);
+        let (mut expected, mut expected_at) = (f64::INFINITY, 0.0);
+        for f in freqs() {
+            let w = 2.0 * std::f64::consts::PI * f * 1e-3;
+            let delay = Complex::from_polar(1.0, -w * (lag + OBSERVER_MEASUREMENT_LAG) as f64);
+            for e in [d + c, d - c] {
+                let m = (Complex::new(1.0, 0.0) + qf.freq_response(f) * delay * e).norm();
+                if m < expected {
+                    (expected, expected_at) = (m, f);
+                }
+            }
+        }
+        assert!((s - expected).abs() < 1e-9, "{s} vs {expected}");
+        assert_eq!(at, expected_at);
+        // The identified models alone (no coupling, no gain error) predict a perfect loop.
+        let (s_model, _) = min_return_difference(&lm, &[g.clone(), g.clone()], true, &inv, &qf, 1e-3);
+        assert!((s_model - 1.0).abs() < 1e-9, "{s_model}");
+    }
+}
