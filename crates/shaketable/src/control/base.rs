@@ -294,6 +294,35 @@ mod tests {
     }
 
     #[test]
+    fn feedback_zero_averages_the_first_samples_and_holds_them_as_origin() {
+        // LVDT readings that put the table 30 µm up (z) for the 4 zero samples, then 50 µm:
+        // the origin is the mean of the first 4 DOF poses (30 µm), the loop then sees 20 µm.
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.feedback_zero_samples = 4;
+        let mut base = BaseLoop::try_new(params).unwrap();
+        let mut meas = at_rest_with_weight();
+        for i in 4..8 {
+            meas.lvdt[i] = 30e-6;
+        }
+        for _ in 0..4 {
+            base.step(&DofState::default(), &DofVec::zeros(), &meas);
+        }
+        assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
+        assert_relative_eq!(base.dof_state().pos[2], 0.0, epsilon = 1e-15);
+        for i in 4..8 {
+            meas.lvdt[i] = 50e-6;
+        }
+        base.step(&DofState::default(), &DofVec::zeros(), &meas);
+        assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
+        assert_relative_eq!(base.dof_state().pos[2], 20e-6, epsilon = 1e-15);
+        // Off (the paper's loop, 0 samples): the sensors' own zero.
+        let mut raw = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
+        raw.step(&DofState::default(), &DofVec::zeros(), &meas);
+        assert_relative_eq!(raw.dof_state().pos[2], 50e-6, epsilon = 1e-15);
+        assert_eq!(raw.feedback_origin(), &DofVec::zeros());
+    }
+
+    #[test]
     fn at_rest_on_target_every_command_is_zero() {
         let mut base = BaseLoop::try_new(BaseLoopParams::paper_defaults(TS)).unwrap();
         let cmd = base.step(&DofState::default(), &DofVec::zeros(), &at_rest_with_weight());

@@ -316,6 +316,38 @@ mod tests {
     }
 
     #[test]
+    fn integral_term_accumulates_and_clamps_as_hand_computed() {
+        // Kp = 100 /m, corner 1 Hz, constant error 1e-3 m: each tick adds
+        // Kp w_i T e = 100 * 2 pi * 1e-3 * 1e-3 = 6.2832e-4; after 10 ticks 6.2832e-3.
+        let mut p = zero_gains();
+        p.kp = DofVec::repeat(100.0);
+        p.integral_corner_hz = DofVec::repeat(1.0);
+        p.integral_limit = 0.02;
+        let (mut c, m) = tvc(p);
+        let r = DofState::at_rest(DofVec::repeat(1e-3));
+        let x = DofState::default();
+        for _ in 0..10 {
+            c.step(&m, &r, &x, &ActVec::zeros());
+        }
+        let per_tick = 100.0 * std::f64::consts::TAU * 1e-3 * 1e-3;
+        assert_relative_eq!(c.status().integral[2], 10.0 * per_tick, epsilon = 1e-15);
+        // Kp e + integral, DOF space.
+        assert_relative_eq!(c.status().dof_command[2], 0.1 + 10.0 * per_tick, epsilon = 1e-12);
+        // Anti-windup: 0.02 / 6.2832e-4 = 31.8 ticks; after 100 it sits at the clamp.
+        for _ in 0..90 {
+            c.step(&m, &r, &x, &ActVec::zeros());
+        }
+        assert_eq!(c.status().integral[2], 0.02);
+        // Zero corner (the paper's proportional TVC): no integral at all.
+        let (mut c0, m0) = tvc(TvcParams {
+            kp: DofVec::repeat(100.0),
+            ..zero_gains()
+        });
+        c0.step(&m0, &r, &x, &ActVec::zeros());
+        assert_eq!(c0.status().integral, DofVec::zeros());
+    }
+
+    #[test]
     fn each_term_matches_a_hand_computed_step() {
         let mut p = zero_gains();
         p.kp = DofVec::repeat(100.0);
