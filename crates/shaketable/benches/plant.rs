@@ -3,14 +3,18 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::Plant;
+use shaketable::experiment::variant::ACTUATOR_P_GAIN;
 use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
 
+/// One simulated second of a 2 mm 5 Hz sine per actuator under the smoke-test P loop (its gain
+/// is the stable one of `examples/plant-step.toml`: 20 grows a 29 Hz oscillation on the
+/// Fig. 17 plant, which the plant state would carry from one iteration to the next).
 fn one_second(plant: &mut MultiTablePlant, cmds: &mut [TableCommand], meas: &mut [TableMeasurement]) {
     for k in 0..1000 {
         let r = 0.002 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * 1e-3).sin();
         for (c, m) in cmds.iter_mut().zip(meas.iter()) {
             for i in 0..8 {
-                c.valve[i] = 20.0 * (r - m.lvdt[i]);
+                c.valve[i] = ACTUATOR_P_GAIN * (r - m.lvdt[i]);
             }
         }
         plant.step(cmds, meas).expect("plant step");

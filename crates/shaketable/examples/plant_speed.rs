@@ -9,7 +9,12 @@ use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasure
 
 fn main() {
     let seconds: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5);
-    let mut plant = MultiTablePlant::try_new(PlantParams::default()).expect("default params");
+    let mut params = PlantParams::default();
+    if std::env::var_os("NOMINAL_TABLES").is_some() {
+        // The plant without the Fig. 17 table differences (the one the speed-ups were measured on).
+        params.spreads.tables = shaketable::plant::spreads::TableDifferences::NONE;
+    }
+    let mut plant = MultiTablePlant::try_new(params).expect("default params");
     let mut cmds = vec![TableCommand::default(); 2];
     let mut meas = vec![TableMeasurement::default(); 2];
     let start = std::time::Instant::now();
@@ -17,7 +22,7 @@ fn main() {
         let r = 0.002 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * 1e-3).sin();
         for (c, m) in cmds.iter_mut().zip(meas.iter()) {
             for i in 0..8 {
-                c.valve[i] = 20.0 * (r - m.lvdt[i]);
+                c.valve[i] = shaketable::experiment::variant::ACTUATOR_P_GAIN * (r - m.lvdt[i]);
             }
         }
         plant.step(&cmds, &mut meas).expect("plant step");
