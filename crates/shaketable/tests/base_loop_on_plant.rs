@@ -88,25 +88,31 @@ fn sweep_of_crossover_acceleration_and_delta_p_gains() {
     }
 }
 
+/// Both tables under the base loop `run` builds for `params` (gains designed from the plant),
+/// no sync, no tracking control.
+fn base_only_setup(params: &PlantParams) -> shaketable::experiment::closed_loop::ClosedLoopSetup {
+    use shaketable::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    ClosedLoopSetup {
+        base: (0..params.num_tables)
+            .map(|t| BaseLoopParams::for_plant(params, t).unwrap())
+            .collect(),
+        sync: None,
+        tracking: TrackingSetup::default(),
+        ts: params.period,
+    }
+}
+
 /// The tuned loop of `BaseLoopParams::for_plant`: Z FRF (reference -> true pose, Welch H1) of a
 /// +-1 mm 0.1-100 Hz random test against the paper's G_d (eq 43, evaluated exactly at each bin).
 #[test]
 fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
     use shaketable::analysis::frf::welch_h1;
     use shaketable::control::zpetc::paper::g_d;
-    use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+    use shaketable::experiment::closed_loop::ClosedLoop;
     use shaketable::signals::random::BandLimitedRandom;
     let params = PlantParams::default();
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
-    let base = (0..2)
-        .map(|t| BaseLoopParams::for_plant(&params, t).unwrap())
-        .collect();
-    let setup = ClosedLoopSetup {
-        base,
-        sync: None,
-        tracking: TrackingSetup::default(),
-        ts: 1e-3,
-    };
+    let setup = base_only_setup(&params);
     let n = 8192 + 500;
     let z = BandLimitedRandom {
         f1: 0.1,
@@ -163,21 +169,13 @@ fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
 }
 
 /// Every DOF of the tuned loop is well damped: incremental 1 mm / 1 mrad step (minus the same
-/// seeded run without the step) overshoots less than 10 %.
+/// seeded run without the step) overshoots less than 10 % (z: 15 %, see the bound below).
 #[test]
-fn tuned_loop_steps_every_dof_with_less_than_10_percent_overshoot() {
-    use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+fn tuned_loop_steps_every_dof_well_damped() {
+    use shaketable::experiment::closed_loop::ClosedLoop;
     let params = PlantParams::default();
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
-    let base = (0..2)
-        .map(|t| BaseLoopParams::for_plant(&params, t).unwrap())
-        .collect();
-    let setup = ClosedLoopSetup {
-        base,
-        sync: None,
-        tracking: TrackingSetup::default(),
-        ts: 1e-3,
-    };
+    let setup = base_only_setup(&params);
     let n = 400;
     let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); n]).unwrap();
     let (baseline, _) =
@@ -217,7 +215,7 @@ fn tuned_loop_steps_every_dof_with_less_than_10_percent_overshoot() {
 /// measured 0.46 with `cargo run --release -p shaketable-cli --example fig17` (docs/plant.md).
 #[test]
 fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
-    use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+    use shaketable::experiment::closed_loop::ClosedLoop;
     use shaketable::plant::InitialBalanceCharge;
     // The sync scenario's plant (examples/paper-sync-sine-12hz.toml: seed 1, balanced start).
     let mut params = PlantParams {
@@ -226,15 +224,7 @@ fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
     };
     params.balance.initial_charge = InitialBalanceCharge::StaticLoad;
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
-    let base = (0..2)
-        .map(|t| BaseLoopParams::for_plant(&params, t).unwrap())
-        .collect();
-    let setup = ClosedLoopSetup {
-        base,
-        sync: None,
-        tracking: TrackingSetup::default(),
-        ts: 1e-3,
-    };
+    let setup = base_only_setup(&params);
     let (amplitude, f, n, skip) = (2e-3, 12.0, 1500, 500);
     let w = std::f64::consts::TAU * f;
     let r: Vec<f64> = (0..n)

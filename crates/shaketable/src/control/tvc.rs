@@ -52,7 +52,7 @@ use crate::control::param_error::{
     ControlParamError, check_corner_frequency, check_non_negative_all, check_positive,
 };
 use crate::kinematics::DofMatrices;
-use crate::types::{ActActMat, ActVec, DofVec, N_ACT, N_DOF};
+use crate::types::{ActActMat, ActVec, DofVec, N_ACT};
 use crate::units::lpm_to_m3s;
 
 /// Default displacement-loop crossover, Hz.
@@ -194,6 +194,10 @@ pub struct Tvc {
     params: TvcParams,
     delta_p_projection: ActActMat,
     delta_p_high_pass: FirstOrderSection<N_ACT>,
+    /// Per-tick gain of the integral, `Kp w_i T` per DOF (from the parameters).
+    integral_gain: DofVec,
+    /// The clamped integral term, DOF space (the TVC's only state besides the delta-P filter).
+    integral: DofVec,
     status: TvcStatus,
 }
 
@@ -209,6 +213,11 @@ impl Tvc {
             params,
             delta_p_projection,
             delta_p_high_pass: FirstOrderSection::high_pass(params.delta_p_high_pass_hz, params.ts),
+            integral_gain: params
+                .kp
+                .component_mul(&params.integral_corner_hz)
+                .map(|g| g * std::f64::consts::TAU * params.ts),
+            integral: DofVec::zeros(),
             status: TvcStatus::default(),
         })
     }
@@ -233,11 +242,10 @@ impl Tvc {
         let s = &mut self.status;
         let error = reference.pos - estimate.pos;
         s.displacement = p.kp.component_mul(&error);
-        for j in 0..N_DOF {
-            let w_i = std::f64::consts::TAU * p.integral_corner_hz[j];
-            s.integral[j] =
-                (s.integral[j] + p.kp[j] * w_i * p.ts * error[j]).clamp(-p.integral_limit, p.integral_limit);
-        }
+        let limit = p.integral_limit;
+        self.integral =
+            (self.integral + self.integral_gain.component_mul(&error)).map(|v| v.clamp(-limit, limit));
+        s.integral = self.integral;
         s.velocity_feedforward = p.kv_ff.component_mul(&reference.vel);
         s.velocity_feedback = -p.kv.component_mul(&estimate.vel);
         s.acceleration_feedforward = p.ka_ff.component_mul(&reference.acc);
@@ -262,6 +270,7 @@ impl Tvc {
     /// State back to initial.
     pub fn reset(&mut self) {
         self.delta_p_high_pass.reset();
+        self.integral = DofVec::zeros();
         self.status = TvcStatus::default();
     }
 }
