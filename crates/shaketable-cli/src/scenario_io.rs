@@ -33,6 +33,33 @@ pub struct LoadedScenario {
     pub records: Vec<(usize, Record)>,
 }
 
+/// The command-line flags that override a scenario file (`run`, `control`).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct OverrideFlags {
+    /// Override the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Override the scenario's seed (plant spreads, noise, random references; must match the
+    /// plant server's for a like-for-like `control` run).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Controller parameter file (tuned sync gains, identified models) instead of the scenario's.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+}
+
+impl OverrideFlags {
+    /// The overrides these flags ask for.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            duration_s: self.duration,
+            seed: self.seed,
+            params: self.params.clone(),
+            params_file: None,
+        }
+    }
+}
+
 /// Flag overrides of a scenario (`--duration`, `--seed`, `--params`).
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {

@@ -29,7 +29,7 @@ use shaketable_rt::{
 use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
 use crate::output::{Format, ensure_dir, print_json};
 use crate::report;
-use crate::scenario_io::{LoadedScenario, Overrides, load};
+use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
 
 /// Arguments of `shaketable control`.
 #[derive(Debug, clap::Args)]
@@ -42,9 +42,8 @@ pub struct Args {
     /// Output directory for the CSV of every channel and `report.md` (default: `out/<scenario>-hil`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Override the scenario's duration, s.
-    #[arg(long)]
-    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub overrides: OverrideFlags,
     /// Variant to run (default: the first of the scenario).
     #[arg(long)]
     pub variant: Option<String>,
@@ -60,12 +59,6 @@ pub struct Args {
     /// Lock the process memory (mlockall).
     #[arg(long)]
     pub lock_memory: bool,
-    /// Override the scenario's seed (must match the plant server's for a like-for-like run).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Controller parameter file instead of the scenario's.
-    #[arg(long)]
-    pub params: Option<PathBuf>,
     /// Ramp-down duration after an interlock trip, s.
     #[arg(long, default_value_t = 2.0)]
     pub ramp: f64,
@@ -120,13 +113,7 @@ fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usiz
 
 /// Run `shaketable control`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let overrides = Overrides {
-        duration_s: args.duration,
-        seed: args.seed,
-        params: args.params.clone(),
-        params_file: None,
-    };
-    let scn = load(&args.scenario, &overrides)?;
+    let scn = load(&args.scenario, &args.overrides.overrides())?;
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];
     let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;

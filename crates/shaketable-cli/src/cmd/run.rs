@@ -16,7 +16,7 @@ use shaketable::plant::MultiTablePlant;
 use crate::output::{Format, ensure_dir, print_json};
 use crate::progress;
 use crate::report;
-use crate::scenario_io::{LoadedScenario, Overrides, load};
+use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
 
 /// Arguments of `shaketable run`.
 #[derive(Debug, clap::Args)]
@@ -30,15 +30,8 @@ pub struct Args {
     /// Output format of the metrics on stdout.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// Override the scenario's duration, s.
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Override the scenario's seed (plant spreads, noise, random references).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Controller parameter file (tuned sync gains, identified models) instead of the scenario's.
-    #[arg(long)]
-    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub overrides: OverrideFlags,
     /// Do not write the CSV files (metrics, plots and report only).
     #[arg(long)]
     pub no_csv: bool,
@@ -207,13 +200,7 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let overrides = Overrides {
-        duration_s: args.duration,
-        seed: args.seed,
-        params: args.params.clone(),
-        params_file: None,
-    };
-    let scn = load(&args.scenario, &overrides)?;
+    let scn = load(&args.scenario, &args.overrides.overrides())?;
     let start = Instant::now();
     let supervision = if args.no_interlocks {
         Supervision::None
