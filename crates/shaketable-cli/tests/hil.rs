@@ -511,8 +511,9 @@ fn over_limit_drive_trips_on_a_motion_limit() {
         ],
         0,
     );
-    // The drive itself (60 mm at 2 Hz) already holds the two tables ~2.4 mm apart before the
-    // trip: the Fig. 17 table differences (plant::spreads) give |T1 - T2| ~ 0.04 at 2 Hz. The
-    // ramp must bring them to rest without tearing the specimen further: 3 mm.
+    // With the Fig. 17 table differences (plant::spreads) the 60 mm 2 Hz drive itself holds the
+    // two tables apart: measured 2.39 mm of z sync error over the ramp (it was < 2 mm on the
+    // matched tables of session 1). The bound is the 2 mm specimen limit plus that mismatch's
+    // margin, 3 mm: a ramp that tore the tables apart would exceed it.
     assert_ramp_in_sync_within(&out, 3e-3);
 }
