@@ -199,7 +199,49 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
         r.p0
     );
     let _ = writeln!(s, "3-4. ZPETC inverses designed and installed (params.toml)");
-    let _ = writeln!(s, "5. disturbance observer: Q of eq 37, f_q = {} Hz\n", r.f_q_hz);
+    match &r.observer_check {
+        None => {
+            let _ = writeln!(
+                s,
+                "5. disturbance observer: Q of eq 37, f_q = {} Hz (unchecked)\n",
+                r.f_q_hz
+            );
+        }
+        Some(c) => {
+            let _ = writeln!(
+                s,
+                "5. disturbance observer: Q of eq 37, f_q checked on the measured observer loop (at most {} Hz; saved as `[observer]` in params.toml, used by `run` when the scenario sets no f_q_hz)\n",
+                r.f_q_hz
+            );
+            let _ = writeln!(
+                s,
+                "| DOF | inverse | chosen f_q (Hz) | min sigma(I + L) at chosen | worst candidate (f_q: min at Hz) |\n|---|---|---:|---:|---|"
+            );
+            for f in &c.forms {
+                let chosen = f
+                    .chosen_f_q_hz
+                    .and_then(|fq| f.candidates.iter().find(|k| k.f_q_hz == fq));
+                let worst = f
+                    .candidates
+                    .iter()
+                    .min_by(|a, b| a.min_return_difference.total_cmp(&b.min_return_difference));
+                let _ = writeln!(
+                    s,
+                    "| {} | {:?} | {} | {} | {} |",
+                    f.dof.name(),
+                    f.feedforward,
+                    f.chosen_f_q_hz
+                        .map_or("none: observer left out".to_string(), |v| format!("{v:.0}")),
+                    chosen.map_or("-".to_string(), |k| format!("{:.3}", k.min_return_difference)),
+                    worst.map_or("-".to_string(), |k| format!(
+                        "{:.0} Hz: {:.3} at {:.0} Hz",
+                        k.f_q_hz, k.min_return_difference, k.at_hz
+                    )),
+                );
+            }
+            let _ = writeln!(s);
+        }
+    }
     for m in &r.models {
         let _ = writeln!(s, "## Table {} {}\n", m.table, m.dof.name());
         let _ = writeln!(s, "| | RLS | batch LS |\n|---|---|---|");

@@ -503,7 +503,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 toml::from_str(TRACKING_PARAMS).context("examples/tracking-params.toml")?;
             let tracking_sync = ControllerParamsFile {
                 sync: tracking.sync,
-                models: Vec::new(),
+                ..ControllerParamsFile::default()
             };
             let file = commission_step(&args, &examples_dir, &tracking_sync, &mut doc)?;
             commissioned = Some(file);

@@ -7,10 +7,11 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use shaketable::experiment::closed_loop::ClosedLoop;
+use shaketable::experiment::params_file::{ObserverChoice, ObserverSource};
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
-use shaketable::experiment::variant::setup_for;
+use shaketable::experiment::variant::{observer_choice, setup_for};
 use shaketable::plant::MultiTablePlant;
 
 use crate::output::{Format, ensure_dir, print_json};
@@ -62,6 +63,37 @@ pub struct VariantReport {
     pub wall_time_s: f64,
     /// The interlock trip, if one ended the variant early (null otherwise).
     pub trip: Option<TripJson>,
+    /// The disturbance observer of a DOB variant (null for variants without one).
+    pub observer: Option<ObserverJson>,
+}
+
+/// What a DOB variant's observer ran at.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ObserverJson {
+    /// Q-filter frequency, Hz; null when the observer was left out.
+    pub f_q_hz: Option<f64>,
+    /// `scenario`, `commissioned` (the parameter file's checked f_q), `default` (48 Hz) or
+    /// `left_out` (commissioning found no f_q with a stable observer loop).
+    pub source: &'static str,
+}
+
+impl From<ObserverChoice> for ObserverJson {
+    fn from(c: ObserverChoice) -> Self {
+        match c {
+            ObserverChoice::FQ(f, src) => Self {
+                f_q_hz: Some(f),
+                source: match src {
+                    ObserverSource::Scenario => "scenario",
+                    ObserverSource::Commissioned => "commissioned",
+                    ObserverSource::Default => "default",
+                },
+            },
+            ObserverChoice::LeftOut => Self {
+                f_q_hz: None,
+                source: "left_out",
+            },
+        }
+    }
 }
 
 /// A trip with its channel name.
@@ -145,6 +177,12 @@ fn run_variant(
 ) -> anyhow::Result<VariantRun> {
     let spec = &scn.spec.variants[v];
     let start = Instant::now();
+    if observer_choice(spec, &scn.params) == Some(ObserverChoice::LeftOut) {
+        eprintln!(
+            "variant `{}`: observer left out (the parameter file's observer check found no f_q with a stable observer loop for this inverse form; set tracking.f_q_hz to force one)",
+            spec.name
+        );
+    }
     let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
     let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())
         .with_context(|| format!("variant `{}`", spec.name))?;
@@ -188,11 +226,13 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
         wall_time_s: wall,
         variants: runs
             .iter()
-            .map(|r| VariantReport {
+            .zip(&scn.spec.variants)
+            .map(|(r, spec)| VariantReport {
                 name: r.name.clone(),
                 metrics: r.metrics.clone(),
                 wall_time_s: r.wall_time_s,
                 trip: r.trip.map(TripJson::from),
+                observer: observer_choice(spec, &scn.params).map(ObserverJson::from),
             })
             .collect(),
     }

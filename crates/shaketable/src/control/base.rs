@@ -176,22 +176,30 @@ impl BaseLoop {
     }
 
     /// One controller period: reference (pos/vel/acc), sync correction (added to the reference
-    /// position), measurement in; valve and balance-valve commands out.
+    /// position), measurement in; valve and balance-valve commands out. The same as
+    /// [`BaseLoop::observe`] followed by [`BaseLoop::command`].
     pub fn step(
         &mut self,
         reference: &DofState,
         sync_correction: &DofVec,
         meas: &TableMeasurement,
     ) -> TableCommand {
-        let reference_ok = reference.is_finite() && sync_correction.iter().all(|v| v.is_finite());
-        if !meas.is_finite() || !reference_ok {
+        self.observe(meas);
+        self.command(reference, sync_correction, meas)
+    }
+
+    /// First half of a controller period: the DOF state estimate from this period's
+    /// measurement ([`BaseLoop::dof_state`] is then the current sample, so the sync law and the
+    /// tracking chain of the same period read it without a tick of delay). A non-finite
+    /// measurement keeps the previous state and makes the following [`BaseLoop::command`] send
+    /// zero commands.
+    pub fn observe(&mut self, meas: &TableMeasurement) {
+        if !meas.is_finite() {
             self.status.measurement_fault = true;
-            self.status.unsaturated = ActVec::zeros();
-            self.status.saturated = [false; N_ACT];
-            return TableCommand::default();
+            return;
         }
-        let m = &self.params.matrices;
-        let mut estimate = self.estimator.step(m, meas);
+        self.status.measurement_fault = false;
+        let mut estimate = self.estimator.step(&self.params.matrices, meas);
         if self.params.mode == BaseMode::Dof {
             if self.zero_samples_taken < self.params.feedback_zero_samples {
                 self.zero_samples_taken += 1;
@@ -200,6 +208,25 @@ impl BaseLoop {
             estimate.pos -= self.origin;
         }
         self.state = estimate;
+    }
+
+    /// Second half of a controller period, after [`BaseLoop::observe`] with the same
+    /// measurement: reference and sync correction in, commands out.
+    pub fn command(
+        &mut self,
+        reference: &DofState,
+        sync_correction: &DofVec,
+        meas: &TableMeasurement,
+    ) -> TableCommand {
+        let reference_ok = reference.is_finite() && sync_correction.iter().all(|v| v.is_finite());
+        if self.status.measurement_fault || !meas.is_finite() || !reference_ok {
+            self.status.measurement_fault = true;
+            self.status.unsaturated = ActVec::zeros();
+            self.status.saturated = [false; N_ACT];
+            return TableCommand::default();
+        }
+        let m = &self.params.matrices;
+        let estimate = self.state;
         let corrected = DofState {
             pos: reference.pos + sync_correction,
             ..*reference

@@ -264,6 +264,7 @@ impl Block for DisturbanceObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Complex;
 
     const DT: f64 = 1e-3;
 
@@ -431,6 +432,56 @@ mod tests {
         let a = DisturbanceObserver::new(params(QFilterKind::Eq37, 3)).unwrap();
         assert_eq!(a.nominal_model(), &[0.0, 0.0, 0.0, 1.0]);
         assert!(DisturbanceObserver::with_nominal_model(p, &[0.0, f64::NAN]).is_err());
+    }
+
+    /// Steady-state error amplitude of the observer around a pure `z^-P` loop (the causal
+    /// ZPETC at its best, eq 30 = 1) on a unit sine at `f_hz`, simulated; with the observer's
+    /// nominal delay `l`.
+    fn sine_error_around_pure_delay(p_delay: usize, l: usize, f_hz: f64) -> f64 {
+        let mut dob = DisturbanceObserver::new(params(QFilterKind::Eq37, l)).unwrap();
+        let mut line = std::collections::VecDeque::from(vec![0.0; p_delay]);
+        let n = 4000;
+        let mut peak: f64 = 0.0;
+        for k in 0..n {
+            let r = (2.0 * PI * f_hz * k as f64 * DT).sin();
+            let y = line[0]; // the loop's output now: its input of P ticks ago
+            let v = dob.step((r, y));
+            line.pop_front();
+            line.push_back(v);
+            if k >= n / 2 {
+                peak = peak.max((r - y).abs());
+            }
+        }
+        peak
+    }
+
+    #[test]
+    fn around_the_causal_inverses_lag_the_printed_observer_cannot_beat_feed_forward() {
+        // Closed form (eq 39 with 1 + Delta = z^-P, no d): the printed observer (L = 0) gives
+        // e/r = (1 - Q)(1 - z^-P) / (1 - Q + z^-P Q); the delay-matched one (L = P) sees no
+        // disturbance and leaves the feed-forward's own 1 - z^-P. P = 4 is G_d's (eq 43) lag;
+        // tools/golden/dob_causal_floor.py tabulates both over f_q (0.540 and 0.497 at 20 Hz).
+        let p_delay = 4;
+        let f = 20.0;
+        let q = params(QFilterKind::Eq37, 0)
+            .q_discrete()
+            .unwrap()
+            .freq_response(f);
+        let zp = Complex::from_polar(1.0, -2.0 * PI * f * DT * p_delay as f64);
+        let one = Complex::new(1.0, 0.0);
+        let printed = ((one - q) * (one - zp) / (one - q + zp * q)).norm();
+        let floor = (one - zp).norm();
+        let (sim_printed, sim_matched) = (
+            sine_error_around_pure_delay(p_delay, 0, f),
+            sine_error_around_pure_delay(p_delay, p_delay, f),
+        );
+        // Sampled peak of a 20 Hz sine at 1 kHz: within 1 - cos(pi/50) = 0.2 % of the amplitude.
+        assert!(
+            (sim_printed - printed).abs() < 0.003,
+            "{sim_printed} vs {printed}"
+        );
+        assert!((sim_matched - floor).abs() < 0.003, "{sim_matched} vs {floor}");
+        assert!(printed > floor, "printed {printed} vs floor {floor}");
     }
 
     #[test]

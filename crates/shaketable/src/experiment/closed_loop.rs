@@ -57,9 +57,11 @@ pub enum ClosedLoopError {
     BandLimit(String),
 }
 
-/// Ticks by which the DOF state the tracking chain reads (the base loop's estimate from the
-/// previous tick) lags the reference sample it processes.
-pub const OBSERVER_MEASUREMENT_LAG: usize = 1;
+/// Ticks by which the DOF state the tracking chain reads lags the reference sample it
+/// processes: 0, since [`ClosedLoop::tick`] has every base loop observe this period's
+/// measurement before the sync law and the tracking chain run (it was 1 while they read the
+/// previous tick's estimate).
+pub const OBSERVER_MEASUREMENT_LAG: usize = 0;
 
 /// The tracking chain of one DOF of one table.
 #[derive(Debug, Clone)]
@@ -80,10 +82,10 @@ struct TrackingChannel {
 /// Nominal model of the disturbance observer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ObserverModel {
-    /// The loop behind the inverse as a pure delay `z^-(P + 1)`: P the lag of the causal
-    /// inverse (p + r, plus M with the gain compensation), plus the one tick by which the DOF
+    /// The loop behind the inverse as a pure delay `z^-(P + L_m)`: P the lag of the causal
+    /// inverse (p + r, plus M with the gain compensation), plus the ticks by which the DOF
     /// state the chain reads is older than the reference it feeds
-    /// ([`OBSERVER_MEASUREMENT_LAG`]); `z^-1` without an inverse. Eqs 32-36 define `Delta` as
+    /// ([`OBSERVER_MEASUREMENT_LAG`] = 0); `z^-L_m` without an inverse. Eqs 32-36 define `Delta` as
     /// the departure of the real loop from the designed `G G^-1`, whose phase is this delay
     /// (eq 29 read right, NOTES.md), so the observer estimates model error and disturbance, not
     /// the inverse's own lag. (The full nominal `z^-1 G G^-1`,
@@ -247,7 +249,10 @@ impl ClosedLoop {
         let n = self.base.len();
         let last = self.reference.len() - 1;
         let r = self.reference[k.min(last)];
-        for i in 0..n {
+        // Every table's state from this period's measurement first, so the sync law and the
+        // tracking chain read the current sample (no tick of delay in their loops).
+        for (i, meas) in measurements.iter().enumerate().take(n) {
+            self.base[i].observe(meas);
             self.states[i] = *self.base[i].dof_state();
         }
         match &mut self.sync {
@@ -264,7 +269,7 @@ impl ClosedLoop {
                 let pos = self.override_reference[i];
                 self.tracked_reference[i] = pos;
                 let loop_reference = self.generators[i].step(&pos);
-                commands[i] = self.base[i].step(&loop_reference, &self.corrections[i], &measurements[i]);
+                commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
                 continue;
             }
             let mut pos = r.pos;
@@ -287,7 +292,7 @@ impl ClosedLoop {
             }
             self.tracked_reference[i] = pos;
             let loop_reference = self.generators[i].step(&pos);
-            commands[i] = self.base[i].step(&loop_reference, &self.corrections[i], &measurements[i]);
+            commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
         }
     }
 

@@ -947,17 +947,18 @@ fn min_return_difference(
     let (mut best, mut at) = (f64::INFINITY, 0.0);
     for (k, &f) in lm.freq_hz.iter().enumerate() {
         let w = 2.0 * std::f64::consts::PI * f * dt;
-        let z1 = Complex::from_polar(1.0, -w);
+        // The tick(s) by which the state the observer reads lags the reference it feeds.
+        let read_lag = Complex::from_polar(1.0, -w * OBSERVER_MEASUREMENT_LAG as f64);
         let qf = q.freq_response(f);
         let m = nalgebra::DMatrix::<Complex<f64>>::from_fn(nt, nt, |i, j| {
             let pij = if use_models {
                 if i == j {
-                    models[i].freq_response(f) * z1
+                    models[i].freq_response(f) * read_lag
                 } else {
                     Complex::new(0.0, 0.0)
                 }
             } else {
-                lm.p[i][j][k] * z1
+                lm.p[i][j][k] * read_lag
             };
             let nominal = if i == j {
                 Complex::from_polar(1.0, -w * (inv[i].1 + OBSERVER_MEASUREMENT_LAG) as f64)
@@ -1115,6 +1116,12 @@ pub fn commission(
         })
     };
     let observers = [chosen(FeedForward::Causal), chosen(FeedForward::Preview)];
+    // Saved so that `run` uses the checked f_q (scenario `f_q_hz` absent).
+    file.observer = crate::experiment::params_file::ObserverSection {
+        checked: observer_check.is_some(),
+        causal_f_q_hz: observers[0].map(|o| o.f_q_hz),
+        preview_f_q_hz: observers[1].map(|o| o.f_q_hz),
+    };
     let verification = match verification {
         Some((reference, skip)) => {
             verify_with_observers(target, &table, tracked, observers, reference, skip)?
@@ -1164,8 +1171,8 @@ mod tests {
         (1..=400).map(|k| k as f64).collect()
     }
 
-    /// Loop matrix `P = [[a G, c G], [c G, a G]]` at `freqs()` (the observer reads the DOF one
-    /// tick later; `min_return_difference` applies that `z^-1` itself).
+    /// Loop matrix `P = [[a G, c G], [c G, a G]]` at `freqs()` (`min_return_difference`
+    /// applies the observer's read lag `z^-OBSERVER_MEASUREMENT_LAG` itself).
     fn loop_matrix(g: &DiscreteTf, a: f64, c: f64) -> LoopMatrix {
         let f = freqs();
         let entry = |s: f64| f.iter().map(|&fk| g.freq_response(fk) * s).collect::<Vec<_>>();
@@ -1192,7 +1199,7 @@ mod tests {
 
     #[test]
     fn an_exact_model_leaves_the_return_difference_at_one() {
-        // P = G and G G^-1 = z^-lag exactly: L = Q (z^-(lag+1) - z^-(lag+1)) = 0, so
+        // P = G and G G^-1 = z^-lag exactly: L = Q (z^-(lag+L_m) - z^-(lag+L_m)) = 0, so
         // sigma_min(I + L) = 1 at every frequency (closed form).
         let g = first_order();
         let lm = loop_matrix(&g, 1.0, 0.0);
@@ -1203,8 +1210,8 @@ mod tests {
 
     #[test]
     fn coupling_matches_the_eigenvalues_of_the_symmetric_loop() {
-        // P = [[(1+d) G, c G], [c G, (1+d) G]]: I + L = I + Q z^-(lag+1) [[d, c], [c, d]], a
-        // normal matrix whose singular values are |1 + Q z^-(lag+1) (d ± c)| (closed form,
+        // P = [[(1+d) G, c G], [c G, (1+d) G]]: I + L = I + Q z^-(lag+L_m) [[d, c], [c, d]], a
+        // normal matrix whose singular values are |1 + Q z^-(lag+L_m) (d ± c)| (closed form,
         // evaluated here bin by bin without any matrix algebra).
         let (d, c) = (0.3, 0.5);
         let g = first_order();

@@ -14,6 +14,10 @@
 //! dt = 0.001
 //! num = [1.3052e-3, ...]   # descending powers of z
 //! den = [1.0, ...]
+//!
+//! [observer]              # commissioning's observer-loop check (step 5)
+//! checked = true
+//! preview_f_q_hz = 48.0   # chosen f_q per inverse form; absent: no f_q met the margin
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -58,12 +62,71 @@ pub struct ModelEntry {
     pub fit_percent: Option<f64>,
 }
 
+/// The disturbance observer's f_q per inverse form, as chosen by commissioning's observer-loop
+/// check (`experiment::commission::check_observer`). `run` uses it for a DOB variant whose
+/// scenario does not set `f_q_hz`; with `checked` and no f_q for the form, no f_q met the
+/// stability margin and the variant runs with its observer left out.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverSection {
+    /// The check ran (false: the f_q below, if any, was set by hand).
+    #[serde(default)]
+    pub checked: bool,
+    /// f_q for the causal inverse (eq 25) + DOB, Hz.
+    pub causal_f_q_hz: Option<f64>,
+    /// f_q for the preview inverse + DOB, Hz.
+    pub preview_f_q_hz: Option<f64>,
+}
+
+/// What a DOB variant's observer runs at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObserverChoice {
+    /// This f_q, Hz, with where it came from.
+    FQ(f64, ObserverSource),
+    /// Commissioning found no f_q that keeps the observer loop stable with margin.
+    LeftOut,
+}
+
+/// Where a DOB variant's f_q came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObserverSource {
+    /// The scenario's `f_q_hz`.
+    Scenario,
+    /// The parameter file (commissioning's check).
+    Commissioned,
+    /// The paper's 48 Hz (nothing else given).
+    Default,
+}
+
+impl ObserverSection {
+    /// The f_q for `preview` (true) or the causal form: the scenario's value first, then the
+    /// commissioned one, then `default_hz`.
+    pub fn choose(&self, preview: bool, scenario_hz: Option<f64>, default_hz: f64) -> ObserverChoice {
+        if let Some(f) = scenario_hz {
+            return ObserverChoice::FQ(f, ObserverSource::Scenario);
+        }
+        let stored = if preview {
+            self.preview_f_q_hz
+        } else {
+            self.causal_f_q_hz
+        };
+        match (stored, self.checked) {
+            (Some(f), _) => ObserverChoice::FQ(f, ObserverSource::Commissioned),
+            (None, true) => ObserverChoice::LeftOut,
+            (None, false) => ObserverChoice::FQ(default_hz, ObserverSource::Default),
+        }
+    }
+}
+
 /// The whole parameter file.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerParamsFile {
     #[serde(default)]
     pub sync: SyncSection,
+    #[serde(default)]
+    pub observer: ObserverSection,
     #[serde(default, rename = "model")]
     pub models: Vec<ModelEntry>,
 }
@@ -125,6 +188,11 @@ mod tests {
             k: Some(8.6),
             ..Default::default()
         });
+        f.observer = ObserverSection {
+            checked: true,
+            causal_f_q_hz: None,
+            preview_f_q_hz: Some(40.0),
+        };
         let text = toml::to_string(&f).unwrap();
         let back: ControllerParamsFile = toml::from_str(&text).unwrap();
         assert_eq!(back, f);
@@ -132,5 +200,28 @@ mod tests {
         assert!(table[0][2].is_none());
         assert_eq!(table[1][2].as_ref().unwrap().num.coeffs(), &[0.5, 0.1]);
         assert!(back.model_table(1).is_err());
+    }
+
+    #[test]
+    fn observer_choice_prefers_the_scenario_then_the_check_then_the_default() {
+        let checked = ObserverSection {
+            checked: true,
+            causal_f_q_hz: None,
+            preview_f_q_hz: Some(40.0),
+        };
+        assert_eq!(
+            checked.choose(true, Some(30.0), 48.0),
+            ObserverChoice::FQ(30.0, ObserverSource::Scenario)
+        );
+        assert_eq!(
+            checked.choose(true, None, 48.0),
+            ObserverChoice::FQ(40.0, ObserverSource::Commissioned)
+        );
+        // Checked and no f_q met the margin for the causal form: left out, not the default.
+        assert_eq!(checked.choose(false, None, 48.0), ObserverChoice::LeftOut);
+        assert_eq!(
+            ObserverSection::default().choose(false, None, 48.0),
+            ObserverChoice::FQ(48.0, ObserverSource::Default)
+        );
     }
 }

@@ -11,8 +11,8 @@ use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
 use super::closed_loop::{ClosedLoopSetup, TrackingSetup};
-use super::params_file::{ControllerParamsFile, ParamsFileError, SyncGains};
-use super::scenario::{BaseMode, SyncLaw, SyncSpec, VariantSpec};
+use super::params_file::{ControllerParamsFile, ObserverChoice, ParamsFileError, SyncGains};
+use super::scenario::{BaseMode, FeedForward, SyncLaw, SyncSpec, VariantSpec};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
 pub const DEFAULT_F_Q_HZ: f64 = 48.0;
@@ -99,6 +99,28 @@ pub fn sync_params_for(
     Ok(p)
 }
 
+/// The observer a variant runs with (None: the variant has no DOB): the scenario's `f_q_hz`,
+/// else the f_q commissioning chose for the variant's inverse form (`[observer]` of the
+/// parameter file; left out when the check found none), else the paper's 48 Hz. A DOB without
+/// inverse is not covered by the check and uses the scenario's value or 48 Hz.
+pub fn observer_choice(spec: &VariantSpec, params: &ControllerParamsFile) -> Option<ObserverChoice> {
+    if !spec.tracking.dob {
+        return None;
+    }
+    Some(match spec.tracking.feedforward {
+        FeedForward::None => ObserverChoice::FQ(
+            spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ),
+            match spec.tracking.f_q_hz {
+                Some(_) => super::params_file::ObserverSource::Scenario,
+                None => super::params_file::ObserverSource::Default,
+            },
+        ),
+        form => params
+            .observer
+            .choose(form == FeedForward::Preview, spec.tracking.f_q_hz, DEFAULT_F_Q_HZ),
+    })
+}
+
 /// Build the closed-loop setup of one variant for a plant; `tracked` marks the DOFs that have
 /// a reference (they get the tracking chain when the variant asks for one).
 pub fn setup_for(
@@ -142,14 +164,12 @@ pub fn setup_for(
             s.active = tracked;
         }
     }
-    let observer = if spec.tracking.dob {
-        let f_q = spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ);
-        Some(
+    let observer = match observer_choice(spec, params) {
+        Some(ObserverChoice::FQ(f_q, _)) => Some(
             DobParams::try_new(f_q, QFilterKind::Eq37, ts, 0)
                 .map_err(|e| invalid(format!("tracking: {e}")))?,
-        )
-    } else {
-        None
+        ),
+        Some(ObserverChoice::LeftOut) | None => None,
     };
     let models = params
         .model_table(plant.num_tables)
