@@ -9,7 +9,7 @@ use shaketable::analysis::spectrum::{log_spaced, response_spectrum};
 use shaketable::experiment::recording::Recording;
 use shaketable::types::{ACT_NAMES, DOF_NAMES, Dof, N_DOF};
 
-use crate::cmd::run::{RunReport, VariantRun};
+use crate::cmd::run::{ObserverJson, RunReport, VariantRun};
 use crate::csv_input::write_columns;
 use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
@@ -111,6 +111,21 @@ pub fn metrics_text(doc: &RunReport) -> String {
         }
         s += &row("sync RMS".into(), arr(&v.metrics.sync.rms));
         s += &row("sync max".into(), arr(&v.metrics.sync.max));
+        match &v.observer {
+            Some(ObserverJson {
+                f_q_hz: Some(f),
+                source,
+            }) => {
+                let _ = writeln!(s, "  observer: f_q {f:.0} Hz ({source})");
+            }
+            Some(ObserverJson { f_q_hz: None, .. }) => {
+                let _ = writeln!(
+                    s,
+                    "  observer: LEFT OUT (commissioning's check found no f_q with a stable observer loop for this inverse form)"
+                );
+            }
+            None => {}
+        }
         if let Some(t) = &v.trip {
             let _ = writeln!(
                 s,
