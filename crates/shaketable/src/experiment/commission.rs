@@ -143,8 +143,9 @@ pub struct CommissionParams {
 /// i's measured DOF), measured here by two extra runs with the sync law on: the check
 /// excitation on both tables in phase (`H_c = P_i1 + P_i2`) and in anti-phase
 /// (`H_a = P_i1 - P_i2`), each a Welch H1. The return difference of the observer loops is
-/// `I + L(w)`, `L = Q(w) (e^{-jwT} P(w) F(w) - diag(e^{-jw(P_i+1)T}))` (F = diag of the installed
-/// inverses, `P_i` their lags: the delay-matched nominal model of `closed_loop`). As f_q -> 0,
+/// `I + L(w)`, `L = Q(w) (e^{-jw L_m T} P(w) F(w) - diag(e^{-jw(P_i+L_m)T}))` (F = diag of the
+/// installed inverses, `P_i` their lags: the delay-matched nominal model of `closed_loop`;
+/// `L_m` = [`OBSERVER_MEASUREMENT_LAG`] = 0, the observer reads the period's own measurement). As f_q -> 0,
 /// `L -> 0`; raising f_q, the loop can only go unstable where `det(I + L)` crosses zero, so the
 /// check keeps `min_w sigma_min(I + L) >= min_return_difference` for every candidate f_q up to
 /// the chosen one (candidates scanned from the lowest up; the first failure stops the scan).
@@ -618,7 +619,7 @@ const fn tv(
 
 /// The tracking variants of the paper's comparison (all with the sync law on): traditional;
 /// feed-forward (causal ZPETC, as the paper); feed-forward + DOB (the paper's proposed control,
-/// the observer's nominal model the inverse's own lag, `z^-(p+1)`); the same with the observer of
+/// the observer's nominal model the inverse's own lag, `z^-p`); the same with the observer of
 /// Fig. 12 as printed (nominal model 1), to show what the causal lag does to it; preview
 /// (Tomizuka) with the extended-bandwidth gain compensation (ours, without observer: what the
 /// DOB adds is the difference to the last); preview + DOB (ours).
