@@ -52,6 +52,15 @@ fn tuned_smc_and_asmc_beat_none_and_asmc_does_not_lose_to_smc() {
             none.sync_rms * 1e3
         );
         assert!(!tuned.tuned.diverged);
+        // Robustness (the cost's broadband probe, 0.1-100 Hz): the synchronized pair may not
+        // be worse than the unsynchronized one on it beyond the penalty's slack. Reference: the
+        // probe run of the same plant without sync control.
+        assert!(
+            tuned.tuned.probe_sync_rms < 1.05 * none.probe_sync_rms,
+            "{law:?}: probe {:.4} mm vs none {:.4} mm",
+            tuned.tuned.probe_sync_rms * 1e3,
+            none.probe_sync_rms * 1e3
+        );
         rms.push(tuned.tuned.sync_rms);
     }
     let (smc, asmc) = (rms[0], rms[1]);

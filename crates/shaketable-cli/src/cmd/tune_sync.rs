@@ -240,17 +240,18 @@ fn mm(x: f64) -> f64 {
 fn print_text(r: &Report) {
     println!("scenario {} ({} s runs)", r.scenario, r.duration_s);
     println!(
-        "no sync control: sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm",
+        "no sync control: sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm, broadband probe sync rms {:.4} mm",
         mm(r.baseline.sync_rms),
         mm(r.baseline.sync_max),
-        mm(r.baseline.tracking_rms)
+        mm(r.baseline.tracking_rms),
+        mm(r.baseline.probe_sync_rms)
     );
     for l in &r.laws {
         for (label, t) in [("manual", &l.manual), (l.method, &l.result)] {
             let g = &t.gains;
             let v = |x: Option<f64>| x.unwrap_or(0.0);
             println!(
-                "{:?} {label:<8}: k {:.4} beta {:.4} eps {:.4} tau {:.3} lambda {:.1} -> sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm, {} runs",
+                "{:?} {label:<8}: k {:.4} beta {:.4} eps {:.4} tau {:.3} lambda {:.1} -> sync rms {:.4} mm, max {:.4} mm, tracking rms {:.4} mm, probe {:.4} mm, {} runs",
                 l.law,
                 v(g.k),
                 v(g.beta),
@@ -260,6 +261,7 @@ fn print_text(r: &Report) {
                 mm(t.tuned.sync_rms),
                 mm(t.tuned.sync_max),
                 mm(t.tuned.tracking_rms),
+                mm(t.tuned.probe_sync_rms),
                 t.evaluations
             );
         }

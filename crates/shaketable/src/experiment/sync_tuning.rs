@@ -28,6 +28,14 @@
 //! * tracking: `10 max(0, e / e_0 - (1 + TRACKING_ALLOWANCE))` with `e` the mean tracking RMS of
 //!   the tables and `e_0` the one without sync control (synchronizing must not buy itself with
 //!   worse tracking).
+//! * robustness (stability margin): every candidate also plays a **broadband probe**, random
+//!   +-1 mm 0.1-100 Hz on the scored DOFs for [`PROBE_DURATION_S`] (the Fig. 21 test signal),
+//!   and pays `PROBE_WEIGHT max(0, p / p_0 - 1)` with `p` its sync RMS and `p_0` the one
+//!   without sync control. A law tuned only on the scenario's band can buy its in-band gain
+//!   with a sensitivity peak just above it (session 3: the 0.1-30 Hz optimum raised the
+//!   0.1-100 Hz sync RMS 0.040 -> 0.221 mm through a 32 Hz differential resonance); the probe
+//!   makes the optimizer keep the synchronized pair no worse than the unsynchronized one on a
+//!   broadband test.
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
@@ -45,7 +53,7 @@ use super::params_file::{ControllerParamsFile, SyncGains};
 use super::recording::Recording;
 use super::reference::{ReferenceError, assemble, signal_trajectory};
 use super::runner::{self, RunError, RunMetrics};
-use super::scenario::{BaseSpec, ScenarioSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
+use super::scenario::{BaseSpec, ScenarioSpec, SignalSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
 use super::variant::{VariantError, setup_for, sync_params_for};
 
 /// Cost of a rejected (diverging) gain set.
@@ -58,6 +66,14 @@ pub const SATURATION_ALLOWANCE: f64 = 0.01;
 pub const CHATTER_LIMIT: f64 = 2e-6;
 /// Relative worsening of the tracking RMS tolerated before the penalty starts.
 pub const TRACKING_ALLOWANCE: f64 = 0.05;
+/// Length of the broadband robustness probe, s (its first second is left out).
+pub const PROBE_DURATION_S: f64 = 3.0;
+/// Band of the probe, Hz.
+pub const PROBE_BAND_HZ: (f64, f64) = (0.1, 100.0);
+/// Peak of the probe on each scored DOF, mm (mrad for rotations).
+pub const PROBE_PEAK: f64 = 1.0;
+/// Weight of the probe's worsening in the penalty.
+pub const PROBE_WEIGHT: f64 = 10.0;
 
 /// Highest surface-filter corner the tuner tries, Hz.
 pub const MAX_FILTER_HZ: f64 = 200.0;
@@ -116,6 +132,30 @@ pub fn scenario_reference(
     Ok(assemble(n, &trajectories))
 }
 
+/// The broadband robustness probe: random +-[`PROBE_PEAK`] over [`PROBE_BAND_HZ`] on each DOF
+/// marked in `tracked` (all translations when none is), [`PROBE_DURATION_S`] long, fixed seed.
+fn broadband_probe(tracked: &[bool; N_DOF], dt: f64) -> Result<Vec<DofState>, SyncTuningError> {
+    let n = (PROBE_DURATION_S / dt).round() as usize;
+    let dofs: Vec<usize> = if tracked.iter().any(|&t| t) {
+        (0..N_DOF).filter(|&j| tracked[j]).collect()
+    } else {
+        vec![0, 1, 2]
+    };
+    let spec = SignalSpec::Random {
+        peak: PROBE_PEAK,
+        f1_hz: PROBE_BAND_HZ.0,
+        f2_hz: PROBE_BAND_HZ.1,
+        seed: Some(2016),
+        fade_s: 0.5,
+    };
+    let mut trajectories = Vec::new();
+    for j in dofs {
+        let dof = Dof::ALL[j];
+        trajectories.push((dof, signal_trajectory(dof, &spec, n, dt, 2016, None)?));
+    }
+    Ok(assemble(n, &trajectories))
+}
+
 /// The closed-loop experiment every gain set is judged on: plant, reference, base loop.
 #[derive(Debug, Clone)]
 pub struct SyncExperiment {
@@ -126,6 +166,10 @@ pub struct SyncExperiment {
     params: ControllerParamsFile,
     tracked: [bool; N_DOF],
     skip: usize,
+    /// The broadband robustness probe (see the module doc), same DOFs as the reference.
+    probe: Vec<DofState>,
+    /// Samples of the probe left out of its metric.
+    probe_skip: usize,
 }
 
 /// What one closed-loop run measured.
@@ -145,6 +189,8 @@ pub struct SyncEvaluation {
     pub correction_hf_rms: f64,
     /// True when the run diverged (rejected).
     pub diverged: bool,
+    /// RMS sync error of the broadband robustness probe over the scored DOFs, m.
+    pub probe_sync_rms: f64,
     /// The tuning cost (see the module doc).
     pub cost: f64,
 }
@@ -186,6 +232,8 @@ impl SyncExperiment {
                 *t |= s.pos[j] != 0.0;
             }
         }
+        let dt = plant.period;
+        let probe = broadband_probe(&tracked, dt)?;
         Ok(Self {
             plant,
             reference,
@@ -194,6 +242,8 @@ impl SyncExperiment {
             params,
             tracked,
             skip,
+            probe,
+            probe_skip: (1.0 / dt).round() as usize,
         })
     }
 
@@ -267,13 +317,44 @@ impl SyncExperiment {
         variant: &VariantSpec,
         params: &ControllerParamsFile,
     ) -> Result<(Recording, RunMetrics), SyncTuningError> {
+        self.play(variant, params, &self.reference, self.skip)
+    }
+
+    fn play(
+        &self,
+        variant: &VariantSpec,
+        params: &ControllerParamsFile,
+        reference: &[DofState],
+        skip: usize,
+    ) -> Result<(Recording, RunMetrics), SyncTuningError> {
         let mut file = self.params.clone();
         file.sync = params.sync;
         let setup = setup_for(variant, &file, &self.plant, self.tracked)?;
         let mut plant = MultiTablePlant::try_new(self.plant.clone()).map_err(RunError::from)?;
         debug_assert_eq!(plant.num_tables(), setup.base.len());
-        let mut ctl = ClosedLoop::try_new(&setup, self.reference.clone())?;
-        Ok(runner::run(&mut plant, &mut ctl, None, self.skip, &mut |_| {})?)
+        let mut ctl = ClosedLoop::try_new(&setup, reference.to_vec())?;
+        Ok(runner::run(&mut plant, &mut ctl, None, skip, &mut |_| {})?)
+    }
+
+    /// RMS sync error of the broadband probe over the scored DOFs with this variant (infinite
+    /// when the plant fails).
+    fn probe_sync_rms(&self, variant: &VariantSpec) -> Result<f64, SyncTuningError> {
+        match self.play(
+            variant,
+            &ControllerParamsFile::default(),
+            &self.probe,
+            self.probe_skip,
+        ) {
+            Ok((_, metrics)) => Ok(self.quadratic_mean(&metrics.sync.rms)),
+            Err(SyncTuningError::Run(RunError::Plant(_))) => Ok(f64::INFINITY),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Root mean square over the scored DOFs.
+    fn quadratic_mean(&self, v: &super::metrics::DofValues) -> f64 {
+        let dofs = self.scored_dofs();
+        (dofs.iter().map(|&j| v.get(j).powi(2)).sum::<f64>() / dofs.len() as f64).sqrt()
     }
 
     /// Run law `law` with `gains` (None: no sync control) and measure it. `baseline` is the
@@ -286,12 +367,29 @@ impl SyncExperiment {
     ) -> Result<SyncEvaluation, SyncTuningError> {
         let spec = SyncSpec::from_gains(law, gains);
         let variant = self.variant("candidate", spec);
-        match self.run_variant(&variant, &ControllerParamsFile::default()) {
-            Ok((rec, metrics)) => Ok(self.score(&rec, &metrics, baseline)),
+        let mut eval = match self.run_variant(&variant, &ControllerParamsFile::default()) {
+            Ok((rec, metrics)) => self.score(&rec, &metrics, baseline),
             // A plant that fails (e.g. pressures leave the model's range) has diverged.
-            Err(SyncTuningError::Run(RunError::Plant(_))) => Ok(SyncEvaluation::rejected()),
-            Err(e) => Err(e),
+            Err(SyncTuningError::Run(RunError::Plant(_))) => return Ok(SyncEvaluation::rejected()),
+            Err(e) => return Err(e),
+        };
+        if eval.diverged {
+            return Ok(eval);
         }
+        eval.probe_sync_rms = self.probe_sync_rms(&variant)?;
+        match baseline {
+            _ if !eval.probe_sync_rms.is_finite() => {
+                eval.diverged = true;
+                eval.cost = REJECTED_COST;
+            }
+            Some(b) => {
+                let worsening = (eval.probe_sync_rms / b.probe_sync_rms.max(1e-12) - 1.0).max(0.0);
+                // cost = sync_rms (1 + penalty + PROBE_WEIGHT worsening)
+                eval.cost += eval.sync_rms * PROBE_WEIGHT * worsening;
+            }
+            None => {}
+        }
+        Ok(eval)
     }
 
     fn score(
@@ -301,9 +399,7 @@ impl SyncExperiment {
         baseline: Option<&SyncEvaluation>,
     ) -> SyncEvaluation {
         let dofs = self.scored_dofs();
-        let quad = |v: &super::metrics::DofValues| {
-            (dofs.iter().map(|&j| v.get(j).powi(2)).sum::<f64>() / dofs.len() as f64).sqrt()
-        };
+        let quad = |v: &super::metrics::DofValues| self.quadratic_mean(v);
         let sync_rms = quad(&metrics.sync.rms);
         let sync_max = dofs.iter().map(|&j| metrics.sync.max.get(j)).fold(0.0, f64::max);
         let tracking_rms =
@@ -341,6 +437,7 @@ impl SyncExperiment {
             saturation_fraction,
             correction_hf_rms,
             diverged,
+            probe_sync_rms: f64::NAN,
             cost: REJECTED_COST,
         };
         if !diverged {
@@ -371,6 +468,7 @@ impl SyncEvaluation {
             saturation_fraction: 1.0,
             correction_hf_rms: f64::INFINITY,
             diverged: true,
+            probe_sync_rms: f64::INFINITY,
             cost: REJECTED_COST,
         }
     }
