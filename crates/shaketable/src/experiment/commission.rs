@@ -162,16 +162,28 @@ pub struct ObserverCheckParams {
     pub band_hz: f64,
     /// Length of each check run, s.
     pub duration_s: f64,
+    /// Among the candidates that meet the margin, choose the one with the smallest tracking
+    /// error on a tuning run (false: the highest that meets it).
+    pub choose_by_tracking: bool,
+    /// Upper band edge of the tuning run (random, the identification's peak and lower edge,
+    /// its own seed), Hz: the band the tests track.
+    pub tuning_band_hz: f64,
+    /// Length of the tuning run, s (the identification's settle time left out).
+    pub tuning_duration_s: f64,
 }
 
 impl ObserverCheckParams {
-    /// Margin 0.5, f_q from 8 to 48 Hz, check band 0.1-400 Hz, 8 s runs.
+    /// Margin 0.5, f_q from 8 to 48 Hz, check band 0.1-400 Hz, 8 s runs; among the stable
+    /// candidates the one tracking a 0.1-30 Hz random best over 4 s.
     pub fn defaults() -> Self {
         Self {
             min_return_difference: 0.5,
             candidates_hz: vec![8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 44.0, 48.0],
             band_hz: 400.0,
             duration_s: 8.0,
+            choose_by_tracking: true,
+            tuning_band_hz: 30.0,
+            tuning_duration_s: 4.0,
         }
     }
 }
@@ -910,6 +922,9 @@ pub struct ObserverCandidate {
     pub at_hz: f64,
     /// Meets the required margin.
     pub ok: bool,
+    /// RMS tracking error of the tuning run with this f_q (mean over tables, m); None when
+    /// not run (margin not met, or `choose_by_tracking` off).
+    pub tuning_rms: Option<f64>,
 }
 
 /// The check of one feed-forward form (causal or preview) for one DOF.
@@ -925,6 +940,10 @@ pub struct ObserverFormCheck {
     /// P (each table alone, no coupling): what the model alone would predict. None when no f_q
     /// is chosen.
     pub model_min_return_difference: Option<f64>,
+    /// RMS tracking error of the tuning run with the inverse alone (no observer), m; None when
+    /// no tuning run was made. Beside the candidates' `tuning_rms` it shows what the observer
+    /// buys.
+    pub tuning_rms_without_observer: Option<f64>,
 }
 
 /// The whole check (report of step 5).
@@ -1020,11 +1039,33 @@ pub fn check_observer(
                     min_return_difference: s,
                     at_hz: at,
                     ok,
+                    tuning_rms: None,
                 });
                 if !ok {
                     break;
                 }
                 chosen = Some(f_q);
+            }
+            let mut without = None;
+            if check.choose_by_tracking && chosen.is_some() {
+                let tuning = ObserverTuning {
+                    target,
+                    params,
+                    check,
+                    models,
+                    dof,
+                    form,
+                };
+                let mut best = f64::INFINITY;
+                for c in out.iter_mut().filter(|c| c.ok) {
+                    let rms = tuning.tracking_rms(Some(c.f_q_hz))?;
+                    c.tuning_rms = Some(rms);
+                    if rms < best {
+                        best = rms;
+                        chosen = Some(c.f_q_hz);
+                    }
+                }
+                without = Some(tuning.tracking_rms(None)?);
             }
             let model_min = match chosen {
                 Some(f_q) => {
@@ -1042,6 +1083,7 @@ pub fn check_observer(
                 candidates: out,
                 chosen_f_q_hz: chosen,
                 model_min_return_difference: model_min,
+                tuning_rms_without_observer: without,
             });
         }
     }
@@ -1049,6 +1091,69 @@ pub fn check_observer(
         params: check.clone(),
         forms,
     })
+}
+
+/// The tuning run of step 5: one inverse form with or without its observer, on a random
+/// reference of the identification's peak over `f1 .. tuning_band_hz` (its own seed) on one DOF.
+struct ObserverTuning<'a> {
+    target: &'a CommissionTarget<'a>,
+    params: &'a CommissionParams,
+    check: &'a ObserverCheckParams,
+    models: &'a [[Option<DiscreteTf>; N_DOF]],
+    dof: Dof,
+    form: FeedForward,
+}
+
+impl ObserverTuning<'_> {
+    /// Mean over tables of the RMS tracking error (this DOF, m) with the observer at `f_q`
+    /// (None: the inverse alone).
+    fn tracking_rms(&self, f_q: Option<f64>) -> Result<f64, CommissionError> {
+        let dt = self.target.plant.period;
+        let e = &self.params.excitation;
+        let n = (self.check.tuning_duration_s / dt).round() as usize;
+        let skip = (e.settle_s / dt).round() as usize;
+        if n <= skip + 1 {
+            return Err(param(
+                "observer_check.tuning_duration_s",
+                "must exceed the excitation's settle_s",
+            ));
+        }
+        let signal = BandLimitedRandom {
+            f1: e.f1_hz,
+            f2: self.check.tuning_band_hz,
+            peak: e.peak,
+            seed: e.seed + 2,
+            fade_s: e.settle_s.min(0.5),
+        };
+        let traj = signal.trajectory(n, dt).map_err(|err| step_err(5, err))?;
+        let j = self.dof.index();
+        let reference: Vec<DofState> = traj
+            .pos
+            .iter()
+            .map(|&x| {
+                let mut s = DofState::default();
+                s.pos[j] = x;
+                s
+            })
+            .collect();
+        let mut tracked = [false; N_DOF];
+        tracked[j] = true;
+        let variant = TrackingVariant {
+            name: "observer tuning",
+            feedforward: self.form,
+            dob: f_q.is_some(),
+            observer_model: ObserverModel::DelayMatched,
+            gain_compensation: self.form == FeedForward::Preview,
+        };
+        let observer = DobParams {
+            f_q_hz: f_q.unwrap_or(self.params.f_q_hz),
+            ..self.params.observer(dt)?
+        };
+        let setup = variant_setup(self.target, self.models, tracked, &variant, observer);
+        let (_, metrics) = play(self.target.plant, &setup, reference, skip)?;
+        let tables = metrics.tracking.len().max(1) as f64;
+        Ok(metrics.tracking.iter().map(|t| t.rms.get(j)).sum::<f64>() / tables)
+    }
 }
 
 /// The five steps. Models are written into `file` (replacing earlier ones for the same table
