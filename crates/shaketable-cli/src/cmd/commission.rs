@@ -210,12 +210,12 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
         Some(c) => {
             let _ = writeln!(
                 s,
-                "5. disturbance observer: Q of eq 37, f_q checked on the measured observer loop (at most {} Hz; saved as `[observer]` in params.toml, used by `run` when the scenario sets no f_q_hz)\n",
+                "5. disturbance observer: Q of eq 37, f_q checked on the measured observer loop (at most {} Hz; among the candidates with the margin, the best on a 0.1-30 Hz tuning run when chosen by tracking; saved as `[observer]` in params.toml, used by `run` when the scenario sets no f_q_hz)\n",
                 r.f_q_hz
             );
             let _ = writeln!(
                 s,
-                "| DOF | inverse | chosen f_q (Hz) | min sigma(I + L) at chosen | worst candidate (f_q: min at Hz) |\n|---|---|---:|---:|---|"
+                "| DOF | inverse | chosen f_q (Hz) | min sigma(I + L) at chosen | worst candidate (f_q: min at Hz) | tuning run RMS with / without observer (mm) |\n|---|---|---:|---:|---|---|"
             );
             for f in &c.forms {
                 let chosen = f
@@ -225,9 +225,13 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
                     .candidates
                     .iter()
                     .min_by(|a, b| a.min_return_difference.total_cmp(&b.min_return_difference));
+                let tuning = match (chosen.and_then(|k| k.tuning_rms), f.tuning_rms_without_observer) {
+                    (Some(w), Some(wo)) => format!("{:.4} / {:.4}", w * 1e3, wo * 1e3),
+                    _ => "-".to_string(),
+                };
                 let _ = writeln!(
                     s,
-                    "| {} | {:?} | {} | {} | {} |",
+                    "| {} | {:?} | {} | {} | {} | {tuning} |",
                     f.dof.name(),
                     f.feedforward,
                     f.chosen_f_q_hz
