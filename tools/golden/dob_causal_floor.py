@@ -11,6 +11,10 @@ with Q the eq 37 filter 1/(tau s + 1)^2, tau = 1/(2 pi f_q), Tustin at 1 ms. The
 random signal), and whether the printed observer's loop is stable (roots of the characteristic
 polynomial (1 - Q) + z^-P Q inside the unit circle). P = 4 is G_d's (eq 43) lag, 5 one tick more.
 
+Last, the same floor as a ratio to the traditional loop's error on the paper's own identified
+closed loop G_d (eq 43, p = 4): traditional |1 - G_d|, floor |1 - z^-4|, over the flat band
+and at 20 Hz (the paper's printed FF + DOB ratios are 0.19 / 0.20 and 0.136 / 0.097).
+
 Run: python tools/golden/dob_causal_floor.py   (numpy, scipy)
 """
 import numpy as np
@@ -59,5 +63,25 @@ def main():
             )
 
 
+def paper_gd_floor():
+    def expand(factors):
+        p = np.array([1.0])
+        for f in factors:
+            p = np.polymul(p, np.array(f, dtype=float))
+        return p
+
+    num = 1.3052e-3 * np.polymul(
+        expand([[1, -0.8966, 0.3641]]), expand([[1, -1.126, 1.366], [1, -3.972, 7.417]])
+    )
+    den = expand([[1, 0.7426], [1, -0.7161], [1, -1.856, 0.8684], [1, -1.076, 0.6268]])
+    for label, f in (("flat 0.1-30 Hz", np.linspace(0.1, 30.0, 3000)), ("20 Hz", np.array([20.0]))):
+        z = np.exp(1j * 2.0 * np.pi * f * DT)
+        g = np.polyval(num, z) / np.polyval(den, z)
+        trad = np.sqrt(np.mean(np.abs(1 - g) ** 2))
+        floor = np.sqrt(np.mean(np.abs(1 - z**-4) ** 2))
+        print(f"G_d, {label}: traditional |1 - G_d| {trad:.3f}, causal floor |1 - z^-4| {floor:.3f}, ratio {floor / trad:.3f}")
+
+
 if __name__ == "__main__":
     main()
+    paper_gd_floor()
