@@ -278,6 +278,17 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
             roots(&m.unstable_zeros),
             m.preview_samples
         );
+        for z in m.near_circle_zeros.iter().filter(|z| z[1] >= 0.0) {
+            let _ = writeln!(
+                s,
+                "- **warning**: zero {:.4}{:+.4}j (|z| = {:.4}){} lies within 1 % of the unit circle, at {:.0} Hz: the inverse has a deep gain error there and rings (check the FRF plot; try other --na/--nb or --batch)",
+                z[0],
+                z[1],
+                (z[0] * z[0] + z[1] * z[1]).sqrt(),
+                if z[1] > 0.0 { " with its conjugate" } else { "" },
+                z[2]
+            );
+        }
         let _ = writeln!(
             s,
             "- model vs Welch H1 up to {} Hz: max relative error {:.3}, max phase error {:.2} deg\n",

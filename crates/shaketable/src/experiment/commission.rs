@@ -323,6 +323,10 @@ pub struct IdentifiedModel {
     pub unstable_zeros: Vec<[f64; 2]>,
     /// p: number of unstable zeros.
     pub unstable_count: usize,
+    /// Zeros of the installed model within [`NEAR_CIRCLE_TOLERANCE`] of the unit circle,
+    /// `[re, im, f_hz]`: the ZPETC inverse of such a zero has a deep gain error at `f_hz` and
+    /// rings there (the causal form worst); a warning in the report.
+    pub near_circle_zeros: Vec<[f64; 3]>,
     /// Preview (= lag of the causal form) of the ZPETC inverse, samples.
     pub preview_samples: usize,
     /// Installed model vs Welch H1 at the FFT bins up to `frf_max_hz`.
@@ -458,6 +462,17 @@ pub fn identification_run(
     })
 }
 
+/// Relative distance `||z| - 1|` below which a model zero counts as on the unit circle.
+pub const NEAR_CIRCLE_TOLERANCE: f64 = 0.01;
+
+/// The zeros with `||z| - 1| < NEAR_CIRCLE_TOLERANCE`, as `[re, im, f_hz]` (f = arg z / (2 pi dt)).
+fn near_circle_zeros<'a>(zeros: impl Iterator<Item = &'a Complex<f64>>, dt: f64) -> Vec<[f64; 3]> {
+    zeros
+        .filter(|z| (z.norm() - 1.0).abs() < NEAR_CIRCLE_TOLERANCE)
+        .map(|z| [z.re, z.im, z.arg().abs() / (2.0 * std::f64::consts::PI * dt)])
+        .collect()
+}
+
 fn roots(v: &[Complex<f64>]) -> Vec<[f64; 2]> {
     v.iter().map(|z| [z.re, z.im]).collect()
 }
@@ -578,6 +593,7 @@ pub fn identify(
         batch,
         installed: params.install,
         unstable_zeros: roots(z.unstable_zeros()),
+        near_circle_zeros: near_circle_zeros(z.stable_zeros().iter().chain(z.unstable_zeros()), tf.dt),
         unstable_count: z.unstable_count(),
         preview_samples: z.preview_samples(),
         frf,
@@ -1301,6 +1317,18 @@ mod tests {
             inverse_response(g, form).unwrap(),
             inverse_response(g, form).unwrap(),
         ]
+    }
+
+    #[test]
+    fn near_circle_zeros_are_flagged_with_their_frequency() {
+        // z = 1.006 e^{j 0.4 pi}: 0.6 % off the circle, at 0.4 pi / (2 pi 1 ms) = 200 Hz (closed
+        // form); 0.9 (10 % inside) and 1.02 are not flagged.
+        let on = Complex::from_polar(1.006, 0.4 * std::f64::consts::PI);
+        let zs = [on, Complex::new(0.9, 0.0), Complex::from_polar(1.02, 1.0)];
+        let flagged = near_circle_zeros(zs.iter(), 1e-3);
+        assert_eq!(flagged.len(), 1);
+        assert!((flagged[0][2] - 200.0).abs() < 1e-9, "{:?}", flagged);
+        assert!((flagged[0][0] - on.re).abs() < 1e-15 && (flagged[0][1] - on.im).abs() < 1e-15);
     }
 
     #[test]
