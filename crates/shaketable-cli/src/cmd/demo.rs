@@ -540,6 +540,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if let Some(t) = compare(e.title, e.comparison, &rd) {
             doc += &render(&t, true);
             tables.push(t);
+            for v in rd
+                .variants
+                .iter()
+                .filter(|v| v.observer.is_some_and(|o| o.f_q_hz.is_none()))
+            {
+                let _ = writeln!(
+                    doc,
+                    "\nNote: `{}` ran with its observer left out (commissioning's observer-loop check found no f_q with a stability margin for its inverse form), so it equals the inverse alone.",
+                    v.name
+                );
+            }
         } else {
             let _ = writeln!(doc, "```text\n{}```", report::metrics_text(&rd));
         }
