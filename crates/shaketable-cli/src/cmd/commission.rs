@@ -281,7 +281,7 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
         for z in m.near_circle_zeros.iter().filter(|z| z[1] >= 0.0) {
             let _ = writeln!(
                 s,
-                "- **warning**: zero {:.4}{:+.4}j (|z| = {:.4}){} lies within 1 % of the unit circle, at {:.0} Hz: the inverse has a deep gain error there and rings (check the FRF plot; try other --na/--nb or --batch)",
+                "- **warning**: zero {:.4}{:+.4}j (|z| = {:.4}){} lies within 1 % of the unit circle, at {:.0} Hz: the inverse is sensitive there (a notch of eq 30's gain for |z| >= 1, a lightly damped inverse pole for |z| < 1); check the FRF plot, try other --na/--nb or --batch",
                 z[0],
                 z[1],
                 (z[0] * z[0] + z[1] * z[1]).sqrt(),

@@ -324,8 +324,9 @@ pub struct IdentifiedModel {
     /// p: number of unstable zeros.
     pub unstable_count: usize,
     /// Zeros of the installed model within [`NEAR_CIRCLE_TOLERANCE`] of the unit circle,
-    /// `[re, im, f_hz]`: the ZPETC inverse of such a zero has a deep gain error at `f_hz` and
-    /// rings there (the causal form worst); a warning in the report.
+    /// `[re, im, f_hz]`: the inverse is sensitive there (for `|z| >= 1` eq 30's gain error has
+    /// a notch at `f_hz`; for `|z| < 1` the inverse gets a lightly damped pole that rings); a
+    /// warning in the report.
     pub near_circle_zeros: Vec<[f64; 3]>,
     /// Preview (= lag of the causal form) of the ZPETC inverse, samples.
     pub preview_samples: usize,
