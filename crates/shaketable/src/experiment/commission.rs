@@ -162,9 +162,13 @@ pub struct ObserverCheckParams {
     pub band_hz: f64,
     /// Length of each check run, s.
     pub duration_s: f64,
-    /// Among the candidates that meet the margin, choose the one with the smallest tracking
-    /// error on a tuning run (false: the highest that meets it).
+    /// Among the candidates that meet the margin, choose by the tracking error of a tuning
+    /// run: the highest f_q whose error is within `tuning_tolerance` of the smallest (the
+    /// widest observer band that tracks as well; it rejects most of what the tuning run does
+    /// not contain). False: the highest that meets the margin.
     pub choose_by_tracking: bool,
+    /// Relative slack of that choice (0.03: within 3 % of the best).
+    pub tuning_tolerance: f64,
     /// Upper band edge of the tuning run (random, the identification's peak and lower edge,
     /// its own seed), Hz: the band the tests track.
     pub tuning_band_hz: f64,
@@ -173,15 +177,18 @@ pub struct ObserverCheckParams {
 }
 
 impl ObserverCheckParams {
-    /// Margin 0.5, f_q from 8 to 48 Hz, check band 0.1-400 Hz, 8 s runs; among the stable
-    /// candidates the one tracking a 0.1-30 Hz random best over 4 s.
+    /// Margin 0.5, f_q from 2 to 48 Hz, check band 0.1-400 Hz, 8 s runs; among the stable
+    /// candidates the highest tracking a 0.1-30 Hz random over 4 s within 3 % of the best.
     pub fn defaults() -> Self {
         Self {
             min_return_difference: 0.5,
-            candidates_hz: vec![8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 44.0, 48.0],
+            candidates_hz: vec![
+                2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 44.0, 48.0,
+            ],
             band_hz: 400.0,
             duration_s: 8.0,
             choose_by_tracking: true,
+            tuning_tolerance: 0.03,
             tuning_band_hz: 30.0,
             tuning_duration_s: 4.0,
         }
@@ -1077,11 +1084,18 @@ pub fn check_observer(
                 for c in out.iter_mut().filter(|c| c.ok) {
                     let rms = tuning.tracking_rms(Some(c.f_q_hz))?;
                     c.tuning_rms = Some(rms);
-                    if rms < best {
-                        best = rms;
-                        chosen = Some(c.f_q_hz);
-                    }
+                    best = best.min(rms);
                 }
+                // The candidates are in ascending f_q: the last within the slack.
+                chosen = out
+                    .iter()
+                    .filter(|c| {
+                        c.tuning_rms
+                            .is_some_and(|r| r <= best * (1.0 + check.tuning_tolerance))
+                    })
+                    .map(|c| c.f_q_hz)
+                    .next_back()
+                    .or(chosen);
                 without = Some(tuning.tracking_rms(None)?);
             }
             let model_min = match chosen {
