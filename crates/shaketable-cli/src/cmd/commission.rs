@@ -51,6 +51,12 @@ pub struct Args {
     /// Upper band edge of the identification signal, Hz.
     #[arg(long, default_value_t = 100.0)]
     pub(crate) ident_f2: f64,
+    /// Seed of the identification signal's random phases (default: the scenario's seed + 1000;
+    /// the observer check and tuning runs use seed + 1 and + 2): a second identification with
+    /// another seed shows how much the installed model, and so the inverse, depends on the
+    /// particular record.
+    #[arg(long)]
+    pub(crate) ident_seed: Option<u64>,
     /// Install the batch least-squares model instead of the RLS one.
     #[arg(long)]
     pub(crate) batch: bool,
@@ -385,7 +391,7 @@ pub(crate) fn commission_loaded(
     params.orders.delay = args.delay;
     params.excitation.duration_s = args.ident_duration;
     params.excitation.f2_hz = args.ident_f2;
-    params.excitation.seed = scn.spec.seed.wrapping_add(1000);
+    params.excitation.seed = args.ident_seed.unwrap_or(scn.spec.seed.wrapping_add(1000));
     params.f_q_hz = args.f_q;
     if args.batch {
         params.install = shaketable::experiment::commission::ModelSource::Batch;

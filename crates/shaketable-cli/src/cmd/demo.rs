@@ -401,6 +401,7 @@ fn commission_step(
         delay: 0,
         ident_duration: 8.0,
         ident_f2: 100.0,
+        ident_seed: None,
         batch: false,
         f_q: 48.0,
         no_verify: true,
