@@ -74,6 +74,8 @@ pub const PROBE_BAND_HZ: (f64, f64) = (0.1, 100.0);
 pub const PROBE_PEAK: f64 = 1.0;
 /// Weight of the probe's worsening in the penalty.
 pub const PROBE_WEIGHT: f64 = 10.0;
+/// Seed of the probe's random phases (fixed: every candidate sees the same probe).
+pub const PROBE_SEED: u64 = 2016;
 
 /// Highest surface-filter corner the tuner tries, Hz.
 pub const MAX_FILTER_HZ: f64 = 200.0;
@@ -136,24 +138,25 @@ pub fn scenario_reference(
 /// marked in `tracked` (all translations when none is), [`PROBE_DURATION_S`] long, fixed seed.
 fn broadband_probe(tracked: &[bool; N_DOF], dt: f64) -> Result<Vec<DofState>, SyncTuningError> {
     let n = (PROBE_DURATION_S / dt).round() as usize;
-    let dofs: Vec<usize> = if tracked.iter().any(|&t| t) {
-        (0..N_DOF).filter(|&j| tracked[j]).collect()
-    } else {
-        vec![0, 1, 2]
-    };
     let spec = SignalSpec::Random {
         peak: PROBE_PEAK,
         f1_hz: PROBE_BAND_HZ.0,
         f2_hz: PROBE_BAND_HZ.1,
-        seed: Some(2016),
+        seed: Some(PROBE_SEED),
         fade_s: 0.5,
     };
     let mut trajectories = Vec::new();
-    for j in dofs {
+    for j in scored(tracked) {
         let dof = Dof::ALL[j];
-        trajectories.push((dof, signal_trajectory(dof, &spec, n, dt, 2016, None)?));
+        trajectories.push((dof, signal_trajectory(dof, &spec, n, dt, PROBE_SEED, None)?));
     }
     Ok(assemble(n, &trajectories))
+}
+
+/// The DOFs a run is scored on: those marked in `tracked`, all translations when none is.
+fn scored(tracked: &[bool; N_DOF]) -> Vec<usize> {
+    let d: Vec<usize> = (0..N_DOF).filter(|&j| tracked[j]).collect();
+    if d.is_empty() { vec![0, 1, 2] } else { d }
 }
 
 /// The closed-loop experiment every gain set is judged on: plant, reference, base loop.
@@ -282,8 +285,7 @@ impl SyncExperiment {
 
     /// DOFs with a reference (the ones scored; all translations when none).
     pub fn scored_dofs(&self) -> Vec<usize> {
-        let d: Vec<usize> = (0..N_DOF).filter(|&j| self.tracked[j]).collect();
-        if d.is_empty() { vec![0, 1, 2] } else { d }
+        scored(&self.tracked)
     }
 
     /// Number of samples of a run.
@@ -373,22 +375,11 @@ impl SyncExperiment {
             Err(SyncTuningError::Run(RunError::Plant(_))) => return Ok(SyncEvaluation::rejected()),
             Err(e) => return Err(e),
         };
-        if eval.diverged {
-            return Ok(eval);
+        if !eval.diverged {
+            eval.probe_sync_rms = self.probe_sync_rms(&variant)?;
+            eval.diverged = !eval.probe_sync_rms.is_finite();
         }
-        eval.probe_sync_rms = self.probe_sync_rms(&variant)?;
-        match baseline {
-            _ if !eval.probe_sync_rms.is_finite() => {
-                eval.diverged = true;
-                eval.cost = REJECTED_COST;
-            }
-            Some(b) => {
-                let worsening = (eval.probe_sync_rms / b.probe_sync_rms.max(1e-12) - 1.0).max(0.0);
-                // cost = sync_rms (1 + penalty + PROBE_WEIGHT worsening)
-                eval.cost += eval.sync_rms * PROBE_WEIGHT * worsening;
-            }
-            None => {}
-        }
+        eval.cost = cost(&eval, baseline);
         Ok(eval)
     }
 
@@ -429,7 +420,8 @@ impl SyncExperiment {
         let diverged = !finite
             || !sync_rms.is_finite()
             || baseline.is_some_and(|b| sync_rms > DIVERGENCE_FACTOR * b.sync_rms);
-        let mut eval = SyncEvaluation {
+        // The probe and the cost are filled in by `evaluate`.
+        SyncEvaluation {
             sync: metrics.sync,
             sync_rms,
             sync_max,
@@ -439,23 +431,30 @@ impl SyncExperiment {
             diverged,
             probe_sync_rms: f64::NAN,
             cost: REJECTED_COST,
-        };
-        if !diverged {
-            let mut penalty = 100.0 * (saturation_fraction - SATURATION_ALLOWANCE).max(0.0)
-                + (correction_hf_rms / CHATTER_LIMIT - 1.0).max(0.0);
-            if let Some(b) = baseline {
-                penalty +=
-                    10.0 * (tracking_rms / b.tracking_rms.max(1e-12) - (1.0 + TRACKING_ALLOWANCE)).max(0.0);
-            }
-            eval.cost = sync_rms * (1.0 + penalty);
         }
-        eval
     }
 
     /// The no-sync run (the baseline of the checks).
     pub fn baseline(&self) -> Result<SyncEvaluation, SyncTuningError> {
         self.evaluate(SyncLaw::None, &SyncGains::default(), None)
     }
+}
+
+/// The tuning cost of an evaluation (module doc): `sync_rms (1 + penalty)`, the penalty summing
+/// saturation, chattering and, against `baseline`, tracking and the broadband probe;
+/// [`REJECTED_COST`] when it diverged.
+fn cost(eval: &SyncEvaluation, baseline: Option<&SyncEvaluation>) -> f64 {
+    if eval.diverged {
+        return REJECTED_COST;
+    }
+    let mut penalty = 100.0 * (eval.saturation_fraction - SATURATION_ALLOWANCE).max(0.0)
+        + (eval.correction_hf_rms / CHATTER_LIMIT - 1.0).max(0.0);
+    if let Some(b) = baseline {
+        penalty +=
+            10.0 * (eval.tracking_rms / b.tracking_rms.max(1e-12) - (1.0 + TRACKING_ALLOWANCE)).max(0.0);
+        penalty += PROBE_WEIGHT * (eval.probe_sync_rms / b.probe_sync_rms.max(1e-12) - 1.0).max(0.0);
+    }
+    eval.sync_rms * (1.0 + penalty)
 }
 
 impl SyncEvaluation {
