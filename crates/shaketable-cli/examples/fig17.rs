@@ -11,7 +11,7 @@
 //!    1-30 Hz (issue 4: ±3 dB, ±20°) and the response at 12 Hz.
 //! 2. The "none" variants of `examples/paper-sync-sine-12hz.toml` (paper: max 1.301 mm) and
 //!    `examples/paper-sync-random.toml` (Table 5: max 0.2888 mm, RMS 0.0854 mm); the 12 Hz
-//!    responses of both tables from a single-bin DFT of the sine run.
+//!    responses of both tables from least-squares sine fits of the sine run.
 //!
 //! 3. Fig. 21 (issue 5 item 4): the FRF test of 1. again with the ASMC of
 //!    `examples/sync-params.toml` (`--params FILE` for another file), both tables' FRFs with and
@@ -37,6 +37,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use shaketable::analysis::frf::{FrfEstimate, welch_h1};
+use shaketable::analysis::metrics::compare_sines;
+use shaketable::analysis::phase::{unwrap_deg, wrap_deg};
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::zpetc::paper::{g_d, g_d2};
 use shaketable::experiment::base_defaults::BaseDesign;
@@ -212,53 +214,49 @@ fn table_frfs(rec: &Recording, fs: f64) -> anyhow::Result<Vec<FrfEstimate>> {
         .collect()
 }
 
-/// The 12 Hz responses of both tables (single-bin DFT of the sine run after settling).
-fn responses_at_12_hz(scn: &LoadedScenario, rec: &Recording) -> Vec<nalgebra::Complex<f64>> {
+/// The 12 Hz responses of both tables (least-squares sine fits of the sine run after settling,
+/// `analysis::metrics::compare_sines`).
+fn responses_at_12_hz(scn: &LoadedScenario, rec: &Recording) -> anyhow::Result<Vec<nalgebra::Complex<f64>>> {
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
-    let r: Vec<f64> = rec.reference.iter().map(|q| q[2]).collect();
+    let r: Vec<f64> = rec.reference.iter().skip(skip).map(|q| q[2]).collect();
     rec.tables
         .iter()
         .map(|table| {
-            let y: Vec<f64> = table.pose.iter().map(|q| q[2]).collect();
-            single_bin(&r, &y, skip, scn.plant.period, 12.0)
+            let y: Vec<f64> = table.pose.iter().skip(skip).map(|q| q[2]).collect();
+            let c = compare_sines(&r, &y, scn.plant.period, 12.0)?;
+            Ok(nalgebra::Complex::from_polar(
+                c.amplitude_ratio,
+                c.phase_error_rad,
+            ))
         })
         .collect()
 }
 
-/// Complex response `y/r` at `f_hz` from a single-bin DFT over samples `skip..` (whole periods).
-fn single_bin(r: &[f64], y: &[f64], skip: usize, dt: f64, f_hz: f64) -> nalgebra::Complex<f64> {
-    type Complex64 = nalgebra::Complex<f64>;
-    let period = 1.0 / (f_hz * dt);
-    let periods = ((r.len() - skip) as f64 / period).floor();
-    let n = (periods * period).round() as usize;
-    let (mut cr, mut cy) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-    for k in skip..skip + n {
-        let e = Complex64::from_polar(1.0, -std::f64::consts::TAU * f_hz * k as f64 * dt);
-        cr += e * r[k];
-        cy += e * y[k];
+/// Print each table's response at 12 Hz (dB, deg), with G_d's beside it when given.
+fn print_at_12_hz(responses: &[nalgebra::Complex<f64>], label: &str, gd: Option<nalgebra::Complex<f64>>) {
+    for (t, h) in responses.iter().enumerate() {
+        let beside = gd.map_or(String::new(), |g| {
+            format!(
+                " (G_d {:+.2} dB {:+.1} deg)",
+                20.0 * g.norm().log10(),
+                g.arg().to_degrees()
+            )
+        });
+        println!(
+            "  table {} at 12 Hz{label}: {:+.2} dB {:+.1} deg{beside}",
+            t + 1,
+            20.0 * h.norm().log10(),
+            h.arg().to_degrees()
+        );
     }
-    cy / cr
 }
 
-fn wrap_deg(d: f64) -> f64 {
-    (d + 540.0).rem_euclid(360.0) - 180.0
-}
-
-fn unwrap_deg(v: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(v.len());
-    let mut offset = 0.0;
-    for (k, &d) in v.iter().enumerate() {
-        if k > 0 {
-            let step = d + offset - out[k - 1];
-            if step > 180.0 {
-                offset -= 360.0;
-            } else if step < -180.0 {
-                offset += 360.0;
-            }
-        }
-        out.push(d + offset);
-    }
-    out
+/// Magnitude (dB) and unwrapped phase (deg) of an estimate at the bins `band`.
+fn bode(est: &FrfEstimate, band: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    (
+        band.iter().map(|&k| est.magnitude_db(k)).collect(),
+        unwrap_deg(band.iter().map(|&k| est.phase_deg(k))),
+    )
 }
 
 fn main() -> anyhow::Result<()> {
@@ -321,7 +319,7 @@ fn main() -> anyhow::Result<()> {
         let h: Vec<_> = f.iter().map(|&x| m.freq_response(x)).collect();
         (
             h.iter().map(|c| 20.0 * c.norm().log10()).collect(),
-            unwrap_deg(&h.iter().map(|c| c.arg().to_degrees()).collect::<Vec<_>>()),
+            unwrap_deg(h.iter().map(|c| c.arg().to_degrees())),
         )
     };
     let (gd_db, gd_deg) = model(&gd);
@@ -334,8 +332,7 @@ fn main() -> anyhow::Result<()> {
     .log_x();
     let mut phase = Panel::new("", "frequency (Hz)", "phase (deg)").log_x();
     for (t, est) in estimates.iter().enumerate() {
-        let db: Vec<f64> = band.iter().map(|&k| est.magnitude_db(k)).collect();
-        let deg = unwrap_deg(&band.iter().map(|&k| est.phase_deg(k)).collect::<Vec<_>>());
+        let (db, deg) = bode(est, &band);
         mag = mag.with(Series::new(format!("table {} (ours)", t + 1), &f, &db));
         phase = phase.with(Series::new(format!("table {} (ours)", t + 1), &f, &deg));
     }
@@ -356,7 +353,7 @@ fn main() -> anyhow::Result<()> {
     let sine_path = examples.join("paper-sync-sine-12hz.toml");
     let sine = output::read_text(&sine_path)?;
     let (scn, rec, m) = run_none(&sine, &sine_path.display().to_string(), &opts)?;
-    let t12 = responses_at_12_hz(&scn, &rec);
+    let t12 = responses_at_12_hz(&scn, &rec)?;
     let g12 = gd.freq_response(12.0);
     println!(
         "2 mm 12 Hz sine, no sync (seed {}): max sync error {:.4} mm (paper 1.301 mm), rms {:.4} mm",
@@ -364,16 +361,7 @@ fn main() -> anyhow::Result<()> {
         m.sync.max.z * 1e3,
         m.sync.rms.z * 1e3
     );
-    for (t, h) in t12.iter().enumerate() {
-        println!(
-            "  table {} at 12 Hz: {:+.2} dB {:+.1} deg (G_d {:+.2} dB {:+.1} deg)",
-            t + 1,
-            20.0 * h.norm().log10(),
-            h.arg().to_degrees(),
-            20.0 * g12.norm().log10(),
-            g12.arg().to_degrees()
-        );
-    }
+    print_at_12_hz(&t12, "", Some(g12));
     println!(
         "  |T1 - T2| at 12 Hz = {:.3} (paper: 1.301 mm / 2 mm = 0.65)",
         (t12[0] - t12[1]).norm()
@@ -426,8 +414,7 @@ fn main() -> anyhow::Result<()> {
     let mut phase = Panel::new("", "frequency (Hz)", "phase (deg)").log_x();
     for (label, set) in [("no sync", &estimates), (law.as_str(), &synced)] {
         for (t, est) in set.iter().enumerate() {
-            let db: Vec<f64> = band.iter().map(|&k| est.magnitude_db(k)).collect();
-            let deg = unwrap_deg(&band.iter().map(|&k| est.phase_deg(k)).collect::<Vec<_>>());
+            let (db, deg) = bode(est, &band);
             let name = format!("table {}, {label}", t + 1);
             mag = mag.with(Series::new(name.clone(), &f, &db));
             phase = phase.with(Series::new(name, &f, &deg));
@@ -438,7 +425,7 @@ fn main() -> anyhow::Result<()> {
     let [svg, png] = plot::save(&[mag, phase], &opts.out.join("fig21-frf"))?;
     println!("wrote {} and {}", png.display(), svg.display());
     let (scn, rec, m) = run_variant(&sine, &sine_path.display().to_string(), &opts, law)?;
-    let s12 = responses_at_12_hz(&scn, &rec);
+    let s12 = responses_at_12_hz(&scn, &rec)?;
     println!(
         "2 mm 12 Hz sine: |T1 - T2| at 12 Hz none {:.4} -> {law} {:.4} (max sync error {:.4} mm, rms {:.4} mm)",
         (t12[0] - t12[1]).norm(),
@@ -446,13 +433,6 @@ fn main() -> anyhow::Result<()> {
         m.sync.max.z * 1e3,
         m.sync.rms.z * 1e3
     );
-    for (t, h) in s12.iter().enumerate() {
-        println!(
-            "  table {} at 12 Hz with {law}: {:+.2} dB {:+.1} deg",
-            t + 1,
-            20.0 * h.norm().log10(),
-            h.arg().to_degrees()
-        );
-    }
+    print_at_12_hz(&s12, &format!(" with {law}"), None);
     Ok(())
 }

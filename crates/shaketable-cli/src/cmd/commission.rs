@@ -11,6 +11,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+use shaketable::analysis::phase::unwrap_deg;
 use shaketable::experiment::commission::{
     CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission,
 };
@@ -142,31 +143,18 @@ fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
             .with(Series::new(
                 "measured (H1)",
                 &f,
-                &unwrap_deg(col(|p| p.measured_phase_deg).into_iter()),
+                &unwrap_deg(col(|p| p.measured_phase_deg)),
             ))
             .with(Series::new(
                 "model (ARX)",
                 &f,
-                &unwrap_deg(col(|p| p.model_phase_deg).into_iter()),
+                &unwrap_deg(col(|p| p.model_phase_deg)),
             ))
             .with(Series::new(paper_label, &f, &paper_phase)),
         Panel::new("coherence", "frequency (Hz)", "gamma^2")
             .log_x()
             .with(Series::new("coherence", &f, &col(|p| p.coherence))),
     ]
-}
-
-/// Unwrap a phase sequence in degrees (remove 360-degree jumps) for plotting.
-fn unwrap_deg(phases: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for p in phases {
-        let v = match out.last() {
-            Some(&prev) => p - 360.0 * ((p - prev) / 360.0).round(),
-            None => p,
-        };
-        out.push(v);
-    }
-    out
 }
 
 fn roots(v: &[[f64; 2]]) -> String {

@@ -1,7 +1,9 @@
-//! Analysis: error metrics, Welch H1 frequency responses, response spectra (Nigam-Jennings), THD.
+//! Analysis: error metrics, Welch H1 frequency responses, phase wrapping, response spectra
+//! (Nigam-Jennings), THD.
 
 pub mod frf;
 pub mod metrics;
+pub mod phase;
 pub mod psd;
 pub mod spectrum;
 pub mod thd;

@@ -33,6 +33,7 @@ use std::f64::consts::PI;
 use nalgebra::Complex;
 
 use crate::Block;
+use crate::analysis::phase::wrap_deg;
 use crate::dsp::poly::Poly;
 use crate::dsp::tf::{DiscreteTf, TfError, TfFilter};
 
@@ -253,17 +254,6 @@ impl Zpetc {
             .skip(lead)
             .collect()
     }
-}
-
-/// Wrap an angle in degrees to (-180, 180].
-fn wrap_deg(mut d: f64) -> f64 {
-    while d <= -180.0 {
-        d += 360.0;
-    }
-    while d > 180.0 {
-        d -= 360.0;
-    }
-    d
 }
 
 /// Causal ZPETC inverse (eq 25) as a block: feed `r[k]`, get the drive `u[k]`. The plant's

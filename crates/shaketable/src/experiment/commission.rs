@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use crate::Plant as _;
 use crate::analysis::frf::{FrfEstimate, welch_h1};
+use crate::analysis::phase::wrap_deg;
 use crate::control::base::BaseLoopParams;
 use crate::control::dob::{DobParams, QFilterKind};
 use crate::control::dof_state::DofState;
@@ -514,11 +515,6 @@ fn summarize(
         residual_rms: rms(&resid),
     };
     Ok((summary, tf))
-}
-
-fn wrap_deg(d: f64) -> f64 {
-    let w = (d + 180.0).rem_euclid(360.0) - 180.0;
-    if w == -180.0 { 180.0 } else { w }
 }
 
 /// Compare a model with a Welch H1 estimate: the points up to `max_hz` and the largest relative
