@@ -102,17 +102,30 @@ fn base_only_setup(params: &PlantParams) -> shaketable::experiment::closed_loop:
     }
 }
 
+/// Play the z reference `z` (m, one sample per controller period) on a fresh plant built from
+/// `params` under the base loop alone; the whole recording.
+fn play_z(params: &PlantParams, z: &[f64]) -> shaketable::experiment::recording::Recording {
+    use shaketable::experiment::closed_loop::ClosedLoop;
+    let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
+    let setup = base_only_setup(params);
+    let reference = z
+        .iter()
+        .map(|v| DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, *v, 0.0, 0.0, 0.0])))
+        .collect();
+    let mut ctl = ClosedLoop::try_new(&setup, reference).unwrap();
+    shaketable::experiment::runner::run(&mut plant, &mut ctl, None, 0, &mut |_| {})
+        .unwrap()
+        .0
+}
+
 /// The tuned loop of `BaseLoopParams::for_plant`: Z FRF (reference -> true pose, Welch H1) of a
 /// +-1 mm 0.1-100 Hz random test against the paper's G_d (eq 43, evaluated exactly at each bin).
 #[test]
 fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
     use shaketable::analysis::frf::welch_h1;
     use shaketable::control::zpetc::paper::g_d;
-    use shaketable::experiment::closed_loop::ClosedLoop;
     use shaketable::signals::random::BandLimitedRandom;
     let params = PlantParams::default();
-    let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
-    let setup = base_only_setup(&params);
     let n = 8192 + 500;
     let z = BandLimitedRandom {
         f1: 0.1,
@@ -123,12 +136,7 @@ fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
     }
     .samples(n, 1e-3)
     .unwrap();
-    let reference = z
-        .iter()
-        .map(|v| DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, *v, 0.0, 0.0, 0.0])))
-        .collect();
-    let mut ctl = ClosedLoop::try_new(&setup, reference).unwrap();
-    let (rec, _) = shaketable::experiment::runner::run(&mut plant, &mut ctl, None, 0, &mut |_| {}).unwrap();
+    let rec = play_z(&params, &z);
     let gd = g_d();
     for t in 0..2 {
         let y: Vec<f64> = rec.tables[t].pose.iter().map(|q| q[2]).collect();
@@ -215,7 +223,6 @@ fn tuned_loop_steps_every_dof_well_damped() {
 /// measured 0.46 with `cargo run --release -p shaketable-cli --example fig17` (docs/plant.md).
 #[test]
 fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
-    use shaketable::experiment::closed_loop::ClosedLoop;
     use shaketable::plant::InitialBalanceCharge;
     // The sync scenario's plant (examples/paper-sync-sine-12hz.toml: seed 1, balanced start).
     let mut params = PlantParams {
@@ -223,8 +230,6 @@ fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
         ..PlantParams::default()
     };
     params.balance.initial_charge = InitialBalanceCharge::StaticLoad;
-    let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
-    let setup = base_only_setup(&params);
     let (amplitude, f, n, skip) = (2e-3, 12.0, 1500, 500);
     let w = std::f64::consts::TAU * f;
     let r: Vec<f64> = (0..n)
@@ -233,12 +238,7 @@ fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
             amplitude * (t / 0.3).min(1.0) * (w * t).sin()
         })
         .collect();
-    let reference = r
-        .iter()
-        .map(|v| DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, *v, 0.0, 0.0, 0.0])))
-        .collect();
-    let mut ctl = ClosedLoop::try_new(&setup, reference).unwrap();
-    let (rec, _) = shaketable::experiment::runner::run(&mut plant, &mut ctl, None, 0, &mut |_| {}).unwrap();
+    let rec = play_z(&params, &r);
     // Single-bin DFT over the last 12 whole periods (1000 samples).
     let response = |t: usize| {
         let (mut re, mut im, mut rr, mut ri) = (0.0, 0.0, 0.0, 0.0);

@@ -53,8 +53,9 @@ fn tuned_smc_and_asmc_beat_none_and_asmc_does_not_lose_to_smc() {
         );
         assert!(!tuned.tuned.diverged);
         // Robustness (the cost's broadband probe, 0.1-100 Hz): the synchronized pair may not
-        // be worse than the unsynchronized one on it beyond the penalty's slack. Reference: the
-        // probe run of the same plant without sync control.
+        // be worse than the unsynchronized one on it. Reference: the probe run of the same
+        // plant without sync control; the optimum sits on that constraint, so 5 % covers the
+        // penalty's soft edge (measured: SMC 0.0316, ASMC 0.0293 vs none 0.0328 mm).
         assert!(
             tuned.tuned.probe_sync_rms < 1.05 * none.probe_sync_rms,
             "{law:?}: probe {:.4} mm vs none {:.4} mm",

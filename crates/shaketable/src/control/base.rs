@@ -211,7 +211,8 @@ impl BaseLoop {
     }
 
     /// Second half of a controller period, after [`BaseLoop::observe`] with the same
-    /// measurement: reference and sync correction in, commands out.
+    /// measurement (which checked it: a non-finite one set the fault flag read here):
+    /// reference and sync correction in, commands out.
     pub fn command(
         &mut self,
         reference: &DofState,
@@ -219,7 +220,7 @@ impl BaseLoop {
         meas: &TableMeasurement,
     ) -> TableCommand {
         let reference_ok = reference.is_finite() && sync_correction.iter().all(|v| v.is_finite());
-        if self.status.measurement_fault || !meas.is_finite() || !reference_ok {
+        if self.status.measurement_fault || !reference_ok {
             self.status.measurement_fault = true;
             self.status.unsaturated = ActVec::zeros();
             self.status.saturated = [false; N_ACT];

@@ -93,6 +93,20 @@ pub struct Excitation {
     pub seed: u64,
 }
 
+impl Excitation {
+    /// The random signal of this excitation up to `f2_hz`, with seed `seed + seed_offset`
+    /// (identification 0, observer check 1, observer tuning 2: independent records).
+    fn signal(&self, f2_hz: f64, seed_offset: u64) -> BandLimitedRandom {
+        BandLimitedRandom {
+            f1: self.f1_hz,
+            f2: f2_hz,
+            peak: self.peak,
+            seed: self.seed + seed_offset,
+            fade_s: self.settle_s.min(0.5),
+        }
+    }
+}
+
 /// Which estimate is installed as the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -427,14 +441,10 @@ pub fn identification_run(
     let e = &params.excitation;
     let n = (e.duration_s / dt).round() as usize;
     let skip = (e.settle_s / dt).round() as usize;
-    let signal = BandLimitedRandom {
-        f1: e.f1_hz,
-        f2: e.f2_hz,
-        peak: e.peak,
-        seed: e.seed,
-        fade_s: e.settle_s.min(0.5),
-    };
-    let traj = signal.trajectory(n, dt).map_err(|err| step_err(2, err))?;
+    let traj = e
+        .signal(e.f2_hz, 0)
+        .trajectory(n, dt)
+        .map_err(|err| step_err(2, err))?;
     let j = dof.index();
     let reference: Vec<DofState> = (0..n)
         .map(|k| {
@@ -803,14 +813,10 @@ fn signed_run(
             "leaves fewer than 4 FRF segments",
         ));
     }
-    let signal = BandLimitedRandom {
-        f1: e.f1_hz,
-        f2: check.band_hz,
-        peak: e.peak,
-        seed: e.seed + 1,
-        fade_s: e.settle_s.min(0.5),
-    };
-    let traj = signal.trajectory(n, dt).map_err(|err| step_err(5, err))?;
+    let traj = e
+        .signal(check.band_hz, 1)
+        .trajectory(n, dt)
+        .map_err(|err| step_err(5, err))?;
     let j = dof.index();
     let setup = ClosedLoopSetup {
         base: target.base.to_vec(),
@@ -1145,14 +1151,10 @@ impl ObserverTuning<'_> {
                 "must exceed the excitation's settle_s",
             ));
         }
-        let signal = BandLimitedRandom {
-            f1: e.f1_hz,
-            f2: self.check.tuning_band_hz,
-            peak: e.peak,
-            seed: e.seed + 2,
-            fade_s: e.settle_s.min(0.5),
-        };
-        let traj = signal.trajectory(n, dt).map_err(|err| step_err(5, err))?;
+        let traj = e
+            .signal(self.check.tuning_band_hz, 2)
+            .trajectory(n, dt)
+            .map_err(|err| step_err(5, err))?;
         let j = self.dof.index();
         let reference: Vec<DofState> = traj
             .pos

@@ -11,7 +11,7 @@ use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
 use super::closed_loop::{ClosedLoopSetup, TrackingSetup};
-use super::params_file::{ControllerParamsFile, ObserverChoice, ParamsFileError, SyncGains};
+use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError, SyncGains};
 use super::scenario::{BaseMode, FeedForward, SyncLaw, SyncSpec, VariantSpec};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
@@ -107,18 +107,13 @@ pub fn observer_choice(spec: &VariantSpec, params: &ControllerParamsFile) -> Opt
     if !spec.tracking.dob {
         return None;
     }
-    Some(match spec.tracking.feedforward {
-        FeedForward::None => ObserverChoice::FQ(
-            spec.tracking.f_q_hz.unwrap_or(DEFAULT_F_Q_HZ),
-            match spec.tracking.f_q_hz {
-                Some(_) => super::params_file::ObserverSource::Scenario,
-                None => super::params_file::ObserverSource::Default,
-            },
-        ),
-        form => params
-            .observer
-            .choose(form == FeedForward::Preview, spec.tracking.f_q_hz, DEFAULT_F_Q_HZ),
-    })
+    let form = spec.tracking.feedforward;
+    // Without an inverse no check applies: an unchecked, empty section gives scenario or default.
+    let section = match form {
+        FeedForward::None => ObserverSection::default(),
+        _ => params.observer,
+    };
+    Some(section.choose(form == FeedForward::Preview, spec.tracking.f_q_hz, DEFAULT_F_Q_HZ))
 }
 
 /// Build the closed-loop setup of one variant for a plant; `tracked` marks the DOFs that have
