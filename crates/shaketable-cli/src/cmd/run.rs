@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use shaketable::experiment::closed_loop::ClosedLoop;
-use shaketable::experiment::params_file::{ObserverChoice, ObserverSource};
+use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
@@ -79,19 +79,9 @@ pub struct ObserverJson {
 
 impl From<ObserverChoice> for ObserverJson {
     fn from(c: ObserverChoice) -> Self {
-        match c {
-            ObserverChoice::FQ(f, src) => Self {
-                f_q_hz: Some(f),
-                source: match src {
-                    ObserverSource::Scenario => "scenario",
-                    ObserverSource::Commissioned => "commissioned",
-                    ObserverSource::Default => "default",
-                },
-            },
-            ObserverChoice::LeftOut => Self {
-                f_q_hz: None,
-                source: "left_out",
-            },
+        Self {
+            f_q_hz: c.f_q_hz(),
+            source: c.source_name(),
         }
     }
 }

@@ -88,8 +88,7 @@ pub enum ObserverChoice {
 }
 
 /// Where a DOB variant's f_q came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObserverSource {
     /// The scenario's `f_q_hz`.
     Scenario,
@@ -97,6 +96,26 @@ pub enum ObserverSource {
     Commissioned,
     /// The paper's 48 Hz (nothing else given).
     Default,
+}
+
+impl ObserverChoice {
+    /// The f_q, Hz (None: left out).
+    pub fn f_q_hz(&self) -> Option<f64> {
+        match self {
+            Self::FQ(f, _) => Some(*f),
+            Self::LeftOut => None,
+        }
+    }
+
+    /// `scenario`, `commissioned`, `default` or `left_out` (the `source` of run's JSON).
+    pub fn source_name(&self) -> &'static str {
+        match self {
+            Self::FQ(_, ObserverSource::Scenario) => "scenario",
+            Self::FQ(_, ObserverSource::Commissioned) => "commissioned",
+            Self::FQ(_, ObserverSource::Default) => "default",
+            Self::LeftOut => "left_out",
+        }
+    }
 }
 
 impl ObserverSection {
