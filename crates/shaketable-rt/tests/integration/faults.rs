@@ -10,13 +10,11 @@
 // Fault plans are lists of sequence ranges; one range in a list is what is meant.
 #![allow(clippy::single_range_in_vec_init)]
 
-mod common;
-
 use std::net::SocketAddr;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use common::{LagPlant, PlantFaults, T};
+use crate::common::{LagPlant, PlantFaults, T};
 use shaketable::Plant;
 use shaketable::control::interlock::{
     InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, SupervisorMode, TimingFlags, Trip,
@@ -71,7 +69,7 @@ where
     let mut ramp_done_step = None;
     for k in 0..MAX_STEPS {
         let t = k as f64 * T;
-        common::reference(t, AMPLITUDE_M * drive_gain(k), &mut reference);
+        crate::common::reference(t, AMPLITUDE_M * drive_gain(k), &mut reference);
         for (q, r) in dof_reference.iter_mut().zip(&reference) {
             *q = h.to_dof(r);
         }
@@ -86,7 +84,7 @@ where
                 }
             }
         }
-        common::control(&reference, &measurements, &mut commands);
+        crate::common::control(&reference, &measurements, &mut commands);
         if plant.step(&commands, &mut measurements).is_err() {
             break;
         }
@@ -97,8 +95,8 @@ where
             stale,
         });
         let dof = [
-            common::dof_estimate(&h, &measurements[0], &before[0]),
-            common::dof_estimate(&h, &measurements[1], &before[1]),
+            crate::common::dof_estimate(&h, &measurements[0], &before[0]),
+            crate::common::dof_estimate(&h, &measurements[1], &before[1]),
         ];
         before = measurements;
         let input = InterlockInput {
@@ -204,7 +202,7 @@ fn assert_at_rest(history: &[Vec<ActVec>], tables: &[usize]) {
 fn offline(faults: PlantFaults, drive_gain: impl Fn(usize) -> f64) -> (Outcome, LagPlant) {
     let mut plant = LagPlant::dual();
     plant.faults = faults;
-    let out = run(&mut plant, common::params(), drive_gain, |_| {
+    let out = run(&mut plant, crate::common::params(), drive_gain, |_| {
         (LinkFlags::default(), false)
     });
     (out, plant)
@@ -280,7 +278,7 @@ fn a_valve_stuck_open_trips_on_stroke_or_velocity_offline_and_over_the_link() {
         TripCause::ActuatorAcceleration,
     ];
     let (out, plant) = offline(fault, NORMAL);
-    let observable = first_observable(&out.recording, &common::params()).unwrap();
+    let observable = first_observable(&out.recording, &crate::common::params()).unwrap();
     assert!(observable >= FAULT_STEP);
     check_trip(&out, &causes, observable);
     assert_eq!((out.trip.table, out.trip.channel), (Some(1), Some(4)));
@@ -291,7 +289,7 @@ fn a_valve_stuck_open_trips_on_stroke_or_velocity_offline_and_over_the_link() {
     let (net_out, _, _) = over_link(
         fault,
         FaultPlan::default(),
-        common::params(),
+        crate::common::params(),
         REPLY_TIMEOUT,
         NORMAL,
     );
@@ -308,7 +306,7 @@ fn an_lvdt_dropout_trips_at_once_and_the_ramp_keeps_the_tables_together() {
         lvdt_dropout: Some((0, 2)),
         ..Default::default()
     });
-    let p = common::params();
+    let p = crate::common::params();
     let (out, plant) = offline(fault, NORMAL);
     let observable = first_observable(&out.recording, &p).unwrap();
     assert_eq!(observable, FAULT_STEP);
@@ -330,7 +328,7 @@ fn a_supply_pressure_loss_on_one_table_trips_on_low_chamber_pressure() {
         ..Default::default()
     });
     let (out, plant) = offline(fault, NORMAL);
-    let observable = first_observable(&out.recording, &common::params()).unwrap();
+    let observable = first_observable(&out.recording, &crate::common::params()).unwrap();
     assert_eq!(observable, FAULT_STEP);
     check_trip(&out, &[TripCause::ChamberPressureLow], observable);
     assert_eq!(out.trip.table, Some(1));
@@ -340,7 +338,7 @@ fn a_supply_pressure_loss_on_one_table_trips_on_low_chamber_pressure() {
     let (net_out, _, _) = over_link(
         fault,
         FaultPlan::default(),
-        common::params(),
+        crate::common::params(),
         REPLY_TIMEOUT,
         NORMAL,
     );
@@ -351,7 +349,7 @@ fn a_supply_pressure_loss_on_one_table_trips_on_low_chamber_pressure() {
 fn an_over_limit_drive_trips_and_both_tables_ramp_down_in_sync() {
     // From FAULT_STEP the drive is 30 times too large (150 mm, 1.9 m/s peak at 2 Hz).
     let drive = |k: usize| if k >= FAULT_STEP { 30.0 } else { 1.0 };
-    let p = common::params();
+    let p = crate::common::params();
     let causes = [
         TripCause::ActuatorVelocity,
         TripCause::ActuatorStroke,
@@ -385,7 +383,7 @@ fn a_packet_loss_burst_trips_link_loss_and_the_ramp_keeps_sync() {
         drop: vec![first..first + 40],
         ..Default::default()
     };
-    let p = common::params();
+    let p = crate::common::params();
     // Lost frames cost one reply timeout each: keep it short here (spurious stale steps cannot
     // make 5 in a row before the burst in practice; if one does, the test reports it).
     let (out, plant, stats) = over_link(
@@ -418,7 +416,7 @@ fn late_frames_are_counted_and_trip_the_interlock() {
         delay: delays,
         ..Default::default()
     };
-    let mut p = common::params();
+    let mut p = crate::common::params();
     p.max_late_frames = 2;
     let (out, plant, stats) = over_link(
         PlantFaults::default(),
@@ -449,7 +447,7 @@ fn corrupted_and_duplicated_frames_are_counted_and_dropped_without_a_trip() {
     }; // ends the run with a trip at step 400
     let (addr, handle) = serve(plant, faults);
     let mut net = client(addr, Duration::from_millis(20));
-    let out = run(&mut net, common::params(), NORMAL, |p| {
+    let out = run(&mut net, crate::common::params(), NORMAL, |p| {
         (p.link_flags(), p.freshness() == Freshness::Stale)
     });
     net.shutdown().unwrap();

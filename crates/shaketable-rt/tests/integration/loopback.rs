@@ -1,13 +1,11 @@
 //! The same closed loop offline and over the loopback link gives bit-identical samples (f64
 //! payload), and the link runs inside the 1 kHz fixed-rate loop.
 
-mod common;
-
 use std::net::UdpSocket;
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use common::LagPlant;
+use crate::common::LagPlant;
 use shaketable::Plant;
 use shaketable::plant::{TableCommand, TableMeasurement};
 use shaketable::types::ActVec;
@@ -30,8 +28,8 @@ where
     let mut measurements = [TableMeasurement::default(); 2];
     let mut out = Vec::with_capacity(STEPS);
     for k in 0..STEPS {
-        common::reference(k as f64 * common::T, 5e-3, &mut reference);
-        common::control(&reference, &measurements, &mut commands);
+        crate::common::reference(k as f64 * crate::common::T, 5e-3, &mut reference);
+        crate::common::control(&reference, &measurements, &mut commands);
         plant.step(&commands, &mut measurements).unwrap();
         out.push(measurements);
     }
@@ -72,7 +70,7 @@ fn the_loop_over_the_link_matches_the_offline_loop_bit_for_bit() {
 
     let (addr, server) = start_server(LagPlant::dual());
     let mut net = generous_client(addr);
-    assert_eq!(net.period(), common::T, "period learned from the HelloAck");
+    assert_eq!(net.period(), crate::common::T, "period learned from the HelloAck");
     assert_eq!(net.num_tables(), 2);
     let remote = closed_loop(&mut net);
     net.shutdown().unwrap();
@@ -117,8 +115,8 @@ fn the_link_runs_inside_the_1_khz_fixed_rate_loop() {
     let mut measurements = [TableMeasurement::default(); 2];
     let mut fresh = 0u64;
     let report = lp.run(|tick| {
-        common::reference(tick.time_s(), 5e-3, &mut reference);
-        common::control(&reference, &measurements, &mut commands);
+        crate::common::reference(tick.time_s(), 5e-3, &mut reference);
+        crate::common::control(&reference, &measurements, &mut commands);
         net.step(&commands, &mut measurements).unwrap();
         fresh += u64::from(net.freshness() == Freshness::Fresh);
         ControlFlow::Continue(())

@@ -14,7 +14,7 @@ use shaketable::experiment::variant::sync_params_for;
 
 /// The paper's random scenario (+-1 mm, 0.1-30 Hz z), cut to 2.5 s (0.5 s settling left out).
 fn short_random() -> SyncExperiment {
-    let text = include_str!("../../../examples/paper-sync-random.toml");
+    let text = include_str!("../../../../examples/paper-sync-random.toml");
     let mut spec = ScenarioSpec::from_toml(text).unwrap();
     spec.settle_s = 0.5;
     SyncExperiment::from_scenario(&spec, ControllerParamsFile::default(), Some(2.5), &[]).unwrap()

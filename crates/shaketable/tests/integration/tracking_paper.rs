@@ -22,7 +22,7 @@ use shaketable::types::{Dof, N_DOF};
 /// observer loop on the Fig. 17 plant, see the file's header and docs/tracking-results.md).
 fn tuned_asmc() -> SyncParams {
     let file: ControllerParamsFile =
-        toml::from_str(include_str!("../../../examples/tracking-params.toml")).unwrap();
+        toml::from_str(include_str!("../../../../examples/tracking-params.toml")).unwrap();
     let spec = shaketable::experiment::scenario::SyncSpec {
         law: shaketable::experiment::scenario::SyncLaw::Asmc,
         ..Default::default()

@@ -1,0 +1,7 @@
+//! End-to-end tests of the `shaketable` binary, in one test binary.
+
+mod analysis_cli;
+mod hil;
+mod run_interlocks;
+mod run_observer_choice;
+mod tune_valves;

@@ -1,0 +1,9 @@
+//! Integration tests of the core library, in one test binary (one link instead of one per file).
+
+mod base_loop_on_plant;
+mod base_paper_tables;
+mod closed_loop_timing;
+mod plant_regression;
+mod sync_on_oil_column_actuators;
+mod sync_paper;
+mod tracking_paper;
