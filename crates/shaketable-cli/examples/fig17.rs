@@ -8,12 +8,12 @@
 //!    `base_defaults::for_built_plant`): Welch H1 (1024-sample Hann segments) of reference ->
 //!    true z pose per table, against the paper's G_d and G_d2 (eq 43), written to
 //!    `DIR/fig17-frf.{png,svg}` (default `docs/img`). Prints the worst deviation from G_d over
-//!    1-30 Hz (issue 4: ±3 dB, ±20°) and the response at 12 Hz.
+//!    1-30 Hz (the requirement: within ±3 dB, ±20°) and the response at 12 Hz.
 //! 2. The "none" variants of `examples/paper-sync-sine-12hz.toml` (paper: max 1.301 mm) and
 //!    `examples/paper-sync-random.toml` (Table 5: max 0.2888 mm, RMS 0.0854 mm); the 12 Hz
 //!    responses of both tables from least-squares sine fits of the sine run.
 //!
-//! 3. Fig. 21 (issue 5 item 4): the FRF test of 1. again with the ASMC of
+//! 3. Fig. 21: the FRF test of 1. again with the ASMC of
 //!    `examples/sync-params.toml` (`--params FILE` for another file), both tables' FRFs with and
 //!    without sync control in `DIR/fig21-frf.{png,svg}`, and |T1 - T2| at 12 Hz (FRF and the
 //!    2 mm 12 Hz sine) with and without sync. `--law smc|asmc` picks the law (default asmc).
@@ -307,7 +307,7 @@ fn main() -> anyhow::Result<()> {
             }
         }
         println!(
-            "table {}: worst vs G_d over 1-30 Hz {worst_db:+.2} dB (at {f_db:.1} Hz), {worst_deg:+.1} deg (at {f_deg:.1} Hz)  [issue 4: 3 dB, 20 deg]",
+            "table {}: worst vs G_d over 1-30 Hz {worst_db:+.2} dB (at {f_db:.1} Hz), {worst_deg:+.1} deg (at {f_deg:.1} Hz)  [required: 3 dB, 20 deg]",
             t + 1
         );
     }

@@ -3,11 +3,12 @@
 //!
 //! 1. `shaketable control` against `shaketable plant-server` gives the metrics of the offline
 //!    `shaketable run` of the same scenario and seed (independent source: the offline run; the
-//!    issue's tolerance is 1 %, bit-identical is expected because the server steps once per
+//!    requirement is 1 %, bit-identical is expected because the server steps once per
 //!    command frame).
-//! 2. Each fault of issue 8 over the link (plant faults via `FaultyPlant` behind `PlantServer`,
-//!    link faults via the server's `FaultPlan`): the interlock trips within 10 ms of the fault
-//!    being observable, the recording holds every sample up to the trip, and (where the tables
+//! 2. Each fault of the real-time requirements (docs/realtime.md) over the link (plant faults
+//!    via `FaultyPlant` behind `PlantServer`, link faults via the server's `FaultPlan`): the
+//!    interlock trips within 10 ms of the fault being observable, the recording holds every
+//!    sample up to the trip, and (where the tables
 //!    stay controllable) the true sync error during the ramp-down stays below the 2 mm / 2 mrad
 //!    specimen limit. (Late frames are tested over the link with the fixture plant in
 //!    `crates/shaketable-rt/tests/faults.rs`: their observability is a count, not a sample.)
@@ -41,7 +42,7 @@ use shaketable_rt::{
 };
 
 const BIN: &str = env!("CARGO_BIN_EXE_shaketable");
-/// Issue 8: trip within 10 ms = 10 ticks at 1 kHz of the fault being observable.
+/// Requirement: trip within 10 ms = 10 ticks at 1 kHz of the fault being observable.
 const MAX_LATENCY: usize = 10;
 
 fn data(name: &str) -> PathBuf {
@@ -512,8 +513,8 @@ fn over_limit_drive_trips_on_a_motion_limit() {
         0,
     );
     // With the Fig. 17 table differences (plant::spreads) the 60 mm 2 Hz drive itself holds the
-    // two tables apart: measured 2.39 mm of z sync error over the ramp (it was < 2 mm on the
-    // matched tables of session 1). The bound is the 2 mm specimen limit plus that mismatch's
-    // margin, 3 mm: a ramp that tore the tables apart would exceed it.
+    // two tables apart: measured 2.39 mm of z sync error over the ramp (below 2 mm with
+    // matched tables). The bound is the 2 mm specimen limit plus that mismatch's margin, 3 mm:
+    // a ramp that tore the tables apart would exceed it.
     assert_ramp_in_sync_within(&out, 3e-3);
 }

@@ -1,6 +1,6 @@
 //! Hardware-in-the-loop run on loopback: a plant server thread and the 1 kHz controller loop,
 //! talking the UDP link protocol, with the interlock checked every tick. Prints the timing
-//! summary as JSON (keys of issue 8) plus link counters.
+//! summary as JSON (the contract keys of `TimingSummary`) plus link counters.
 //!
 //! ```text
 //! cargo run --release -p shaketable-rt --example loopback -- [SECONDS] [RATE_HZ] [--rt PRIO] [--cpu N]

@@ -95,7 +95,7 @@ impl TimingStats {
     }
 }
 
-/// Timing summary of a run. The keys named in issue 8 are a contract: `jitter_p50_us`,
+/// Timing summary of a run. These keys are a contract (docs/realtime.md): `jitter_p50_us`,
 /// `jitter_p99_us`, `jitter_max_us`, `overruns`, `tick_compute_median_us`, `tick_compute_p99_us`,
 /// `frames_lost`. Percentiles are upper bucket edges (1 µs for jitter, 0.1 µs for compute).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

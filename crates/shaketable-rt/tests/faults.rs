@@ -1,6 +1,6 @@
-//! Every fault of issue 8, offline and over the loopback link: the interlock trips within 10 ms of
-//! the fault being observable, all tables ramp down together, and the recording holds every sample
-//! up to the trip.
+//! Every fault of the real-time requirements (docs/realtime.md), offline and over the loopback
+//! link: the interlock trips within 10 ms of the fault being observable, all tables ramp down
+//! together, and the recording holds every sample up to the trip.
 //!
 //! "Observable" is decided independently of the interlock, by scanning the recording with the
 //! limits written out again in `first_observable` (or, for link faults, by the first stale
@@ -31,7 +31,7 @@ const FAULT_STEP: usize = 300;
 const RAMP_S: f64 = 0.3;
 const AMPLITUDE_M: f64 = 5e-3;
 const MAX_STEPS: usize = 1_200;
-/// Trip latency allowed by issue 8: 10 ms = 10 ticks at 1 kHz.
+/// Trip latency allowed by the requirements: 10 ms = 10 ticks at 1 kHz.
 const MAX_TRIP_LATENCY_STEPS: usize = 10;
 
 /// One recorded tick.

@@ -366,8 +366,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let delay_s = num_d / den_d;
     // Plus the sample every sampled loop has: T_diff maps c[k] to the pose at t_(k+1), which the
     // law reads on the next tick (ClosedLoop::tick observes the measurement before the law runs,
-    // so there is no further tick; before session 3 the law read the previous tick's estimate,
-    // one sample more than this bound assumes).
+    // so there is no further tick; a law reading the previous tick's estimate would add one
+    // sample more than this bound assumes).
     let d_total = delay_s / dt + 1.0;
     let h = spectral_factor(&p_ed.density, p_ed.density.len());
     let total: f64 = h.iter().map(|v| v * v).sum();

@@ -26,12 +26,13 @@
 //! - `H_if = I - H_f H_h` (eq 42): the orthogonal projector onto the 2-D null space of `Jᵀ`, the
 //!   actuator-force patterns that cause no table motion (inner forces).
 //!
-//! With the layout above this reproduces the consistent reading of eq 40 in the paper's notes:
+//! With the layout above this gives the consistent reading of eq 40:
 //! `x = (l1 - l3)/2`, `y = (l2 - l4)/2`, `z = mean(Z1..Z4)`, `rx = [-1 -1 1 1]·Z/(4 b)`,
 //! `ry = [-1 1 1 -1]·Z/(4 b)`, `rz = [-1 1 -1 1]·(X1,Y1,X2,Y2)/(2 D1)`. The printed eq 40 misses the
 //! Z4 column and prints 0.11 for about 0.0112 (mm/deg units); eq 42's vertical block is wrong
-//! (see `NOTES.md`). D3 does not enter the DOF matrices; we use it as the hinge-to-hinge length of
-//! the actuators (it only matters for the exact, nonlinear leg lengths).
+//! (docs/paper-errata.md, "Eqs 40-42", has the derivation). D3 does not enter the DOF matrices;
+//! we use it as the hinge-to-hinge length of the actuators (it only matters for the exact,
+//! nonlinear leg lengths).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -210,7 +211,7 @@ mod tests {
 
     #[test]
     fn synthesis_rows_match_the_consistent_reading_of_eq_40() {
-        // Hand-derived rows (NOTES.md): cv = 1/(4 * D2/2), ch = 1/(4 * D1/2).
+        // Hand-derived rows (docs/paper-errata.md, "Eqs 40-42"): cv = 1/(4 * D2/2), ch = 1/(4 * D1/2).
         let m = paper();
         let cv = 1.0 / (4.0 * 0.775);
         let ch = 1.0 / (4.0 * 1.2735);

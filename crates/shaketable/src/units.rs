@@ -1,6 +1,6 @@
 //! Unit conversions, used only at the edges (files, reports, CLI flags). Inside: SI.
 
-/// Standard gravity used throughout the paper (g = 9.8 m/s^2, see `NOTES.md`).
+/// Standard gravity used throughout the paper (g = 9.8 m/s^2, see docs/paper-errata.md, "Conventions").
 pub const G: f64 = 9.8;
 
 /// Millimetres to metres.

@@ -55,10 +55,10 @@ fn default_base_loop_holds_and_steps_both_tables() {
     let after: Vec<f64> = z[500..].iter().map(|p| p[0]).collect();
     let overshoot = after.iter().cloned().fold(f64::MIN, f64::max) / step - 1.0;
     println!("overshoot {:.1} %", overshoot * 100.0);
-    // Measured 54.7 % with the defaults (plant commit 2dced54), 63.7 % since table 1's vertical
-    // valves carry the Fig. 17 flow gain x1.45 (plant::spreads): the rated-flow paper defaults are
-    // underdamped on this plant (docs/control.md; `for_plant` is the tuned design); the old
-    // defaults (no delta-P, dzeta 0.3) limit-cycled instead. Smoke bound: stable, < 70 %.
+    // Measured 63.7 % on the default plant (table 1's vertical valves carry the Fig. 17 flow
+    // gain, plant::spreads): the rated-flow paper defaults are underdamped on this plant
+    // (docs/control.md; `for_plant` is the tuned design), and with no delta-P and dzeta 0.3 the
+    // loop limit-cycles instead. Smoke bound: stable, < 70 %.
     assert!(overshoot < 0.7, "lightly damped: {overshoot}");
 }
 
@@ -160,8 +160,9 @@ fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
             est.magnitude_db(k20),
             est.phase_deg(k20)
         );
-        // Issue 4: within +-3 dB and +-20 deg of G_d over 0.1-30 Hz, with the Fig. 17 table
-        // differences (docs/base-results.md has the measured figures).
+        // Requirement: the Z closed loop within +-3 dB and +-20 deg of eq 43's G_d over 1-30 Hz
+        // (every bin from the first, 0.98 Hz, to 30 Hz), with the Fig. 17 table differences
+        // (docs/base-results.md has the measured figures).
         assert!(worst_db < 3.0, "table {t}: {worst_db} dB");
         assert!(worst_deg < 20.0, "table {t}: {worst_deg} deg");
         // Near 20 Hz G_d is -2.9 dB; the two tables straddle it (-1.0 / -4.5 dB, Fig. 17).

@@ -98,10 +98,11 @@ fn table_2_at_rest_ifs_then_gbc_cut_the_forces() {
     let reference = vec![DofState::default(); PHASE_SAMPLES];
     let p = three_phases(&reference);
     check_paper_ordering(&p);
-    // At rest the horizontal cylinders must not ring with IFS on (paper: 2.8e4 -> 500 N). With
-    // the 40 Hz acceleration-crossover cap the yaw loop no longer limit-cycles at 104 Hz
-    // (6.4 kN left, measured; 53 kN before): what remains is static, the two tables pushing
-    // against each other through the stiff specimen over their LVDT offsets.
+    // At rest the horizontal cylinders must not ring with IFS on (paper: 2.8e4 -> 500 N). The
+    // 40 Hz acceleration-crossover cap keeps the yaw loop from limit-cycling at 104 Hz (measured:
+    // 53 kN of horizontal output without the cap, 6.4 kN with it but without the feedback zero
+    // and integral; docs/base-results.md): what remains is static, the two tables pushing
+    // against each other through the stiff specimen.
     assert!(
         p[1].horizontal_output_max_n < 0.15 * p[0].horizontal_output_max_n,
         "{p:?}"

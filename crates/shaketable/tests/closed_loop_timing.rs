@@ -1,7 +1,8 @@
 //! `ClosedLoop::tick` has every base loop observe the period's measurement before the sync law
 //! and the tracking chain run: a difference between the tables that appears in the measurement
 //! of tick k moves the sync correction applied on tick k itself (the sync law adds no tick of
-//! delay of its own; until session 3 it read the previous tick's estimate and answered on k + 1).
+//! delay of its own; a law reading the previous tick's estimate would answer on k + 1, and this
+//! test fails for that read order).
 
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::dof_state::DofState;

@@ -1,14 +1,14 @@
 //! Speed-ups of the plant must not change its results.
 //!
-//! Independent source: trajectories recorded from the plant code BEFORE the speed-up work of
-//! branch `perf` (main at `ef66196`), committed in `tests/data/plant_reference/`:
-//! `params.toml` (the then-default `PlantParams`, pinned so that later recalibration of the
-//! defaults does not invalidate the reference) and `trajectory.csv` (every 10 ms of a 0.5 s run,
-//! all 17 significant digits). The drive exercises both valve directions of every actuator, the
-//! balance valves, the specimen coupling, the sensors (noise, offsets, quantisation in the
-//! feedback) and the stuck-valve fault.
+//! Independent source: trajectories recorded from the scalar, per-actuator implementation of the
+//! plant (without the structure-of-arrays layout and SIMD lanes), stored in
+//! `tests/data/plant_reference/`: `params.toml` (the `PlantParams` of that recording, pinned so
+//! that a recalibration of the defaults does not invalidate the reference) and `trajectory.csv`
+//! (every 10 ms of a 0.5 s run, all 17 significant digits). The drive exercises both valve
+//! directions of every actuator, the balance valves, the specimen coupling, the sensors (noise,
+//! offsets, quantisation in the feedback) and the stuck-valve fault.
 //!
-//! Regenerate (only from code whose results are trusted, e.g. main before a speed-up is merged):
+//! Regenerate (only from code whose results are trusted, e.g. before a speed optimisation):
 //! `cargo test -p shaketable --test plant_regression -- --ignored record_reference`.
 
 use shaketable::Plant;

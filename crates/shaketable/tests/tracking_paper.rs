@@ -196,9 +196,9 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
             let h = nalgebra::Complex::new(est.h[k].re, est.h[k].im);
             let rel = (g - h).norm() / h.norm();
             let phase = (g / h).arg().to_degrees().abs();
-            // Tolerance: 25 % of |H1| and 10 deg. Measured at the worst bin: 19 % / 7.7 deg
-            // before the base-loop retune, 8 % / 4.5 deg after it (the ARX equation-error fit is
-            // biased by the 2 um LVDT noise and 16-bit quantisation; ideal sensors: 2.5 % / 1.3 deg).
+            // Tolerance: 25 % of |H1| and 10 deg. Measured at the worst bin: 8 % / 4.5 deg (the
+            // ARX equation-error fit is biased by the 2 um LVDT noise and 16-bit quantisation;
+            // ideal sensors: 2.5 % / 1.3 deg).
             assert!(
                 rel < 0.25 && phase < 10.0,
                 "table {} at {f:.2} Hz: rel {rel:.3}, phase {phase:.2} deg",

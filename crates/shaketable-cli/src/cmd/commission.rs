@@ -118,7 +118,8 @@ fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
         m.dof.name()
     );
     // The paper's identified model of the same table (eq 43: G_d for table 1, G_d2 for table 2,
-    // its printed gain sign corrected, see NOTES.md), for the shape comparison of issue 4.
+    // its printed gain sign corrected, see docs/paper-errata.md, "Eq 43"), to compare the shape
+    // of the measured loop with the paper's.
     let paper = if m.table == 1 {
         shaketable::control::zpetc::paper::g_d()
     } else {

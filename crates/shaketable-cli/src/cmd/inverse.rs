@@ -256,7 +256,7 @@ mod tests {
         assert_eq!(r.unstable_count, 4);
         assert_eq!(r.preview_samples, 4);
         assert_eq!(r.unstable_zeros.len(), 4);
-        // NOTES.md: -28.8 deg at 20 Hz for G_d (= -4 * 360 * 20 * 0.001).
+        // docs/paper-errata.md, "Eqs 25-31": -28.8 deg at 20 Hz for G_d (= -4 * 360 * 20 * 0.001).
         assert!((r.check[1].phase_deg + 28.8).abs() < 0.01);
         for c in &r.check {
             assert!((c.mag / c.eq30_mag - 1.0).abs() < 1e-3);

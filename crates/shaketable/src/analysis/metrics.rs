@@ -223,7 +223,7 @@ mod tests {
 
     #[test]
     fn elcentro_peaks_match_the_shared_data_readme() {
-        // Independent source: /work/shared/data/README.md (computed with numpy): elcentro.dat with
+        // Independent source: tests/data/README.md (computed with numpy): elcentro.dat with
         // the mean removed and trapezoidal integration has PGV 0.361 m/s and PGD 0.214 m; PGA
         // 0.3188 g.
         let text = include_str!("../../tests/data/analysis_elcentro.dat");

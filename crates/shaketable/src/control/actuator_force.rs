@@ -95,7 +95,7 @@ mod tests {
 
     #[test]
     fn default_areas_match_section_2_2() {
-        // NOTES.md: full bore 153.94 cm^2, annulus 75.40 cm^2 (140/100 mm).
+        // Section 2.2: full bore 153.94 cm^2, annulus 75.40 cm^2 (140/100 mm, pi/4 D^2 by hand).
         let areas = CylinderAreas::default();
         assert!((areas.a[0] * 1e4 - 153.94).abs() < 0.01);
         assert!((areas.b[0] * 1e4 - 75.40).abs() < 0.01);

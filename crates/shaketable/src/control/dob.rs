@@ -274,7 +274,8 @@ mod tests {
 
     #[test]
     fn eq37_q_is_minus_3_db_at_30_9_hz() {
-        // NOTES.md: |Q(j w)| = 1/(1 + (w tau)^2) = 1/sqrt 2 at w tau = sqrt(sqrt2 - 1): 30.89 Hz.
+        // Eq 37 reduced (docs/paper-errata.md): |Q(j w)| = 1/(1 + (w tau)^2) = 1/sqrt 2 at
+        // w tau = sqrt(sqrt2 - 1): 30.89 Hz.
         let f3 = (2f64.sqrt() - 1.0).sqrt() * 48.0;
         assert!((f3 - 30.9).abs() < 0.01);
         let p = params(QFilterKind::Eq37, 0);

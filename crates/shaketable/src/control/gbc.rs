@@ -2,7 +2,7 @@
 //! chamber holding the static weight of table and payload, so the vertical actuators need not.
 //!
 //! ```text
-//!   F_bal,j = p_bal,j A_bal            A_bal = pi d^2 / 4, d = 100 mm (eqs 5-6, NOTES.md)
+//!   F_bal,j = p_bal,j A_bal            A_bal = pi d^2 / 4, d = 100 mm (eqs 5-6, docs/paper-errata.md)
 //!   u_bal,j = sat( K_b (F_target,j - F_bal,j) )     F_target = (m_table + m_payload) g / 4
 //! ```
 //!
@@ -18,7 +18,7 @@ use crate::control::tvc::saturate_valve_commands;
 use crate::types::{BalanceVec, N_BALANCE};
 use crate::units::G;
 
-/// Diameter of each balance chamber implied by eqs 5-6 (NOTES.md), m.
+/// Diameter of each balance chamber implied by eqs 5-6 (docs/paper-errata.md, "Eqs 5-6"), m.
 pub const BALANCE_CHAMBER_DIAMETER: f64 = 0.100;
 /// Mass of one table, eq 1, kg.
 pub const TABLE_MASS_KG: f64 = 5000.0;

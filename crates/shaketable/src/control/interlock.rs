@@ -152,8 +152,9 @@ impl InterlockParams {
     /// 2 g; supply 25 MPa, eq. (2); balance working range 1.373..4.68 MPa, eqs (5)-(6)), each
     /// with a 10 % margin over the rated value, at controller period `period_s`.
     ///
-    /// Rotational limits come from the actuator limits through the lever arms of
-    /// `NOTES.md` (0.775 m vertical, 1.2735 m horizontal): e.g. rx = 0.1 m / 0.775 m.
+    /// Rotational limits come from the actuator limits through the lever arms of the DOF
+    /// matrices (D2/2 = 0.775 m vertical, D1/2 = 1.2735 m horizontal; docs/paper-errata.md,
+    /// "Eqs 40-42"): e.g. rx = 0.1 m / 0.775 m.
     /// The sync limit (2 mm, 2 mrad) is a specimen choice, not from the paper.
     pub fn paper_defaults(period_s: f64) -> Self {
         const MARGIN: f64 = 1.1;

@@ -20,7 +20,7 @@
 //! Table 4's columns (k_s, beta_s, c, gamma) = our fields (`k`, `beta`, `eps`, `tau`). Gains are
 //! 6-vectors (the diagonals of eq 17's 6x6 matrices) and |σ| is taken per DOF. Classical SMC
 //! (Table 4: c = gamma = 0) is eq 17's form, not eq 19 with zeros (which divides by eps = 0):
-//! `eps = 0` selects it (NOTES.md).
+//! `eps = 0` selects it (docs/paper-errata.md, "Eqs 17-19").
 //!
 //! `sw` is `sign` (eq 17 as printed) or, to suppress chattering, the boundary layer
 //! `sat(σ / phi)`; **the defaults use the boundary layer** with phi = 0.1 (0.1 mm).

@@ -35,8 +35,8 @@
 //! coefficient does: `u = -K_dp p_L` adds `K_ce = Q_r K_dp`, i.e.
 //! `dzeta = (Q_r K_dp / A) sqrt(beta m / V_t)`; the default K_dp = 1e-8 /Pa (1 % command per
 //! MPa) is about dzeta = 0.2 on a vertical actuator, projected with `H_f H_h` and high-passed at
-//! 2 Hz. These two values were chosen on the simulated plant (branch `plant`, commit 2dced54,
-//! `tests/base_loop_on_plant.rs`): at f_c = 15 Hz, without delta-P, or with dzeta = 0.3, the
+//! 2 Hz. These two values were chosen on the simulated plant (`tests/base_loop_on_plant.rs`):
+//! at f_c = 15 Hz, without delta-P, or with dzeta = 0.3, the
 //! tables limit-cycle at rest with piston forces at the cylinders' limit; with the defaults they
 //! hold within 0.04 mm with 4.4 kN peak piston force and 0.15 kN inner force. Velocity feedback
 //! and both feed-forwards default to zero: the paper's experiments run the TVC "in the

@@ -522,8 +522,8 @@ pub mod paper {
     }
 
     /// G_d2 of eq 43 (table 2) with the printed gain 1.8497e-4 NEGATED: as printed the factor
-    /// (z - 10.9) makes its DC gain -1.026 (NOTES.md); negated it is +1.026 and agrees with G_d
-    /// below about 30 Hz. p = 3.
+    /// (z - 10.9) makes its DC gain -1.026 (docs/paper-errata.md, "Eq 43"); negated it is +1.026
+    /// and agrees with G_d below about 30 Hz. p = 3.
     pub fn g_d2() -> DiscreteTf {
         let num = expand(
             -1.8497e-4,
@@ -551,7 +551,7 @@ pub mod paper {
 mod tests {
     use super::*;
 
-    /// Frequencies of the check, 0.1 to 100 Hz.
+    /// Frequencies of the check, 0.1 to 100 Hz.
     const CHECK_HZ: [f64; 9] = [0.1, 0.5, 1.0, 5.0, 10.0, 20.0, 30.0, 50.0, 100.0];
 
     /// Golden expansion of eq 44 by numpy.polymul of the printed factors
@@ -590,7 +590,7 @@ mod tests {
         assert_eq!(z.preview_samples(), 4);
         assert_4_significant(z.inverse_tf().num.coeffs(), &golden("paper-gd", "inverse_num"));
         assert_4_significant(z.inverse_tf().den.coeffs(), &golden("paper-gd", "inverse_den"));
-        // |z| of the unstable pairs, NOTES.md: 1.169 and 2.723 (sqrt of 1.366 and 7.417).
+        // |z| of the unstable pairs: 1.169 and 2.723 (sqrt of 1.366 and 7.417).
         let mut mods: Vec<f64> = z.unstable_zeros().iter().map(|z| z.norm()).collect();
         mods.sort_by(f64::total_cmp);
         assert!((mods[0] - 1.366f64.sqrt()).abs() < 1e-9 && (mods[3] - 7.417f64.sqrt()).abs() < 1e-9);
@@ -599,7 +599,7 @@ mod tests {
     #[test]
     fn gd2_inverse_reproduces_eq44_expansion_with_corrected_gain_sign() {
         let g = paper::g_d2();
-        // NOTES.md: with the gain negated the DC gain is +1.026.
+        // With the gain negated the DC gain is +1.026 (docs/paper-errata.md, "Eq 43").
         assert!((g.dc_gain() - 1.026).abs() < 5e-4, "{}", g.dc_gain());
         let z = Zpetc::design(&g).unwrap();
         assert_eq!(z.unstable_count(), 3);

@@ -81,7 +81,8 @@ mod tests {
 
     #[test]
     fn corners_match_notes_values() {
-        // NOTES.md: 0.637 Hz (X/Y), 0.796 Hz (Z), 6.24 Hz; closed form V/(2 pi X), A/(2 pi V).
+        // Fig. 4's corners (docs/paper-errata.md, "Capability-curve corners"): 0.637 Hz (X/Y),
+        // 0.796 Hz (Z), 6.24 Hz; closed form V/(2 pi X), A/(2 pi V).
         let xy = CapabilityCurve::new(0.125, 0.5, 2.0 * G);
         let z = CapabilityCurve::new(0.1, 0.5, 2.0 * G);
         // 0.5 / (2 pi 0.125) = 2/pi * 1.0 = 0.63662 Hz.

@@ -77,8 +77,8 @@ pub fn horizontal_max_force(spec: &DesignSpec) -> f64 {
 ///
 /// As printed, M/(4 D2) gives 0.977e5 N, not the printed 1.22e5 N. Four actuators at +-D2/2 carry
 /// an overturning moment M with two pairs, each pair at lever arm D2: each actuator takes
-/// M / (2 D2), which gives 73 500 + 48 387 = 121 887 N, the printed value (NOTES.md). Gravity is
-/// excluded: the gravity-balance chambers carry it.
+/// M / (2 D2), which gives 73 500 + 48 387 = 121 887 N, the printed value (docs/paper-errata.md,
+/// "Eq 3"). Gravity is excluded: the gravity-balance chambers carry it.
 pub fn vertical_max_force(spec: &DesignSpec) -> f64 {
     let n = spec.vertical_cylinders as f64;
     let inertial = (spec.table_mass_kg / n + spec.max_load_mass_kg / n) * spec.max_acceleration_m_s2;
@@ -198,7 +198,7 @@ mod tests {
         assert!(rel(c.max_dynamic_force_n, 147_000.0) < 1e-12);
         // Eq. (2): 5 F / (4 * 25 MPa) = 73.5 cm^2.
         assert!(rel(c.required_area_m2, 73.5e-4) < 1e-12);
-        // Section 2.2: 140/100 mm; areas 153.94 / 75.40 cm^2 (NOTES.md, pi/4 D^2 by hand).
+        // Section 2.2: 140/100 mm; areas 153.94 / 75.40 cm^2 (pi/4 D^2 by hand).
         assert_eq!((c.bore_m, c.rod_m), (0.14, 0.1));
         assert!(rel(c.bore_area_m2, 153.94e-4) < 1e-4);
         assert!(rel(c.annulus_area_m2, 75.40e-4) < 1e-4);
@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn vertical_cylinder_uses_the_d2_over_2_lever_arm_of_the_printed_value() {
         let c = design_cylinder(&DesignSpec::paper(), CylinderKind::VerticalDoubleRod).unwrap();
-        // Eq. (3) with M/(2 D2): 73 500 + 150 000 / 3.1 = 121 887 N (paper 1.22e5 N, NOTES.md).
+        // Eq. (3) with M/(2 D2): 73 500 + 150 000 / 3.1 = 121 887 N (paper 1.22e5 N, docs/paper-errata.md).
         assert!(rel(c.max_dynamic_force_n, 121_887.1) < 1e-5);
         // The printed M/(4 D2) would give 73 500 + 24 194 = 97 694 N, not 1.22e5.
         assert!(rel(c.max_dynamic_force_n, 97_694.0) > 0.2);

@@ -1,8 +1,9 @@
 //! Gravity balance, eqs (5)-(8): balance pressures, volume change and the stage accumulators.
 //!
 //! Eqs (5)-(6) print "F_bmin" but compute a pressure, p = m g / (4 A_b) = m g / (pi d^2); the
-//! printed 1.56/4.68 MPa imply d = 100 mm, never stated (NOTES.md). "Fluctuation less than 12 %"
-//! is read as +-12 % around the balance pressure (1.373 to 1.747 MPa). Eq. (7)'s l = 200 mm is the
+//! printed 1.56/4.68 MPa imply d = 100 mm, never stated (docs/paper-errata.md, "Eqs 5-6").
+//! "Fluctuation less than 12 %" is read as +-12 % around the balance pressure (1.373 to
+//! 1.747 MPa). Eq. (7)'s l = 200 mm is the
 //! full vertical stroke (2 x 0.1 m). Eq. (8) is the isothermal accumulator formula.
 
 use std::f64::consts::PI;

@@ -7,16 +7,16 @@
 //! Z at once (the worst case for the supply).
 //!
 //! Flows per cylinder: the two cylinders of a direction sit on opposite sides of the table
-//! (x = (l1 - l3)/2, NOTES.md), so while one extends (flow A_push v) the other retracts (flow
-//! A_pull |v|). A vertical double-rod cylinder draws A |v|. The supply-flow areas are explicit
-//! spec inputs, defaulting to the chosen cylinders'.
+//! (x = (l1 - l3)/2, docs/paper-errata.md, "Eqs 40-42"), so while one extends (flow A_push v)
+//! the other retracts (flow A_pull |v|). A vertical double-rod cylinder draws A |v|. The
+//! supply-flow areas are explicit spec inputs, defaulting to the chosen cylinders'.
 //!
 //! Eq. (9): Q_i = (1/T) int_0^T q_i(t) dt per cylinder; eq. (10): Q_t = sum_i Q_i.
 //! Pump: Q_B = the spec's value, or Q_t plus the valves' pilot flow rounded up to the step
 //! (458 + 8 x 5 -> 500 L/min in the paper).
-//! Eq. (11), meaningful form (NOTES.md): V_w(t) = int_0^t (sum_i q_i + Q_pilot - Q_B) dt,
-//! V_wc = max V_w - min V_w. As printed, eq. (11) subtracts the whole pump flow from one
-//! cylinder's flow, which measures nothing.
+//! Eq. (11), meaningful form (docs/paper-errata.md, "Eqs 11-12"):
+//! V_w(t) = int_0^t (sum_i q_i + Q_pilot - Q_B) dt, V_wc = max V_w - min V_w. As printed,
+//! eq. (11) subtracts the whole pump flow from one cylinder's flow, which measures nothing.
 //! Eq. (12) as printed, beside it: the sum over cylinders of each cylinder's own range, with the
 //! pump shared in proportion to the cylinders' average flows (conservative: the maxima need not
 //! coincide).
@@ -297,7 +297,7 @@ mod tests {
 
     #[test]
     fn elcentro_peak_velocity_matches_the_shared_readme() {
-        // shared/data/README.md: PGV 0.361 m/s with mean removed and trapezoidal integration.
+        // tests/data/README.md: PGV 0.361 m/s with mean removed and trapezoidal integration.
         let p = paper_design(&DesignSpec::paper(), &elcentro());
         assert!(
             (p.record_peak_velocity_m_s - 0.361).abs() < 0.0005,
@@ -334,8 +334,9 @@ mod tests {
 
     #[test]
     fn full_bore_flow_matches_the_notes_144_l_min_and_the_nga_record_the_papers_458() {
-        // NOTES.md (numpy, independent): the 31 s record at 1.0 m/s peak gives 144 L/min average
-        // per horizontal cylinder with the full-bore area; the 54 s NGA version 93 L/min.
+        // Independent (numpy): the 31 s record at 1.0 m/s peak gives 144 L/min average per
+        // horizontal cylinder with the full-bore area; the 54 s NGA version 93 L/min
+        // (docs/paper-errata.md, "Eqs 9-10").
         let mut spec = DesignSpec::paper();
         let bore = std::f64::consts::PI / 4.0 * 0.14f64.powi(2);
         spec.horizontal_flow_areas_m2 = Some((bore, bore));

@@ -51,7 +51,7 @@ pub struct DesignSpec {
     /// Optional fixed vertical rated valve flow [m^3/s].
     pub vertical_rated_flow_m3_s: Option<f64>,
 
-    /// Diameter d of a gravity-balance chamber [m] (implied 100 mm by eqs 5-6, NOTES.md).
+    /// Diameter d of a gravity-balance chamber [m] (implied 100 mm by eqs 5-6, docs/paper-errata.md).
     pub balance_chamber_diameter_m: f64,
     /// Full vertical stroke l [m] (eq. 7: 200 mm).
     pub vertical_stroke_m: f64,

@@ -137,9 +137,9 @@ pub struct BaseDesign {
     pub integral_corner_hz: f64,
 }
 
-/// Default [`BaseDesign::integral_corner_hz`]: 0.5 Hz, a decade below the 0.1-100 Hz test band's
-/// first octaves and 30x below the 16 Hz position pair, so the loop's FRF and step barely change
-/// while a valve null bias no longer leaves a static error (docs/base-results.md).
+/// Default [`BaseDesign::integral_corner_hz`]: 0.1 Hz, 160x below the 16 Hz position pair, so the
+/// loop's FRF and step barely change (the z step's overshoot grows by 1 %; a 0.5 Hz integral adds
+/// 16 %) while a valve null bias leaves no static error (docs/base-results.md).
 pub const DEFAULT_INTEGRAL_CORNER_HZ: f64 = 0.1;
 
 impl Default for BaseDesign {

@@ -59,8 +59,8 @@ pub enum ClosedLoopError {
 
 /// Ticks by which the DOF state the tracking chain reads lags the reference sample it
 /// processes: 0, since [`ClosedLoop::tick`] has every base loop observe this period's
-/// measurement before the sync law and the tracking chain run (it was 1 while they read the
-/// previous tick's estimate).
+/// measurement before the sync law and the tracking chain run (a controller that read the
+/// previous tick's estimate would have 1 here).
 pub const OBSERVER_MEASUREMENT_LAG: usize = 0;
 
 /// The tracking chain of one DOF of one table.
@@ -87,15 +87,16 @@ pub enum ObserverModel {
     /// state the chain reads is older than the reference it feeds
     /// ([`OBSERVER_MEASUREMENT_LAG`] = 0); `z^-L_m` without an inverse. Eqs 32-36 define `Delta` as
     /// the departure of the real loop from the designed `G G^-1`, whose phase is this delay
-    /// (eq 29 read right, NOTES.md), so the observer estimates model error and disturbance, not
-    /// the inverse's own lag. (The full nominal `z^-1 G G^-1`,
+    /// (eq 29 read right; docs/paper-errata.md, "Fig. 12"), so the observer estimates model
+    /// error and disturbance, not the inverse's own lag. (The full nominal `z^-1 G G^-1`,
     /// [`Zpetc::nominal_loop_fir`], is not used: its eq 30 magnitude grows to 1e5 near Nyquist
     /// for models with zeros near the unit circle, far above the real loop, and destabilises
     /// the observer loop `1 + Q (P - P_n)`.)
     #[default]
     DelayMatched,
     /// Fig. 12 as printed: nominal model 1 (`G G^-1` taken as exactly 1, L = 0). With the
-    /// causal inverse it treats the inverse's lag as a disturbance (NOTES.md, docs/tracking.md).
+    /// causal inverse it treats the inverse's lag as a disturbance (docs/paper-errata.md,
+    /// "Fig. 12"; docs/tracking.md).
     AsPrinted,
 }
 

@@ -526,9 +526,9 @@ mod tests {
             .collect()
     }
 
-    /// The default plant without component spreads. With the default spreads (seed 0) on main,
-    /// table 2's horizontal actuators go into a 4 g limit cycle under the base loop after any Z
-    /// move (the interlock rightly trips `ActuatorAcceleration`; reported to the integrator).
+    /// The default plant without component spreads. With the default spreads (seed 0), table 2's
+    /// horizontal actuators go into a 4 g limit cycle under the paper-default base loop after any
+    /// Z move (the interlock rightly trips `ActuatorAcceleration`), which these tests do not need.
     fn plant_params() -> PlantParams {
         PlantParams {
             spreads: crate::plant::SpreadParams::none(),
@@ -539,9 +539,8 @@ mod tests {
     fn controller(n: usize, dt: f64) -> ClosedLoop {
         let setup = ClosedLoopSetup {
             base: vec![BaseLoopParams::paper_defaults(dt); 2],
-            // No sync law: on main the SMC/ASMC defaults saturate (2 mm correction) within 10 ms
-            // on the full plant even at rest (reported to the integrator); the supervision does
-            // not depend on it.
+            // No sync law: Table 4's SMC/ASMC gains saturate (2 mm correction) within 10 ms on
+            // the full plant even at rest; the supervision does not depend on it.
             sync: None,
             tracking: TrackingSetup::default(),
             ts: dt,

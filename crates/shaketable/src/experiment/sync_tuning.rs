@@ -32,10 +32,10 @@
 //!   +-1 mm 0.1-100 Hz on the scored DOFs for [`PROBE_DURATION_S`] (the Fig. 21 test signal),
 //!   and pays `PROBE_WEIGHT max(0, p / p_0 - 1)` with `p` its sync RMS and `p_0` the one
 //!   without sync control. A law tuned only on the scenario's band can buy its in-band gain
-//!   with a sensitivity peak just above it (session 3: the 0.1-30 Hz optimum raised the
-//!   0.1-100 Hz sync RMS 0.040 -> 0.221 mm through a 32 Hz differential resonance); the probe
-//!   makes the optimizer keep the synchronized pair no worse than the unsynchronized one on a
-//!   broadband test.
+//!   with a sensitivity peak just above it (measured: the optimum tuned on 0.1-30 Hz alone
+//!   raised the 0.1-100 Hz sync RMS 0.040 -> 0.221 mm through a 32 Hz differential
+//!   resonance, docs/sync-results.md); the probe makes the optimizer keep the synchronized
+//!   pair no worse than the unsynchronized one on a broadband test.
 
 use crate::Plant;
 use crate::control::dof_state::DofState;

@@ -77,7 +77,7 @@ pub fn sync_params(spec: &SyncSpec, params: &ControllerParamsFile) -> Option<Syn
     }
     overlay(&mut p, &spec.gains());
     if spec.law == SyncLaw::Smc {
-        // The classical law of eq 17 (NOTES.md: c = gamma = 0 means eq 17).
+        // The classical law of eq 17 (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
         p.eps = DofVec::zeros();
         p.tau = DofVec::zeros();
     }

@@ -30,7 +30,7 @@ impl Default for AccumulatorStage {
 pub struct AccumulatorGroupParams {
     /// First stage ("pre-charged with low pressure only to balance the mass of the table"):
     /// V_b1t = 10 L (paper, after eq 8); p_10 = 0.85 P_1min = 0.85 x 0.88 x 1.56 MPa = 1.167 MPa
-    /// (eqs 5 and 8, ±12 % fluctuation, NOTES.md).
+    /// (eqs 5 and 8, ±12 % fluctuation; docs/paper-errata.md, "Pressure band and eq 7").
     pub first: AccumulatorStage,
     /// Second stage (table + full 10 t load): V_b2t = 6.3 L (paper); pre-charge by the same rule
     /// from eq 6: 0.85 x 0.88 x 4.68 MPa = 3.50 MPa.

@@ -1,6 +1,6 @@
 //! System identification: ARX models (eq 20), recursive least squares (eqs 21-23), batch least squares.
 //!
-//! Reading of the paper (see `NOTES.md`): the regressor of eq 21 is
+//! Reading of the paper (docs/paper-errata.md, "Eqs 20-23"): the regressor of eq 21 is
 //! `phi(t) = [-y(t-1), ..., -y(t-na), u(t-d), ..., u(t-d-nb+1)]` (the minus printed on the last
 //! input term is spurious), and eq 21 is `y(t) = phi(t)^T theta + xi(t)` (the transpose is missing).
 //! `nb` counts the b coefficients (`m + 1` in the paper's notation, MATLAB's `nb`).

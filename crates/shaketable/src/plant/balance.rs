@@ -1,5 +1,5 @@
 //! Gravity-balance system of one table (paper section 2.4, Fig. 6): a balance chamber of
-//! diameter d = 100 mm (implied by eqs 5-6, NOTES.md) in series with each vertical cylinder, all
+//! diameter d = 100 mm (implied by eqs 5-6, docs/paper-errata.md) in series with each vertical cylinder, all
 //! four fed by the table's two-stage accumulator group through a line resistance, and each by a
 //! 3-way balance servo valve (the GBC force loop drives it).
 //!
@@ -14,7 +14,7 @@ use crate::hydraulics::{AccumulatorGroupParams, ParamError};
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BalanceParams {
-    /// Balance-chamber area A_b = π d²/4 with d = 100 mm (eqs 5-6, NOTES.md): 78.54 cm^2.
+    /// Balance-chamber area A_b = π d²/4 with d = 100 mm (eqs 5-6, docs/paper-errata.md): 78.54 cm^2.
     pub area: f64,
     /// Dead volume of each balance chamber, m^3. Default 1 L (our estimate).
     pub dead_volume: f64,

@@ -156,7 +156,7 @@ impl From<TableDifferences> for Vec<TableDifference> {
 
 /// Default deterministic differences (docs/plant.md, "Fig. 17"), chosen so that without sync
 /// control the two tables' Z responses straddle the paper's G_d (eq 43) and differ at 12 Hz as
-/// the paper's 1.301 mm sync error on a 2 mm sine implies (|T1 - T2| ≈ 0.65; we reach 0.46):
+/// the paper's 1.301 mm sync error on a 2 mm sine implies (|T1 - T2| ≈ 0.65; these reach 0.41):
 /// - table 1: a higher-flow valve batch, flow gain x1.42 (e.g. the next catalogue size, 355
 ///   instead of 250 L/min class, or over-ground metering edges);
 /// - table 2: older valves, flow gain x0.9 (worn metering edges) and pilot stage slower by
@@ -164,11 +164,12 @@ impl From<TableDifferences> for Vec<TableDifference> {
 ///   section 2.3), and entrained air lowering the effective bulk modulus to 0.82 x (1.15 GPa).
 ///
 /// The paper's two statements are only just compatible on this loop: |T1 - T2| at 12 Hz grows
-/// only by pushing one table past the ±3 dB band around G_d (issue 4). These values keep both
-/// tables inside ±3 dB / ±20° of G_d over 1-30 Hz at seeds 1, 7 and 2016 (`--example fig17`:
-/// worst 2.93 dB, 19.2°) with a 12 Hz no-sync sync error of 0.849 mm (paper 1.301 mm) and a
-/// random (±1 mm, 0.1-30 Hz) one of 0.0716 mm RMS, 0.215 mm max (Table 5: 0.0854, 0.2888);
-/// the first choice (x1.45; x0.85, x1.6, x0.75) reached 0.942 mm but put table 2 at
+/// only by pushing one table past the required band around G_d (each table's Z closed loop
+/// within ±3 dB / ±20° of eq 43's G_d over 1-30 Hz). These values keep both tables inside it
+/// at seeds 1, 7 and 2016 (`--example fig17`: worst 2.93 dB, 19.2°) with a 12 Hz no-sync sync
+/// error of 0.849 mm (paper 1.301 mm) and a random (±1 mm, 0.1-30 Hz) one of 0.0492 mm RMS,
+/// 0.1783 mm max (Table 5: 0.0854, 0.2888; the "none" column of `cargo run --release -- demo`).
+/// Larger differences (x1.45; x0.85, x1.6, x0.75) reach 0.942 mm at 12 Hz but put table 2 at
 /// 3.16-3.30 dB.
 ///
 /// Tables 3 and 4 (arrays) are nominal.

@@ -479,7 +479,7 @@ mod tests {
 
     #[test]
     fn elcentro_at_paper_scale_is_refused_on_stroke() {
-        // Independent source: /work/shared/data/README.md gives PGD 0.214 m for elcentro.dat
+        // Independent source: tests/data/README.md gives PGD 0.214 m for elcentro.dat
         // unfiltered; with a 0.1 Hz high-pass the drive still needs more than the 0.125 m stroke
         // at scale 1.0 (checked loosely: the error names the stroke).
         let (a, dt) = elcentro();
