@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Golden data for shaketable::dsp::filter: scipy.signal.butter(..., output='sos') and sosfiltfilt.
 
-Run: /work/venv/bin/python tools/golden/analysis_filter.py > crates/shaketable/tests/data/analysis_filter_golden.txt
+Run: python3 tools/golden/analysis_filter.py > crates/shaketable/tests/data/analysis_filter_golden.txt
+(numpy, scipy)
 Input signal (reproduced in the Rust test): x[i] = sin(2 pi 3 t) + 0.5 sin(2 pi 120 t) + 0.2 t,
 t = i / fs, fs = 1000 Hz, 600 samples.
 Format: lines 'case NAME', 'sos b0 b1 b2 a0 a1 a2' (one per section), 'y v0 v1 ...' (sosfiltfilt).

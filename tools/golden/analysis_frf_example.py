@@ -2,7 +2,8 @@
 """Example CSV for `shaketable frf` (docs/analysis.md): seeded white noise u through the 2nd-order
 IIR y[n] = 0.2 u[n] + 0.1 u[n-1] - 0.05 u[n-2] - a1 y[n-1] - a2 y[n-2] (pole radius 0.97 at 50 Hz),
 plus 1 % output noise, at 1 kHz for 8.192 s. The exact response is the polynomial ratio at e^{jw}.
-Run: /work/venv/bin/python tools/golden/analysis_frf_example.py > crates/shaketable/tests/data/analysis_frf_example.csv
+Run: python3 tools/golden/analysis_frf_example.py > crates/shaketable/tests/data/analysis_frf_example.csv
+(numpy, scipy)
 """
 import numpy as np
 from scipy import signal

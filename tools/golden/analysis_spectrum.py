@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Golden response spectra of El Centro 1940 NS (tests/data/analysis_elcentro.dat, the Peknold
-version from /work/shared/data/elcentro.dat, public repository satish-annigeri/Notebooks, CC0),
+version, a copy of tests/data/elcentro.dat from the public repository satish-annigeri/Notebooks, CC0),
 computed by algorithms different from shaketable's Nigam-Jennings recurrence:
 
 * `lsim`: scipy.signal.lsim of the state-space SDOF x' = [[0, 1], [-w^2, -2 z w]] x + [0, -1] a_g,
@@ -10,7 +10,8 @@ computed by algorithms different from shaketable's Nigam-Jennings recurrence:
   (pyrotd needs padding, else FFT wrap-around at long periods). It returns PSA only.
 
 Units: acceleration in g; g = 9.8 m/s^2 (shaketable::units::G) for SD in m.
-Run: /work/venv/bin/python tools/golden/analysis_spectrum.py > crates/shaketable/tests/data/analysis_spectrum_golden.txt
+Run: python3 tools/golden/analysis_spectrum.py > crates/shaketable/tests/data/analysis_spectrum_golden.txt
+(numpy, scipy, pyrotd)
 Columns: damping period_s psa_g_lsim sa_g_lsim sd_m_lsim psa_g_pyrotd
 """
 import pathlib

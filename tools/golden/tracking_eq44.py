@@ -8,10 +8,11 @@ with N-(z^-1) z^p written as the reversed polynomial of N-(z), so the causal inv
 
     inverse_num = M(z) * rev(N-)(z) / (K * N-(1)^2),   inverse_den = z^(2p) * N+(z)
 
-(den monic). For G_d2 the printed gain 1.8497e-4 is negated (NOTES.md: the factor (z - 10.9)
-makes the printed DC gain negative), so its inverse numerator is the negative of the printed one.
+(den monic). For G_d2 the printed gain 1.8497e-4 is negated (the factor (z - 10.9) makes the
+printed DC gain negative; docs/paper-errata.md, "Eq 43"), so its inverse numerator is the
+negative of the printed one.
 
-Run:  /work/venv/bin/python tools/golden/tracking_eq44.py > crates/shaketable/tests/data/tracking_eq44.json
+Run:  python3 tools/golden/tracking_eq44.py > crates/shaketable/tests/data/tracking_eq44.json   (numpy)
 """
 import json
 import numpy as np

@@ -5,8 +5,8 @@ Input: white Gaussian noise (numpy default_rng seed 2016), low-passed by a 4th-o
 at 100 Hz (the paper identifies with +-1 mm random, 0.1-100 Hz), scaled to 1 mm peak. Output: G_d
 applied to it plus white measurement noise of 1e-4 mm RMS. Units: mm. T = 1 ms, 3000 samples.
 
-Run:  /work/venv/bin/python tools/golden/tracking_identify_data.py \
-        > crates/shaketable/tests/data/tracking_gd_random.csv
+Run:  python3 tools/golden/tracking_identify_data.py \
+        > crates/shaketable/tests/data/tracking_gd_random.csv   (numpy, scipy)
 """
 import numpy as np
 from scipy import signal
