@@ -505,7 +505,7 @@ mod tests {
         let d = generate_drive(&a, dt, &p).unwrap();
         let r = &d.report;
         assert!(r.fit_scale < 1.0);
-        // Independent source: shared data README, PGV 0.361 m/s and PGD 0.214 m at scale 1.
+        // Independent source: tests/data/README.md, PGV 0.361 m/s and PGD 0.214 m at scale 1.
         assert!((r.requested.pgv / r.fit_scale - 0.361).abs() < 0.0015, "{r:?}");
         assert!((r.requested.pgd / r.fit_scale - 0.214).abs() < 0.0015, "{r:?}");
         let u = r.limit_use;

@@ -427,7 +427,7 @@ mod tests {
     use super::*;
 
     // Expected NPTS, DT and PGA of every real file: the table in tests/data/README.md (copied
-    // from the shared data README, computed there independently of this reader).
+    // from tests/data/README.md, computed there independently of this reader).
     const FILES: [(&str, &str, usize, f64, f64); 8] = [
         (
             "elcentro.dat",
