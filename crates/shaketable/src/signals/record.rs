@@ -426,8 +426,8 @@ fn points_phrase(upper: &str) -> Option<usize> {
 mod tests {
     use super::*;
 
-    // Expected NPTS, DT and PGA of every real file: the table in tests/data/README.md (copied
-    // from tests/data/README.md, computed there independently of this reader).
+    // Expected NPTS, DT and PGA of every real file: the table in tests/data/README.md (values
+    // obtained independently of this reader).
     const FILES: [(&str, &str, usize, f64, f64); 8] = [
         (
             "elcentro.dat",
