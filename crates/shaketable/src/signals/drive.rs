@@ -479,7 +479,7 @@ mod tests {
 
     #[test]
     fn elcentro_at_paper_scale_is_refused_on_stroke() {
-        // Independent source: /work/shared/data/README.md gives PGD 0.214 m for elcentro.dat
+        // Independent source: tests/data/README.md gives PGD 0.214 m for elcentro.dat
         // unfiltered; with a 0.1 Hz high-pass the drive still needs more than the 0.125 m stroke
         // at scale 1.0 (checked loosely: the error names the stroke).
         let (a, dt) = elcentro();
@@ -505,7 +505,7 @@ mod tests {
         let d = generate_drive(&a, dt, &p).unwrap();
         let r = &d.report;
         assert!(r.fit_scale < 1.0);
-        // Independent source: shared data README, PGV 0.361 m/s and PGD 0.214 m at scale 1.
+        // Independent source: tests/data/README.md, PGV 0.361 m/s and PGD 0.214 m at scale 1.
         assert!((r.requested.pgv / r.fit_scale - 0.361).abs() < 0.0015, "{r:?}");
         assert!((r.requested.pgd / r.fit_scale - 0.214).abs() < 0.0015, "{r:?}");
         let u = r.limit_use;
