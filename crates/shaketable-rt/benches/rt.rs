@@ -7,8 +7,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::control::interlock::{
     DofState, Interlock, InterlockInput, InterlockParams, LinkFlags, TimingFlags,
 };
-use shaketable::plant::signals_io::MEASUREMENT_CHANNELS;
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::MEASUREMENT_CHANNELS;
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, BalanceVec};
 use shaketable_rt::protocol::{self, FrameHeader, FrameKind};
 

@@ -17,8 +17,8 @@ use std::time::Duration;
 
 use shaketable::Plant;
 use shaketable::control::interlock::{Interlock, InterlockInput, TimingFlags};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::kinematics::DofMatrices;
-use shaketable::plant::{TableCommand, TableMeasurement};
 use shaketable::types::ActVec;
 use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig, PlantServer, ServerConfig};
 

@@ -19,7 +19,7 @@
 //! use shaketable::control::interlock::{
 //!     DofState, InterlockInput, InterlockParams, SafetySupervisor, SupervisorMode, TimingFlags,
 //! };
-//! use shaketable::plant::{TableCommand, TableMeasurement};
+//! use shaketable::io::{TableCommand, TableMeasurement};
 //! use shaketable::types::DofVec;
 //! use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig, protocol::status};
 //!

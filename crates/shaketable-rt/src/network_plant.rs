@@ -17,9 +17,9 @@ use std::time::Duration;
 
 use shaketable::Plant;
 use shaketable::control::interlock::LinkFlags;
-use shaketable::experiment::supervised::{GroundTruth, LinkHealth, TrueState};
-use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
+use shaketable::io::{GroundTruth, LinkHealth, TrueState};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, DofVec};
 
 use crate::RtError;

@@ -4,8 +4,9 @@
 //! [`crate::PlantServer`] exactly like the healthy plant.
 
 use shaketable::Plant;
-use shaketable::experiment::supervised::{GroundTruth, LinkHealth, TrueState};
-use shaketable::plant::{MultiTablePlant, PlantError, TableCommand, TableMeasurement};
+use shaketable::io::{GroundTruth, LinkHealth, TrueState};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantError};
 
 /// One fault of the plant.
 #[derive(Debug, Clone, Copy, PartialEq)]

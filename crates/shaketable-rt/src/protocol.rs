@@ -22,7 +22,7 @@
 //!
 //! Decoding never panics: every malformed input gives a typed [`FrameError`].
 
-use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
+use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 
 /// First four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"STBL";

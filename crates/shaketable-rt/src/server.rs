@@ -17,9 +17,9 @@ use std::time::Duration;
 
 use serde::Serialize;
 use shaketable::Plant;
-use shaketable::experiment::supervised::GroundTruth;
-use shaketable::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::GroundTruth;
+use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
+use shaketable::io::{TableCommand, TableMeasurement};
 
 use crate::RtError;
 use crate::clock::monotonic_ns;

@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use shaketable::Plant;
 use shaketable::control::interlock::{DofState, Interlock, InterlockInput, LinkFlags, TimingFlags};
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, BalanceVec};
 use shaketable_rt::protocol::{self, FrameHeader, FrameKind};
 use shaketable_rt::{NetworkPlant, NetworkPlantConfig, PlantServer, ServerConfig, TimingStats};
@@ -128,12 +128,12 @@ fn the_per_tick_paths_do_not_allocate() {
 #[test]
 fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
     use shaketable::control::base::BaseLoopParams;
+    use shaketable::control::closed_loop::FeedForward;
+    use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
     use shaketable::control::dob::{DobParams, QFilterKind};
     use shaketable::control::dof_state::DofState as RefState;
     use shaketable::control::sync::SyncParams;
     use shaketable::control::zpetc::paper;
-    use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
-    use shaketable::experiment::scenario::FeedForward;
     use shaketable::plant::{MultiTablePlant, PlantParams};
     use shaketable::types::DofVec;
 

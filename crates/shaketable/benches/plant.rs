@@ -4,7 +4,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::Plant;
 use shaketable::experiment::variant::ACTUATOR_P_GAIN;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 
 /// One simulated second of a 2 mm 5 Hz sine per actuator under the smoke-test P loop (its gain
 /// is the stable one of `examples/plant-step.toml`: 20 grows a 29 Hz oscillation on the

@@ -15,6 +15,7 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::Plant;
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dob::{DobParams, QFilterKind};
 use shaketable::control::dof_state::DofState;
 use shaketable::control::interlock::{
@@ -22,9 +23,9 @@ use shaketable::control::interlock::{
 };
 use shaketable::control::sync::SyncParams;
 use shaketable::control::zpetc::paper;
-use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::experiment::scenario::FeedForward;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::types::{DofVec, N_DOF};
 
 const N: usize = 200_000;

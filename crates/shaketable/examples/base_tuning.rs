@@ -5,10 +5,10 @@
 use shaketable::Plant;
 use shaketable::analysis::frf::welch_h1;
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dof_state::DofState;
 use shaketable::control::zpetc::paper::g_d;
 use shaketable::experiment::base_defaults::{BaseDesign, TablePhysics};
-use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::experiment::runner::run;
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::signals::random::BandLimitedRandom;

@@ -5,7 +5,8 @@
 //! (or `perf stat -e instructions`). Prints the wall-time speed and a checksum of the final state.
 
 use shaketable::Plant;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 
 fn main() {
     let seconds: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5);

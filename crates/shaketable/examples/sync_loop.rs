@@ -43,7 +43,8 @@ use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::scenario::ScenarioSpec;
 use shaketable::experiment::sync_tuning::{scenario_plant, scenario_reference};
 use shaketable::experiment::variant::setup_for;
-use shaketable::plant::{MultiTablePlant, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::MultiTablePlant;
 use shaketable::types::{DofVec, N_DOF};
 
 /// Differences of one DOF between the tables, per sample.

@@ -13,6 +13,7 @@
 //! | [`design`] | section 2: cylinders, valves, gravity balance, power supply (eqs 1-13) |
 //! | [`hydraulics`], [`plant`] | the electro-hydraulic dual table, simulated |
 //! | [`kinematics`] | DOF matrices H_h, H_f, H_if (eqs 40-42, derived from geometry) |
+//! | [`io`] | the controller/table contract: commands, measurements, channels, the `Plant` trait |
 //! | [`control`] | TVC, IFS, GBC (Fig. 8), SMC/ASMC sync (eqs 14-19), ZPETC (eqs 24-31), DOB (eqs 32-39) |
 //! | [`ident`] | ARX models and RLS (eqs 20-23) |
 //! | [`dsp`] | polynomials, discrete transfer functions, c2d, filters |
@@ -27,11 +28,13 @@ pub mod dsp;
 pub mod experiment;
 pub mod hydraulics;
 pub mod ident;
+pub mod io;
 pub mod kinematics;
 pub mod plant;
 pub mod signals;
 pub mod types;
 pub mod units;
 
-pub use block::{Block, Plant};
+pub use block::Block;
+pub use io::Plant;
 pub use types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use serde::Serialize;
 use shaketable::Plant;
+use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::control::interlock::TimingFlags;
-use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::supervised::{
     PoseSource, Supervised, SupervisedError, SupervisedSetup, TickStatus,
 };

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use shaketable::experiment::closed_loop::ClosedLoop;
+use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};

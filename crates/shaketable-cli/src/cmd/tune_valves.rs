@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde::Serialize;
-use shaketable::control::valve_tuning::{
+use shaketable::experiment::valve_tuning::{
     ValveMeasurement, ValveTuningReport, ValveTuningSettings, recorded_step_response, target_step_response,
     tune_valve,
 };

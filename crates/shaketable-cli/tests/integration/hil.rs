@@ -25,16 +25,15 @@ use std::time::Duration;
 
 use serde_json::Value;
 use shaketable::Plant;
+use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::control::interlock::{InterlockParams, LinkFlags, TimingFlags, TripCause};
-use shaketable::experiment::closed_loop::ClosedLoop;
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::reference::{assemble, signal_trajectory};
 use shaketable::experiment::scenario::ScenarioSpec;
-use shaketable::experiment::supervised::{
-    GroundTruth, LinkHealth, Supervised, SupervisedSetup, TickStatus, TripReport, TrueState,
-};
+use shaketable::experiment::supervised::{Supervised, SupervisedSetup, TickStatus, TripReport};
 use shaketable::experiment::variant::setup_for;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{GroundTruth, LinkHealth, TableCommand, TableMeasurement, TrueState};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::types::N_DOF;
 use shaketable_rt::{
     FaultPlan, FaultyPlant, Freshness, NetworkPlant, NetworkPlantConfig, PlantFault, PlantServer, RtError,

@@ -5,8 +5,8 @@ use std::convert::Infallible;
 
 use shaketable::Plant;
 use shaketable::control::interlock::{DofState, InterlockParams};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::kinematics::DofMatrices;
-use shaketable::plant::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, BalanceVec, DofVec};
 
 /// Controller period of the fixtures, s.
@@ -65,8 +65,8 @@ impl LagPlant {
 }
 
 /// The fixture's truth is its `history`; it sends no truth frames.
-impl shaketable::experiment::supervised::GroundTruth for LagPlant {}
-impl shaketable::experiment::supervised::LinkHealth for LagPlant {}
+impl shaketable::io::GroundTruth for LagPlant {}
+impl shaketable::io::LinkHealth for LagPlant {}
 
 impl Plant for LagPlant {
     type Command = TableCommand;

@@ -20,8 +20,8 @@ use shaketable::control::interlock::{
     InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, SupervisorMode, TimingFlags, Trip,
     TripCause,
 };
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::kinematics::DofMatrices;
-use shaketable::plant::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, DofVec};
 use shaketable_rt::{FaultPlan, Freshness, NetworkPlant, NetworkPlantConfig, PlantServer, ServerConfig};
 

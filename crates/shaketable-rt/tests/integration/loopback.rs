@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use crate::common::LagPlant;
 use shaketable::Plant;
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::ActVec;
 use shaketable_rt::protocol::{self, FrameHeader, FrameKind};
 use shaketable_rt::{
@@ -303,8 +303,8 @@ struct FailingPlant {
 struct Diverged;
 
 /// No ground truth: the server sends no truth frames.
-impl shaketable::experiment::supervised::GroundTruth for FailingPlant {}
-impl shaketable::experiment::supervised::LinkHealth for FailingPlant {}
+impl shaketable::io::GroundTruth for FailingPlant {}
+impl shaketable::io::LinkHealth for FailingPlant {}
 
 impl Plant for FailingPlant {
     type Command = TableCommand;

@@ -5,7 +5,7 @@
 //! A_a = pi/4 0.14^2 = 153.94 cm^2 (full bore), A_b = pi/4 (0.14^2 - 0.10^2) = 75.40 cm^2
 //! (annulus). The vertical cylinders are symmetric (double rod), 75.40 / 75.40 cm^2.
 //!
-//! [`TableMeasurement`]: crate::plant::TableMeasurement
+//! [`TableMeasurement`]: crate::io::TableMeasurement
 
 use crate::control::param_error::{ControlParamError, check_positive};
 use crate::types::{ActVec, HORIZONTAL_ACTS, N_ACT, VERTICAL_ACTS};

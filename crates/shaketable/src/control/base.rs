@@ -27,8 +27,8 @@ use crate::control::gbc::{GbcParams, GbcStatus, GravityBalance};
 use crate::control::ifs::{IfsParams, IfsStatus, InnerForceSuppression};
 use crate::control::param_error::{ControlParamError, check_non_negative};
 use crate::control::tvc::{Tvc, TvcParams, TvcStatus, saturate_valve_commands};
+use crate::io::{TableCommand, TableMeasurement};
 use crate::kinematics::DofMatrices;
-use crate::plant::{TableCommand, TableMeasurement};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT};
 
 /// Which loop drives the actuator valves.

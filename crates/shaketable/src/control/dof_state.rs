@@ -21,8 +21,8 @@
 
 use crate::control::first_order::FirstOrderSection;
 use crate::control::param_error::{ControlParamError, check_corner_frequency, check_positive};
+use crate::io::TableMeasurement;
 use crate::kinematics::DofMatrices;
-use crate::plant::TableMeasurement;
 use crate::types::DofVec;
 
 /// Default complementary-filter crossover, Hz. Below a few Hz the LVDT derivative is clean and

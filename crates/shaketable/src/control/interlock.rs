@@ -27,8 +27,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::plant::signals_io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
-use crate::plant::{TableCommand, TableMeasurement};
+use crate::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS, TableCommand, TableMeasurement};
+pub use crate::io::{LinkFlags, TimingFlags};
 use crate::types::{ACT_NAMES, ActVec, DOF_NAMES, DofVec, N_ACT, N_DOF};
 
 /// Error in [`InterlockParams`] or in the inputs of a check; names the offending field.
@@ -53,22 +53,6 @@ pub enum InterlockError {
 /// controller computes it from the LVDTs through H_h, eq. (40), and from the accelerometers: the
 /// same type the base loop estimates (`BaseLoop::dof_state`).
 pub use crate::control::dof_state::DofState;
-
-/// Health of the I/O link this tick (from the network plant; all zero offline).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct LinkFlags {
-    /// Number of consecutive ticks whose measurement did not arrive in time (0 when fresh).
-    pub consecutive_stale: u32,
-    /// Total number of measurement frames that arrived after their deadline, since the start.
-    pub late_frames: u64,
-}
-
-/// Health of the real-time loop this tick (all zero offline).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct TimingFlags {
-    /// Number of consecutive ticks whose computation ran past the next deadline.
-    pub consecutive_overruns: u32,
-}
 
 /// Everything the interlock looks at in one tick. One element per table in each slice.
 #[derive(Debug, Clone, Copy)]

@@ -4,15 +4,14 @@
 
 pub mod actuator_force;
 pub mod base;
+pub mod closed_loop;
 pub mod dob;
 pub mod dof_state;
 pub mod first_order;
 pub mod gbc;
 pub mod ifs;
 pub mod interlock;
-pub mod nelder_mead;
 pub mod param_error;
 pub mod sync;
 pub mod tvc;
-pub mod valve_tuning;
 pub mod zpetc;

@@ -3,6 +3,7 @@
 
 pub mod c2d;
 pub mod filter;
+pub mod nelder_mead;
 pub mod poly;
 pub mod tf;
 

@@ -41,13 +41,13 @@ use crate::plant::{MultiTablePlant, PlantParams};
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
 
-use super::closed_loop::{
-    ClosedLoop, ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
-};
 use super::params_file::ControllerParamsFile;
 use super::recording::Recording;
 use super::runner::{RunError, RunMetrics, run};
 use super::scenario::FeedForward;
+use crate::control::closed_loop::{
+    ClosedLoop, ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
+};
 
 /// Errors of the commissioning procedure, naming the field or the step.
 #[derive(Debug, thiserror::Error)]
@@ -828,8 +828,8 @@ fn signed_run(
     let mut sim = MultiTablePlant::try_new(target.plant.clone())
         .map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
     let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); n])?;
-    let mut commands = vec![crate::plant::TableCommand::default(); nt];
-    let mut measurements = vec![crate::plant::TableMeasurement::default(); nt];
+    let mut commands = vec![crate::io::TableCommand::default(); nt];
+    let mut measurements = vec![crate::io::TableMeasurement::default(); nt];
     let mut refs = vec![DofVec::zeros(); nt];
     let mut outputs = vec![Vec::with_capacity(n); nt];
     let plant_err = |e| CommissionError::Run(RunError::Plant(e));

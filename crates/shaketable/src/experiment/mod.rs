@@ -1,7 +1,6 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
 
 pub mod base_defaults;
-pub mod closed_loop;
 pub mod commission;
 pub mod metrics;
 pub mod params_file;
@@ -11,4 +10,5 @@ pub mod runner;
 pub mod scenario;
 pub mod supervised;
 pub mod sync_tuning;
+pub mod valve_tuning;
 pub mod variant;

@@ -2,12 +2,13 @@
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
-use crate::plant::{MultiTablePlant, PlantError, TableCommand, TableMeasurement};
+use crate::io::{TableCommand, TableMeasurement};
+use crate::plant::{MultiTablePlant, PlantError};
 use crate::types::DofVec;
 
-use super::closed_loop::ClosedLoop;
 use super::metrics::{DofErrorStats, ForceMaxima, TableTracking};
 use super::recording::Recording;
+use crate::control::closed_loop::ClosedLoop;
 
 /// Errors of an offline run.
 #[derive(Debug, thiserror::Error)]
@@ -130,7 +131,7 @@ fn max_stats(a: &DofErrorStats, b: &DofErrorStats) -> DofErrorStats {
 mod tests {
     use super::*;
     use crate::control::base::BaseLoopParams;
-    use crate::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
     use crate::plant::PlantParams;
 
     fn step_reference(n: usize, dt: f64, amplitude: f64) -> Vec<DofState> {

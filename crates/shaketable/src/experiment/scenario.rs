@@ -162,18 +162,7 @@ impl SyncSpec {
     }
 }
 
-/// Feed-forward form of a variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FeedForward {
-    /// No feed-forward ("traditional" control).
-    #[default]
-    None,
-    /// ZPETC of eq 25 as printed: causal, leaves a p-sample lag.
-    Causal,
-    /// Tomizuka's zero-phase ZPETC: the same filter fed the reference p samples ahead.
-    Preview,
-}
+pub use crate::control::closed_loop::FeedForward;
 
 /// Tracking settings of a variant (needs identified models from `commission`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

@@ -25,72 +25,17 @@
 
 use serde::Serialize;
 
-use crate::Plant;
 use crate::control::interlock::{
-    InterlockError, InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, SupervisorMode,
-    TimingFlags, Trip,
+    InterlockError, InterlockInput, InterlockParams, SafetySupervisor, SupervisorMode, TimingFlags, Trip,
 };
+use crate::io::{GroundTruth, SupervisedPlant, TableCommand, TableMeasurement, TrueState};
 use crate::kinematics::DofMatrices;
-use crate::plant::{MultiTablePlant, TableCommand, TableMeasurement};
 use crate::types::{ActVec, DofVec, N_DOF};
 
-use super::closed_loop::ClosedLoop;
 use super::metrics::{DofValues, ForceMaxima};
 use super::recording::Recording;
 use super::runner::{RunMetrics, metrics_of};
-
-/// Ground truth of one table after a plant step (only a simulated plant knows it).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TrueState {
-    /// True DOF pose, m / rad.
-    pub pose: DofVec,
-    /// Piston (output) force of each actuator, N.
-    pub piston_force: ActVec,
-}
-
-/// A plant that may know its true state (the simulated plant; a plant behind the link when the
-/// server sends truth frames). Real hardware returns `None` and the run records the measured pose.
-pub trait GroundTruth {
-    /// True state of table `table` after the last step, if known.
-    fn ground_truth(&self, table: usize) -> Option<TrueState> {
-        let _ = table;
-        None
-    }
-}
-
-impl GroundTruth for MultiTablePlant {
-    fn ground_truth(&self, table: usize) -> Option<TrueState> {
-        (table < crate::Plant::num_tables(self)).then(|| {
-            let t = self.truth(table);
-            TrueState {
-                pose: t.pose,
-                piston_force: t.piston_force,
-            }
-        })
-    }
-}
-
-/// Health of the plant's I/O link, read by the interlock right after each step (all zero for a
-/// plant in the same process).
-pub trait LinkHealth {
-    /// Link flags after the last step.
-    fn link_flags(&self) -> LinkFlags {
-        LinkFlags::default()
-    }
-}
-
-impl LinkHealth for MultiTablePlant {}
-
-/// What a supervised plant provides besides [`Plant`]: optional ground truth and link health.
-pub trait SupervisedPlant:
-    Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth + LinkHealth
-{
-}
-
-impl<P> SupervisedPlant for P where
-    P: Plant<Command = TableCommand, Measurement = TableMeasurement> + GroundTruth + LinkHealth
-{
-}
+use crate::control::closed_loop::ClosedLoop;
 
 /// Where the recorded (and scored) pose came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -506,11 +451,11 @@ where
 mod tests {
     use super::*;
     use crate::control::base::BaseLoopParams;
+    use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
     use crate::control::dof_state::DofState;
     use crate::control::interlock::TripCause;
-    use crate::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
     use crate::experiment::runner::run;
-    use crate::plant::PlantParams;
+    use crate::plant::{MultiTablePlant, PlantParams};
     use crate::types::DofVec;
 
     /// z step through a 200 ms cosine from t = 0.1 s (gentle: the 50 ms one of the runner test

@@ -39,15 +39,14 @@
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
-use crate::control::nelder_mead::minimize;
 use crate::control::sync::{Switching, SyncParams};
+use crate::dsp::nelder_mead::minimize;
 use crate::plant::{MultiTablePlant, PlantParams};
 use crate::types::{N_ACT, N_DOF};
 
 use crate::signals::record::Record;
 use crate::types::Dof;
 
-use super::closed_loop::{ClosedLoop, ClosedLoopError};
 use super::metrics::DofErrorStats;
 use super::params_file::{ControllerParamsFile, SyncGains};
 use super::recording::Recording;
@@ -55,6 +54,7 @@ use super::reference::{ReferenceError, assemble, signal_trajectory};
 use super::runner::{self, RunError, RunMetrics};
 use super::scenario::{BaseSpec, ScenarioSpec, SignalSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
 use super::variant::{VariantError, setup_for, sync_params_for};
+use crate::control::closed_loop::{ClosedLoop, ClosedLoopError};
 
 /// Cost of a rejected (diverging) gain set.
 pub const REJECTED_COST: f64 = 1e6;

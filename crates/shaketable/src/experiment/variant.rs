@@ -10,9 +10,9 @@ use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
 use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
-use super::closed_loop::{ClosedLoopSetup, TrackingSetup};
 use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError, SyncGains};
 use super::scenario::{BaseMode, FeedForward, SyncLaw, SyncSpec, VariantSpec};
+use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
 pub const DEFAULT_F_Q_HZ: f64 = 48.0;
@@ -229,7 +229,7 @@ mod tests {
         tracked[2] = true;
         let setup = setup_for(&v, &ControllerParamsFile::default(), &plant, tracked).unwrap();
         let reference = vec![crate::control::dof_state::DofState::default(); 10];
-        let err = crate::experiment::closed_loop::ClosedLoop::try_new(&setup, reference).unwrap_err();
+        let err = crate::control::closed_loop::ClosedLoop::try_new(&setup, reference).unwrap_err();
         assert!(err.to_string().contains("commission"), "{err}");
     }
 }

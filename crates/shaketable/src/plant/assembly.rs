@@ -29,7 +29,6 @@ use rand_chacha::ChaCha8Rng;
 use super::balance::BalanceParams;
 use super::body::RigidMass;
 use super::params::PlantParams;
-use super::signals_io::{TableCommand, TableMeasurement};
 use super::spreads::SpreadSampler;
 use crate::hydraulics::cylinder::clamp_select;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
@@ -37,6 +36,7 @@ use crate::hydraulics::{
     ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, ParamError,
     SupplyParams, ValveTuning,
 };
+use crate::io::{TableCommand, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
 use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
 use crate::units::G;

@@ -1,14 +1,14 @@
 //! The simulated plant: actuators, 6-DOF tables, gravity balance, specimen, sensors, assembly.
 //!
 //! Entry point: [`MultiTablePlant`] built from [`PlantParams`], implementing
-//! [`crate::Plant`]`<Command = TableCommand, Measurement = TableMeasurement>`.
+//! [`crate::io::Plant`]`<Command = TableCommand, Measurement = TableMeasurement>` (the I/O contract of [`crate::io`]).
 
 pub mod assembly;
 pub mod balance;
 pub mod body;
+mod capabilities;
 pub mod params;
 pub mod sensors;
-pub mod signals_io;
 pub mod specimen;
 pub mod spreads;
 pub mod table;
@@ -18,7 +18,6 @@ pub use balance::{BalanceParams, InitialBalanceCharge};
 pub use body::RigidMass;
 pub use params::PlantParams;
 pub use sensors::{ChannelParams, SensorParams};
-pub use signals_io::{TableCommand, TableMeasurement};
 pub use specimen::SpecimenParams;
 pub use spreads::SpreadParams;
 pub use table::TableParams;

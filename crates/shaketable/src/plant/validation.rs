@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::Plant;
+use crate::io::{TableCommand, TableMeasurement};
 use crate::types::{ActVec, N_ACT};
 
 /// A plain per-actuator proportional displacement loop: `u_i = k (r_i - lvdt_i)`.

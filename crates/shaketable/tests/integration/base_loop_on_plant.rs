@@ -5,7 +5,8 @@
 use shaketable::Plant;
 use shaketable::control::base::{BaseLoop, BaseLoopParams};
 use shaketable::control::dof_state::DofState;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::types::DofVec;
 
 /// Runs `steps` periods with reference z = `z_ref(k)`; returns the true z pose of table 0 per step
@@ -90,8 +91,8 @@ fn sweep_of_crossover_acceleration_and_delta_p_gains() {
 
 /// Both tables under the base loop `run` builds for `params` (gains designed from the plant),
 /// no sync, no tracking control.
-fn base_only_setup(params: &PlantParams) -> shaketable::experiment::closed_loop::ClosedLoopSetup {
-    use shaketable::experiment::closed_loop::{ClosedLoopSetup, TrackingSetup};
+fn base_only_setup(params: &PlantParams) -> shaketable::control::closed_loop::ClosedLoopSetup {
+    use shaketable::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
     ClosedLoopSetup {
         base: (0..params.num_tables)
             .map(|t| BaseLoopParams::for_plant(params, t).unwrap())
@@ -105,7 +106,7 @@ fn base_only_setup(params: &PlantParams) -> shaketable::experiment::closed_loop:
 /// Play the z reference `z` (m, one sample per controller period) on a fresh plant built from
 /// `params` under the base loop alone; the whole recording.
 fn play_z(params: &PlantParams, z: &[f64]) -> shaketable::experiment::recording::Recording {
-    use shaketable::experiment::closed_loop::ClosedLoop;
+    use shaketable::control::closed_loop::ClosedLoop;
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
     let setup = base_only_setup(params);
     let reference = z
@@ -181,7 +182,7 @@ fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
 /// seeded run without the step) overshoots less than 10 % (z: 15 %, see the bound below).
 #[test]
 fn tuned_loop_steps_every_dof_well_damped() {
-    use shaketable::experiment::closed_loop::ClosedLoop;
+    use shaketable::control::closed_loop::ClosedLoop;
     let params = PlantParams::default();
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
     let setup = base_only_setup(&params);

@@ -7,8 +7,8 @@
 //! group (time constant ~3 s): each phase is measured over 3 s after [`SETTLE_SAMPLES`] of
 //! start-up (the scenarios in `examples/paper-ifs-gbc-*.toml` measure 30 s after 15 s).
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dof_state::DofState;
-use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::experiment::metrics::ForceMaxima;
 use shaketable::experiment::runner::run;
 use shaketable::plant::{MultiTablePlant, PlantParams};

@@ -5,10 +5,10 @@
 //! test fails for that read order).
 
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dof_state::DofState;
 use shaketable::control::sync::SyncParams;
-use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
-use shaketable::plant::{TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::DofVec;
 
 #[test]

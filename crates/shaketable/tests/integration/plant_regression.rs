@@ -12,7 +12,8 @@
 //! `cargo test -p shaketable --test plant_regression -- --ignored record_reference`.
 
 use shaketable::Plant;
-use shaketable::plant::{MultiTablePlant, PlantParams, TableCommand, TableMeasurement};
+use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::plant::{MultiTablePlant, PlantParams};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/plant_reference");
 const DURATION_PERIODS: usize = 500;

@@ -12,7 +12,7 @@
 use shaketable::control::base::{BaseLoop, BaseLoopParams};
 use shaketable::control::dof_state::DofState;
 use shaketable::control::sync::{SyncController, SyncParams};
-use shaketable::plant::TableMeasurement;
+use shaketable::io::TableMeasurement;
 use shaketable::types::{ActVec, DofVec};
 use std::f64::consts::TAU;
 

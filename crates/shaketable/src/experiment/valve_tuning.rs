@@ -351,7 +351,7 @@ pub fn tune_valve(
         initial.feedforward_gain / GAIN_SCALE[2],
     ];
     let mut cost_slice = |x: &[f64]| cost(&[x[0], x[1], x[2]]);
-    let (best, evaluations) = crate::control::nelder_mead::minimize(
+    let (best, evaluations) = crate::dsp::nelder_mead::minimize(
         &mut cost_slice,
         &x0,
         &[0.3, 0.5, 0.5],

@@ -22,10 +22,23 @@ use crate::control::sync::{SyncController, SyncParams};
 use crate::control::zpetc::{CausalInverse, GainCompensationParams, PreviewInverse, Zpetc, ZpetcError};
 use crate::dsp::filter::{BandType, Butterworth, sosfiltfilt};
 use crate::dsp::tf::DiscreteTf;
-use crate::plant::{TableCommand, TableMeasurement};
+use crate::io::{TableCommand, TableMeasurement};
 use crate::types::{DofVec, N_DOF};
 
-use super::scenario::FeedForward;
+use serde::{Deserialize, Serialize};
+
+/// Feed-forward form of a variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FeedForward {
+    /// No feed-forward ("traditional" control).
+    #[default]
+    None,
+    /// ZPETC of eq 25 as printed: causal, leaves a p-sample lag.
+    Causal,
+    /// Tomizuka's zero-phase ZPETC: the same filter fed the reference p samples ahead.
+    Preview,
+}
 
 /// Errors building the controller.
 #[derive(Debug, thiserror::Error)]

@@ -1,6 +1,6 @@
 //! Nelder-Mead simplex minimisation (Nelder & Mead 1965; standard coefficients: reflection 1,
 //! expansion 2, contraction 0.5, shrink 0.5), the one optimizer of the tuning routines
-//! (`control::valve_tuning`, `experiment::sync_tuning`). Derivative-free, so it works on costs
+//! (`experiment::valve_tuning`, `experiment::sync_tuning`). Derivative-free, so it works on costs
 //! measured by simulation, including a large constant for rejected (unstable) points.
 
 /// Minimise `f` from `x0` with an initial simplex of `x0` plus `step[i]` along each axis, for at
