@@ -5,7 +5,7 @@
 //! cargo run --release -p shaketable-cli --example fig17 -- [--out DIR] [--seed N] [--extra FILE.toml]
 //! ```
 //! 1. Random ±1 mm 0.1-100 Hz on z, both tables, base loop only (TVC + IFS + GBC, gains from
-//!    `base_defaults::for_built_plant`): Welch H1 (1024-sample Hann segments) of reference ->
+//!    `BaseLoopParams::designed` on `MultiTablePlant::describe_table`): Welch H1 (1024-sample Hann segments) of reference ->
 //!    true z pose per table, against the paper's G_d and G_d2 (eq 43), written to
 //!    `DIR/fig17-frf.{png,svg}` (default `docs/img`). Prints the worst deviation from G_d over
 //!    1-30 Hz (the requirement: within ±3 dB, ±20°) and the response at 12 Hz.
@@ -40,9 +40,9 @@ use shaketable::analysis::frf::{FrfEstimate, welch_h1};
 use shaketable::analysis::metrics::compare_sines;
 use shaketable::analysis::phase::{unwrap_deg, wrap_deg};
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::base_design::BaseDesign;
 use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::control::zpetc::paper::{g_d, g_d2};
-use shaketable::experiment::base_defaults::BaseDesign;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::variant::setup_for;
@@ -190,7 +190,7 @@ fn run_variant(
     let mut plant = MultiTablePlant::try_new(scn.plant.clone())?;
     if let Some(design) = &opts.design {
         for (t, b) in setup.base.iter_mut().enumerate() {
-            let mut redesigned = BaseLoopParams::for_built_plant(&plant, t, design)?;
+            let mut redesigned = BaseLoopParams::designed(&plant.describe_table(t)?, design)?;
             redesigned.ifs_enabled = b.ifs_enabled;
             redesigned.gbc_enabled = b.gbc_enabled;
             *b = redesigned;

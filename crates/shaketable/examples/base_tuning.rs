@@ -5,10 +5,10 @@
 use shaketable::Plant;
 use shaketable::analysis::frf::welch_h1;
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::base_design::{BaseDesign, TablePhysics};
 use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dof_state::DofState;
 use shaketable::control::zpetc::paper::g_d;
-use shaketable::experiment::base_defaults::{BaseDesign, TablePhysics};
 use shaketable::experiment::runner::run;
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::signals::random::BandLimitedRandom;
@@ -16,7 +16,7 @@ use shaketable::types::{DOF_NAMES, DofVec};
 
 fn setup(plant: &MultiTablePlant, design: &BaseDesign) -> ClosedLoopSetup {
     let base = (0..plant.num_tables())
-        .map(|t| BaseLoopParams::for_built_plant(plant, t, design).unwrap())
+        .map(|t| BaseLoopParams::designed(&plant.describe_table(t).unwrap(), design).unwrap())
         .collect();
     ClosedLoopSetup {
         base,
@@ -66,7 +66,7 @@ fn main() {
     let dt = params.period;
     let mut plant = MultiTablePlant::try_new(params).unwrap();
     for t in 0..2 {
-        let ph = TablePhysics::of(&plant, t).unwrap();
+        let ph = TablePhysics::of(&plant.describe_table(t).unwrap()).unwrap();
         println!("table {t}: Kq {:.3?}", ph.dof_velocity_gain.as_slice());
         println!(
             "  w_h Hz {:.1?}",

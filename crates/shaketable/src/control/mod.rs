@@ -4,6 +4,7 @@
 
 pub mod actuator_force;
 pub mod base;
+pub mod base_design;
 pub mod closed_loop;
 pub mod dob;
 pub mod dof_state;

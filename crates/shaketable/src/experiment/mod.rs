@@ -1,6 +1,5 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
 
-pub mod base_defaults;
 pub mod commission;
 pub mod metrics;
 pub mod params_file;

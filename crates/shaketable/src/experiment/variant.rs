@@ -5,6 +5,7 @@
 //! tuned value in the parameter file, then the library default (the paper's Table 4).
 
 use crate::control::base::{BaseLoopParams, BaseMode as LoopMode};
+use crate::control::base_design::BaseDesign;
 use crate::control::dob::{DobParams, QFilterKind};
 use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
 use crate::plant::PlantParams;
@@ -130,12 +131,15 @@ pub fn setup_for(
         reason,
     };
     // Gains designed for this plant, per table (masses, payload share, real valve flow gains:
-    // `experiment::base_defaults`), then the variant's switches.
+    // `control::base_design`, from the plant's own description), then the variant's switches.
     let mut base = Vec::with_capacity(plant.num_tables);
     let built =
         crate::plant::MultiTablePlant::try_new(plant.clone()).map_err(|e| invalid(format!("plant: {e}")))?;
     for t in 0..plant.num_tables {
-        let mut b = BaseLoopParams::for_built_plant(&built, t, &super::base_defaults::BaseDesign::default())
+        let description = built
+            .describe_table(t)
+            .map_err(|e| invalid(format!("plant: {e}")))?;
+        let mut b = BaseLoopParams::designed(&description, &BaseDesign::default())
             .map_err(|e| invalid(format!("base loop of table {}: {e}", t + 1)))?;
         b.ifs_enabled = spec.base.ifs;
         b.gbc_enabled = spec.base.gbc;

@@ -91,6 +91,14 @@ pub enum PlantError {
         /// Simulated time.
         time: f64,
     },
+    /// A table index past the plant's tables.
+    #[error("table {table} does not exist (the plant has {tables})")]
+    NoSuchTable {
+        /// Table index asked for.
+        table: usize,
+        /// Number of tables.
+        tables: usize,
+    },
     /// Index out of range in a fault/tuning call.
     #[error("no table {table} / actuator {actuator}")]
     BadIndex {

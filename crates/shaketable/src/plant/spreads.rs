@@ -11,7 +11,7 @@
 //! - **Seeded random spreads**: each factor is `1 + σ_table n_table + σ_valve n_valve`
 //!   (n standard normal, clipped to ±3σ), offsets are `σ n`.
 //!
-//! The controller's gains are designed from the nominal parameters (`base_defaults`), as a lab
+//! The controller's gains are designed from the nominal parameters (`control::base_design` on the plant's `describe_table`), as a lab
 //! designs both tables' TVC from one drawing: every difference here is seen by the loop.
 
 use nalgebra::Vector3;

@@ -58,7 +58,7 @@ fn default_base_loop_holds_and_steps_both_tables() {
     println!("overshoot {:.1} %", overshoot * 100.0);
     // Measured 63.7 % on the default plant (table 1's vertical valves carry the Fig. 17 flow
     // gain, plant::spreads): the rated-flow paper defaults are underdamped on this plant
-    // (docs/control.md; `for_plant` is the tuned design), and with no delta-P and dzeta 0.3 the
+    // (docs/control.md; `BaseLoopParams::designed` is the tuned design), and with no delta-P and dzeta 0.3 the
     // loop limit-cycles instead. Smoke bound: stable, < 70 %.
     assert!(overshoot < 0.7, "lightly damped: {overshoot}");
 }
@@ -92,10 +92,15 @@ fn sweep_of_crossover_acceleration_and_delta_p_gains() {
 /// Both tables under the base loop `run` builds for `params` (gains designed from the plant),
 /// no sync, no tracking control.
 fn base_only_setup(params: &PlantParams) -> shaketable::control::closed_loop::ClosedLoopSetup {
+    use shaketable::control::base_design::BaseDesign;
     use shaketable::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    let described = MultiTablePlant::try_new(params.clone()).unwrap();
     ClosedLoopSetup {
         base: (0..params.num_tables)
-            .map(|t| BaseLoopParams::for_plant(params, t).unwrap())
+            .map(|t| {
+                BaseLoopParams::designed(&described.describe_table(t).unwrap(), &BaseDesign::default())
+                    .unwrap()
+            })
             .collect(),
         sync: None,
         tracking: TrackingSetup::default(),
@@ -119,7 +124,7 @@ fn play_z(params: &PlantParams, z: &[f64]) -> shaketable::experiment::recording:
         .0
 }
 
-/// The tuned loop of `BaseLoopParams::for_plant`: Z FRF (reference -> true pose, Welch H1) of a
+/// The tuned loop of `BaseLoopParams::designed`: Z FRF (reference -> true pose, Welch H1) of a
 /// +-1 mm 0.1-100 Hz random test against the paper's G_d (eq 43, evaluated exactly at each bin).
 #[test]
 fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {

@@ -7,6 +7,7 @@
 //! group (time constant ~3 s): each phase is measured over 3 s after [`SETTLE_SAMPLES`] of
 //! start-up (the scenarios in `examples/paper-ifs-gbc-*.toml` measure 30 s after 15 s).
 use shaketable::control::base::BaseLoopParams;
+use shaketable::control::base_design::BaseDesign;
 use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use shaketable::control::dof_state::DofState;
 use shaketable::experiment::metrics::ForceMaxima;
@@ -27,7 +28,8 @@ fn phase(reference: &[DofState], ifs: bool, gbc: bool) -> ForceMaxima {
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
     let base = (0..params.num_tables)
         .map(|t| {
-            let mut b = BaseLoopParams::for_plant(&params, t).unwrap();
+            let mut b =
+                BaseLoopParams::designed(&plant.describe_table(t).unwrap(), &BaseDesign::default()).unwrap();
             b.ifs_enabled = ifs;
             b.gbc_enabled = gbc;
             b

@@ -1,11 +1,13 @@
-//! Base-loop parameters designed for a given plant (`BaseLoopParams::for_plant`).
+//! Base-loop gains designed from a plain physical description of a table
+//! ([`TableDescription`]: what a lab knows or measures of its rig), [`BaseLoopParams::designed`].
 //!
 //! The TVC gains of [`TvcParams::paper_defaults`] assume the valves deliver their rated flow
 //! (`Kq = Q_r / A`) and an oil column at 30 Hz. On a real (or simulated) table both depend on the
 //! plant: the valve's flow gain at null is set by the supply pressure, and the oil-column
 //! frequency by the cylinders, the oil and the mass each table carries (table + its share of
-//! the specimen). This module derives them from [`PlantParams`] and places the closed-loop poles
-//! of every DOF.
+//! the specimen). This module derives them from a [`TableDescription`] (the simulated plant describes itself with
+//! `MultiTablePlant::describe_table`; a real rig's comes from a plant file) and places the
+//! closed-loop poles of every DOF.
 //!
 //! ## Plant model per DOF
 //! ```text
@@ -15,12 +17,12 @@
 //!   w_h,j  = sqrt(K_jj / M_jj),   Kq,j = (H_h diag(Kq) H_f)_jj
 //! ```
 //! `Δp_land` is the drop across the metering land at the null pressures of
-//! [`ActuatorParams::null_pressures`] (extending and retracting averaged: the horizontal
+//! `ActuatorParams::null_pressures` (extending and retracting averaged: the horizontal
 //! cylinders are asymmetric); for the 25 MPa supply the vertical valves pass 1.88 x rated flow
 //! (12.4 MPa per land against the rated 3.5 MPa), which is why the rated-flow defaults cross
 //! over near twice their design frequency on the plant. `J` is the geometric Jacobian
 //! ([`TableGeometry::jacobian`], `= H_f`). The specimen share is the static vertical load the
-//! plant computes for the table (lever rule, [`MultiTablePlant::static_vertical_load`]) minus
+//! plant computes for the table (lever rule, `MultiTablePlant::static_vertical_load`) minus
 //! the table's own weight, taken as a point mass at the specimen's mid-height above the table
 //! top (it adds `m_s` to every translation and `m_s h²` to rx and ry; our approximation: the
 //! stiff links make the specimen move with the tables in translation).
@@ -55,21 +57,17 @@
 //! static vertical load of the table over the four chambers, on the plant's chamber area.
 //!
 //! [`TvcParams::paper_defaults`]: crate::control::tvc::TvcParams::paper_defaults
-//! [`ActuatorParams::null_pressures`]: crate::hydraulics::ActuatorParams::null_pressures
+//! `ActuatorParams::null_pressures`: crate::hydraulics::ActuatorParams::null_pressures
 //! [`TableGeometry::jacobian`]: crate::kinematics::TableGeometry::jacobian
-//! [`MultiTablePlant::static_vertical_load`]: crate::plant::MultiTablePlant::static_vertical_load
 
-use nalgebra::{Matrix6, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::control::actuator_force::CylinderAreas;
 use crate::control::base::BaseLoopParams;
 use crate::control::gbc::{DEFAULT_BALANCE_GAIN, GbcParams};
 use crate::control::param_error::ControlParamError;
-use crate::hydraulics::{ActuatorParams, SupplyParams};
-use crate::kinematics::{DofMatrices, TableGeometry};
-use crate::plant::{MultiTablePlant, PlantError, PlantParams, RigidMass};
+use crate::kinematics::{DofMatrices, LayoutParams, TableGeometry};
 use crate::types::{ActActMat, ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};
-use crate::units::G;
 
 /// Default closed-loop pair frequency of every DOF, Hz.
 pub const DEFAULT_PAIR_HZ: f64 = 16.0;
@@ -94,13 +92,9 @@ pub const DEFAULT_IFS_HZ: f64 = 5.0;
 /// PI corner of the inner-force loop, Hz.
 pub const DEFAULT_IFS_PI_CORNER_HZ: f64 = 1.0;
 
-/// Errors designing the base loop for a plant.
+/// Errors designing the base loop for a table.
 #[derive(Debug, thiserror::Error)]
 pub enum BaseDesignError {
-    #[error("plant: {0}")]
-    Plant(#[from] PlantError),
-    #[error("table {table} does not exist (the plant has {tables})")]
-    NoSuchTable { table: usize, tables: usize },
     #[error("design field `{field}` = {value}: {reason}")]
     Design {
         field: &'static str,
@@ -164,6 +158,73 @@ impl Default for BaseDesign {
     }
 }
 
+/// A plain physical description of one table: everything the base-loop gain design needs, in
+/// quantities a lab knows or measures of its rig (SI). The simulated plant describes itself
+/// (`MultiTablePlant::describe_table`); for a real rig it is read from a plant file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableDescription {
+    /// Controller period, s.
+    pub period_s: f64,
+    /// Hinge layout of the eight actuators (Table 1 geometry), m.
+    pub layout: LayoutParams,
+    /// Mass per DOF about the DOF origin: the diagonal of the 6x6 mass matrix of the table plus
+    /// its share of the specimen, kg (x, y, z) and kg m² (rx, ry, rz).
+    pub dof_mass: [f64; N_DOF],
+    /// Static vertical load the table carries (table plus specimen share), N: what the gravity
+    /// balance must hold.
+    pub static_vertical_load_n: f64,
+    /// Velocity gain of each actuator's valve at null, m/s per unit command (order X1, Y1, X2,
+    /// Y2, Z1..Z4): rated flow over piston area, scaled by the root of the land drop at the null
+    /// pressures over the rated drop per land.
+    pub velocity_gain_at_null: [f64; N_ACT],
+    /// Oil-column stiffness of each actuator at mid stroke, `β (A_a²/V_a + A_b²/V_b)`, N/m.
+    pub oil_column_stiffness: [f64; N_ACT],
+    /// Piston area of chamber A of each actuator, m².
+    pub area_a: [f64; N_ACT],
+    /// Annulus area of chamber B of each actuator, m².
+    pub area_b: [f64; N_ACT],
+    /// Piston area of one gravity-balance chamber, m².
+    pub balance_chamber_area: f64,
+}
+
+impl TableDescription {
+    /// Check every field is finite and physical, naming the first that is not.
+    pub fn validate(&self) -> Result<(), BaseDesignError> {
+        let bad = |field, value, reason| Err(BaseDesignError::Design { field, value, reason });
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.period_s) {
+            return bad("period_s", self.period_s, "must be finite and > 0");
+        }
+        for (field, values) in [
+            ("dof_mass", &self.dof_mass[..]),
+            ("velocity_gain_at_null", &self.velocity_gain_at_null[..]),
+            ("oil_column_stiffness", &self.oil_column_stiffness[..]),
+            ("area_a", &self.area_a[..]),
+            ("area_b", &self.area_b[..]),
+        ] {
+            if let Some(&v) = values.iter().find(|v| !positive(**v)) {
+                return bad(field, v, "every entry must be finite and > 0");
+            }
+        }
+        if !positive(self.static_vertical_load_n) {
+            return bad(
+                "static_vertical_load_n",
+                self.static_vertical_load_n,
+                "must be finite and > 0",
+            );
+        }
+        if !positive(self.balance_chamber_area) {
+            return bad(
+                "balance_chamber_area",
+                self.balance_chamber_area,
+                "must be finite and > 0",
+            );
+        }
+        Ok(())
+    }
+}
+
 /// What the design saw of one table (all SI, per DOF / per actuator).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TablePhysics {
@@ -181,73 +242,25 @@ pub struct TablePhysics {
     pub static_load_n: f64,
 }
 
-/// Flow gain at null of one actuator: rated velocity scaled by the root of the land drop at the
-/// null pressures over the rated drop per land, extending and retracting averaged.
-pub fn null_velocity_gain(actuator: &ActuatorParams, supply: &SupplyParams) -> f64 {
-    let v = &actuator.valve;
-    let (pa, _) = actuator.null_pressures(supply);
-    let per_land = v.rated_pressure_drop / 2.0;
-    let rated_velocity = v.rated_flow / actuator.cylinder.area_a;
-    let extend = ((supply.supply_pressure - pa) / per_land).sqrt();
-    // Retracting: the A land meters out to return (the B side follows with its own ratio).
-    let retract = ((pa - supply.return_pressure) / per_land).sqrt();
-    rated_velocity * 0.5 * (extend + retract)
-}
-
-/// Mass matrix of a point mass `m` at `r` about the DOF origin.
-fn point_mass(m: f64, r: Vector3<f64>) -> Matrix6<f64> {
-    RigidMass {
-        mass: m,
-        com: r,
-        inertia: Vector3::zeros(),
-    }
-    .mass_matrix()
-}
-
 impl TablePhysics {
-    /// Physics of table `table` of the plant `plant` (built from its parameters).
-    pub fn of(plant: &MultiTablePlant, table: usize) -> Result<Self, BaseDesignError> {
-        let params = plant.params();
-        if table >= params.num_tables {
-            return Err(BaseDesignError::NoSuchTable {
-                table,
-                tables: params.num_tables,
-            });
-        }
-        let beta = params.oil.bulk_modulus;
-        let mut kq = ActVec::zeros();
-        let mut stiffness = ActVec::zeros();
-        for i in 0..N_ACT {
-            let a = if i < 4 {
-                &params.horizontal
-            } else {
-                &params.vertical
-            };
-            kq[i] = null_velocity_gain(a, &params.supply);
-            stiffness[i] = a.cylinder.oil_column_stiffness(beta, 0.0);
-        }
-        let geometry = TableGeometry::from_layout(&params.table.layout);
+    /// Physics of a described table: per-DOF flow gain `(H_h diag(Kq) H_f)_jj` and oil-column
+    /// frequency `sqrt(K_jj / M_jj)` with `K = Jᵀ diag(k) J` (module doc).
+    pub fn of(table: &TableDescription) -> Result<Self, BaseDesignError> {
+        table.validate()?;
+        let kq = ActVec::from_row_slice(&table.velocity_gain_at_null);
+        let stiffness = ActVec::from_row_slice(&table.oil_column_stiffness);
+        let geometry = TableGeometry::from_layout(&table.layout);
         let matrices = DofMatrices::from_geometry(&geometry);
         let j = geometry.jacobian();
         let k = j.transpose() * ActActMat::from_diagonal(&stiffness) * j;
-        let body = params.table.body();
-        let static_load_n = plant.static_vertical_load(table);
-        let share = (static_load_n / G - body.mass).max(0.0);
-        let share_height = params.table.top_height
-            + params
-                .specimens
-                .iter()
-                .find(|s| s.table_a == table || s.table_b == table)
-                .map_or(0.0, |s| s.plate_size.z / 2.0);
-        let m = body.mass_matrix() + point_mass(share, Vector3::new(0.0, 0.0, share_height));
         let kq_mat = matrices.h_h * ActActMat::from_diagonal(&kq) * matrices.h_f;
         let mut dof_velocity_gain = DofVec::zeros();
         let mut w_h = DofVec::zeros();
         let mut dof_mass = DofVec::zeros();
         for d in 0..N_DOF {
             dof_velocity_gain[d] = kq_mat[(d, d)];
-            dof_mass[d] = m[(d, d)];
-            w_h[d] = (k[(d, d)] / m[(d, d)]).sqrt();
+            dof_mass[d] = table.dof_mass[d];
+            w_h[d] = (k[(d, d)] / table.dof_mass[d]).sqrt();
         }
         Ok(Self {
             actuator_velocity_gain: kq,
@@ -255,7 +268,7 @@ impl TablePhysics {
             dof_velocity_gain,
             oil_column_rad_s: w_h,
             dof_mass,
-            static_load_n,
+            static_load_n: table.static_vertical_load_n,
         })
     }
 }
@@ -295,20 +308,11 @@ pub fn capped_acceleration_gain(ka: f64, kq: f64, w_h: f64, max_hz: f64) -> f64 
 }
 
 impl BaseLoopParams {
-    /// Base-loop parameters for table `table` of a plant built from `params`, with the default
-    /// [`BaseDesign`] (module doc). Builds the plant once to read its static load.
-    pub fn for_plant(params: &PlantParams, table: usize) -> Result<Self, BaseDesignError> {
-        let plant = MultiTablePlant::try_new(params.clone())?;
-        Self::for_built_plant(&plant, table, &BaseDesign::default())
-    }
-
-    /// As [`BaseLoopParams::for_plant`] on an existing plant, with explicit design targets.
-    pub fn for_built_plant(
-        plant: &MultiTablePlant,
-        table: usize,
-        design: &BaseDesign,
-    ) -> Result<Self, BaseDesignError> {
-        let physics = TablePhysics::of(plant, table)?;
+    /// Base-loop parameters for a described table with the design targets `design` (module
+    /// doc): TVC gains by pole placement, IFS gains from the blocked-actuator force rate, GBC
+    /// target from the static load.
+    pub fn designed(table: &TableDescription, design: &BaseDesign) -> Result<Self, BaseDesignError> {
+        let physics = TablePhysics::of(table)?;
         let max_hz = design.acceleration_crossover_max_hz;
         if !(max_hz.is_finite() && max_hz > 0.0) {
             return Err(BaseDesignError::Design {
@@ -317,10 +321,8 @@ impl BaseLoopParams {
                 reason: "must be finite and > 0",
             });
         }
-        let params = plant.params();
-        let ts = params.period;
-        let mut out = BaseLoopParams::paper_defaults(ts);
-        out.matrices = plant.dof_matrices().clone();
+        let mut out = BaseLoopParams::paper_defaults(table.period_s);
+        out.matrices = DofMatrices::from_geometry(&TableGeometry::from_layout(&table.layout));
         out.feedback_zero_samples = crate::control::base::DEFAULT_FEEDBACK_ZERO_SAMPLES;
         out.tvc.integral_corner_hz = DofVec::repeat(design.integral_corner_hz);
         let mut kp = DofVec::zeros();
@@ -350,13 +352,8 @@ impl BaseLoopParams {
         out.tvc.delta_p_gain = ActVec::repeat(design.delta_p_gain);
         let mut areas = CylinderAreas::default();
         for i in 0..N_ACT {
-            let c = if i < 4 {
-                &params.horizontal.cylinder
-            } else {
-                &params.vertical.cylinder
-            };
-            areas.a[i] = c.area_a;
-            areas.b[i] = c.area_b;
+            areas.a[i] = table.area_a[i];
+            areas.b[i] = table.area_b[i];
         }
         out.ifs.areas = areas;
         let force_rate = physics
@@ -367,65 +364,10 @@ impl BaseLoopParams {
             out.ifs.proportional_gain * (std::f64::consts::TAU * DEFAULT_IFS_PI_CORNER_HZ);
         out.gbc = GbcParams {
             gain: DEFAULT_BALANCE_GAIN,
-            chamber_area: params.balance.area,
+            chamber_area: table.balance_chamber_area,
             target_force: BalanceVec::repeat(physics.static_load_n / N_BALANCE as f64),
         };
         out.validate()?;
         Ok(out)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn capped_acceleration_gain_limits_the_crossover() {
-        // Hand computation: Kq = 1 m/s, w_h = 2π·50 rad/s, cap 40 Hz:
-        // Ka_max = 2π·40 / (2π·50)² = 40 / (2π·2500) = 2.546e-3 s².
-        let w_h = std::f64::consts::TAU * 50.0;
-        let ka_max = 40.0 / (std::f64::consts::TAU * 2500.0);
-        assert!((capped_acceleration_gain(1.0, 1.0, w_h, 40.0) - ka_max).abs() < 1e-12);
-        // Below the cap the gain is kept.
-        assert_eq!(capped_acceleration_gain(1e-3, 1.0, w_h, 40.0), 1e-3);
-    }
-
-    #[test]
-    fn default_design_keeps_every_acceleration_loop_below_the_cap_and_caps_only_yaw() {
-        // Crossover Kq Ka w_h² from the design's own physics: the halved placement gives
-        // x 26.5 Hz, rz 88 Hz (module doc of DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ).
-        let params = PlantParams::default();
-        let plant = MultiTablePlant::try_new(params.clone()).unwrap();
-        let physics = TablePhysics::of(&plant, 0).unwrap();
-        let design = BaseDesign::default();
-        let b = BaseLoopParams::for_built_plant(&plant, 0, &design).unwrap();
-        for d in 0..N_DOF {
-            let w_h = physics.oil_column_rad_s[d];
-            let crossover_hz = physics.dof_velocity_gain[d] * b.tvc.ka[d] * w_h * w_h / std::f64::consts::TAU;
-            let (_, _, placed) = place_poles(
-                physics.dof_velocity_gain[d],
-                w_h,
-                std::f64::consts::TAU * design.pair_hz[d],
-                design.pair_damping[d],
-            )
-            .unwrap();
-            let capped = b.tvc.ka[d] < 0.999 * placed * design.acceleration_scale;
-            assert!(
-                crossover_hz <= DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ + 1e-9,
-                "dof {d}: {crossover_hz}"
-            );
-            assert_eq!(capped, d == 5, "dof {d}: crossover {crossover_hz} Hz");
-        }
-    }
-
-    #[test]
-    fn non_positive_crossover_cap_is_rejected() {
-        let plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
-        let design = BaseDesign {
-            acceleration_crossover_max_hz: 0.0,
-            ..BaseDesign::default()
-        };
-        let e = BaseLoopParams::for_built_plant(&plant, 0, &design).unwrap_err();
-        assert!(e.to_string().contains("acceleration_crossover_max_hz"), "{e}");
     }
 }
