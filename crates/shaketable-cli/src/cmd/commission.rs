@@ -357,19 +357,24 @@ pub(crate) fn commission_loaded(
         SyncChoice::Smc => SyncLaw::Smc,
         SyncChoice::None => SyncLaw::None,
     };
-    let sync = variant::sync_params(
-        &SyncSpec {
+    // Step 1: the tuned gains of the parameter file (`tune-sync`); the law acts on the
+    // translations, as the paper's procedure synchronizes X/Y/Z.
+    let sync_variant = shaketable::experiment::scenario::VariantSpec {
+        name: "commissioning".into(),
+        base: Default::default(),
+        sync: SyncSpec {
             law,
-            ..SyncSpec::default()
+            gains: Default::default(),
         },
-        &file,
-    );
-    let sync_source = match (law, sync.is_some()) {
-        (_, false) => "none".to_string(),
-        (SyncLaw::Asmc, _) if file.sync.asmc.is_some() => "ASMC, tuned gains from the parameter file".into(),
-        (SyncLaw::Smc, _) if file.sync.smc.is_some() => "SMC, tuned gains from the parameter file".into(),
-        (l, _) => format!("{l:?}, Table 4 defaults"),
+        tracking: Default::default(),
     };
+    let sync = variant::resolve_sync(&sync_variant, &file, dt, [false; shaketable::types::N_DOF])?;
+    let sync_source = match law {
+        SyncLaw::None => "none",
+        SyncLaw::Smc => "SMC, tuned gains from the parameter file",
+        SyncLaw::Asmc => "ASMC, tuned gains from the parameter file",
+    }
+    .to_string();
     // The base loops exactly as `run` builds them for the scenario's first variant (gains designed
     // for this plant, IFS/GBC switches), so the identified loop is the loop that will be run.
     let first = scn.spec.variants.first().context("the scenario has no variant")?;

@@ -26,7 +26,19 @@ use crate::dsp::poly::Poly;
 use crate::dsp::tf::DiscreteTf;
 use crate::types::{Dof, N_DOF};
 
-/// Reaching-law gains of one law, as tuned (absent: library default).
+/// Reaching-law gains of one law (eq 19, `control::sync`), the one gain type of the project: the
+/// parameter file's `[sync.smc]` / `[sync.asmc]` and a scenario's inline `sync = { ... }` both
+/// hold it, and [`crate::experiment::variant::resolve_sync`] turns it into the law's
+/// `SyncParams` in one step. The same value applies to every synchronized DOF.
+///
+/// Units (σ is the normalised surface in mm, the correction in units of 0.1 mm; module doc of
+/// `control::sync`): `k` is 0.1 mm of correction per mm of surface (Table 4's 8.6 = 0.86 mm/mm;
+/// tuned values on this plant are ~0.04), `beta` the switching amplitude in 0.1 mm, `eps`
+/// dimensionless (0 = classical SMC), `tau` dimensionless in (0, 1), `lambda` rad/s,
+/// `boundary_layer` in mm of surface, `filter_hz` Hz. k, beta (and eps, tau for ASMC) have no
+/// default: they come from `tune-sync` or the scenario. lambda, boundary_layer and filter_hz
+/// default to the library's values (`DEFAULT_LAMBDA`, `DEFAULT_BOUNDARY_LAYER`,
+/// `DEFAULT_FILTER_CORNER_HZ`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SyncGains {
@@ -38,6 +50,32 @@ pub struct SyncGains {
     pub boundary_layer: Option<f64>,
     /// Corner of the surface low-pass, Hz (`control::sync::SurfaceFilter`).
     pub filter_hz: Option<f64>,
+}
+
+impl SyncGains {
+    /// Field by field: `self`'s value where it has one, else `fallback`'s.
+    pub fn or(self, fallback: SyncGains) -> SyncGains {
+        SyncGains {
+            k: self.k.or(fallback.k),
+            beta: self.beta.or(fallback.beta),
+            eps: self.eps.or(fallback.eps),
+            tau: self.tau.or(fallback.tau),
+            lambda: self.lambda.or(fallback.lambda),
+            boundary_layer: self.boundary_layer.or(fallback.boundary_layer),
+            filter_hz: self.filter_hz.or(fallback.filter_hz),
+        }
+    }
+
+    /// Table 4's reaching gains of a law (k, beta, eps, tau), the start of the paper's tuning.
+    pub fn table_4(gains: crate::control::sync::ReachingGains) -> SyncGains {
+        SyncGains {
+            k: Some(gains.k),
+            beta: Some(gains.beta),
+            eps: Some(gains.eps),
+            tau: Some(gains.tau),
+            ..SyncGains::default()
+        }
+    }
 }
 
 /// Tuned gains of the two laws.

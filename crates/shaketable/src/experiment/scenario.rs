@@ -116,28 +116,54 @@ pub enum SyncLaw {
     Asmc,
 }
 
-/// Synchronization settings of a variant; gains absent here come from the parameter file
-/// (`tune-sync`) or the library defaults (Table 4).
+/// Synchronization settings of a variant: the law and its gains. Gains absent here come from
+/// the parameter file (`tune-sync`); with neither, the variant is refused
+/// ([`crate::experiment::variant::resolve_sync`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "SyncTable", into = "SyncTable")]
 pub struct SyncSpec {
-    #[serde(default)]
     pub law: SyncLaw,
-    pub k: Option<f64>,
-    pub beta: Option<f64>,
-    pub eps: Option<f64>,
-    pub tau: Option<f64>,
-    pub lambda: Option<f64>,
-    pub boundary_layer: Option<f64>,
-    /// Corner of the surface low-pass, Hz.
-    pub filter_hz: Option<f64>,
+    pub gains: super::params_file::SyncGains,
 }
 
-impl SyncSpec {
-    /// A spec of `law` with the given gains (absent gains: parameter file, then Table 4).
-    pub fn from_gains(law: SyncLaw, g: &super::params_file::SyncGains) -> Self {
+/// A scenario's `sync = { law, k, beta, ... }` as written (flat, unknown keys refused).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SyncTable {
+    #[serde(default)]
+    law: SyncLaw,
+    k: Option<f64>,
+    beta: Option<f64>,
+    eps: Option<f64>,
+    tau: Option<f64>,
+    lambda: Option<f64>,
+    boundary_layer: Option<f64>,
+    /// Corner of the surface low-pass, Hz.
+    filter_hz: Option<f64>,
+}
+
+impl From<SyncTable> for SyncSpec {
+    fn from(t: SyncTable) -> Self {
         Self {
-            law,
+            law: t.law,
+            gains: super::params_file::SyncGains {
+                k: t.k,
+                beta: t.beta,
+                eps: t.eps,
+                tau: t.tau,
+                lambda: t.lambda,
+                boundary_layer: t.boundary_layer,
+                filter_hz: t.filter_hz,
+            },
+        }
+    }
+}
+
+impl From<SyncSpec> for SyncTable {
+    fn from(s: SyncSpec) -> Self {
+        let g = s.gains;
+        Self {
+            law: s.law,
             k: g.k,
             beta: g.beta,
             eps: g.eps,
@@ -145,19 +171,6 @@ impl SyncSpec {
             lambda: g.lambda,
             boundary_layer: g.boundary_layer,
             filter_hz: g.filter_hz,
-        }
-    }
-
-    /// The gains this spec writes inline.
-    pub fn gains(&self) -> super::params_file::SyncGains {
-        super::params_file::SyncGains {
-            k: self.k,
-            beta: self.beta,
-            eps: self.eps,
-            tau: self.tau,
-            lambda: self.lambda,
-            boundary_layer: self.boundary_layer,
-            filter_hz: self.filter_hz,
         }
     }
 }
@@ -544,7 +557,7 @@ tracking = { feedforward = "preview", dob = true }
         s.validate().unwrap();
         assert_eq!(s.variants.len(), 2);
         assert_eq!(s.variants[1].sync.law, SyncLaw::Asmc);
-        assert_eq!(s.variants[1].sync.k, Some(8.6));
+        assert_eq!(s.variants[1].sync.gains.k, Some(8.6));
         assert_eq!(s.variants[1].tracking.feedforward, FeedForward::Preview);
         assert!(s.variants[0].base.ifs && s.variants[0].base.gbc);
         let refs = s.references();

@@ -39,7 +39,7 @@
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
-use crate::control::sync::{Switching, SyncParams};
+use crate::control::sync::{DEFAULT_PERIOD, PAPER_ASMC, PAPER_SMC, Switching, SyncParams};
 use crate::dsp::nelder_mead::minimize;
 use crate::plant::{MultiTablePlant, PlantParams};
 use crate::types::{N_ACT, N_DOF};
@@ -53,7 +53,7 @@ use super::recording::Recording;
 use super::reference::{ReferenceError, assemble, signal_trajectory};
 use super::runner::{self, RunError, RunMetrics};
 use super::scenario::{BaseSpec, ScenarioSpec, SignalSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
-use super::variant::{VariantError, setup_for, sync_params_for};
+use super::variant::{VariantError, resolve_sync, setup_for};
 use crate::control::closed_loop::{ClosedLoop, ClosedLoopError};
 
 /// Cost of a rejected (diverging) gain set.
@@ -367,7 +367,7 @@ impl SyncExperiment {
         gains: &SyncGains,
         baseline: Option<&SyncEvaluation>,
     ) -> Result<SyncEvaluation, SyncTuningError> {
-        let spec = SyncSpec::from_gains(law, gains);
+        let spec = SyncSpec { law, gains: *gains };
         let variant = self.variant("candidate", spec);
         let mut eval = match self.run_variant(&variant, &ControllerParamsFile::default()) {
             Ok((rec, metrics)) => self.score(&rec, &metrics, baseline),
@@ -473,16 +473,31 @@ impl SyncEvaluation {
     }
 }
 
-/// Every field of the gains of `law` as used by the controller (inline over Table 4).
+/// Every field of the gains of `law` as the controller would use them: `gains` where set, Table
+/// 4's reaching gains where not (the paper's tuning starts from them), the library's lambda,
+/// boundary layer and filter.
 pub fn resolved_gains(law: SyncLaw, gains: &SyncGains) -> Result<SyncGains, SyncTuningError> {
+    let table_4 = match law {
+        SyncLaw::None => return Err(SyncTuningError::NothingToTune),
+        SyncLaw::Smc => PAPER_SMC,
+        SyncLaw::Asmc => PAPER_ASMC,
+    };
     let spec = VariantSpec {
         name: "gains".into(),
         base: BaseSpec::default(),
-        sync: SyncSpec::from_gains(law, gains),
+        sync: SyncSpec {
+            law,
+            gains: gains.or(SyncGains::table_4(table_4)),
+        },
         tracking: TrackingSpec::default(),
     };
-    let p: SyncParams =
-        sync_params_for(&spec, &ControllerParamsFile::default())?.ok_or(SyncTuningError::NothingToTune)?;
+    let p: SyncParams = resolve_sync(
+        &spec,
+        &ControllerParamsFile::default(),
+        DEFAULT_PERIOD,
+        [false; N_DOF],
+    )?
+    .ok_or(SyncTuningError::NothingToTune)?;
     Ok(SyncGains {
         k: Some(p.k[0]),
         beta: Some(p.beta[0]),

@@ -2,7 +2,7 @@
 //! [`ClosedLoopSetup`] that `run`, `tune-sync`, `commission` and `control` all build the same way.
 //!
 //! Precedence of every synchronization gain: the variant's own value in the scenario, then the
-//! tuned value in the parameter file, then the library default (the paper's Table 4).
+//! tuned value in the parameter file ([`resolve_sync`]); the reaching gains have no default.
 
 use crate::control::base::{BaseLoopParams, BaseMode as LoopMode};
 use crate::control::base_design::BaseDesign;
@@ -11,8 +11,8 @@ use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
 use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
-use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError, SyncGains};
-use super::scenario::{BaseMode, FeedForward, SyncLaw, SyncSpec, VariantSpec};
+use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError};
+use super::scenario::{BaseMode, FeedForward, SyncLaw, VariantSpec};
 use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
@@ -39,65 +39,83 @@ pub enum VariantError {
     },
 }
 
-fn overlay(base: &mut SyncParams, g: &SyncGains) {
-    if let Some(k) = g.k {
-        base.k = DofVec::repeat(k);
-    }
-    if let Some(b) = g.beta {
-        base.beta = DofVec::repeat(b);
-    }
-    if let Some(e) = g.eps {
-        base.eps = DofVec::repeat(e);
-    }
-    if let Some(t) = g.tau {
-        base.tau = DofVec::repeat(t);
-    }
-    if let Some(l) = g.lambda {
-        base.lambda = DofVec::repeat(l);
-    }
-    if let Some(w) = g.boundary_layer {
-        base.switching = Switching::BoundaryLayer { width: w };
-    }
-    if let Some(f) = g.filter_hz {
-        base.filter = Some(SurfaceFilter {
-            corner_hz: f,
-            ..base.filter.unwrap_or_default()
-        });
-    }
-}
-
-/// The synchronization parameters of a variant (None: no sync control).
-pub fn sync_params(spec: &SyncSpec, params: &ControllerParamsFile) -> Option<SyncParams> {
-    let (mut p, tuned) = match spec.law {
-        SyncLaw::None => return None,
-        SyncLaw::Smc => (SyncParams::paper_smc(), params.sync.smc),
-        SyncLaw::Asmc => (SyncParams::paper_asmc(), params.sync.asmc),
-    };
-    if let Some(t) = tuned {
-        overlay(&mut p, &t);
-    }
-    overlay(&mut p, &spec.gains());
-    if spec.law == SyncLaw::Smc {
-        // The classical law of eq 17 (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
-        p.eps = DofVec::zeros();
-        p.tau = DofVec::zeros();
-    }
-    Some(p)
-}
-
-/// The synchronization parameters of a variant (None for `law = "none"`), validated.
-pub fn sync_params_for(
+/// The synchronization parameters of a variant (None for `law = "none"`), resolved and
+/// validated in one step: every gain from the variant's inline `sync = { ... }`, else from the
+/// parameter file's tuned `[sync.<law>]`; lambda, the boundary layer and the surface filter
+/// default to the library's values; `period` and the DOFs the law acts on (`active`: the DOFs
+/// with a reference, or the translations when none has one) are set before validation, and
+/// nothing changes the parameters after it. k and beta (and eps, tau for ASMC) have no default:
+/// without them the variant is refused with a message naming `tune-sync` (Table 4's own gains
+/// are worse than no sync on this plant, docs/sync-results.md).
+pub fn resolve_sync(
     spec: &VariantSpec,
     params: &ControllerParamsFile,
+    period: f64,
+    tracked: [bool; N_DOF],
 ) -> Result<Option<SyncParams>, VariantError> {
-    let p = sync_params(&spec.sync, params);
-    if let Some(s) = &p {
-        s.validate().map_err(|e| VariantError::Invalid {
-            variant: spec.name.clone(),
-            reason: format!("sync: {e}"),
-        })?;
+    let invalid = |reason: String| VariantError::Invalid {
+        variant: spec.name.clone(),
+        reason,
+    };
+    let (tuned, name) = match spec.sync.law {
+        SyncLaw::None => return Ok(None),
+        SyncLaw::Smc => (params.sync.smc, "smc"),
+        SyncLaw::Asmc => (params.sync.asmc, "asmc"),
+    };
+    let g = spec.sync.gains.or(tuned.unwrap_or_default());
+    let classical = spec.sync.law == SyncLaw::Smc;
+    let required: &[(&str, Option<f64>)] = if classical {
+        &[("k", g.k), ("beta", g.beta)]
+    } else {
+        &[("k", g.k), ("beta", g.beta), ("eps", g.eps), ("tau", g.tau)]
+    };
+    let missing: Vec<&str> = required
+        .iter()
+        .filter(|(_, v)| v.is_none())
+        .map(|(n, _)| *n)
+        .collect();
+    if !missing.is_empty() {
+        return Err(invalid(format!(
+            "no tuned {} gains ({} missing): tune them with `shaketable tune-sync SCENARIO.toml --out PARAMS.toml` and name that file in the scenario's `params`, or set them in the variant's `sync = {{ ... }}`",
+            name.to_uppercase(),
+            missing.join(", ")
+        )));
     }
-    Ok(p)
+    let unset = f64::NAN;
+    // The classical law of eq 17 (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
+    let (eps, tau) = if classical {
+        (0.0, 0.0)
+    } else {
+        (g.eps.unwrap_or(unset), g.tau.unwrap_or(unset))
+    };
+    let defaults = SyncParams::from_gains(crate::control::sync::ReachingGains {
+        k: g.k.unwrap_or(unset),
+        beta: g.beta.unwrap_or(unset),
+        eps,
+        tau,
+    });
+    let p = SyncParams {
+        lambda: g.lambda.map_or(defaults.lambda, DofVec::repeat),
+        switching: g
+            .boundary_layer
+            .map_or(defaults.switching, |width| Switching::BoundaryLayer { width }),
+        filter: match g.filter_hz {
+            Some(corner_hz) => Some(SurfaceFilter {
+                corner_hz,
+                ..defaults.filter.unwrap_or_default()
+            }),
+            None => defaults.filter,
+        },
+        period,
+        active: if tracked.iter().any(|&t| t) {
+            tracked
+        } else {
+            defaults.active
+        },
+        ..defaults
+    };
+    p.validate().map_err(|e| invalid(format!("sync: {e}")))?;
+    Ok(Some(p))
 }
 
 /// The observer a variant runs with (None: the variant has no DOB): the scenario's `f_q_hz`,
@@ -155,14 +173,7 @@ pub fn setup_for(
         b.validate().map_err(|e| invalid(e.to_string()))?;
         base.push(b);
     }
-    let mut sync = sync_params_for(spec, params)?;
-    if let Some(s) = &mut sync {
-        // The law acts on the DOFs that have a reference (all translations when none has).
-        s.period = ts;
-        if tracked.iter().any(|&t| t) {
-            s.active = tracked;
-        }
-    }
+    let sync = resolve_sync(spec, params, ts, tracked)?;
     let observer = match observer_choice(spec, params) {
         Some(ObserverChoice::FQ(f_q, _)) => Some(
             DobParams::try_new(f_q, QFilterKind::Eq37, ts, 0)
@@ -194,6 +205,7 @@ pub fn setup_for(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::params_file::SyncGains;
     use crate::experiment::scenario::ScenarioSpec;
 
     fn variant(text: &str) -> VariantSpec {
@@ -201,28 +213,62 @@ mod tests {
         ScenarioSpec::from_toml(&s).unwrap().variants.remove(0)
     }
 
+    const NONE_TRACKED: [bool; N_DOF] = [false; N_DOF];
+
     #[test]
-    fn sync_gains_take_the_variant_then_the_file_then_table_4() {
+    fn sync_gains_take_the_variant_then_the_file() {
         let mut file = ControllerParamsFile::default();
         file.sync.asmc = Some(SyncGains {
             k: Some(3.0),
             beta: Some(0.5),
+            eps: Some(0.2),
+            tau: Some(0.4),
             ..Default::default()
         });
         let v = variant("sync = { law = \"asmc\", beta = 0.7 }");
-        let p = sync_params(&v.sync, &file).unwrap();
+        let p = resolve_sync(&v, &file, 1e-3, NONE_TRACKED).unwrap().unwrap();
         assert_eq!(p.k[2], 3.0); // from the file
         assert_eq!(p.beta[2], 0.7); // from the variant
-        assert_eq!(p.eps[2], 4.0); // Table 4
-        assert_eq!(p.tau[2], 0.6);
+        assert_eq!((p.eps[2], p.tau[2]), (0.2, 0.4));
+        assert_eq!(
+            p.active,
+            [true, true, true, false, false, false],
+            "no reference: translations"
+        );
     }
 
     #[test]
-    fn smc_is_the_classical_law() {
-        let v = variant("sync = { law = \"smc\" }");
-        let p = sync_params(&v.sync, &ControllerParamsFile::default()).unwrap();
-        assert_eq!((p.k[0], p.beta[0], p.eps[0]), (6.4, 0.95, 0.0));
-        assert!(sync_params(&variant("").sync, &ControllerParamsFile::default()).is_none());
+    fn without_tuned_gains_the_variant_is_refused_naming_tune_sync() {
+        let v = variant("sync = { law = \"asmc\" }");
+        let e = resolve_sync(&v, &ControllerParamsFile::default(), 1e-3, NONE_TRACKED).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("tune-sync") && text.contains("k, beta, eps, tau"),
+            "{text}"
+        );
+        // SMC needs only k and beta.
+        let v = variant("sync = { law = \"smc\", k = 1.0 }");
+        let text = resolve_sync(&v, &ControllerParamsFile::default(), 1e-3, NONE_TRACKED)
+            .unwrap_err()
+            .to_string();
+        assert!(text.contains("(beta missing)"), "{text}");
+    }
+
+    #[test]
+    fn smc_is_the_classical_law_and_none_has_no_parameters() {
+        let v = variant("sync = { law = \"smc\", k = 6.4, beta = 0.95, eps = 3.0 }");
+        let mut tracked = NONE_TRACKED;
+        tracked[2] = true;
+        let p = resolve_sync(&v, &ControllerParamsFile::default(), 1e-3, tracked)
+            .unwrap()
+            .unwrap();
+        assert_eq!((p.k[0], p.beta[0], p.eps[0], p.tau[0]), (6.4, 0.95, 0.0, 0.0));
+        assert_eq!(p.active, tracked);
+        assert!(
+            resolve_sync(&variant(""), &ControllerParamsFile::default(), 1e-3, tracked)
+                .unwrap()
+                .is_none()
+        );
     }
 
     #[test]

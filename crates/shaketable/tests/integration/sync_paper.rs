@@ -10,7 +10,7 @@ use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{
     SyncExperiment, TuningSettings, asmc_fair_start, store, tune_manual, tune_optimize,
 };
-use shaketable::experiment::variant::sync_params_for;
+use shaketable::experiment::variant::resolve_sync;
 
 /// The paper's random scenario (+-1 mm, 0.1-30 Hz z), cut to 2.5 s (0.5 s settling left out).
 fn short_random() -> SyncExperiment {
@@ -99,10 +99,12 @@ fn tuning_from_zero_reduces_the_error_and_table_4_is_worse_than_none_on_this_pla
         max_evaluations: 40,
         ..TuningSettings::default()
     };
+    // Every reaching gain stated: the law has no default for them (tau is unused at eps = 0).
     let zero = shaketable::experiment::params_file::SyncGains {
         k: Some(0.0),
         beta: Some(0.0),
         eps: Some(0.0),
+        tau: Some(0.5),
         ..Default::default()
     };
     let at_zero = exp.evaluate(SyncLaw::Asmc, &zero, Some(&none)).unwrap();
@@ -119,7 +121,11 @@ fn tuning_from_zero_reduces_the_error_and_table_4_is_worse_than_none_on_this_pla
     // Table 4's gains (k = 8.6 in 0.1 mm per mm) on the default 10 Hz filtered surface make the
     // sync error worse than no control on this plant (docs/sync-results.md), worse than tuned.
     let table4 = exp
-        .evaluate(SyncLaw::Asmc, &Default::default(), Some(&none))
+        .evaluate(
+            SyncLaw::Asmc,
+            &shaketable::experiment::params_file::SyncGains::table_4(shaketable::control::sync::PAPER_ASMC),
+            Some(&none),
+        )
         .unwrap();
     assert!(table4.diverged || table4.sync_rms > none.sync_rms, "{table4:?}");
     assert!(table4.cost > tuned.tuned.cost);
@@ -153,7 +159,7 @@ fn tuned_gains_round_trip_through_the_parameter_file_into_the_controller() {
             ..Default::default()
         },
     );
-    let p = sync_params_for(&variant, &back).unwrap().unwrap();
+    let p = resolve_sync(&variant, &back, 1e-3, [false; 6]).unwrap().unwrap();
     assert_eq!(p.k[2], tuned.gains.k.unwrap());
     assert_eq!(p.eps[4], tuned.gains.eps.unwrap());
     assert_eq!(p.lambda[0], tuned.gains.lambda.unwrap());

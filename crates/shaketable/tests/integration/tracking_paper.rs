@@ -23,11 +23,18 @@ use shaketable::types::{Dof, N_DOF};
 fn tuned_asmc() -> SyncParams {
     let file: ControllerParamsFile =
         toml::from_str(include_str!("../../../../examples/tracking-params.toml")).unwrap();
-    let spec = shaketable::experiment::scenario::SyncSpec {
-        law: shaketable::experiment::scenario::SyncLaw::Asmc,
-        ..Default::default()
+    let spec = shaketable::experiment::scenario::VariantSpec {
+        name: "ASMC".into(),
+        base: Default::default(),
+        sync: shaketable::experiment::scenario::SyncSpec {
+            law: shaketable::experiment::scenario::SyncLaw::Asmc,
+            gains: Default::default(),
+        },
+        tracking: Default::default(),
     };
-    shaketable::experiment::variant::sync_params(&spec, &file).unwrap()
+    shaketable::experiment::variant::resolve_sync(&spec, &file, 1e-3, [false; 6])
+        .unwrap()
+        .unwrap()
 }
 
 /// The default plant, starting balanced (GBC charged the chambers during start-up).
