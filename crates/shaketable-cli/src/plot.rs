@@ -24,6 +24,8 @@ pub struct Series {
     pub label: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// Draw as unconnected markers (a scatter) instead of a line.
+    pub points: bool,
 }
 
 impl Series {
@@ -35,6 +37,18 @@ impl Series {
             label: label.into(),
             x,
             y,
+            points: false,
+        }
+    }
+
+    /// A scatter series: one marker per (x, y) pair, not thinned and not connected.
+    pub fn points(label: impl Into<String>, x: &[f64], y: &[f64]) -> Self {
+        let n = x.len().min(y.len());
+        Self {
+            label: label.into(),
+            x: x[..n].to_vec(),
+            y: y[..n].to_vec(),
+            points: true,
         }
     }
 }
@@ -180,11 +194,21 @@ where
                         x.is_finite() && y.is_finite() && (!p.log_x || **x > 0.0) && (!p.log_y || **y > 0.0)
                     })
                     .map(|(x, y)| (*x, *y));
-                chart
-                    .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                    .map_err(e)?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                if s.points {
+                    chart
+                        .draw_series(points.map(|p| Circle::new(p, 3, color.filled())))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
+                }
             }
             if p.series.len() > 1 || p.series.iter().any(|s| !s.label.is_empty()) {
                 chart
@@ -277,6 +301,7 @@ mod tests {
                 .log_x()
                 .log_y()
                 .with(Series::new("x", &x, &x)),
+            Panel::new("scatter", "x", "y").with(Series::points("pts", &x, &y)),
         ];
         let [svg, png] = save(&panels, &dir.join("test")).unwrap();
         assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
