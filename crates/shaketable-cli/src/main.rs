@@ -27,6 +27,9 @@ enum Command {
     Design(cmd::design::Args),
     /// Run a scenario on the simulated plant and compare controller variants.
     Run(cmd::run::Args),
+    /// Run a scenario over a grid or random sample of plant and controller parameters (in
+    /// parallel) and tabulate the metrics: how robust is a tuning?
+    Sweep(cmd::sweep::Args),
     /// Tune every servo valve of a table to a common step response (paper 4.1).
     TuneValves(cmd::tune_valves::Args),
     /// Tune the synchronization controller (SMC/ASMC) on the simulated plant.
@@ -62,6 +65,7 @@ fn main() -> std::process::ExitCode {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Design(a) => cmd::design::run(a),
         Command::Run(a) => cmd::run::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::TuneValves(a) => cmd::tune_valves::run(a),
         Command::TuneSync(a) => cmd::tune_sync::run(a),
         Command::Identify(a) => cmd::identify::run(a),

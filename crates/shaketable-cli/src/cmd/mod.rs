@@ -11,5 +11,6 @@ pub mod inverse;
 pub mod plant_server;
 pub mod run;
 pub mod spectrum;
+pub mod sweep;
 pub mod tune_sync;
 pub mod tune_valves;
