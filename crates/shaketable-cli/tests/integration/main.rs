@@ -5,4 +5,5 @@ mod examples_golden;
 mod hil;
 mod run_interlocks;
 mod run_observer_choice;
+mod sweep;
 mod tune_valves;

@@ -17,8 +17,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use rayon::prelude::*;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup};
 use shaketable::control::dof_state::DofState;
-use shaketable::experiment::closed_loop::{ClosedLoop, ClosedLoopSetup};
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
