@@ -1,13 +1,13 @@
 //! Offline runs: the closed loop of [`ClosedLoop`] against the simulated plant, recorded.
 
 use crate::Plant;
-use crate::control::dof_state::DofState;
-use crate::io::{TableCommand, TableMeasurement};
+use crate::io::TimingFlags;
 use crate::plant::{MultiTablePlant, PlantError};
 use crate::types::DofVec;
 
 use super::metrics::{DofErrorStats, ForceMaxima, TableTracking};
 use super::recording::Recording;
+use super::supervised::{Supervised, SupervisedError, SupervisedSetup, TickStatus};
 use crate::control::closed_loop::ClosedLoop;
 
 /// Errors of an offline run.
@@ -17,6 +17,10 @@ pub enum RunError {
     Plant(#[from] PlantError),
     #[error("the controller has {controller} tables but the plant has {plant}")]
     TableMismatch { controller: usize, plant: usize },
+    #[error("run set-up: {0}")]
+    Setup(#[from] crate::control::interlock::InterlockError),
+    #[error("{0}")]
+    Loop(String),
 }
 
 /// Metrics of one run (the JSON contract of `shaketable run`, per variant).
@@ -33,6 +37,8 @@ pub struct RunMetrics {
 
 /// Run `controller` on `plant` for `samples` controller periods (the reference length when
 /// `None`), calling `progress(k)` every 1000 samples. Metrics leave out the first `skip` samples.
+/// No interlock: this is [`Supervised::unsupervised`], the supervised run's own loop and
+/// recorder with nothing that stops it.
 pub fn run(
     plant: &mut MultiTablePlant,
     controller: &mut ClosedLoop,
@@ -47,43 +53,25 @@ pub fn run(
             plant: n_tables,
         });
     }
-    let n = samples.unwrap_or(controller.len());
     let dt = plant.period();
-    let mut rec = Recording::with_capacity(n_tables, n, dt);
-    let mut commands = vec![TableCommand::default(); n_tables];
-    let mut measurements = vec![TableMeasurement::default(); n_tables];
-    let mut forces = ForceMaxima::default();
-    let reference: Vec<DofState> = controller.reference().to_vec();
-    let last = reference.len() - 1;
-    // The first measurement: the plant at rest before any command.
-    plant.step(&commands, &mut measurements)?;
-    let h_if = plant.dof_matrices().h_if;
-    for k in 0..n {
-        controller.tick(k, &measurements, &mut commands);
-        plant.step(&commands, &mut measurements)?;
-        rec.time.push(k as f64 * dt);
-        rec.reference.push(reference[k.min(last)].pos);
-        for (t, table) in rec.tables.iter_mut().enumerate() {
-            let truth = plant.truth(t);
-            let base = controller.base(t);
-            let inner = h_if * truth.piston_force;
-            table.pose.push(truth.pose);
-            table.measured.push(base.dof_state().pos);
-            table.loop_reference.push(base.status().corrected_reference);
-            table.sync_correction.push(*controller.sync_correction(t));
-            table.actuator_force.push(truth.piston_force);
-            table.inner_force.push(inner);
-            table.valve_command.push(commands[t].valve);
-            if k >= skip {
-                forces.update(&truth.piston_force, &inner);
-            }
-        }
-        if k % 1000 == 999 {
-            progress(k + 1);
+    let setup = SupervisedSetup {
+        samples,
+        skip,
+        ..SupervisedSetup::paper_defaults(dt, plant.dof_matrices().clone())
+    };
+    let mut sup = Supervised::unsupervised(controller, setup, dt).map_err(RunError::Setup)?;
+    let plant_error = |e: SupervisedError<PlantError>| match e {
+        SupervisedError::Plant { source, .. } => RunError::Plant(source),
+        other => RunError::Loop(other.to_string()),
+    };
+    sup.start(plant).map_err(plant_error)?;
+    while let TickStatus::Continue = sup.tick(plant, TimingFlags::default()).map_err(plant_error)? {
+        if sup.ticks() % 1000 == 0 {
+            progress(sup.ticks());
         }
     }
-    let metrics = metrics_of(&rec, skip, forces);
-    Ok((rec, metrics))
+    let (recording, metrics, _) = sup.finish();
+    Ok((recording, metrics))
 }
 
 /// Tracking and synchronization metrics of a recording.
@@ -132,6 +120,7 @@ mod tests {
     use super::*;
     use crate::control::base::BaseLoopParams;
     use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
+    use crate::control::dof_state::DofState;
     use crate::plant::PlantParams;
 
     fn step_reference(n: usize, dt: f64, amplitude: f64) -> Vec<DofState> {

@@ -23,6 +23,8 @@
 //! ramp-down is reported in [`TripReport`]. [`Supervised::tick`] does not allocate: the recording
 //! is reserved for the reference plus the ramp.
 
+use std::borrow::BorrowMut;
+
 use serde::Serialize;
 
 use crate::control::interlock::{
@@ -122,9 +124,13 @@ pub enum TickStatus {
 /// The closed loop under the safety supervisor, stepwise. Build with [`Supervised::new`], call
 /// [`Supervised::start`] once (the first measurement), then [`Supervised::tick`] every period
 /// until it returns [`TickStatus::Done`], then [`Supervised::finish`].
-pub struct Supervised {
-    controller: ClosedLoop,
-    supervisor: SafetySupervisor,
+///
+/// This is the one run loop of the project: [`super::runner::run`] is the same loop built with
+/// [`Supervised::unsupervised`] (no interlock, nothing stops a diverging controller), so every
+/// run records its channels with the same code. `C` is the controller, owned or borrowed.
+pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
+    controller: C,
+    supervisor: Option<SafetySupervisor>,
     setup: SupervisedSetup,
     dt: f64,
     samples: usize,
@@ -140,18 +146,35 @@ pub struct Supervised {
     k: usize,
 }
 
-impl Supervised {
+impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     /// Supervise `controller` at period `dt`. Allocates the recording (reference + ramp).
-    pub fn new(controller: ClosedLoop, setup: SupervisedSetup, dt: f64) -> Result<Self, InterlockError> {
-        let n_tables = controller.num_tables();
+    pub fn new(controller: C, setup: SupervisedSetup, dt: f64) -> Result<Self, InterlockError> {
+        let n_tables = controller.borrow().num_tables();
         let supervisor = SafetySupervisor::new(setup.interlock, setup.ramp_s, n_tables)?;
+        Self::build(controller, Some(supervisor), setup, dt)
+    }
+
+    /// The same loop without the interlock (`setup.interlock` and `setup.ramp_s` unused): it
+    /// runs `setup.samples` periods (the reference length when None) whatever happens.
+    pub fn unsupervised(controller: C, setup: SupervisedSetup, dt: f64) -> Result<Self, InterlockError> {
+        let setup = SupervisedSetup { ramp_s: 0.0, ..setup };
+        Self::build(controller, None, setup, dt)
+    }
+
+    fn build(
+        controller: C,
+        supervisor: Option<SafetySupervisor>,
+        setup: SupervisedSetup,
+        dt: f64,
+    ) -> Result<Self, InterlockError> {
+        let n_tables = controller.borrow().num_tables();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(InterlockError::InvalidParam {
                 field: "dt",
                 reason: "must be finite and > 0",
             });
         }
-        let samples = setup.samples.unwrap_or(controller.len());
+        let samples = setup.samples.unwrap_or(controller.borrow().len());
         let capacity = samples + (setup.ramp_s / dt).ceil() as usize + 2;
         Ok(Self {
             supervisor,
@@ -179,9 +202,9 @@ impl Supervised {
         P: SupervisedPlant,
         P::Error: std::error::Error + 'static,
     {
-        if plant.num_tables() != self.controller.num_tables() {
+        if plant.num_tables() != self.controller.borrow().num_tables() {
             return Err(SupervisedError::TableMismatch {
-                controller: self.controller.num_tables(),
+                controller: self.controller.borrow().num_tables(),
                 plant: plant.num_tables(),
             });
         }
@@ -211,22 +234,36 @@ impl Supervised {
     {
         let k = self.k;
         let t = k as f64 * self.dt;
-        let mode = self.supervisor.reference(t, &mut self.ramp)?;
+        let mode = match &self.supervisor {
+            Some(supervisor) => supervisor.reference(t, &mut self.ramp)?,
+            None => SupervisorMode::Running,
+        };
         if mode != SupervisorMode::Running {
-            self.controller.override_reference(&self.ramp);
+            self.controller.borrow_mut().override_reference(&self.ramp);
         }
-        self.controller.tick(k, &self.measurements, &mut self.commands);
+        self.controller
+            .borrow_mut()
+            .tick(k, &self.measurements, &mut self.commands);
         plant
             .step(&self.commands, &mut self.measurements)
             .map_err(|source| SupervisedError::Plant { time_s: t, source })?;
         self.record(plant, k, t);
+        let Some(supervisor) = &mut self.supervisor else {
+            self.k += 1;
+            return Ok(if self.k >= self.samples {
+                TickStatus::Done
+            } else {
+                TickStatus::Continue
+            });
+        };
         let link = plant.link_flags();
+        let controller = self.controller.borrow();
         for (i, d) in self.dof_states.iter_mut().enumerate() {
-            *d = *self.controller.base(i).dof_state();
+            *d = *controller.base(i).dof_state();
         }
         if self.trip.is_none() {
             for (i, r) in self.ramp_from.iter_mut().enumerate() {
-                *r = *self.controller.tracked_reference(i);
+                *r = *controller.tracked_reference(i);
             }
             let input = InterlockInput {
                 time_s: t,
@@ -236,7 +273,7 @@ impl Supervised {
                 link,
                 timing,
             };
-            if let Some(trip) = self.supervisor.check(&input, &self.ramp_from)? {
+            if let Some(trip) = supervisor.check(&input, &self.ramp_from)? {
                 self.trip = Some(TripReport {
                     trip,
                     sample: k,
@@ -255,7 +292,7 @@ impl Supervised {
                 link,
                 timing,
             };
-            self.supervisor.check(&input, &self.ramp_from)?;
+            supervisor.check(&input, &self.ramp_from)?;
             self.track_ramp_sync();
         }
         self.k += 1;
@@ -279,13 +316,14 @@ impl Supervised {
         if rec.time.len() == rec.time.capacity() {
             return; // never reached: the capacity covers the reference and the ramp
         }
-        let reference = self.controller.reference();
+        let controller = self.controller.borrow();
+        let reference = controller.reference();
         rec.time.push(t);
         rec.reference.push(reference[k.min(reference.len() - 1)].pos);
         let h = &self.setup.dof;
         let scored = self.trip.is_none() && k >= self.setup.skip;
         for (i, table) in rec.tables.iter_mut().enumerate() {
-            let base = self.controller.base(i);
+            let base = controller.base(i);
             let truth = plant.ground_truth(i).unwrap_or_else(|| TrueState {
                 pose: h.h_h * self.measurements[i].lvdt,
                 piston_force: ActVec::zeros(),
@@ -294,7 +332,7 @@ impl Supervised {
             table.pose.push(truth.pose);
             table.measured.push(base.dof_state().pos);
             table.loop_reference.push(base.status().corrected_reference);
-            table.sync_correction.push(*self.controller.sync_correction(i));
+            table.sync_correction.push(*controller.sync_correction(i));
             table.actuator_force.push(truth.piston_force);
             table.inner_force.push(inner);
             table.valve_command.push(self.commands[i].valve);
@@ -350,7 +388,7 @@ impl Supervised {
 
     /// The controller.
     pub fn controller(&self) -> &ClosedLoop {
-        &self.controller
+        self.controller.borrow()
     }
 
     /// Metrics of the samples before the trip (all of them without one).
