@@ -3,6 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use anyhow::{Context, bail};
+
 use shaketable::analysis::frf::welch_h1;
 use shaketable::analysis::psd::welch_psd;
 use shaketable::analysis::spectrum::{log_spaced, response_spectrum};
@@ -10,7 +12,7 @@ use shaketable::experiment::recording::Recording;
 use shaketable::types::{ACT_NAMES, DOF_NAMES, Dof, N_DOF};
 
 use crate::cmd::run::{ObserverJson, RunReport, VariantRun};
-use crate::csv_input::write_columns;
+use crate::csv_input::CsvWriter;
 use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::LoadedScenario;
@@ -39,43 +41,67 @@ fn display_unit(dof: usize) -> (&'static str, f64) {
     }
 }
 
-/// Write every channel of a recording as CSV (SI units): time, reference, then per table the
-/// true pose, the measured pose, the sync correction, actuator and inner forces, valve commands.
-pub fn write_recording_csv(path: &Path, rec: &Recording) -> anyhow::Result<()> {
+/// Column names of [`write_recording_csv`], in order: `t_s`, `ref_<dof>`, then per table `n`
+/// `t<n>_pose_<dof>`, `t<n>_meas_<dof>`, `t<n>_sync_<dof>`, `t<n>_force_n_<act>`,
+/// `t<n>_inner_n_<act>` and `t<n>_valve_<act>`. These names are a contract with users' scripts.
+pub fn recording_headers(tables: usize) -> Vec<String> {
     let mut headers: Vec<String> = vec!["t_s".into()];
-    let mut columns: Vec<Vec<f64>> = vec![rec.time.clone()];
-    for (j, name) in DOF_NAMES.iter().enumerate() {
-        headers.push(format!("ref_{name}"));
-        columns.push(rec.reference.iter().map(|v| v[j]).collect());
-    }
-    for (t, table) in rec.tables.iter().enumerate() {
-        let n = t + 1;
-        let dof_groups = [
-            ("pose", &table.pose),
-            ("meas", &table.measured),
-            ("sync", &table.sync_correction),
-        ];
-        for (label, data) in dof_groups {
-            for (j, name) in DOF_NAMES.iter().enumerate() {
-                headers.push(format!("t{n}_{label}_{name}"));
-                columns.push(data.iter().map(|v| v[j]).collect());
-            }
+    headers.extend(DOF_NAMES.iter().map(|name| format!("ref_{name}")));
+    for n in 1..=tables {
+        for label in ["pose", "meas", "sync"] {
+            headers.extend(DOF_NAMES.iter().map(|name| format!("t{n}_{label}_{name}")));
         }
-        let act_groups = [
-            ("force_n", &table.actuator_force),
-            ("inner_n", &table.inner_force),
-            ("valve", &table.valve_command),
-        ];
-        for (label, data) in act_groups {
-            for (i, name) in ACT_NAMES.iter().enumerate() {
-                headers.push(format!("t{n}_{label}_{name}"));
-                columns.push(data.iter().map(|v| v[i]).collect());
-            }
+        for label in ["force_n", "inner_n", "valve"] {
+            headers.extend(ACT_NAMES.iter().map(|name| format!("t{n}_{label}_{name}")));
         }
     }
-    let h: Vec<&str> = headers.iter().map(String::as_str).collect();
-    let c: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
-    write_columns(path, &h, &c)
+    headers
+}
+
+/// The values of sample `r` in the order of [`recording_headers`].
+fn recording_row(rec: &Recording, r: usize) -> impl Iterator<Item = f64> + '_ {
+    let tables = rec.tables.iter().flat_map(move |table| {
+        let dofs = [&table.pose, &table.measured, &table.sync_correction];
+        let acts = [&table.actuator_force, &table.inner_force, &table.valve_command];
+        dofs.into_iter()
+            .flat_map(move |d| d[r].iter().copied())
+            .chain(acts.into_iter().flat_map(move |a| a[r].iter().copied()))
+    });
+    std::iter::once(rec.time[r])
+        .chain(rec.reference[r].iter().copied())
+        .chain(tables)
+}
+
+/// Write every channel of a recording as CSV (SI units): time, reference, then per table the
+/// true pose, the measured pose, the sync correction, actuator and inner forces, valve commands
+/// (columns named by [`recording_headers`]). Values are written in their shortest form that
+/// reads back to the same `f64`, a row at a time, without copying the channels.
+pub fn write_recording_csv(path: &Path, rec: &Recording) -> anyhow::Result<()> {
+    let rows = rec.time.len();
+    let lengths = std::iter::once(rec.reference.len()).chain(rec.tables.iter().flat_map(|t| {
+        [
+            t.pose.len(),
+            t.measured.len(),
+            t.sync_correction.len(),
+            t.actuator_force.len(),
+            t.inner_force.len(),
+            t.valve_command.len(),
+        ]
+    }));
+    if let Some(len) = lengths.into_iter().find(|&len| len != rows) {
+        bail!("internal: a recorded channel has {len} samples, the time axis {rows}");
+    }
+    let headers = recording_headers(rec.tables.len());
+    let names: Vec<&str> = headers.iter().map(String::as_str).collect();
+    let mut writer = CsvWriter::create(path, &names)?;
+    (|| {
+        for r in 0..rows {
+            writer.row(recording_row(rec, r))?;
+        }
+        writer.finish()
+    })()
+    .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
 }
 
 /// The metrics as a plain-text table.
@@ -408,4 +434,121 @@ pub fn write_run_report(
         "## Files\n\nEvery channel of each variant is in `<variant>.csv` (SI units: m, rad, N, normalised valve commands)."
     );
     write_text(&out.join("report.md"), &md)
+}
+
+#[cfg(test)]
+mod tests {
+    use shaketable::experiment::recording::TableRecording;
+    use shaketable::types::{ActVec, DofVec};
+
+    use super::*;
+    use crate::csv_input::Table;
+
+    /// The column names as the recording CSV has always spelled them.
+    fn contract_headers(tables: usize) -> Vec<String> {
+        let mut headers = vec!["t_s".to_string()];
+        for name in DOF_NAMES {
+            headers.push(format!("ref_{name}"));
+        }
+        for n in 1..=tables {
+            for label in ["pose", "meas", "sync"] {
+                for name in DOF_NAMES {
+                    headers.push(format!("t{n}_{label}_{name}"));
+                }
+            }
+            for label in ["force_n", "inner_n", "valve"] {
+                for name in ACT_NAMES {
+                    headers.push(format!("t{n}_{label}_{name}"));
+                }
+            }
+        }
+        headers
+    }
+
+    #[test]
+    fn recording_csv_reads_back_bit_for_bit_under_the_contract_names() {
+        let mut s: u64 = 0x0DDB_1A5E_5BAD_5EED;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            // Mixed magnitudes: forces of 1e5 N down to sync corrections of 1e-9 m.
+            let mantissa = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            mantissa * 10f64.powi((s % 15) as i32 - 9)
+        };
+        let n = 2_000;
+        let dt = 1.0 / 1024.0;
+        let mut rec = Recording::with_capacity(2, n, dt);
+        for k in 0..n {
+            rec.time.push(k as f64 * dt);
+            rec.reference.push(DofVec::from_fn(|_, _| next()));
+        }
+        for table in &mut rec.tables {
+            let dof =
+                |next: &mut dyn FnMut() -> f64| (0..n).map(|_| DofVec::from_fn(|_, _| next())).collect();
+            let act =
+                |next: &mut dyn FnMut() -> f64| (0..n).map(|_| ActVec::from_fn(|_, _| next())).collect();
+            *table = TableRecording {
+                pose: dof(&mut next),
+                measured: dof(&mut next),
+                loop_reference: dof(&mut next),
+                sync_correction: dof(&mut next),
+                actuator_force: act(&mut next),
+                inner_force: act(&mut next),
+                valve_command: act(&mut next),
+            };
+        }
+        let path = std::env::temp_dir().join(format!("shaketable-recording-{}.csv", std::process::id()));
+        write_recording_csv(&path, &rec).unwrap();
+        let t = Table::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(t.headers, contract_headers(2));
+        assert_eq!(t.headers, recording_headers(2));
+        assert_eq!(t.rows(), n);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(t.column("t_s").unwrap()), bits(&rec.time));
+        for (j, name) in DOF_NAMES.iter().enumerate() {
+            let want: Vec<f64> = rec.reference.iter().map(|v| v[j]).collect();
+            assert_eq!(
+                bits(t.column(&format!("ref_{name}")).unwrap()),
+                bits(&want),
+                "ref_{name}"
+            );
+        }
+        for (i, table) in rec.tables.iter().enumerate() {
+            let n = i + 1;
+            for (label, data) in [
+                ("pose", &table.pose),
+                ("meas", &table.measured),
+                ("sync", &table.sync_correction),
+            ] {
+                for (j, name) in DOF_NAMES.iter().enumerate() {
+                    let col = format!("t{n}_{label}_{name}");
+                    let want: Vec<f64> = data.iter().map(|v| v[j]).collect();
+                    assert_eq!(bits(t.column(&col).unwrap()), bits(&want), "{col}");
+                }
+            }
+            for (label, data) in [
+                ("force_n", &table.actuator_force),
+                ("inner_n", &table.inner_force),
+                ("valve", &table.valve_command),
+            ] {
+                for (j, name) in ACT_NAMES.iter().enumerate() {
+                    let col = format!("t{n}_{label}_{name}");
+                    let want: Vec<f64> = data.iter().map(|v| v[j]).collect();
+                    assert_eq!(bits(t.column(&col).unwrap()), bits(&want), "{col}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ragged_recording_is_refused() {
+        let mut rec = Recording::with_capacity(1, 2, 0.001);
+        rec.time = vec![0.0, 0.001];
+        rec.reference = vec![DofVec::zeros(); 2];
+        let path = std::env::temp_dir().join(format!("shaketable-ragged-{}.csv", std::process::id()));
+        let err = write_recording_csv(&path, &rec).unwrap_err().to_string();
+        assert!(err.contains("0 samples"), "{err}");
+    }
 }
