@@ -20,13 +20,19 @@
 
 use std::borrow::Cow;
 use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, BufWriter, Read, Write};
 use std::path::Path;
 
 use anyhow::{Context, anyhow, bail};
 
 /// Longest part of a cell or a column name that an error message repeats, in characters.
 pub const ECHO_CHARS: usize = 60;
+
+/// Bytes read from a file at a time by [`Table::read`].
+const READ_BLOCK: usize = 1 << 18;
+
+/// The UTF-8 byte-order mark, skipped before the header.
+const BOM: &[u8] = b"\xEF\xBB\xBF";
 
 /// A numeric table read from CSV: column names and column-major data.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +46,7 @@ pub struct Table {
 impl Table {
     /// Parse CSV text with a header row. Every cell must be a finite number.
     /// `source` names the file in errors.
+    #[allow(dead_code)] // the commands read files (`read`); tests and the parse bench use text
     pub fn parse(text: &str, source: &str) -> anyhow::Result<Self> {
         Self::parse_bytes(text.as_bytes(), source)
     }
@@ -48,27 +55,61 @@ impl Table {
     /// so anything else in them is reported as a cell that is not a number).
     /// `source` names the file in errors.
     pub fn parse_bytes(bytes: &[u8], source: &str) -> anyhow::Result<Self> {
-        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-        let mut scan = Scan {
-            buf: bytes,
-            pos: 0,
-            line: 1,
-        };
-        let headers = header_row(&mut scan, source)?;
-        let mut columns = vec![Vec::new(); headers.len()];
-        while scan.next_record() {
-            data_row(&mut scan, &headers, &mut columns, source)?;
-        }
-        if columns[0].is_empty() {
-            bail!("{source}: no data rows after the header");
-        }
-        Ok(Self { headers, columns })
+        let mut builder = Builder::new(source);
+        builder.feed(bytes.strip_prefix(BOM).unwrap_or(bytes), true)?;
+        builder.finish()
     }
 
-    /// Read and parse a CSV file.
+    /// Read and parse a CSV file, a block at a time: memory holds the columns and one block
+    /// (a little more only while a quoted cell or a line runs past a block).
     pub fn read(path: &Path) -> anyhow::Result<Self> {
-        let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-        Self::parse_bytes(&bytes, &path.display().to_string())
+        let file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Self::read_from(file, &path.display().to_string(), READ_BLOCK)
+    }
+
+    /// Parse CSV from a reader in blocks of `block` bytes (as [`Table::read`] does with a file).
+    /// Errors are those of [`Table::parse_bytes`], or "cannot read `source`" with the I/O error.
+    pub fn read_from(mut input: impl Read, source: &str, block: usize) -> anyhow::Result<Self> {
+        let block = block.max(1);
+        let mut builder = Builder::new(source);
+        let mut buf: Vec<u8> = Vec::new();
+        let mut start = 0; // first byte not parsed yet
+        let mut want = block.max(BOM.len());
+        let mut first = true;
+        loop {
+            buf.drain(..start);
+            start = 0;
+            let got = input
+                .by_ref()
+                .take(want as u64)
+                .read_to_end(&mut buf)
+                .with_context(|| format!("cannot read {source}"))?;
+            let last = got < want;
+            if first && (buf.len() >= BOM.len() || last) {
+                first = false;
+                if buf.starts_with(BOM) {
+                    start = BOM.len();
+                }
+            }
+            // Parse up to the last line feed (records never end inside a `\r\n` that way).
+            let text = &buf[start..];
+            let cut = if last {
+                Some(text.len())
+            } else {
+                text.iter().rposition(|&b| b == b'\n').map(|i| i + 1)
+            };
+            let used = match cut {
+                Some(cut) if !first => builder.feed(&text[..cut], last)?,
+                _ => 0,
+            };
+            if last {
+                return builder.finish();
+            }
+            start += used;
+            // No progress (a line or quoted cell longer than what is held): read as much again
+            // as is held, so a long record costs linear time.
+            want = if used == 0 { buf.len().max(block) } else { block };
+        }
     }
 
     /// Number of data rows.
@@ -167,7 +208,8 @@ fn line_ends(bytes: &[u8]) -> usize {
         .count()
 }
 
-/// A quoted cell that opens on this line never closes.
+/// A quoted cell that opens on this line does not close in the text at hand.
+#[derive(Debug)]
 struct Unclosed {
     line: usize,
 }
@@ -178,6 +220,98 @@ impl Unclosed {
             "{source}: line {}: a quoted cell opens here and is never closed",
             self.line
         )
+    }
+}
+
+/// Why a record did not parse: a quoted cell that runs past the text at hand (which more input
+/// may close), or an error in the record.
+enum Stop {
+    Unclosed(Unclosed),
+    Error(anyhow::Error),
+}
+
+impl From<Unclosed> for Stop {
+    fn from(u: Unclosed) -> Self {
+        Self::Unclosed(u)
+    }
+}
+
+impl From<anyhow::Error> for Stop {
+    fn from(e: anyhow::Error) -> Self {
+        Self::Error(e)
+    }
+}
+
+/// The table as it is being read: the header once it is known, the columns so far, and the
+/// line the next text starts on.
+struct Builder<'s> {
+    source: &'s str,
+    headers: Option<Vec<String>>,
+    columns: Vec<Vec<f64>>,
+    line: usize,
+}
+
+impl<'s> Builder<'s> {
+    fn new(source: &'s str) -> Self {
+        Self {
+            source,
+            headers: None,
+            columns: Vec::new(),
+            line: 1,
+        }
+    }
+
+    /// Parse the records of `text`, which starts where a record may start and ends at a line
+    /// end (or, with `last`, at the end of the input). Returns the bytes used: all of them, or
+    /// up to the start of a record whose quoted cell runs past the end (unless `last`, where
+    /// that is an error).
+    fn feed(&mut self, text: &[u8], last: bool) -> anyhow::Result<usize> {
+        let source = self.source;
+        let mut scan = Scan {
+            buf: text,
+            pos: 0,
+            line: self.line,
+        };
+        while scan.next_record() {
+            let at = scan;
+            let rows = self.columns.first().map_or(0, Vec::len);
+            let done = match &self.headers {
+                None => header_row(&mut scan, source).map(|h| {
+                    self.columns = vec![Vec::new(); h.len()];
+                    self.headers = Some(h);
+                }),
+                Some(headers) => data_row(&mut scan, headers, &mut self.columns, source),
+            };
+            match done {
+                Ok(()) => {}
+                Err(Stop::Unclosed(_)) if !last => {
+                    // Try this record again with more text.
+                    for c in &mut self.columns {
+                        c.truncate(rows);
+                    }
+                    self.line = at.line;
+                    return Ok(at.pos);
+                }
+                Err(Stop::Unclosed(u)) => return Err(u.error(source)),
+                Err(Stop::Error(e)) => return Err(e),
+            }
+        }
+        self.line = scan.line;
+        Ok(scan.pos)
+    }
+
+    fn finish(self) -> anyhow::Result<Table> {
+        let source = self.source;
+        let Some(headers) = self.headers else {
+            bail!("{source}: the header row is empty");
+        };
+        if self.columns[0].is_empty() {
+            bail!("{source}: no data rows after the header");
+        }
+        Ok(Table {
+            headers,
+            columns: self.columns,
+        })
     }
 }
 
@@ -319,14 +453,11 @@ impl<'a> Scan<'a> {
     }
 }
 
-fn header_row(scan: &mut Scan<'_>, source: &str) -> anyhow::Result<Vec<String>> {
-    if !scan.next_record() {
-        bail!("{source}: the header row is empty");
-    }
+fn header_row(scan: &mut Scan<'_>, source: &str) -> Result<Vec<String>, Stop> {
     let line = scan.line;
     let mut headers = Vec::new();
     loop {
-        let cell = scan.cell().map_err(|e| e.error(source))?;
+        let cell = scan.cell()?;
         let name = String::from_utf8(cell.into_owned())
             .map_err(|_| anyhow!("{source}: line {line}: the header row is not UTF-8 text"))?;
         headers.push(name);
@@ -337,7 +468,7 @@ fn header_row(scan: &mut Scan<'_>, source: &str) -> anyhow::Result<Vec<String>> 
     }
     scan.end_line();
     if headers.iter().all(String::is_empty) {
-        bail!("{source}: the header row is empty");
+        return Err(anyhow!("{source}: the header row is empty").into());
     }
     Ok(headers)
 }
@@ -348,25 +479,25 @@ fn data_row(
     headers: &[String],
     columns: &mut [Vec<f64>],
     source: &str,
-) -> anyhow::Result<()> {
+) -> Result<(), Stop> {
     let line = scan.line;
-    let row = Scan {
-        buf: scan.buf,
-        pos: scan.pos,
-        line,
-    };
+    let row = *scan;
     // A row with the wrong number of cells is reported as such, before any cell in it.
-    let wrong_count = || -> Option<anyhow::Error> {
+    let wrong_count = || -> Option<Stop> {
         match row.count_cells() {
             Ok(n) if n == headers.len() => None,
-            Ok(n) => Some(anyhow!(
-                "{source}: line {line}: {n} cells, but the header has {} columns",
-                headers.len()
-            )),
-            Err(e) => Some(e.error(source)),
+            Ok(n) => Some(
+                anyhow!(
+                    "{source}: line {line}: {n} cells, but the header has {} columns",
+                    headers.len()
+                )
+                .into(),
+            ),
+            Err(u) => Some(u.into()),
         }
     };
-    let count_error = || wrong_count().unwrap_or_else(|| anyhow!("{source}: line {line}: malformed row"));
+    let count_error =
+        || wrong_count().unwrap_or_else(|| anyhow!("{source}: line {line}: malformed row").into());
     for (col, column) in columns.iter_mut().enumerate() {
         if col > 0 {
             if scan.peek() != Some(b',') {
@@ -378,33 +509,35 @@ fn data_row(
         let value = match scan.number() {
             Some(value) => value,
             None => {
-                let cell = scan.cell().map_err(|e| e.error(source))?;
+                let cell = scan.cell()?;
                 match fast_float2::parse::<f64, _>(&*cell) {
                     Ok(value) => value,
                     Err(_) => {
-                        if let Some(e) = wrong_count() {
-                            return Err(e);
+                        if let Some(stop) = wrong_count() {
+                            return Err(stop);
                         }
-                        bail!(
+                        return Err(anyhow!(
                             "{source}: line {line}, column '{}': '{}' is not a number",
                             clip(headers[col].as_bytes()),
                             clip(&cell)
-                        );
+                        )
+                        .into());
                     }
                 }
             }
         };
         if !value.is_finite() {
-            if let Some(e) = wrong_count() {
-                return Err(e);
+            if let Some(stop) = wrong_count() {
+                return Err(stop);
             }
             scan.pos = start;
-            let cell = scan.cell().map_err(|e| e.error(source))?;
-            bail!(
+            let cell = scan.cell()?;
+            return Err(anyhow!(
                 "{source}: line {line}, column '{}': value {} is not finite",
                 clip(headers[col].as_bytes()),
                 clip(&cell)
-            );
+            )
+            .into());
         }
         column.push(value);
     }
@@ -847,5 +980,66 @@ mod tests {
         let path = temp_file("ragged");
         let err = write_columns(&path, &["a", "b"], &[&[1.0, 2.0], &[1.0]]).unwrap_err();
         assert!(err.to_string().contains("'b' has 1 rows"), "{err}");
+    }
+
+    #[test]
+    fn block_reading_matches_whole_text_parsing() {
+        let mut inputs: Vec<Vec<u8>> = [
+            "t,u\n0,1\n1,abc\n",
+            "# exported\nt,u\n\n0,1\n   \n# note\n1,2\n",
+            "\u{feff}t,u\r\n 0 ,\t1\r\n1,2",
+            "t,u\r0,1\r1,x\r",
+            "\"t\", \"force,\nN\" \n0,\"1\"\n\"2\",\"3\n\"\n",
+            "t,u\n0,\"1\n",
+            "t,\"u\n0,1\n",
+            "t,u,y\n0,1,2\n1\n",
+            "t,u\n0,1,2\n",
+            "t,u\n0,inf\n",
+            "",
+            "t,u\n",
+            "\u{feff}",
+            "\u{feff}a",
+        ]
+        .iter()
+        .map(|s| s.as_bytes().to_vec())
+        .collect();
+        let mut s = 0x51ED_2701_F00D_CAFE;
+        let alphabet = b"0123456789.,,,\"\n\n\r# e-+x";
+        for len in [3, 10, 40, 200, 2000] {
+            for _ in 0..30 {
+                let mut text = b"a,b,c\n".to_vec();
+                text.extend((0..len).map(|_| alphabet[xorshift(&mut s) as usize % alphabet.len()]));
+                inputs.push(text);
+            }
+        }
+        let mut text = String::from("t,u,y\n");
+        for i in 0..3000 {
+            text.push_str(&format!("{},{},{}\n", i as f64 * 1e-3, (i as f64).sin(), i % 7));
+        }
+        inputs.push(text.into_bytes());
+        for input in &inputs {
+            let whole = Table::parse_bytes(input, "x.csv").map_err(|e| e.to_string());
+            for block in [1, 2, 3, 5, 7, 16, 64, 4096] {
+                let blocks = Table::read_from(input.as_slice(), "x.csv", block).map_err(|e| e.to_string());
+                assert_eq!(
+                    blocks,
+                    whole,
+                    "block {block}: {:?}",
+                    String::from_utf8_lossy(input)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_line_is_read_in_linear_time() {
+        // 20 MB without a line end, read in 4 kB blocks: quadratic re-scanning would take minutes.
+        let mut text = b"t,u\n0,".to_vec();
+        text.extend(std::iter::repeat_n(b'7', 20_000_000));
+        text.extend_from_slice(b"x\n");
+        let err = Table::read_from(text.as_slice(), "x.csv", 4096)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("line 2, column 'u'") && err.len() < 160, "{err}");
     }
 }
