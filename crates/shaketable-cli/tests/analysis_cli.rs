@@ -189,3 +189,45 @@ fn drive_refuses_over_stroke_and_fits_when_asked() {
     assert!(csv.starts_with("t,pos,vel,acc\n"));
     assert_eq!(csv.lines().count(), 1 + v["samples"].as_u64().unwrap() as usize);
 }
+
+#[test]
+fn frf_refuses_constant_columns_naming_them() {
+    let dir = temp_dir("frfconst");
+    let noise = |i: usize| ((i * 7919) % 1013) as f64 / 1013.0 - 0.5;
+    let table = |rows: usize, u: &dyn Fn(usize) -> f64, y: &dyn Fn(usize) -> f64| {
+        let mut s = String::from("t,u,y\n");
+        for i in 0..rows {
+            s.push_str(&format!("{},{},{}\n", i as f64 * 1e-3, u(i), y(i)));
+        }
+        s
+    };
+    let cases = [
+        (
+            "zero_u.csv",
+            table(4096, &|_| 0.0, &noise),
+            "column 'u' (the input) is constant (0 on every row)",
+        ),
+        (
+            "const_y.csv",
+            table(4096, &noise, &|_| 1.5),
+            "column 'y' (the output) is constant (1.5 on every row)",
+        ),
+        // Moves only after row 1024, which the single segment does not reach.
+        (
+            "tail_u.csv",
+            table(1500, &|i| if i < 1024 { 2.0 } else { noise(i) }, &noise),
+            "column 'u' (the input) has no power in any frequency bin: it is constant over the first 1024 rows",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let (ok, out, err) = run(bin()
+            .arg("frf")
+            .arg(&p)
+            .args(["--input", "u", "--output", "y", "--fs", "1000"]));
+        assert!(!ok, "{name} should fail: {out}");
+        assert!(err.contains(want) && err.contains(name), "{name}: {err}");
+        assert!(!out.contains("NaN"), "{name}: {out}");
+    }
+}

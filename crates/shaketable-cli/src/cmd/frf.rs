@@ -86,6 +86,19 @@ fn csv_table(points: &[PointJson]) -> String {
     s
 }
 
+/// Refuse a column with the same value on every row: H1 divides by the input's power, which is
+/// zero once the mean is removed, and a constant output has no response to show.
+fn check_varies(source: &str, name: &str, role: &str, x: &[f64]) -> anyhow::Result<()> {
+    if let Some((&first, rest)) = x.split_first()
+        && rest.iter().all(|&v| v == first)
+    {
+        bail!(
+            "{source}: column '{name}' (the {role}) is constant ({first} on every row): it has no frequency content to estimate a response from"
+        );
+    }
+    Ok(())
+}
+
 /// Run `shaketable frf`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let table = Table::read(&args.data)?;
@@ -106,7 +119,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let x = table.column(&args.input).with_context(|| source.clone())?;
     let y = table.column(&args.output).with_context(|| source.clone())?;
+    check_varies(&source, &args.input, "input", x)?;
+    check_varies(&source, &args.output, "output", y)?;
     let est = welch_h1(x, y, fs, args.nperseg).with_context(|| format!("FRF of {source}"))?;
+    // A column can vary and still have no power: when it is constant over the rows that the
+    // segments cover and moves only in the tail that no segment reaches.
+    let covered = (est.segments - 1) * (args.nperseg / 2) + args.nperseg;
+    let dead = [
+        (&args.input, "input", est.h.iter().skip(1).all(|h| !h.is_finite())),
+        (
+            &args.output,
+            "output",
+            est.h.iter().skip(1).all(|h| h.norm() == 0.0),
+        ),
+    ];
+    if let Some((name, role, _)) = dead.iter().find(|d| d.2) {
+        bail!(
+            "{source}: column '{name}' (the {role}) has no power in any frequency bin: it is constant over the first {covered} rows, which the {} segments of {} samples cover",
+            est.segments,
+            args.nperseg
+        );
+    }
     let pts = points(&est);
     match args.format {
         Format::Json => output::print_json(&FrfJson {
@@ -120,7 +153,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })?,
         Format::Csv => print!("{}", csv_table(&pts)),
         Format::Text | Format::Md => {
-            println!(
+            // Built whole and printed with one write.
+            let mut s = String::new();
+            let _ = writeln!(
+                s,
                 "H1 FRF {} -> {} from {source} ({} rows): fs {fs} Hz, nperseg {} ({:.4} Hz bins), {} segments (Hann, 50 % overlap)",
                 args.input,
                 args.output,
@@ -129,8 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 fs / args.nperseg as f64,
                 est.segments
             );
-            println!("| freq [Hz] | |H| [dB] | phase [deg] | coherence |");
-            println!("|---|---|---|---|");
+            s.push_str("| freq [Hz] | |H| [dB] | phase [deg] | coherence |\n|---|---|---|---|\n");
             // About 30 log-spaced rows; the full table is in --format csv or --out.
             let n = pts.len();
             let mut last = usize::MAX;
@@ -141,11 +176,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 }
                 last = k;
                 let p = &pts[k];
-                println!(
+                let _ = writeln!(
+                    s,
                     "| {:.3} | {:.2} | {:.1} | {:.4} |",
                     p.freq_hz, p.magnitude_db, p.phase_deg, p.coherence
                 );
             }
+            print!("{s}");
         }
     }
     if let Some(dir) = &args.out {
