@@ -653,6 +653,7 @@ pub fn write_columns(path: &Path, headers: &[&str], columns: &[&[f64]]) -> anyho
     .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
