@@ -13,7 +13,15 @@ use clap::{Parser, Subcommand};
 /// Design, simulate and control multi-table electro-hydraulic earthquake shaking tables
 /// (after Zhang et al., Appl. Sci. 2016, 6, 220).
 #[derive(Debug, Parser)]
-#[command(name = "shaketable", version, about, long_about = None)]
+#[command(
+    name = "shaketable",
+    version,
+    about,
+    long_about = None,
+    after_help = "Exit status: 0 when everything ran to the end; 3 when a run completed (report written) \
+but a controller variant tripped the safety interlocks (`run`, `control`); 1 on errors (bad \
+input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -79,6 +87,10 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) if err.downcast_ref::<output::VariantsTripped>().is_some() => {
+            eprintln!("note: {err:#}");
+            std::process::ExitCode::from(output::EXIT_TRIPPED)
+        }
         Err(err) => {
             eprintln!("error: {err:#}");
             std::process::ExitCode::FAILURE

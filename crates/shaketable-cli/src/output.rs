@@ -29,6 +29,67 @@ pub fn ensure_dir(dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
 }
 
+/// Create `dir` and check that files can be written in it, before any long computation whose
+/// results would otherwise be lost at the end (a probe file is created and removed).
+pub fn ensure_writable_dir(dir: &Path) -> anyhow::Result<()> {
+    ensure_dir(dir)?;
+    let probe = dir.join(format!(".shaketable-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("cannot write in the output directory {}", dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// A run that completed with its report written, but in which some controller variants were
+/// stopped by the safety interlocks: the command exits with [`EXIT_TRIPPED`], not 0.
+#[derive(Debug)]
+pub struct VariantsTripped {
+    /// Variants that tripped.
+    pub tripped: usize,
+    /// Variants run.
+    pub variants: usize,
+    /// Their names, comma-separated.
+    pub names: String,
+}
+
+impl std::fmt::Display for VariantsTripped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} of {} variant(s) tripped the safety interlocks (report complete): {}",
+            self.tripped, self.variants, self.names
+        )
+    }
+}
+
+impl std::error::Error for VariantsTripped {}
+
+impl VariantsTripped {
+    /// `Err(VariantsTripped)` when any of `(name, tripped)` tripped, else `Ok(())`.
+    pub fn check<'a>(runs: impl IntoIterator<Item = (&'a str, bool)>) -> anyhow::Result<()> {
+        let mut variants = 0;
+        let mut names = Vec::new();
+        for (name, tripped) in runs {
+            variants += 1;
+            if tripped {
+                names.push(name);
+            }
+        }
+        if names.is_empty() {
+            return Ok(());
+        }
+        Err(VariantsTripped {
+            tripped: names.len(),
+            variants,
+            names: names.join(", "),
+        }
+        .into())
+    }
+}
+
+/// Exit status of a completed run in which a variant tripped (documented in `--help`).
+pub const EXIT_TRIPPED: u8 = 3;
+
 /// Write a text file, with the path in the error.
 pub fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))

@@ -27,7 +27,7 @@ use shaketable_rt::{
 };
 
 use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
-use crate::output::{Format, ensure_dir, print_json};
+use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
 use crate::report;
 use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
 
@@ -160,7 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{}-hil", scn.spec.name)));
-    ensure_dir(&out)?;
+    ensure_writable_dir(&out)?;
     let start = Instant::now();
     let mut failure: Option<SupervisedError<RtError>> = sup.start(&mut net).err();
     let mut lp = FixedRateLoop::new(LoopConfig {
@@ -261,5 +261,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("wrote {}", out.display());
         }
     }
-    Ok(())
+    VariantsTripped::check([(spec.name.as_str(), doc.trip.is_some())])
 }

@@ -14,7 +14,7 @@ use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_superv
 use shaketable::experiment::variant::{observer_choice, setup_for};
 use shaketable::plant::MultiTablePlant;
 
-use crate::output::{Format, ensure_dir, print_json};
+use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
 use crate::progress;
 use crate::report;
 use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
@@ -231,6 +231,12 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scn = load(&args.scenario, &args.overrides.overrides())?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&scn.spec.name));
+    // Before the simulation: an unwritable output directory must not cost the results.
+    ensure_writable_dir(&out)?;
     let start = Instant::now();
     let supervision = if args.no_interlocks {
         Supervision::None
@@ -239,11 +245,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let runs = run_scenario(&scn, supervision, args.quiet)?;
     let wall = start.elapsed().as_secs_f64();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scn.spec.name));
-    ensure_dir(&out)?;
     if !args.no_csv {
         for r in &runs {
             report::write_recording_csv(&out.join(format!("{}.csv", report::slug(&r.name))), &r.recording)?;
@@ -258,5 +259,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("wrote {}", out.display());
         }
     }
-    Ok(())
+    VariantsTripped::check(runs.iter().map(|r| (r.name.as_str(), r.trip.is_some())))
 }

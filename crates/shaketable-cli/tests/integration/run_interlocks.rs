@@ -39,7 +39,8 @@ initial_charge = "static_load"
     p
 }
 
-fn run_json(scenario: &std::path::Path, extra: &[&str]) -> (bool, Value, String) {
+/// Exit code, JSON document and stderr of `run`.
+fn run_json(scenario: &std::path::Path, extra: &[&str]) -> (Option<i32>, Value, String) {
     let out = Command::new(BIN)
         .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
         .arg(scenario.parent().unwrap().join("out"))
@@ -49,7 +50,7 @@ fn run_json(scenario: &std::path::Path, extra: &[&str]) -> (bool, Value, String)
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     let json = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
-    (out.status.success(), json, stderr)
+    (out.status.code(), json, stderr)
 }
 
 #[test]
@@ -58,21 +59,23 @@ fn a_limit_below_the_reference_trips_and_no_interlocks_does_not() {
     // an acceleration channel before the run ends; the default 2.2 g must not.
     let dir = tmp("trip");
     let scn = scenario(&dir, "acceleration_g = 0.05");
-    let (ok, json, err) = run_json(&scn, &[]);
-    assert!(ok, "{err}");
+    let (code, json, err) = run_json(&scn, &[]);
+    // Exit status 3: the run completed with its report, but a variant tripped.
+    assert_eq!(code, Some(3), "{err}");
+    assert!(err.contains("tripped the safety interlocks"), "{err}");
     let trip = &json["variants"][0]["trip"];
     let cause = trip["cause"].as_str().unwrap_or_default().to_string();
     assert!(cause.contains("acceleration"), "trip {trip}");
     assert!(trip["time_s"].as_f64().unwrap() < 1.0, "trip {trip}");
     assert!(trip["value"].as_f64().unwrap().abs() > 0.05 * 9.8, "trip {trip}");
 
-    let (ok, json, err) = run_json(&scn, &["--no-interlocks"]);
-    assert!(ok, "{err}");
+    let (code, json, err) = run_json(&scn, &["--no-interlocks"]);
+    assert_eq!(code, Some(0), "{err}");
     assert_eq!(json["variants"][0]["trip"], Value::Null);
 
     let scn = scenario(&dir, "");
-    let (ok, json, err) = run_json(&scn, &[]);
-    assert!(ok, "{err}");
+    let (code, json, err) = run_json(&scn, &[]);
+    assert_eq!(code, Some(0), "{err}");
     assert_eq!(json["variants"][0]["trip"], Value::Null, "default limits tripped");
 }
 
@@ -80,11 +83,32 @@ fn a_limit_below_the_reference_trips_and_no_interlocks_does_not() {
 fn a_bad_interlock_field_is_named() {
     let dir = tmp("bad");
     let scn = scenario(&dir, "acceleration_g = -1.0");
-    let (ok, _, err) = run_json(&scn, &[]);
-    assert!(!ok);
+    let (code, _, err) = run_json(&scn, &[]);
+    assert_eq!(code, Some(1));
     assert!(err.contains("interlock.acceleration_g"), "{err}");
     let scn = scenario(&dir, "accel_g = 2.0");
-    let (ok, _, err) = run_json(&scn, &[]);
-    assert!(!ok);
+    let (code, _, err) = run_json(&scn, &[]);
+    assert_eq!(code, Some(1));
     assert!(err.contains("accel_g"), "{err}");
+}
+
+#[test]
+fn an_unwritable_output_directory_is_refused_before_the_run() {
+    let dir = tmp("unwritable");
+    let scn = scenario(&dir, "");
+    // A file where the output directory should be: creating the directory must fail at once.
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, b"").unwrap();
+    let started = std::time::Instant::now();
+    let out = Command::new(BIN)
+        .args(["run", "--no-csv", "-q", "--out"])
+        .arg(blocker.join("out"))
+        .arg(&scn)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot create directory"), "{err}");
+    assert!(out.stdout.is_empty(), "no metrics: nothing ran");
+    assert!(started.elapsed().as_secs_f64() < 30.0);
 }
