@@ -69,6 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cpu,
         lock_memory: priority.is_some(),
         max_ticks: Some((seconds * rate_hz).round() as u64),
+        lockstep: false,
     })?;
     let h = DofMatrices::default();
     let mut params = common::params();

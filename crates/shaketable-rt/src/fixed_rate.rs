@@ -37,6 +37,10 @@ pub struct LoopConfig {
     pub lock_memory: bool,
     /// Stop after this many ticks (None: run until the callback breaks).
     pub max_ticks: Option<u64>,
+    /// Lockstep: no deadlines, each tick starts as soon as the previous one ended (as fast as a
+    /// simulated plant server answers: tests, CI, offline procedures over the link). Jitter and
+    /// overruns are then zero by definition; the tick compute times are still measured.
+    pub lockstep: bool,
 }
 
 impl Default for LoopConfig {
@@ -47,6 +51,7 @@ impl Default for LoopConfig {
             cpu: None,
             lock_memory: false,
             max_ticks: None,
+            lockstep: false,
         }
     }
 }
@@ -151,9 +156,14 @@ impl FixedRateLoop {
             if self.config.max_ticks.is_some_and(|m| index >= m) {
                 break;
             }
-            let deadline = start + index * period;
-            sleep_until(deadline);
-            let wake = monotonic_ns();
+            let (deadline, wake) = if self.config.lockstep {
+                let now = monotonic_ns();
+                (now, now)
+            } else {
+                let deadline = start + index * period;
+                sleep_until(deadline);
+                (deadline, monotonic_ns())
+            };
             let tick = Tick {
                 index,
                 deadline_ns: deadline,
@@ -166,7 +176,7 @@ impl FixedRateLoop {
             self.stats.record(
                 tick.wake_late_ns,
                 end.saturating_sub(wake),
-                end > deadline + period,
+                !self.config.lockstep && end > deadline + period,
             );
             index += 1;
             if flow.is_break() {

@@ -63,8 +63,14 @@ pub struct Args {
     #[arg(long, default_value_t = 2.0)]
     pub ramp: f64,
     /// How long each step waits for its measurement, µs (then the last one is held, stale).
-    #[arg(long, default_value_t = 800)]
-    pub reply_timeout_us: u64,
+    /// Default 800 µs in real time, 1 s with --lockstep.
+    #[arg(long)]
+    pub reply_timeout_us: Option<u64>,
+    /// Lockstep: no deadlines, each period starts as soon as the plant answered the previous
+    /// one (as fast as a simulated `plant-server` runs: tests, CI). Real time otherwise. With
+    /// the same scenario and seed the metrics equal the real-time and offline runs'.
+    #[arg(long)]
+    pub lockstep: bool,
     /// Disable the link and timing trips (link loss, late frames, overruns): for timing
     /// measurements on a loaded host. Every other interlock stays on.
     #[arg(long)]
@@ -76,6 +82,11 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
+
+/// Default reply timeout in real time, µs: inside one 1 ms tick.
+const REALTIME_REPLY_TIMEOUT_US: u64 = 800;
+/// Default reply timeout in lockstep, µs: a simulated plant server answers well within it.
+const LOCKSTEP_REPLY_TIMEOUT_US: u64 = 1_000_000;
 
 /// The JSON document of `control --format json`: `run`'s document plus `timing`, the trip and
 /// the link counters (a contract: add keys, rename none).
@@ -142,7 +153,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.plant.as_str(),
         NetworkPlantConfig {
             num_tables: scn.plant.num_tables,
-            reply_timeout: Duration::from_micros(args.reply_timeout_us),
+            reply_timeout: Duration::from_micros(args.reply_timeout_us.unwrap_or(if args.lockstep {
+                LOCKSTEP_REPLY_TIMEOUT_US
+            } else {
+                REALTIME_REPLY_TIMEOUT_US
+            })),
             want_truth: true,
             ..NetworkPlantConfig::default()
         },
@@ -169,6 +184,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cpu: args.cpu,
         lock_memory: args.lock_memory,
         max_ticks: None,
+        lockstep: args.lockstep,
     })
     .context("loop configuration")?;
     let loop_report = if failure.is_some() {

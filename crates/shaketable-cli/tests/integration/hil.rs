@@ -79,13 +79,14 @@ fn leaves(v: &Value, path: String, out: &mut Vec<(String, f64)>) {
     }
 }
 
-#[test]
-fn control_over_loopback_matches_the_offline_run() {
+/// `control` over the loopback link with `pacing` flags against the offline `run` of the same
+/// scenario; returns the largest relative difference of the 42+ metrics and the timing block.
+fn control_against_offline(pacing: &[&str], name: &str) -> (f64, Value) {
     let scenario = data("hil-sine.toml");
     let offline = json_of(
         &Command::new(BIN)
             .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
-            .arg(tmp("offline"))
+            .arg(tmp(&format!("offline-{name}")))
             .arg(&scenario)
             .output()
             .unwrap(),
@@ -105,20 +106,11 @@ fn control_over_loopback_matches_the_offline_run() {
         .strip_prefix("listening on ")
         .expect("address line")
         .to_string();
-    let out_dir = tmp("hil");
-    // A long reply timeout: on this shared machine a late answer must not turn into a held
-    // (stale) measurement, which would change the numbers; timing is not what is tested here.
+    let out_dir = tmp(name);
     let hil = Command::new(BIN)
-        .args([
-            "control",
-            "--plant",
-            &addr,
-            "--format",
-            "json",
-            "--reply-timeout-us",
-            "200000",
-        ])
-        .args(["--no-timing-trips", "--out"])
+        .args(["control", "--plant", &addr, "--format", "json"])
+        .args(pacing)
+        .arg("--out")
         .arg(&out_dir)
         .arg(&scenario)
         .output()
@@ -174,6 +166,30 @@ fn control_over_loopback_matches_the_offline_run() {
     // Every sample recorded: 2 s at 1 kHz (header + 2000 rows).
     let csv = std::fs::read_to_string(out_dir.join("asmc.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2001);
+    (worst, hil["timing"].clone())
+}
+
+#[test]
+fn control_over_loopback_matches_the_offline_run() {
+    // A long reply timeout: on this shared machine a late answer must not turn into a held
+    // (stale) measurement, which would change the numbers; timing is not what is tested here.
+    let (worst, _) = control_against_offline(
+        &["--reply-timeout-us", "200000", "--no-timing-trips"],
+        "hil-realtime",
+    );
+    assert!(worst <= 0.01, "largest relative difference {worst:e}");
+}
+
+#[test]
+fn control_in_lockstep_equals_the_offline_run_exactly() {
+    // Lockstep: no deadlines, no timing trips needed; every metric bit for bit as offline.
+    let (worst, timing) = control_against_offline(&["--lockstep"], "hil-lockstep");
+    assert_eq!(
+        worst, 0.0,
+        "lockstep over the link must reproduce the offline run exactly"
+    );
+    assert_eq!(timing["overruns"], 0);
+    assert_eq!(timing["jitter_max_us"], 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
