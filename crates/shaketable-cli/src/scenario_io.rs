@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use shaketable::control::dof_state::DofState;
 use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::experiment::recording::decimation_for;
 use shaketable::experiment::reference::{assemble, signal_trajectory};
 use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec};
 use shaketable::plant::PlantParams;
@@ -29,6 +30,10 @@ pub struct LoadedScenario {
     pub reference: Vec<DofState>,
     /// DOFs with a reference.
     pub tracked: [bool; N_DOF],
+    /// Record every n-th sample (1: all): by default the smallest n that keeps the recordings of
+    /// all variants within `RECORDING_BUDGET_BYTES` (`--record-every` sets it). The metrics
+    /// always cover every sample.
+    pub record_every: usize,
     /// Records loaded for `signal = "record"` references, by DOF index.
     pub records: Vec<(usize, Record)>,
 }
@@ -46,6 +51,26 @@ pub struct OverrideFlags {
     /// Controller parameter file (tuned sync gains, identified models) instead of the scenario's.
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Record every N-th sample in the CSV and plots (1..=1000000; the metrics always cover
+    /// every sample). Default: 1, or the smallest N that keeps the recordings of all variants
+    /// within 256 MiB for a long run (a note says so).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub record_every: Option<u64>,
+}
+
+impl OverrideFlags {
+    /// Apply `--record-every` to a loaded scenario, or tell on stderr when the default
+    /// decimated the recording.
+    pub fn apply_recording(&self, scn: &mut LoadedScenario) {
+        match self.record_every {
+            Some(n) => scn.record_every = n as usize,
+            None if scn.record_every > 1 => eprintln!(
+                "note: recording every {}th sample to keep the recordings within 256 MiB (metrics use every sample; --record-every 1 keeps all)",
+                scn.record_every
+            ),
+            None => {}
+        }
+    }
 }
 
 impl OverrideFlags {
@@ -141,6 +166,7 @@ pub fn from_text(
         trajectories.push((dof, t));
     }
     let reference = assemble(n, &trajectories);
+    let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
         spec,
         source: source.to_string(),
@@ -149,6 +175,7 @@ pub fn from_text(
         reference,
         tracked,
         records,
+        record_every,
     })
 }
 

@@ -124,7 +124,8 @@ fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usiz
 
 /// Run `shaketable control`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scn = load(&args.scenario, &args.overrides.overrides())?;
+    let mut scn = load(&args.scenario, &args.overrides.overrides())?;
+    args.overrides.apply_recording(&mut scn);
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];
     let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
@@ -147,6 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         samples: None,
         skip: (scn.spec.settle_s / dt).round() as usize,
         dof,
+        record_every: scn.record_every,
     };
     let mut sup = Supervised::new(controller, supervised_setup, dt).context("interlock parameters")?;
     let mut net = NetworkPlant::connect(

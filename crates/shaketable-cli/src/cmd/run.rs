@@ -9,8 +9,8 @@ use serde::Serialize;
 use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
-use shaketable::experiment::runner::{RunMetrics, run as run_loop};
-use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
+use shaketable::experiment::runner::RunMetrics;
+use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised, run_unsupervised};
 use shaketable::experiment::variant::{observer_choice, setup_for};
 use shaketable::plant::MultiTablePlant;
 
@@ -177,27 +177,26 @@ fn run_variant(
     let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())
         .with_context(|| format!("variant `{}`", spec.name))?;
     let mut plant = MultiTablePlant::try_new(scn.plant.clone()).context("invalid plant parameters")?;
+    let setup = SupervisedSetup {
+        interlock: scn.spec.interlock.params(scn.plant.period),
+        skip,
+        record_every: scn.record_every,
+        ..SupervisedSetup::paper_defaults(scn.plant.period, plant.dof_matrices().clone())
+    };
     let (recording, metrics, trip) = match supervision {
         Supervision::None => {
-            let (recording, metrics) = run_loop(&mut plant, &mut controller, None, skip, progress)
+            let (recording, metrics) = run_unsupervised(&mut plant, &mut controller, setup, progress)
                 .with_context(|| format!("variant `{}`", spec.name))?;
             (recording, metrics, None)
         }
-        Supervision::Interlocks => {
-            let setup = SupervisedSetup {
-                interlock: scn.spec.interlock.params(scn.plant.period),
-                skip,
-                ..SupervisedSetup::paper_defaults(scn.plant.period, plant.dof_matrices().clone())
-            };
-            run_supervised(&mut plant, controller, setup, progress).map_err(|e| {
-                anyhow::anyhow!(
-                    "variant `{}`: {} (after {} samples)",
-                    spec.name,
-                    e.error,
-                    e.recording.len()
-                )
-            })?
-        }
+        Supervision::Interlocks => run_supervised(&mut plant, controller, setup, progress).map_err(|e| {
+            anyhow::anyhow!(
+                "variant `{}`: {} (after {} samples)",
+                spec.name,
+                e.error,
+                e.recording.len()
+            )
+        })?,
     };
     Ok(VariantRun {
         name: spec.name.clone(),
@@ -230,7 +229,8 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scn = load(&args.scenario, &args.overrides.overrides())?;
+    let mut scn = load(&args.scenario, &args.overrides.overrides())?;
+    args.overrides.apply_recording(&mut scn);
     let out = args
         .out
         .clone()

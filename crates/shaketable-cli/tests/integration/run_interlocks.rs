@@ -112,3 +112,47 @@ fn an_unwritable_output_directory_is_refused_before_the_run() {
     assert!(out.stdout.is_empty(), "no metrics: nothing ran");
     assert!(started.elapsed().as_secs_f64() < 30.0);
 }
+
+#[test]
+fn a_decimated_recording_keeps_every_sample_in_the_metrics() {
+    // The metrics are folded in while the run runs: recording every 10th sample changes the CSV
+    // (101 rows instead of 1001 after the header) and nothing of the metrics.
+    let dir = tmp("decimated");
+    let scn = scenario(&dir, "");
+    let run = |every: &str, out: &str| {
+        let out_dir = dir.join(out);
+        let o = Command::new(BIN)
+            .args(["run", "--format", "json", "-q", "--record-every", every, "--out"])
+            .arg(&out_dir)
+            .arg(&scn)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let csv = std::fs::read_dir(&out_dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| p.extension().is_some_and(|x| x == "csv"))
+            .unwrap();
+        let rows = std::fs::read_to_string(csv).unwrap().lines().count() - 1;
+        for v in doc["variants"].as_array_mut().unwrap() {
+            v.as_object_mut().unwrap().remove("wall_time_s");
+        }
+        (doc["variants"].clone(), rows)
+    };
+    let (all, rows_all) = run("1", "every-1");
+    let (tenth, rows_tenth) = run("10", "every-10");
+    assert_eq!(
+        all, tenth,
+        "metrics must not depend on the recording's decimation"
+    );
+    assert_eq!(rows_all, 1000);
+    assert_eq!(rows_tenth, 100);
+    // 0 is out of range (clap usage error).
+    let o = Command::new(BIN)
+        .args(["run", "--record-every", "0"])
+        .arg(&scn)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -54,20 +54,55 @@ pub struct DofErrorStats {
 impl DofErrorStats {
     /// Statistics of `signal` over the samples with index >= `skip` (to leave out a start-up).
     pub fn of(signal: &[DofVec], skip: usize) -> Self {
-        let tail = &signal[skip.min(signal.len())..];
-        let mut sum_sq = DofVec::zeros();
-        let mut max = DofVec::zeros();
-        for v in tail {
-            for i in 0..N_DOF {
-                sum_sq[i] += v[i] * v[i];
-                max[i] = max[i].max(v[i].abs());
-            }
+        let mut acc = DofErrorAccumulator::default();
+        for v in &signal[skip.min(signal.len())..] {
+            acc.push(v);
         }
-        let n = tail.len().max(1) as f64;
-        let rms = sum_sq.map(|s| (s / n).sqrt());
-        Self {
+        acc.stats()
+    }
+
+    /// Per DOF, the larger RMS and the larger maximum of `self` and `other`.
+    pub fn worst(&self, other: &DofErrorStats) -> DofErrorStats {
+        let pick = |x: DofValues, y: DofValues| DofVec::from(x).zip_map(&DofVec::from(y), f64::max);
+        DofErrorStats {
+            rms: pick(self.rms, other.rms).into(),
+            max: pick(self.max, other.max).into(),
+        }
+    }
+}
+
+/// RMS and maximum of a DOF-vector signal accumulated sample by sample, so a run needs no
+/// recording to be scored. [`DofErrorStats::of`] is this accumulator over a slice.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DofErrorAccumulator {
+    sum_sq: DofVec,
+    max: DofVec,
+    samples: usize,
+}
+
+impl DofErrorAccumulator {
+    /// Fold one sample in.
+    #[inline]
+    pub fn push(&mut self, v: &DofVec) {
+        for i in 0..N_DOF {
+            self.sum_sq[i] += v[i] * v[i];
+            self.max[i] = self.max[i].max(v[i].abs());
+        }
+        self.samples += 1;
+    }
+
+    /// Samples folded in.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// RMS and maximum of the samples so far (zeros before the first).
+    pub fn stats(&self) -> DofErrorStats {
+        let n = self.samples.max(1) as f64;
+        let rms = self.sum_sq.map(|s| (s / n).sqrt());
+        DofErrorStats {
             rms: rms.into(),
-            max: max.into(),
+            max: self.max.into(),
         }
     }
 }
@@ -117,6 +152,22 @@ impl ForceMaxima {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_accumulator_folds_samples_as_the_batch_statistics() {
+        // Independent reference: the RMS and max written out per DOF with iterators.
+        let signal: Vec<DofVec> = (0..257)
+            .map(|k| DofVec::from_fn(|i, _| ((k * (i + 3)) as f64 * 0.37).sin() * 1e-3))
+            .collect();
+        let stats = DofErrorStats::of(&signal, 7);
+        for i in 0..N_DOF {
+            let tail: Vec<f64> = signal[7..].iter().map(|v| v[i]).collect();
+            let rms = (tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64).sqrt();
+            let max = tail.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!((stats.rms.get(i) - rms).abs() <= 1e-15 * rms, "dof {i}");
+            assert_eq!(stats.max.get(i), max, "dof {i}");
+        }
+    }
 
     #[test]
     fn rms_and_max_of_a_square_wave_are_its_amplitude() {

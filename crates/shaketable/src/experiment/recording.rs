@@ -42,10 +42,30 @@ impl TableRecording {
     }
 }
 
+/// Bytes one recorded sample takes for `tables` tables: time and reference, and per table four
+/// DOF channels (pose, measured, loop reference, sync correction) and three actuator channels
+/// (output force, inner force, valve command).
+pub const fn bytes_per_sample(tables: usize) -> usize {
+    let dof = std::mem::size_of::<DofVec>();
+    let act = std::mem::size_of::<ActVec>();
+    std::mem::size_of::<f64>() + dof + tables * (4 * dof + 3 * act)
+}
+
+/// Memory the recordings of a command may take together by default, bytes (256 MiB): above it
+/// the recording is decimated ([`decimation_for`]); the metrics never are.
+pub const RECORDING_BUDGET_BYTES: usize = 256 << 20;
+
+/// The smallest `n` such that recording every n-th of `samples` samples of `runs` runs of
+/// `tables` tables stays within [`RECORDING_BUDGET_BYTES`] (1: everything fits).
+pub fn decimation_for(samples: usize, tables: usize, runs: usize) -> usize {
+    let total = (samples as f64) * (bytes_per_sample(tables) as f64) * (runs.max(1) as f64);
+    ((total / RECORDING_BUDGET_BYTES as f64).ceil() as usize).max(1)
+}
+
 /// A recorded run of one controller variant.
 #[derive(Debug, Clone, Default)]
 pub struct Recording {
-    /// Sample period, s.
+    /// Sample period of the recording, s (the controller period times the decimation).
     pub dt: f64,
     /// Sample times, s.
     pub time: Vec<f64>,
@@ -84,5 +104,22 @@ impl Recording {
             .zip(&self.tables[a].pose)
             .map(|(q2, q1)| q2 - q1)
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_the_recordings_within_the_budget() {
+        // Two tables: 8 + 48 + 2 x (4 x 48 + 3 x 64) = 824 bytes a sample (sizes written out).
+        assert_eq!(bytes_per_sample(2), 824);
+        // 3 variants x 8 s at 1 kHz = 19.8 MB: everything kept.
+        assert_eq!(decimation_for(8_000, 2, 3), 1);
+        // 3 variants x 3600 s = 8.9 GB: every 34th sample (8.9e9 / 268.4e6 = 33.2, rounded up).
+        let n = decimation_for(3_600_000, 2, 3);
+        assert_eq!(n, 34);
+        assert!(3_600_000 / n * 824 * 3 <= RECORDING_BUDGET_BYTES);
     }
 }

@@ -1,13 +1,12 @@
 //! Offline runs: the closed loop of [`ClosedLoop`] against the simulated plant, recorded.
 
 use crate::Plant;
-use crate::io::TimingFlags;
 use crate::plant::{MultiTablePlant, PlantError};
 use crate::types::DofVec;
 
-use super::metrics::{DofErrorStats, ForceMaxima, TableTracking};
+use super::metrics::{DofErrorAccumulator, DofErrorStats, ForceMaxima, TableTracking};
 use super::recording::Recording;
-use super::supervised::{Supervised, SupervisedError, SupervisedSetup, TickStatus};
+use super::supervised::{SupervisedError, SupervisedSetup, run_unsupervised};
 use crate::control::closed_loop::ClosedLoop;
 
 /// Errors of an offline run.
@@ -37,8 +36,8 @@ pub struct RunMetrics {
 
 /// Run `controller` on `plant` for `samples` controller periods (the reference length when
 /// `None`), calling `progress(k)` every 1000 samples. Metrics leave out the first `skip` samples.
-/// No interlock: this is [`Supervised::unsupervised`], the supervised run's own loop and
-/// recorder with nothing that stops it.
+/// No interlock: this is [`run_unsupervised`], the supervised run's own loop and recorder with
+/// nothing that stops it.
 pub fn run(
     plant: &mut MultiTablePlant,
     controller: &mut ClosedLoop,
@@ -59,59 +58,82 @@ pub fn run(
         skip,
         ..SupervisedSetup::paper_defaults(dt, plant.dof_matrices().clone())
     };
-    let mut sup = Supervised::unsupervised(controller, setup, dt).map_err(RunError::Setup)?;
-    let plant_error = |e: SupervisedError<PlantError>| match e {
+    run_unsupervised(plant, controller, setup, progress).map_err(|e| match e {
         SupervisedError::Plant { source, .. } => RunError::Plant(source),
+        SupervisedError::Interlock(e) => RunError::Setup(e),
         other => RunError::Loop(other.to_string()),
-    };
-    sup.start(plant).map_err(plant_error)?;
-    while let TickStatus::Continue = sup.tick(plant, TimingFlags::default()).map_err(plant_error)? {
-        if sup.ticks() % 1000 == 0 {
-            progress(sup.ticks());
-        }
-    }
-    let (recording, metrics, _) = sup.finish();
-    Ok((recording, metrics))
+    })
 }
 
-/// Tracking and synchronization metrics of a recording.
+/// Tracking and synchronization metrics of a recording: its samples from `skip` on, folded
+/// through a [`RunScorer`] as a run folds them while it runs.
 pub fn metrics_of(rec: &Recording, skip: usize, forces: ForceMaxima) -> RunMetrics {
-    let tracking = rec
-        .tables
-        .iter()
-        .enumerate()
-        .map(|(t, table)| {
-            let stats = DofErrorStats::of(&table.tracking_error(&rec.reference), skip);
-            TableTracking {
-                table: t + 1,
-                rms: stats.rms,
-                max: stats.max,
-            }
-        })
-        .collect();
-    let sync = if rec.tables.len() >= 2 {
-        // Pairs of neighbours; for two tables this is exactly q2 - q1.
-        let mut worst = DofErrorStats::default();
-        for a in 0..rec.tables.len() - 1 {
-            let s = DofErrorStats::of(&rec.sync_error(a, a + 1), skip);
-            worst = if a == 0 { s } else { max_stats(&worst, &s) };
+    let mut scorer = RunScorer::new(rec.tables.len());
+    let mut poses = vec![DofVec::zeros(); rec.tables.len()];
+    for k in skip..rec.len() {
+        for (p, table) in poses.iter_mut().zip(&rec.tables) {
+            *p = table.pose[k];
         }
-        worst
-    } else {
-        DofErrorStats::default()
-    };
-    RunMetrics {
-        tracking,
-        sync,
-        forces,
+        scorer.push(&rec.reference[k], &poses);
     }
+    scorer.metrics(forces)
 }
 
-fn max_stats(a: &DofErrorStats, b: &DofErrorStats) -> DofErrorStats {
-    let pick = |x: DofVec, y: DofVec| x.zip_map(&y, f64::max);
-    DofErrorStats {
-        rms: pick(a.rms.into(), b.rms.into()).into(),
-        max: pick(a.max.into(), b.max.into()).into(),
+/// The tracking and synchronization metrics of a run, folded in sample by sample (no recording
+/// needed): tracking error `r - q_t` per table, sync error `q_{t+1} - q_t` per neighbouring pair
+/// (for two tables exactly `q2 - q1`; for N > 2 the worst pair per DOF). Allocation-free after
+/// [`RunScorer::new`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunScorer {
+    tracking: Vec<DofErrorAccumulator>,
+    sync_pairs: Vec<DofErrorAccumulator>,
+}
+
+impl RunScorer {
+    /// A scorer for `tables` tables.
+    pub fn new(tables: usize) -> Self {
+        Self {
+            tracking: vec![DofErrorAccumulator::default(); tables],
+            sync_pairs: vec![DofErrorAccumulator::default(); tables.saturating_sub(1)],
+        }
+    }
+
+    /// Fold in one sample: the reference and every table's pose.
+    #[inline]
+    pub fn push(&mut self, reference: &DofVec, poses: &[DofVec]) {
+        for (acc, q) in self.tracking.iter_mut().zip(poses) {
+            acc.push(&(reference - q));
+        }
+        for (a, acc) in self.sync_pairs.iter_mut().enumerate() {
+            acc.push(&(poses[a + 1] - poses[a]));
+        }
+    }
+
+    /// The metrics so far, with the force maxima `forces`.
+    pub fn metrics(&self, forces: ForceMaxima) -> RunMetrics {
+        let tracking = self
+            .tracking
+            .iter()
+            .enumerate()
+            .map(|(t, acc)| {
+                let stats = acc.stats();
+                TableTracking {
+                    table: t + 1,
+                    rms: stats.rms,
+                    max: stats.max,
+                }
+            })
+            .collect();
+        let mut pairs = self.sync_pairs.iter().map(DofErrorAccumulator::stats);
+        let sync = match pairs.next() {
+            None => DofErrorStats::default(),
+            Some(first) => pairs.fold(first, |worst, s| worst.worst(&s)),
+        };
+        RunMetrics {
+            tracking,
+            sync,
+            forces,
+        }
     }
 }
 

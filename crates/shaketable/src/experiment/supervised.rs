@@ -36,7 +36,7 @@ use crate::types::{ActVec, DofVec, N_DOF};
 
 use super::metrics::{DofValues, ForceMaxima};
 use super::recording::Recording;
-use super::runner::{RunMetrics, metrics_of};
+use super::runner::{RunMetrics, RunScorer};
 use crate::control::closed_loop::ClosedLoop;
 
 /// Where the recorded (and scored) pose came from.
@@ -80,6 +80,10 @@ pub struct SupervisedSetup {
     pub skip: usize,
     /// DOF matrices of the table geometry (H_h for the measured pose, H_if for inner forces).
     pub dof: DofMatrices,
+    /// Record every n-th sample (1: all). The metrics always cover every sample: they are
+    /// folded in while the run runs, so a decimated recording only thins the CSV and the plots
+    /// and bounds the memory of a long run.
+    pub record_every: usize,
 }
 
 impl SupervisedSetup {
@@ -91,6 +95,7 @@ impl SupervisedSetup {
             samples: None,
             skip: 0,
             dof,
+            record_every: 1,
         }
     }
 }
@@ -141,6 +146,13 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     ramp: Vec<DofVec>,
     ramp_from: Vec<DofVec>,
     forces: ForceMaxima,
+    scorer: RunScorer,
+    /// The last sample's reference and poses, folded into `scorer` when the next sample comes
+    /// (a trip at sample k leaves sample k out of the metrics).
+    pending: Option<DofVec>,
+    pending_poses: Vec<DofVec>,
+    poses: Vec<DofVec>,
+    max_ticks: usize,
     trip: Option<TripReport>,
     pose_source: PoseSource,
     k: usize,
@@ -175,18 +187,30 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             });
         }
         let samples = setup.samples.unwrap_or(controller.borrow().len());
-        let capacity = samples + (setup.ramp_s / dt).ceil() as usize + 2;
+        if setup.record_every == 0 {
+            return Err(InterlockError::InvalidParam {
+                field: "record_every",
+                reason: "must be at least 1",
+            });
+        }
+        let max_ticks = samples + (setup.ramp_s / dt).ceil() as usize + 2;
+        let capacity = max_ticks.div_ceil(setup.record_every);
         Ok(Self {
             supervisor,
             dt,
             samples,
-            recording: Recording::with_capacity(n_tables, capacity, dt),
+            recording: Recording::with_capacity(n_tables, capacity, dt * setup.record_every as f64),
             commands: vec![TableCommand::default(); n_tables],
             measurements: vec![TableMeasurement::default(); n_tables],
             dof_states: vec![Default::default(); n_tables],
             ramp: vec![DofVec::zeros(); n_tables],
             ramp_from: vec![DofVec::zeros(); n_tables],
             forces: ForceMaxima::default(),
+            scorer: RunScorer::new(n_tables),
+            pending: None,
+            pending_poses: vec![DofVec::zeros(); n_tables],
+            poses: vec![DofVec::zeros(); n_tables],
+            max_ticks,
             trip: None,
             pose_source: PoseSource::Truth,
             k: 0,
@@ -280,6 +304,8 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                     rest_time_s: None,
                     ramp_sync_error_max: DofValues::default(),
                 });
+                // The metrics cover the samples before the trip.
+                self.pending = None;
                 self.track_ramp_sync();
             }
         } else {
@@ -301,7 +327,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                 report.rest_time_s.get_or_insert(t);
                 true
             }
-            (Some(_), _) => self.recording.len() >= self.recording.time.capacity(),
+            (Some(_), _) => self.k >= self.max_ticks,
             (None, _) => self.k >= self.samples,
         };
         Ok(if done {
@@ -312,45 +338,57 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     }
 
     fn record<P: GroundTruth>(&mut self, plant: &P, k: usize, t: f64) {
-        let rec = &mut self.recording;
-        if rec.time.len() == rec.time.capacity() {
-            return; // never reached: the capacity covers the reference and the ramp
-        }
         let controller = self.controller.borrow();
         let reference = controller.reference();
-        rec.time.push(t);
-        rec.reference.push(reference[k.min(reference.len() - 1)].pos);
+        let r = reference[k.min(reference.len() - 1)].pos;
         let h = &self.setup.dof;
         let scored = self.trip.is_none() && k >= self.setup.skip;
-        for (i, table) in rec.tables.iter_mut().enumerate() {
+        // Keep sample k when the recording is due and has room (its capacity covers the
+        // reference and the ramp, so the second never fails).
+        let rec = &mut self.recording;
+        let keep = k.is_multiple_of(self.setup.record_every) && rec.time.len() < rec.time.capacity();
+        if keep {
+            rec.time.push(t);
+            rec.reference.push(r);
+        }
+        for i in 0..self.poses.len() {
             let base = controller.base(i);
             let truth = plant.ground_truth(i).unwrap_or_else(|| TrueState {
                 pose: h.h_h * self.measurements[i].lvdt,
                 piston_force: ActVec::zeros(),
             });
             let inner = h.h_if * truth.piston_force;
-            table.pose.push(truth.pose);
-            table.measured.push(base.dof_state().pos);
-            table.loop_reference.push(base.status().corrected_reference);
-            table.sync_correction.push(*controller.sync_correction(i));
-            table.actuator_force.push(truth.piston_force);
-            table.inner_force.push(inner);
-            table.valve_command.push(self.commands[i].valve);
+            self.poses[i] = truth.pose;
+            if keep {
+                let table = &mut rec.tables[i];
+                table.pose.push(truth.pose);
+                table.measured.push(base.dof_state().pos);
+                table.loop_reference.push(base.status().corrected_reference);
+                table.sync_correction.push(*controller.sync_correction(i));
+                table.actuator_force.push(truth.piston_force);
+                table.inner_force.push(inner);
+                table.valve_command.push(self.commands[i].valve);
+            }
             if scored {
                 self.forces.update(&truth.piston_force, &inner);
             }
+        }
+        if let Some(previous) = self.pending.take() {
+            self.scorer.push(&previous, &self.pending_poses);
+        }
+        if scored {
+            self.pending = Some(r);
+            self.pending_poses.copy_from_slice(&self.poses);
         }
     }
 
     fn track_ramp_sync(&mut self) {
         let Some(report) = &mut self.trip else { return };
-        let tables = &self.recording.tables;
         let mut worst = DofVec::from(report.ramp_sync_error_max);
-        for pair in tables.windows(2) {
-            if let (Some(a), Some(b)) = (pair[0].pose.last(), pair[1].pose.last()) {
-                for j in 0..N_DOF {
-                    worst[j] = worst[j].max((b[j] - a[j]).abs());
-                }
+        for pair in self.poses.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            for j in 0..N_DOF {
+                worst[j] = worst[j].max((b[j] - a[j]).abs());
             }
         }
         report.ramp_sync_error_max = worst.into();
@@ -391,16 +429,13 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         self.controller.borrow()
     }
 
-    /// Metrics of the samples before the trip (all of them without one).
+    /// Metrics of the samples before the trip (all of them without one), from `skip` on.
     pub fn metrics(&self) -> RunMetrics {
-        match &self.trip {
-            None => metrics_of(&self.recording, self.setup.skip, self.forces),
-            Some(t) => metrics_of(
-                &truncated(&self.recording, t.sample),
-                self.setup.skip,
-                self.forces,
-            ),
+        let mut scorer = self.scorer.clone();
+        if let Some(last) = &self.pending {
+            scorer.push(last, &self.pending_poses);
         }
+        scorer.metrics(self.forces)
     }
 
     /// The recording, the metrics and the trip.
@@ -408,24 +443,6 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         let metrics = self.metrics();
         (self.recording, metrics, self.trip)
     }
-}
-
-/// The first `n` samples of a recording.
-fn truncated(rec: &Recording, n: usize) -> Recording {
-    let n = n.min(rec.len());
-    let mut out = Recording::with_capacity(rec.tables.len(), n, rec.dt);
-    out.time.extend_from_slice(&rec.time[..n]);
-    out.reference.extend_from_slice(&rec.reference[..n]);
-    for (o, t) in out.tables.iter_mut().zip(&rec.tables) {
-        o.pose.extend_from_slice(&t.pose[..n]);
-        o.measured.extend_from_slice(&t.measured[..n]);
-        o.loop_reference.extend_from_slice(&t.loop_reference[..n]);
-        o.sync_correction.extend_from_slice(&t.sync_correction[..n]);
-        o.actuator_force.extend_from_slice(&t.actuator_force[..n]);
-        o.inner_force.extend_from_slice(&t.inner_force[..n]);
-        o.valve_command.extend_from_slice(&t.valve_command[..n]);
-    }
-    out
 }
 
 /// A supervised run that failed, with everything recorded up to the failure.
@@ -439,6 +456,31 @@ pub struct Interrupted<E: std::error::Error + 'static> {
     pub recording: Box<Recording>,
     /// The trip, if one was latched before.
     pub trip: Option<TripReport>,
+}
+
+/// Offline run of `controller` on `plant` with the interlock left out ([`Supervised::unsupervised`]:
+/// nothing stops a diverging controller), calling `progress(k)` every 1000 ticks.
+pub fn run_unsupervised<P, C>(
+    plant: &mut P,
+    controller: C,
+    setup: SupervisedSetup,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Recording, RunMetrics), SupervisedError<P::Error>>
+where
+    P: SupervisedPlant,
+    P::Error: std::error::Error + 'static,
+    C: BorrowMut<ClosedLoop>,
+{
+    let dt = plant.period();
+    let mut sup = Supervised::unsupervised(controller, setup, dt)?;
+    sup.start(plant)?;
+    while let TickStatus::Continue = sup.tick(plant, TimingFlags::default())? {
+        if sup.ticks() % 1000 == 0 {
+            progress(sup.ticks());
+        }
+    }
+    let (recording, metrics, _) = sup.finish();
+    Ok((recording, metrics))
 }
 
 /// Offline supervised run of `controller` on `plant` (the same `tick` as in real time), calling

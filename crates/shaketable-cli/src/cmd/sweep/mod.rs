@@ -165,6 +165,8 @@ fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
             let setup = SupervisedSetup {
                 interlock: scn.spec.interlock.params(period),
                 skip: cx.skip,
+                // Only the metrics are kept (folded in as the run goes): record one sample.
+                record_every: usize::MAX,
                 ..SupervisedSetup::paper_defaults(period, plant.dof_matrices().clone())
             };
             let (recording, metrics, trip) = run_supervised(&mut plant, controller, setup, &mut |_| {})
