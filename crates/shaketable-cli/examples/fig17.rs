@@ -42,10 +42,10 @@ use shaketable::analysis::phase::{unwrap_deg, wrap_deg};
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::base_design::BaseDesign;
 use shaketable::control::closed_loop::ClosedLoop;
-use shaketable::control::zpetc::paper::{g_d, g_d2};
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::variant::setup_for;
+use shaketable::paper::models::{g_d, g_d2};
 use shaketable::plant::MultiTablePlant;
 
 use plot::{Panel, Series};

@@ -133,7 +133,7 @@ fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
     use shaketable::control::dob::{DobParams, QFilterKind};
     use shaketable::control::dof_state::DofState as RefState;
     use shaketable::control::sync::SyncParams;
-    use shaketable::control::zpetc::paper;
+    use shaketable::paper::models as paper;
     use shaketable::plant::{MultiTablePlant, PlantParams};
     use shaketable::types::DofVec;
 

@@ -22,9 +22,9 @@ use shaketable::control::interlock::{
     InterlockInput, InterlockParams, LinkFlags, SafetySupervisor, TimingFlags,
 };
 use shaketable::control::sync::SyncParams;
-use shaketable::control::zpetc::paper;
 use shaketable::experiment::scenario::FeedForward;
 use shaketable::io::{TableCommand, TableMeasurement};
+use shaketable::paper::models as paper;
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::types::{DofVec, N_DOF};
 

@@ -121,9 +121,9 @@ fn frf_panels(m: &IdentifiedModel) -> Vec<Panel> {
     // its printed gain sign corrected, see docs/paper-errata.md, "Eq 43"), to compare the shape
     // of the measured loop with the paper's.
     let paper = if m.table == 1 {
-        shaketable::control::zpetc::paper::g_d()
+        shaketable::paper::models::g_d()
     } else {
-        shaketable::control::zpetc::paper::g_d2()
+        shaketable::paper::models::g_d2()
     };
     let paper_label = if m.table == 1 {
         "paper G_d (eq 43)"

@@ -10,6 +10,7 @@ use std::time::Instant;
 use anyhow::Context;
 use shaketable::design::DesignReport;
 use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::paper::results;
 
 use crate::cmd::run::{RunReport, Supervision, report_of, run_scenario};
 use crate::output::{Format, ensure_dir, print_json, write_text};
@@ -92,12 +93,7 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Table 2: maximum forces at rest (none / IFS / IFS+GBC)",
         text: include_str!("../../../../examples/paper-ifs-gbc-static.toml"),
         comparison: Comparison::Forces {
-            paper: [
-                [2.8e4, 500.0, 500.0],
-                [2.6e4, 200.0, 200.0],
-                [4.8e4, 1.4e4, 1200.0],
-                [2.7e4, 2000.0, 1000.0],
-            ],
+            paper: results::TABLE_2_FORCES_N,
         },
         quick_s: 16.0,
         params: ParamsSource::None,
@@ -107,12 +103,7 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Table 3: maximum forces under random motion (none / IFS / IFS+GBC)",
         text: include_str!("../../../../examples/paper-ifs-gbc-random.toml"),
         comparison: Comparison::Forces {
-            paper: [
-                [2.5e4, 3000.0, 3000.0],
-                [2.3e4, 600.0, 600.0],
-                [4.4e4, 1.4e4, 3000.0],
-                [2.2e4, 1000.0, 1000.0],
-            ],
+            paper: results::TABLE_3_FORCES_N,
         },
         quick_s: 16.0,
         params: ParamsSource::None,
@@ -122,7 +113,7 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Fig. 18: max synchronization error, 2 mm 12 Hz sine (none / SMC / ASMC)",
         text: include_str!("../../../../examples/paper-sync-sine-12hz.toml"),
         comparison: Comparison::Sync {
-            max: [1.301, 0.866, 0.3],
+            max: results::FIG_18_SYNC_MAX_MM,
             rms: None,
         },
         quick_s: 2.0,
@@ -133,8 +124,8 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Table 5: synchronization error, +-1 mm 0.1-30 Hz random (none / SMC / ASMC)",
         text: include_str!("../../../../examples/paper-sync-random.toml"),
         comparison: Comparison::Sync {
-            max: [0.2888, 0.1994, 0.0306],
-            rms: Some([0.0854, 0.056, 0.0089]),
+            max: results::TABLE_5_SYNC_MAX_MM,
+            rms: Some(results::TABLE_5_SYNC_RMS_MM),
         },
         quick_s: 3.0,
         params: ParamsSource::TunedSync,
@@ -144,7 +135,7 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Fig. 24: max tracking error, 1.5 mm 20 Hz sine (traditional / FF / FF+DOB / preview+DOB)",
         text: include_str!("../../../../examples/paper-tracking-sine-20hz.toml"),
         comparison: Comparison::Tracking {
-            max: [[2.328, 2.18], [0.7435, 0.5042], [0.3169, 0.2109]],
+            max: results::FIG_24_TRACKING_MAX_MM,
             rms: None,
         },
         quick_s: 2.0,
@@ -155,8 +146,8 @@ const EXPERIMENTS: &[Experiment] = &[
         title: "Table 6: tracking error, random (traditional / FF / FF+DOB / preview+DOB)",
         text: include_str!("../../../../examples/paper-tracking-random.toml"),
         comparison: Comparison::Tracking {
-            max: [[0.735, 0.8015], [0.4405, 0.4848], [0.181, 0.2331]],
-            rms: Some([[0.2425, 0.2514], [0.1173, 0.1227], [0.0454, 0.05]]),
+            max: results::TABLE_6_TRACKING_MAX_MM,
+            rms: Some(results::TABLE_6_TRACKING_RMS_MM),
         },
         quick_s: 3.0,
         params: ParamsSource::Commissioned,

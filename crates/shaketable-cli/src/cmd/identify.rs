@@ -354,7 +354,7 @@ mod tests {
         };
         let r = run_identification(&args).unwrap();
         assert!(r.rls.fit_percent > 95.0 && r.batch.fit_percent > 95.0);
-        let truth = shaketable::control::zpetc::paper::g_d();
+        let truth = shaketable::paper::models::g_d();
         for f in &r.freq_response {
             let g = truth.freq_response(f.f_hz);
             for (mag, deg) in [(f.rls_mag, f.rls_phase_deg), (f.batch_mag, f.batch_phase_deg)] {

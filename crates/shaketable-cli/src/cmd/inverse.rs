@@ -2,8 +2,9 @@
 
 use anyhow::{Context, bail};
 use serde::Serialize;
-use shaketable::control::zpetc::{Zpetc, paper};
+use shaketable::control::zpetc::Zpetc;
 use shaketable::dsp::{DiscreteTf, Poly};
+use shaketable::paper::models as paper;
 
 use crate::output::{Format, print_json};
 

@@ -52,6 +52,7 @@
 use crate::control::dof_state::DofState;
 use crate::control::param_error::{ControlParamError, check_non_negative_all, check_positive};
 use crate::dsp::filter::Sos;
+pub use crate::paper::table4::{PAPER_ASMC, PAPER_SMC};
 use crate::types::{DofVec, N_DOF};
 
 /// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, near the base loop's
@@ -71,21 +72,6 @@ pub const DEFAULT_FILTER_CORNER_HZ: f64 = 10.0;
 pub const DEFAULT_FILTER_DAMPING: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// Default controller period, s (paper section 4: 1 ms).
 pub const DEFAULT_PERIOD: f64 = 1e-3;
-
-/// Table 4, traditional SMC: (k_s, beta_s, c, gamma).
-pub const PAPER_SMC: ReachingGains = ReachingGains {
-    k: 6.4,
-    beta: 0.95,
-    eps: 0.0,
-    tau: 0.0,
-};
-/// Table 4, ASMC: (k_s, beta_s, c, gamma).
-pub const PAPER_ASMC: ReachingGains = ReachingGains {
-    k: 8.6,
-    beta: 1.2,
-    eps: 4.0,
-    tau: 0.6,
-};
 
 /// The four constants of one reaching law (Table 4's row).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

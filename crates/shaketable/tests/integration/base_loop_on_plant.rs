@@ -129,7 +129,7 @@ fn play_z(params: &PlantParams, z: &[f64]) -> shaketable::experiment::recording:
 #[test]
 fn tuned_z_frf_has_the_shape_of_the_papers_g_d() {
     use shaketable::analysis::frf::welch_h1;
-    use shaketable::control::zpetc::paper::g_d;
+    use shaketable::paper::models::g_d;
     use shaketable::signals::random::BandLimitedRandom;
     let params = PlantParams::default();
     let n = 8192 + 500;
