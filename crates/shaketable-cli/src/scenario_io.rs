@@ -26,8 +26,8 @@ pub struct LoadedScenario {
     pub plant: PlantParams,
     /// Tuned gains and identified models (empty when the scenario names no file).
     pub params: ControllerParamsFile,
-    /// One reference sample per controller period.
-    pub reference: Vec<DofState>,
+    /// One reference sample per controller period, shared by every variant that plays it.
+    pub reference: std::sync::Arc<[DofState]>,
     /// DOFs with a reference.
     pub tracked: [bool; N_DOF],
     /// Record every n-th sample (1: all): by default the smallest n that keeps the recordings of
@@ -165,7 +165,7 @@ pub fn from_text(
         }
         trajectories.push((dof, t));
     }
-    let reference = assemble(n, &trajectories);
+    let reference: std::sync::Arc<[DofState]> = assemble(n, &trajectories).into();
     let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
         spec,

@@ -50,7 +50,7 @@ fn controller(dt: f64) -> ClosedLoop {
         ts: dt,
     };
     // 1.5 mm 20 Hz z sine (Fig. 24).
-    let reference = (0..N)
+    let reference: Vec<_> = (0..N)
         .map(|k| {
             let mut p = DofVec::zeros();
             p[2] = 1.5e-3 * (std::f64::consts::TAU * 20.0 * k as f64 * dt).sin();

@@ -173,7 +173,7 @@ pub struct ClosedLoopSetup {
 /// The controller of all tables (Fig. 9).
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    reference: Vec<DofState>,
+    reference: std::sync::Arc<[DofState]>,
     base: Vec<BaseLoop>,
     generators: Vec<ReferenceGenerator>,
     sync: Option<SyncController>,
@@ -197,8 +197,14 @@ struct ClosedLoopInitial {
 }
 
 impl ClosedLoop {
-    /// Build the controller for a reference known in advance (waveform replication).
-    pub fn try_new(setup: &ClosedLoopSetup, reference: Vec<DofState>) -> Result<Self, ClosedLoopError> {
+    /// Build the controller for a reference known in advance (waveform replication). The
+    /// reference is shared, not copied, when given as an `Arc<[DofState]>` (several variants
+    /// of one long scenario play the same one).
+    pub fn try_new(
+        setup: &ClosedLoopSetup,
+        reference: impl Into<std::sync::Arc<[DofState]>>,
+    ) -> Result<Self, ClosedLoopError> {
+        let reference: std::sync::Arc<[DofState]> = reference.into();
         if reference.is_empty() {
             return Err(ClosedLoopError::EmptyReference);
         }

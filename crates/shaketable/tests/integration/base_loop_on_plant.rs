@@ -114,7 +114,7 @@ fn play_z(params: &PlantParams, z: &[f64]) -> shaketable::experiment::recording:
     use shaketable::control::closed_loop::ClosedLoop;
     let mut plant = MultiTablePlant::try_new(params.clone()).unwrap();
     let setup = base_only_setup(params);
-    let reference = z
+    let reference: Vec<_> = z
         .iter()
         .map(|v| DofState::at_rest(DofVec::from_row_slice(&[0.0, 0.0, *v, 0.0, 0.0, 0.0])))
         .collect();
@@ -196,7 +196,7 @@ fn tuned_loop_steps_every_dof_well_damped() {
     let (baseline, _) =
         shaketable::experiment::runner::run(&mut plant, &mut ctl, None, 0, &mut |_| {}).unwrap();
     for d in 0..6 {
-        let reference = (0..n)
+        let reference: Vec<_> = (0..n)
             .map(|k| {
                 let mut p = DofVec::zeros();
                 if k >= 100 {
