@@ -14,20 +14,33 @@ pub fn minimize(
     max_evaluations: usize,
     rel_tolerance: f64,
 ) -> (Vec<f64>, usize) {
+    let mut batch = |xs: &[Vec<f64>]| xs.iter().map(|x| f(x)).collect();
+    minimize_batched(&mut batch, x0, step, max_evaluations, rel_tolerance)
+}
+
+/// As [`minimize`], with the cost function given a batch of mutually independent points at a
+/// time: `f(xs)` returns the cost of every point of `xs`, in order. The initial simplex (n + 1
+/// points) and each shrink step (n points) are one batch each; reflection, expansion and
+/// contraction, which depend on the cost before them, are batches of one. The points, the order
+/// in which they are asked for and the result are those of [`minimize`], so a caller that
+/// evaluates a batch in parallel gets the sequential result exactly.
+pub fn minimize_batched(
+    f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>,
+    x0: &[f64],
+    step: &[f64],
+    max_evaluations: usize,
+    rel_tolerance: f64,
+) -> (Vec<f64>, usize) {
     let n = x0.len();
     let mut evals = 0;
-    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    let mut eval = |x: Vec<f64>, evals: &mut usize| {
-        *evals += 1;
-        let c = f(&x);
-        (x, c)
-    };
-    simplex.push(eval(x0.to_vec(), &mut evals));
+    let mut initial = Vec::with_capacity(n + 1);
+    initial.push(x0.to_vec());
     for i in 0..n {
         let mut x = x0.to_vec();
         x[i] += step.get(i).copied().unwrap_or(0.0);
-        simplex.push(eval(x, &mut evals));
+        initial.push(x);
     }
+    let mut simplex: Vec<(Vec<f64>, f64)> = eval_batch(f, initial, &mut evals);
     let lin = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> {
         a.iter().zip(b).map(|(a, b)| a + t * (b - a)).collect()
     };
@@ -43,9 +56,9 @@ pub fn minimize(
             }
         }
         let worst = simplex[n].clone();
-        let reflected = eval(lin(&c, &worst.0, -1.0), &mut evals);
+        let reflected = eval_one(f, lin(&c, &worst.0, -1.0), &mut evals);
         if reflected.1 < simplex[0].1 {
-            let expanded = eval(lin(&c, &worst.0, -2.0), &mut evals);
+            let expanded = eval_one(f, lin(&c, &worst.0, -2.0), &mut evals);
             simplex[n] = if expanded.1 < reflected.1 {
                 expanded
             } else {
@@ -55,23 +68,49 @@ pub fn minimize(
             simplex[n] = reflected;
         } else {
             let contracted = if reflected.1 < worst.1 {
-                eval(lin(&c, &reflected.0, 0.5), &mut evals)
+                eval_one(f, lin(&c, &reflected.0, 0.5), &mut evals)
             } else {
-                eval(lin(&c, &worst.0, 0.5), &mut evals)
+                eval_one(f, lin(&c, &worst.0, 0.5), &mut evals)
             };
             if contracted.1 < worst.1.min(reflected.1) {
                 simplex[n] = contracted;
             } else {
                 let best = simplex[0].0.clone();
-                for item in simplex.iter_mut().skip(1) {
-                    let x = lin(&best, &item.0, 0.5);
-                    *item = eval(x, &mut evals);
+                let shrunk: Vec<Vec<f64>> =
+                    simplex[1..].iter().map(|item| lin(&best, &item.0, 0.5)).collect();
+                let shrunk = eval_batch(f, shrunk, &mut evals);
+                for (item, s) in simplex[1..].iter_mut().zip(shrunk) {
+                    *item = s;
                 }
             }
         }
     }
     simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
     (simplex.swap_remove(0).0, evals)
+}
+
+/// Every point of `xs` with its cost (a cost function that returns fewer costs than points
+/// leaves the missing ones at +infinity: never accepted).
+fn eval_batch(
+    f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>,
+    xs: Vec<Vec<f64>>,
+    evals: &mut usize,
+) -> Vec<(Vec<f64>, f64)> {
+    *evals += xs.len();
+    let mut costs = f(&xs).into_iter();
+    xs.into_iter()
+        .map(|x| (x, costs.next().unwrap_or(f64::INFINITY)))
+        .collect()
+}
+
+/// One point with its cost, a batch of one.
+fn eval_one(f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<f64>, x: Vec<f64>, evals: &mut usize) -> (Vec<f64>, f64) {
+    *evals += 1;
+    let cost = f(std::slice::from_ref(&x))
+        .first()
+        .copied()
+        .unwrap_or(f64::INFINITY);
+    (x, cost)
 }
 
 #[cfg(test)]
@@ -113,5 +152,32 @@ mod tests {
         let (_, evals) = minimize(&mut f, &[5.0, 5.0], &[1.0, 1.0], 10, 0.0);
         assert!((10..=12).contains(&evals), "{evals}");
         assert_eq!(calls, evals);
+    }
+
+    #[test]
+    fn batches_ask_for_the_sequential_points_in_the_sequential_order() {
+        // A step in x[0] makes reflection and contraction fail from the first iteration (the
+        // reflected and contracted points tie with the best), so the simplex shrinks; the batched
+        // run must ask for exactly the points of the sequential one, in the same order, and end
+        // at the same point.
+        let cost = |x: &[f64]| if x[0] < 1.2 { 0.0 } else { 1.0 };
+        let mut seen = Vec::new();
+        let mut f = |x: &[f64]| {
+            seen.push(x.to_vec());
+            cost(x)
+        };
+        let (seq, seq_evals) = minimize(&mut f, &[1.0, 1.0, 1.0], &[0.5; 3], 200, 0.0);
+        let mut batched_seen = Vec::new();
+        let mut sizes = Vec::new();
+        let mut g = |xs: &[Vec<f64>]| {
+            sizes.push(xs.len());
+            batched_seen.extend(xs.iter().cloned());
+            xs.iter().map(|x| cost(x)).collect()
+        };
+        let (bat, bat_evals) = minimize_batched(&mut g, &[1.0, 1.0, 1.0], &[0.5; 3], 200, 0.0);
+        assert_eq!(seen, batched_seen);
+        assert_eq!((seq, seq_evals), (bat, bat_evals));
+        assert_eq!(sizes[0], 4, "the initial simplex is one batch");
+        assert!(sizes[1..].contains(&3), "a shrink step is one batch: {sizes:?}");
     }
 }
