@@ -36,13 +36,23 @@
 //!   raised the 0.1-100 Hz sync RMS 0.040 -> 0.221 mm through a 32 Hz differential
 //!   resonance, docs/sync-results.md); the probe makes the optimizer keep the synchronized
 //!   pair no worse than the unsynchronized one on a broadband test.
+//!
+//! ## Parallel runs
+//! Independent runs go at once on the current rayon pool (the caller chooses its size with
+//! `ThreadPool::install`): the scenario run and the probe of each evaluation, the optimizer's
+//! initial simplex and shrink steps ([`minimize_batched`]), and the starts of
+//! [`asmc_fair_start`]. Each run builds its plant from the experiment's parameters and seed, and
+//! the results are taken in the sequential order, so gains, costs and evaluation counts are the
+//! same for any number of threads. The manual procedure stays sequential: each raise depends on
+//! whether the one before it helped.
 
 use crate::Plant;
 use crate::control::dof_state::DofState;
 use crate::control::sync::{DEFAULT_PERIOD, PAPER_ASMC, PAPER_SMC, Switching, SyncParams};
-use crate::dsp::nelder_mead::minimize;
+use crate::dsp::nelder_mead::minimize_batched;
 use crate::plant::{MultiTablePlant, PlantParams};
 use crate::types::{N_ACT, N_DOF};
+use rayon::prelude::*;
 
 use crate::signals::record::Record;
 use crate::types::Dof;
@@ -369,14 +379,21 @@ impl SyncExperiment {
     ) -> Result<SyncEvaluation, SyncTuningError> {
         let spec = SyncSpec { law, gains: *gains };
         let variant = self.variant("candidate", spec);
-        let mut eval = match self.run_variant(&variant, &ControllerParamsFile::default()) {
+        // The scenario run and the broadband probe are independent (each builds its own plant
+        // from the same parameters): both run at once. The probe's outcome, error included, is
+        // dropped when the scenario run diverged, as if it had not been run.
+        let (run, probe) = rayon::join(
+            || self.run_variant(&variant, &ControllerParamsFile::default()),
+            || self.probe_sync_rms(&variant),
+        );
+        let mut eval = match run {
             Ok((rec, metrics)) => self.score(&rec, &metrics, baseline),
             // A plant that fails (e.g. pressures leave the model's range) has diverged.
             Err(SyncTuningError::Run(RunError::Plant(_))) => return Ok(SyncEvaluation::rejected()),
             Err(e) => return Err(e),
         };
         if !eval.diverged {
-            eval.probe_sync_rms = self.probe_sync_rms(&variant)?;
+            eval.probe_sync_rms = probe?;
             eval.diverged = !eval.probe_sync_rms.is_finite();
         }
         eval.cost = cost(&eval, baseline);
@@ -703,17 +720,25 @@ pub fn asmc_start_from_smc(smc: &SyncGains, sigma0: f64, tau: f64) -> Result<Syn
 }
 
 /// The best adaptive (eps > 0) start: SMC's gains mapped by [`asmc_start_from_smc`] at each of
-/// [`ASMC_START_SIGMAS`] (tau [`ASMC_START_TAU`]), each run once; the lowest cost wins
-/// (`None` when every one was rejected).
+/// [`ASMC_START_SIGMAS`] (tau [`ASMC_START_TAU`]), each run once (all at once); the lowest
+/// cost wins, the first in that order on a tie (`None` when every one was rejected).
 pub fn asmc_fair_start(
     exp: &SyncExperiment,
     smc: &SyncGains,
     baseline: &SyncEvaluation,
 ) -> Result<Option<(SyncGains, SyncEvaluation)>, SyncTuningError> {
+    let starts = ASMC_START_SIGMAS
+        .iter()
+        .map(|&sigma0| asmc_start_from_smc(smc, sigma0, ASMC_START_TAU))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The runs are independent: all at once, then judged in the order of the matching points.
+    let runs: Vec<_> = starts
+        .par_iter()
+        .map(|g| exp.evaluate(SyncLaw::Asmc, g, Some(baseline)))
+        .collect();
     let mut best: Option<(SyncGains, SyncEvaluation)> = None;
-    for sigma0 in ASMC_START_SIGMAS {
-        let g = asmc_start_from_smc(smc, sigma0, ASMC_START_TAU)?;
-        let e = exp.evaluate(SyncLaw::Asmc, &g, Some(baseline))?;
+    for (g, e) in starts.into_iter().zip(runs) {
+        let e = e?;
         if e.cost < REJECTED_COST && best.as_ref().is_none_or(|b| e.cost < b.1.cost) {
             best = Some((g, e));
         }
@@ -757,7 +782,8 @@ fn from_coords(law: SyncLaw, base: &SyncGains, x: &[f64]) -> SyncGains {
 
 /// Nelder-Mead in log-gain space from `start` (e.g. the manual result), at most
 /// `settings.max_evaluations` runs. Rejected gain sets cost [`REJECTED_COST`], so the simplex
-/// moves away from unstable regions.
+/// moves away from unstable regions. The start, the initial simplex and each shrink step are
+/// evaluated in parallel (module doc, "Parallel runs"); `progress` gets the evaluation count.
 pub fn tune_optimize(
     exp: &SyncExperiment,
     law: SyncLaw,
@@ -772,31 +798,54 @@ pub fn tune_optimize(
     let start = resolved_gains(law, start)?;
     let x0 = to_coords(law, &start);
     let mut error = None;
-    // The start itself is a candidate: the optimizer never returns worse than it was given.
-    let at_start = exp.evaluate(law, &start, Some(baseline))?;
-    let mut evaluations = 1;
-    let mut best: Option<(f64, SyncEvaluation, SyncGains)> = Some((at_start.cost, at_start, start));
-    let mut f = |x: &[f64]| -> f64 {
-        let g = from_coords(law, &start, x);
-        evaluations += 1;
-        progress(evaluations);
-        match exp.evaluate(law, &g, Some(baseline)) {
-            Ok(e) => {
-                let c = e.cost;
-                if best.as_ref().is_none_or(|b| c < b.0) {
-                    best = Some((c, e, g));
-                }
-                c
+    let mut evaluations = 0;
+    let mut best: Option<(f64, SyncEvaluation, SyncGains)> = None;
+    // The start itself is a candidate (the optimizer never returns worse than it was given):
+    // it is evaluated first, with the initial simplex.
+    let mut with_start = true;
+    // Each batch of the optimizer (initial simplex, shrink step) is a set of independent runs:
+    // they run at once and are then taken in the optimizer's order, so the accepted points,
+    // the best one and the first error are those of a sequential evaluation.
+    let mut f = |xs: &[Vec<f64>]| -> Vec<f64> {
+        let mut candidates: Vec<SyncGains> = Vec::with_capacity(xs.len() + 1);
+        let start_in_batch = std::mem::take(&mut with_start);
+        if start_in_batch {
+            candidates.push(start);
+        }
+        candidates.extend(xs.iter().map(|x| from_coords(law, &start, x)));
+        let runs: Vec<_> = candidates
+            .par_iter()
+            .map(|g| exp.evaluate(law, g, Some(baseline)))
+            .collect();
+        let mut costs = Vec::with_capacity(xs.len());
+        for (i, (g, run)) in candidates.into_iter().zip(runs).enumerate() {
+            let is_start = start_in_batch && i == 0;
+            if !is_start {
+                progress(evaluations + 1);
             }
-            Err(err) => {
-                error.get_or_insert(err);
-                REJECTED_COST
+            evaluations += 1;
+            let c = match run {
+                Ok(e) => {
+                    let c = e.cost;
+                    if best.as_ref().is_none_or(|b| c < b.0) {
+                        best = Some((c, e, g));
+                    }
+                    c
+                }
+                Err(err) => {
+                    error.get_or_insert(err);
+                    REJECTED_COST
+                }
+            };
+            if !is_start {
+                costs.push(c);
             }
         }
+        costs
     };
     // Initial simplex: each gain x1.5 (tau: logit + 0.5).
     let step = vec![0.4; x0.len()];
-    minimize(&mut f, &x0, &step, settings.max_evaluations, 1e-4);
+    minimize_batched(&mut f, &x0, &step, settings.max_evaluations, 1e-4);
     if let Some(e) = error {
         return Err(e);
     }
