@@ -20,8 +20,15 @@
 //! Beside the ARX fit, the report compares each model's frequency response with an independent
 //! Welch H1 estimate ([`crate::analysis::frf`]) of the same record, and a verification run plays a
 //! reference with the variants of [`tracking_variants`].
+//!
+//! Independent runs go at once on the current rayon pool (the caller sizes it with
+//! `ThreadPool::install`): the identification runs of the DOFs, the observer check's in-phase and
+//! anti-phase runs, the f_q tuning runs and the verification variants. Every run builds its
+//! plant from the same parameters and its signal from its own seed, and the results are taken
+//! in the sequential order, so the report is the same for any number of threads.
 
 use nalgebra::Complex;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Plant as _;
@@ -733,8 +740,10 @@ pub fn verify_with_observers(
     reference: &[DofState],
     skip: usize,
 ) -> Result<Vec<VariantResult>, CommissionError> {
-    tracking_variants()
-        .iter()
+    // The variants' runs are independent: all at once, the results (and the first error) in
+    // the variants' order.
+    let runs: Vec<_> = tracking_variants()
+        .par_iter()
         .map(|v| {
             let observer = observers[usize::from(v.feedforward == FeedForward::Preview)];
             let mut v = *v;
@@ -746,7 +755,8 @@ pub fn verify_with_observers(
             };
             play_variant(target, models, tracked, &v, Some(observer), reference, skip)
         })
-        .collect()
+        .collect();
+    runs.into_iter().collect()
 }
 
 fn play_variant(
@@ -865,14 +875,20 @@ pub fn measure_loop_matrix(
     let nt = target.plant.num_tables;
     let fs = 1.0 / target.plant.period;
     let welch = |u: &[f64], y: &[f64]| welch_h1(u, y, fs, params.frf_segment).map_err(|e| step_err(5, e));
-    let (u, yc) = signed_run(target, params, check, dof, &vec![1.0; nt])?;
+    // The in-phase and anti-phase runs are independent: both at once.
+    let (in_phase, anti_phase) = rayon::join(
+        || signed_run(target, params, check, dof, &vec![1.0; nt]),
+        || (nt == 2).then(|| signed_run(target, params, check, dof, &[1.0, -1.0])),
+    );
+    let (u, yc) = in_phase?;
     let hc = yc.iter().map(|y| welch(&u, y)).collect::<Result<Vec<_>, _>>()?;
-    let ha = if nt == 2 {
-        let (u, ya) = signed_run(target, params, check, dof, &[1.0, -1.0])?;
-        // y_i / r with table 2 driven by -r: H_a,i = P_i1 - P_i2.
-        Some(ya.iter().map(|y| welch(&u, y)).collect::<Result<Vec<_>, _>>()?)
-    } else {
-        None
+    let ha = match anti_phase {
+        Some(run) => {
+            let (u, ya) = run?;
+            // y_i / r with table 2 driven by -r: H_a,i = P_i1 - P_i2.
+            Some(ya.iter().map(|y| welch(&u, y)).collect::<Result<Vec<_>, _>>()?)
+        }
+        None => None,
     };
     let keep: Vec<usize> = (0..hc[0].freq_hz.len())
         .filter(|&k| hc[0].freq_hz[k] > 0.0 && hc[0].freq_hz[k] <= check.band_hz)
@@ -1024,6 +1040,10 @@ fn min_return_difference(
 
 /// Step 5's automatic choice of f_q: for each form, scan the candidates from the lowest up and
 /// keep the highest one before the first that misses the margin on the measured loop.
+///
+/// The DOFs are checked at once, and for each DOF the tuning runs of both forms (every
+/// candidate that meets the margin, and the inverse alone) run at once; the report and the
+/// first error are those of checking one form and one candidate after the other.
 pub fn check_observer(
     target: &CommissionTarget,
     params: &CommissionParams,
@@ -1031,34 +1051,75 @@ pub fn check_observer(
     models: &[[Option<DiscreteTf>; N_DOF]],
     dofs: &[Dof],
 ) -> Result<ObserverCheckReport, CommissionError> {
-    let dt = target.plant.period;
     let mut candidates = check.candidates_hz.clone();
     candidates.sort_by(f64::total_cmp);
+    let per_dof: Vec<_> = dofs
+        .par_iter()
+        .map(|&dof| check_observer_dof(target, params, check, models, dof, &candidates))
+        .collect();
     let mut forms = Vec::new();
-    for &dof in dofs {
-        let lm = measure_loop_matrix(target, params, check, dof)?;
-        let table_models: Vec<DiscreteTf> = models
-            .iter()
-            .enumerate()
-            .map(|(t, m)| {
-                m[dof.index()]
-                    .clone()
-                    .ok_or_else(|| step_err(5, format!("no model of table {} {}", t + 1, dof.name())))
-            })
-            .collect::<Result<_, _>>()?;
-        for form in [FeedForward::Causal, FeedForward::Preview] {
-            let inv = table_models
+    for checked in per_dof {
+        forms.extend(checked?);
+    }
+    Ok(ObserverCheckReport {
+        params: check.clone(),
+        forms,
+    })
+}
+
+/// The margin scan of one form: the candidates checked (up to the first failure, included) and
+/// the highest that meets the margin.
+struct FormScan {
+    candidates: Vec<ObserverCandidate>,
+    chosen: Option<f64>,
+    /// The form's inverses as the observer sees them.
+    inverses: Vec<InverseResponse>,
+}
+
+/// The Q filter of eq 37 at `f_q`, discretized.
+fn q_filter(f_q: f64, dt: f64) -> Result<DiscreteTf, CommissionError> {
+    DobParams::try_new(f_q, QFilterKind::Eq37, dt, 0)
+        .map_err(|e| param("observer_check.candidates_hz", e))?
+        .q_discrete()
+        .map_err(|e| step_err(5, e))
+}
+
+/// [`check_observer`] for one DOF, `candidates` sorted ascending: one check per form
+/// (causal, then preview).
+fn check_observer_dof(
+    target: &CommissionTarget,
+    params: &CommissionParams,
+    check: &ObserverCheckParams,
+    models: &[[Option<DiscreteTf>; N_DOF]],
+    dof: Dof,
+    candidates: &[f64],
+) -> Result<Vec<ObserverFormCheck>, CommissionError> {
+    const FORMS: [FeedForward; 2] = [FeedForward::Causal, FeedForward::Preview];
+    let dt = target.plant.period;
+    let lm = measure_loop_matrix(target, params, check, dof)?;
+    let table_models: Vec<DiscreteTf> = models
+        .iter()
+        .enumerate()
+        .map(|(t, m)| {
+            m[dof.index()]
+                .clone()
+                .ok_or_else(|| step_err(5, format!("no model of table {} {}", t + 1, dof.name())))
+        })
+        .collect::<Result<_, _>>()?;
+    // The margin scans (no simulation). An error is kept in its place and raised when the
+    // form's turn comes, after the earlier forms' own errors.
+    let scans: Vec<Result<FormScan, CommissionError>> = FORMS
+        .iter()
+        .map(|&form| {
+            let inverses = table_models
                 .iter()
                 .map(|m| inverse_response(m, form))
                 .collect::<Result<Vec<_>, _>>()?;
             let mut out = Vec::new();
             let mut chosen = None;
-            for &f_q in &candidates {
-                let q = DobParams::try_new(f_q, QFilterKind::Eq37, dt, 0)
-                    .map_err(|e| param("observer_check.candidates_hz", e))?
-                    .q_discrete()
-                    .map_err(|e| step_err(5, e))?;
-                let (s, at) = min_return_difference(&lm, &table_models, false, &inv, &q, dt);
+            for &f_q in candidates {
+                let q = q_filter(f_q, dt)?;
+                let (s, at) = min_return_difference(&lm, &table_models, false, &inverses, &q, dt);
                 let ok = s >= check.min_return_difference;
                 out.push(ObserverCandidate {
                     f_q_hz: f_q,
@@ -1072,58 +1133,99 @@ pub fn check_observer(
                 }
                 chosen = Some(f_q);
             }
-            let mut without = None;
-            if check.choose_by_tracking && chosen.is_some() {
-                let tuning = ObserverTuning {
-                    target,
-                    params,
-                    check,
-                    models,
-                    dof,
-                    form,
-                };
-                let mut best = f64::INFINITY;
-                for c in out.iter_mut().filter(|c| c.ok) {
-                    let rms = tuning.tracking_rms(Some(c.f_q_hz))?;
-                    c.tuning_rms = Some(rms);
-                    best = best.min(rms);
-                }
-                // The candidates are in ascending f_q: the last within the slack.
-                chosen = out
-                    .iter()
-                    .filter(|c| {
-                        c.tuning_rms
-                            .is_some_and(|r| r <= best * (1.0 + check.tuning_tolerance))
-                    })
-                    .map(|c| c.f_q_hz)
-                    .next_back()
-                    .or(chosen);
-                without = Some(tuning.tracking_rms(None)?);
-            }
-            let model_min = match chosen {
-                Some(f_q) => {
-                    let q = DobParams::try_new(f_q, QFilterKind::Eq37, dt, 0)
-                        .map_err(|e| param("observer_check.candidates_hz", e))?
-                        .q_discrete()
-                        .map_err(|e| step_err(5, e))?;
-                    Some(min_return_difference(&lm, &table_models, true, &inv, &q, dt).0)
-                }
-                None => None,
-            };
-            forms.push(ObserverFormCheck {
-                dof,
-                feedforward: form,
+            Ok(FormScan {
                 candidates: out,
-                chosen_f_q_hz: chosen,
-                model_min_return_difference: model_min,
-                tuning_rms_without_observer: without,
-            });
+                chosen,
+                inverses,
+            })
+        })
+        .collect();
+    // The tuning runs of every form that has a candidate: each candidate that meets the
+    // margin, then the inverse alone (None), in the order a form-by-form check makes them.
+    let tasks: Vec<(usize, Option<f64>)> = scans
+        .iter()
+        .enumerate()
+        .filter_map(|(i, scan)| scan.as_ref().ok().map(|scan| (i, scan)))
+        .filter(|(_, scan)| check.choose_by_tracking && scan.chosen.is_some())
+        .flat_map(|(i, scan)| {
+            scan.candidates
+                .iter()
+                .filter(|c| c.ok)
+                .map(move |c| (i, Some(c.f_q_hz)))
+                .chain(std::iter::once((i, None)))
+        })
+        .collect();
+    let runs: Vec<Result<f64, CommissionError>> = tasks
+        .par_iter()
+        .map(|&(i, f_q)| {
+            ObserverTuning {
+                target,
+                params,
+                check,
+                models,
+                dof,
+                form: FORMS[i],
+            }
+            .tracking_rms(f_q)
+        })
+        .collect();
+    let mut runs = tasks.iter().zip(runs);
+    let mut forms = Vec::new();
+    for (i, scan) in scans.into_iter().enumerate() {
+        let FormScan {
+            candidates: mut out,
+            mut chosen,
+            inverses,
+        } = scan?;
+        let mut without = None;
+        if check.choose_by_tracking && chosen.is_some() {
+            let mut best = f64::INFINITY;
+            for c in out.iter_mut().filter(|c| c.ok) {
+                let rms = next_run(&mut runs, i, Some(c.f_q_hz))?;
+                c.tuning_rms = Some(rms);
+                best = best.min(rms);
+            }
+            // The candidates are in ascending f_q: the last within the slack.
+            chosen = out
+                .iter()
+                .filter(|c| {
+                    c.tuning_rms
+                        .is_some_and(|r| r <= best * (1.0 + check.tuning_tolerance))
+                })
+                .map(|c| c.f_q_hz)
+                .next_back()
+                .or(chosen);
+            without = Some(next_run(&mut runs, i, None)?);
         }
+        let model_min = match chosen {
+            Some(f_q) => {
+                let q = q_filter(f_q, dt)?;
+                Some(min_return_difference(&lm, &table_models, true, &inverses, &q, dt).0)
+            }
+            None => None,
+        };
+        forms.push(ObserverFormCheck {
+            dof,
+            feedforward: FORMS[i],
+            candidates: out,
+            chosen_f_q_hz: chosen,
+            model_min_return_difference: model_min,
+            tuning_rms_without_observer: without,
+        });
     }
-    Ok(ObserverCheckReport {
-        params: check.clone(),
-        forms,
-    })
+    Ok(forms)
+}
+
+/// The next tuning run's result, which must be the one of form `form` at `f_q`.
+fn next_run<'a>(
+    runs: &mut impl Iterator<Item = (&'a (usize, Option<f64>), Result<f64, CommissionError>)>,
+    form: usize,
+    f_q: Option<f64>,
+) -> Result<f64, CommissionError> {
+    match runs.next() {
+        Some((&(i, f), run)) if i == form && f == f_q => run,
+        _ => Err(step_err(5, "the observer tuning runs are out of order")),
+    }
 }
 
 /// The tuning run of step 5: one inverse form with or without its observer, on a random
@@ -1216,12 +1318,22 @@ pub fn commission(
     let mut table: Vec<[Option<DiscreteTf>; N_DOF]> =
         (0..target.plant.num_tables).map(|_| Default::default()).collect();
     let mut tracked = [false; N_DOF];
-    for &dof in &params.dofs {
-        // Step 2: identification run with sync on.
-        let record = identification_run(target, params, dof)?;
-        for (t, row) in table.iter_mut().enumerate() {
-            // Steps 2-3: fit and inverse design; step 4: install.
-            let (model, tf) = identify(&record, t, params)?;
+    // Step 2: one identification run per DOF with sync on (independent runs, all at once).
+    let runs: Vec<_> = params
+        .dofs
+        .par_iter()
+        .map(|&dof| identification_run(target, params, dof))
+        .collect();
+    for (&dof, record) in params.dofs.iter().zip(runs) {
+        let record = record?;
+        // Steps 2-3: fit and inverse design of each table's record (independent, all at once);
+        // step 4: install, in table order.
+        let fits: Vec<_> = (0..table.len())
+            .into_par_iter()
+            .map(|t| identify(&record, t, params))
+            .collect();
+        for (t, (row, fit)) in table.iter_mut().zip(fits).enumerate() {
+            let (model, tf) = fit?;
             file.set_model(t + 1, dof, &tf, Some(model_fit(&model)));
             row[dof.index()] = Some(tf);
             models_out.push(model);
