@@ -2,6 +2,7 @@
 
 mod cmd;
 mod csv_input;
+mod jobs;
 mod output;
 mod plot;
 mod progress;

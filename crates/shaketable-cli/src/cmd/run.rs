@@ -1,10 +1,12 @@
 //! `shaketable run`: a scenario on the simulated plant, every controller variant on the same
 //! reference, with metrics (text or JSON), all channels as CSV, plots and a Markdown report.
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
+use rayon::prelude::*;
 use serde::Serialize;
 use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::params_file::ObserverChoice;
@@ -14,6 +16,7 @@ use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_superv
 use shaketable::experiment::variant::{observer_choice, setup_for};
 use shaketable::plant::MultiTablePlant;
 
+use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json};
 use crate::progress;
 use crate::report;
@@ -43,6 +46,8 @@ pub struct Args {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub jobs: JobsArg,
 }
 
 /// The JSON document printed by `run --format json` (a contract: add keys, rename none).
@@ -123,7 +128,10 @@ pub struct VariantRun {
     pub trip: Option<TripReport>,
 }
 
-/// Run every variant of a loaded scenario (two at a time, one per core).
+/// Run every variant of a loaded scenario, all at once on the current rayon pool (`run` installs
+/// one of `--jobs` threads); the results are in the scenario's order. Every variant runs on its
+/// own plant built from the scenario's seed, so they do not depend on the thread count. A
+/// variant that fails (or panics) fails the whole, naming the first such variant.
 pub fn run_scenario(
     scn: &LoadedScenario,
     supervision: Supervision,
@@ -132,30 +140,22 @@ pub fn run_scenario(
     let n = scn.reference.len();
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
-    let mut runs: Vec<Option<anyhow::Result<VariantRun>>> =
-        (0..scn.spec.variants.len()).map(|_| None).collect();
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |p| p.get())
-        .clamp(1, 2);
-    for chunk in (0..scn.spec.variants.len()).collect::<Vec<_>>().chunks(workers) {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = chunk
-                .iter()
-                .map(|&v| {
-                    let bar = bar.clone();
-                    s.spawn(move || run_variant(scn, v, skip, supervision, &mut |_| bar.inc(1000)))
-                })
-                .collect();
-            for (&v, h) in chunk.iter().zip(handles) {
-                runs[v] = Some(
-                    h.join()
-                        .unwrap_or_else(|_| Err(anyhow::anyhow!("variant thread panicked"))),
-                );
-            }
-        });
-    }
+    let runs: Vec<anyhow::Result<VariantRun>> = (0..scn.spec.variants.len())
+        .into_par_iter()
+        .map(|v| {
+            catch_unwind(AssertUnwindSafe(|| {
+                run_variant(scn, v, skip, supervision, &mut |_| bar.inc(1000))
+            }))
+            .unwrap_or_else(|_| {
+                Err(anyhow::anyhow!(
+                    "variant `{}`: the simulation panicked",
+                    scn.spec.variants[v].name
+                ))
+            })
+        })
+        .collect();
     bar.finish_and_clear();
-    runs.into_iter().map(|r| r.expect("every variant ran")).collect()
+    runs.into_iter().collect()
 }
 
 fn run_variant(
@@ -231,13 +231,14 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scn = load(&args.scenario, &args.overrides.overrides())?;
+    let pool = args.jobs.pool()?;
     let start = Instant::now();
     let supervision = if args.no_interlocks {
         Supervision::None
     } else {
         Supervision::Interlocks
     };
-    let runs = run_scenario(&scn, supervision, args.quiet)?;
+    let runs = pool.install(|| run_scenario(&scn, supervision, args.quiet))?;
     let wall = start.elapsed().as_secs_f64();
     let out = args
         .out

@@ -37,8 +37,6 @@ use space::{GridParam, Param, RandomParam, Row, Space};
 
 /// Random draws when `--samples` is not given (1 for a sweep of `--grid` alone).
 pub const DEFAULT_SAMPLES: usize = 20;
-/// Most threads `--jobs` may ask for.
-pub const MAX_JOBS: usize = 1024;
 /// Largest estimated memory of a sweep, bytes.
 pub const MAX_MEMORY_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 
@@ -280,12 +278,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             DEFAULT_SAMPLES
         });
-    let jobs = match args.jobs {
-        Some(0) => bail!("--jobs must be at least 1"),
-        Some(j) if j > MAX_JOBS => bail!("--jobs {j} is above the limit of {MAX_JOBS}"),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |p| p.get()),
-    };
+    let jobs = crate::jobs::resolve(args.jobs)?;
     // The seed is only known once the scenario is loaded; the row count does not depend on it.
     let rows = Space::new(args.params.clone(), args.grid.clone(), draws, 0)?.rows();
     // Refuse a huge request before the reference is built.
@@ -345,10 +338,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         skip: (scn.spec.settle_s / scn.plant.period).round() as usize,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("cannot start the worker threads")?;
+    let pool = crate::jobs::pool(jobs)?;
     let start = Instant::now();
     let bar = progress::bar(tasks as u64, &scn.spec.name, args.quiet);
     let results: Vec<Result<Kept, String>> = pool.install(|| {
