@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
@@ -16,6 +18,7 @@ use shaketable::experiment::sync_tuning::{
 use shaketable::signals::record::{Record, parse_record};
 use shaketable::types::Dof;
 
+use crate::jobs::JobsArg;
 use crate::output::{Format, print_json, read_text, write_text};
 use crate::progress;
 
@@ -65,6 +68,8 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub jobs: JobsArg,
 }
 
 #[derive(Debug, Serialize)]
@@ -136,12 +141,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             0
         };
+    let pool = args.jobs.pool()?;
     let bar = progress::bar(1 + per_law * laws.len() as u64, "tuning sync", args.quiet);
+    let (baseline, reports) = pool.install(|| tune_laws(&args, &exp, &settings, laws, &mut file, &bar))?;
+    bar.finish_and_clear();
+    if let Some(p) = &args.out {
+        let text = toml::to_string(&file).context("cannot serialize the parameter file")?;
+        write_text(p, &text)?;
+    }
+    let report = Report {
+        scenario: spec.name.clone(),
+        duration_s: args.duration,
+        baseline,
+        laws: reports,
+        out: args.out.as_ref().map(|p| p.display().to_string()),
+    };
+    match args.format {
+        Format::Json => print_json(&report),
+        _ => {
+            print_text(&report);
+            Ok(())
+        }
+    }
+}
+
+/// The no-sync baseline and the tuning of each law of `laws` (in order), the gains stored in
+/// `file`. The manual procedures of the laws are independent and run at once; the optimizer of
+/// ASMC may start from SMC's result, so the laws' optimizations run one after the other.
+fn tune_laws(
+    args: &Args,
+    exp: &SyncExperiment,
+    settings: &TuningSettings,
+    laws: &[SyncLaw],
+    file: &mut ControllerParamsFile,
+    bar: &ProgressBar,
+) -> anyhow::Result<(SyncEvaluation, Vec<LawReport>)> {
     let baseline = exp.baseline()?;
     bar.inc(1);
+    let manuals: Vec<_> = laws
+        .par_iter()
+        .map(|&law| tune_manual(exp, law, &baseline, settings, &mut |_| bar.inc(1)))
+        .collect();
     let mut reports: Vec<LawReport> = Vec::new();
-    for &law in laws {
-        let manual = tune_manual(&exp, law, &baseline, &settings, &mut |_| bar.inc(1))?;
+    for (&law, manual) in laws.iter().zip(manuals) {
+        let manual = manual?;
         let (result, method) = match args.method {
             Method::Manual => (manual.clone(), "manual"),
             Method::Optimize => {
@@ -156,7 +199,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 // from SMC's optimum mapped into eq 19 (equal to eq 17 at a matching |σ|, the
                 // best of a few), so the adaptive terms get a fair try.
                 let start = match smc {
-                    Some(smc) => match asmc_fair_start(&exp, &smc.result.gains, &baseline)? {
+                    Some(smc) => match asmc_fair_start(exp, &smc.result.gains, &baseline)? {
                         Some((g, _)) => g,
                         None => SyncGains {
                             tau: Some(0.5),
@@ -165,7 +208,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     },
                     None => manual.gains,
                 };
-                let mut o = tune_optimize(&exp, law, &start, &baseline, &settings, &mut |_| bar.inc(1))?;
+                let mut o = tune_optimize(exp, law, &start, &baseline, settings, &mut |_| bar.inc(1))?;
                 // Eq 19's family contains eq 17 (eps = 0): when the adaptive search ends worse
                 // than SMC's optimum, ASMC keeps SMC's gains (reported as eps = 0).
                 if let Some(smc) = smc
@@ -203,7 +246,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 }
             }
         };
-        store(&mut file, &result);
+        store(file, &result);
         reports.push(LawReport {
             law,
             method,
@@ -212,25 +255,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             manual,
         });
     }
-    bar.finish_and_clear();
-    if let Some(p) = &args.out {
-        let text = toml::to_string(&file).context("cannot serialize the parameter file")?;
-        write_text(p, &text)?;
-    }
-    let report = Report {
-        scenario: spec.name.clone(),
-        duration_s: args.duration,
-        baseline,
-        laws: reports,
-        out: args.out.as_ref().map(|p| p.display().to_string()),
-    };
-    match args.format {
-        Format::Json => print_json(&report),
-        _ => {
-            print_text(&report);
-            Ok(())
-        }
-    }
+    Ok((baseline, reports))
 }
 
 fn mm(x: f64) -> f64 {
