@@ -20,6 +20,7 @@ use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw, SyncSpec};
 use shaketable::experiment::variant;
 use shaketable::types::Dof;
 
+use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::{Overrides, load, save_params};
@@ -70,6 +71,8 @@ pub struct Args {
     /// Output format on stdout (text or json).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub(crate) format: Format,
+    #[command(flatten)]
+    pub(crate) jobs: JobsArg,
 }
 
 /// Sync law used while commissioning.
@@ -98,7 +101,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
-    let (report, file) = commission_loaded(&scn, &args)?;
+    let pool = args.jobs.pool()?;
+    let (report, file) = pool.install(|| commission_loaded(&scn, &args))?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {
         Format::Json => print_json(&report)?,

@@ -3,15 +3,19 @@
 //! commissioning, the synchronization and tracking experiments and the El Centro compound run,
 //! printing the paper's Tables 2-6 with ours beside them and writing the full report.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::Context;
+use rayon::prelude::*;
 use shaketable::design::DesignReport;
 use shaketable::experiment::params_file::ControllerParamsFile;
 
 use crate::cmd::run::{RunReport, Supervision, report_of, run_scenario};
+use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json, write_text};
 use crate::report;
 use crate::scenario_io::{Overrides, from_text};
@@ -28,9 +32,11 @@ pub struct Args {
     /// Output format of the summary on stdout (text or md; json prints every table as data).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
-    /// No progress bars.
+    /// No step lines on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub jobs: JobsArg,
 }
 
 /// How a paper table is read off one experiment's variants (in the paper's column order).
@@ -373,14 +379,13 @@ fn design_summary(dir: &Path) -> anyhow::Result<(String, TableOut)> {
 }
 
 /// Step 2-5 of section 3 on the random tracking scenario, starting from the tracking scenarios'
-/// sync gains;
-/// writes `commission/` and returns the parameter file with the models.
+/// sync gains; writes `commission/` and returns the report's section and the parameter file
+/// with the models.
 fn commission_step(
     args: &Args,
     examples_dir: &Path,
     tuned_sync: &ControllerParamsFile,
-    doc: &mut String,
-) -> anyhow::Result<ControllerParamsFile> {
+) -> anyhow::Result<(String, ControllerParamsFile)> {
     let text = include_str!("../../../../examples/paper-tracking-random.toml");
     let overrides = Overrides {
         params_file: Some(tuned_sync.clone()),
@@ -406,12 +411,12 @@ fn commission_step(
         f_q: 48.0,
         no_verify: true,
         format: Format::Text,
+        jobs: JobsArg::default(),
     };
     let (report, file) = crate::cmd::commission::commission_loaded(&scn, &cargs)?;
     crate::cmd::commission::write_outputs(&cargs.out, &report, &file, &scn.spec.name)?;
-    let _ = writeln!(
-        doc,
-        "\n## Commissioning (section 3)\n\nIdentified models, FRFs and inverses: [commission/commission.md](commission/commission.md).\n"
+    let mut doc = String::from(
+        "\n## Commissioning (section 3)\n\nIdentified models, FRFs and inverses: [commission/commission.md](commission/commission.md).\n\n",
     );
     for m in &report.models {
         let _ = writeln!(
@@ -423,34 +428,11 @@ fn commission_step(
             m.unstable_count
         );
     }
-    Ok(file)
+    Ok((doc, file))
 }
 
-/// Run `shaketable demo`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let start = Instant::now();
-    ensure_dir(&args.out)?;
-    let md = args.format == Format::Md;
-    let examples_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let mut tables: Vec<TableOut> = Vec::new();
-    let mut doc = String::from("# shaketable demo: the paper's system end to end\n\n");
-    let steps = 3 + EXPERIMENTS.len();
-    let say = |k: usize, what: &str| {
-        if !args.quiet {
-            eprintln!("[{k}/{steps}] {what}");
-        }
-    };
-
-    say(1, "hydraulic design of section 2");
-    let (note, design) = design_summary(&args.out.join("design"))?;
-    let _ = writeln!(
-        doc,
-        "## Section 2: hydraulic design\n\n{note} Full report: [design/design.md](design/design.md).\n"
-    );
-    doc += &render(&design, true);
-    tables.push(design);
-
-    say(2, "valve tuning (paper 4.1)");
+/// The valve tuning step (paper 4.1): writes `valves/`, returns the bandwidth table.
+fn valve_step(args: &Args) -> anyhow::Result<TableOut> {
     let valves = crate::cmd::tune_valves::tune_and_write(&crate::cmd::tune_valves::Args {
         plant: None,
         format: Format::Text,
@@ -459,9 +441,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         table: None,
         target_hz: 125.0,
         target_damping: 0.7,
-        quiet: args.quiet,
+        // The demo's steps run at once: one bar each would garble the terminal.
+        quiet: true,
     })?;
-    let valve_table = TableOut {
+    Ok(TableOut {
         title: "Valve bandwidth before / after tuning, Hz (paper: < 60 before, > 100 after)".into(),
         columns: vec!["min".into(), "max".into()],
         rows: valves
@@ -483,78 +466,223 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
             .collect(),
         tripped_at_s: Vec::new(),
+    })
+}
+
+/// What one experiment adds to the report: its section of `demo.md` and its paper table.
+struct ExperimentOut {
+    doc: String,
+    table: Option<TableOut>,
+}
+
+/// One experiment of [`EXPERIMENTS`] with the controller parameters `params`: runs its
+/// scenario, writes its report into `<out>/<key>/`.
+fn experiment_step(
+    args: &Args,
+    examples_dir: &Path,
+    e: &Experiment,
+    params: ControllerParamsFile,
+) -> anyhow::Result<ExperimentOut> {
+    let overrides = Overrides {
+        duration_s: args.quick.then_some(e.quick_s),
+        params_file: Some(params),
+        ..Overrides::default()
     };
+    let scn = from_text(
+        e.text,
+        &format!("examples/{}.toml", e.key),
+        examples_dir,
+        &overrides,
+    )?;
+    let t0 = Instant::now();
+    // No bar per experiment: the experiments run at once.
+    let runs =
+        run_scenario(&scn, Supervision::Interlocks, true).with_context(|| format!("experiment {}", e.key))?;
+    let rd = report_of(&scn, &runs, t0.elapsed().as_secs_f64());
+    let dir = args.out.join(e.key);
+    ensure_dir(&dir)?;
+    report::write_run_report(&dir, &scn, &runs, &rd)?;
+    let mut doc = format!(
+        "\n## {}\n\nReport: [{}/report.md]({}/report.md).\n\n",
+        e.title, e.key, e.key
+    );
+    let table = compare(e.title, e.comparison, &rd);
+    if let Some(t) = &table {
+        doc += &render(t, true);
+        for v in rd
+            .variants
+            .iter()
+            .filter(|v| v.observer.is_some_and(|o| o.f_q_hz.is_none()))
+        {
+            let _ = writeln!(
+                doc,
+                "\nNote: `{}` ran with its observer left out (commissioning's observer-loop check found no f_q with a stability margin for its inverse form), so it equals the inverse alone.",
+                v.name
+            );
+        }
+    } else {
+        let _ = writeln!(doc, "```text\n{}```", report::metrics_text(&rd));
+    }
+    Ok(ExperimentOut { doc, table })
+}
+
+/// Prints the demo's step lines (`[k/n] what`) on stderr in step order, whatever order the
+/// steps finish in: a step's line appears once it and every step before it are done.
+struct StepLog {
+    quiet: bool,
+    steps: usize,
+    /// The next line to print and the finished steps waiting for it.
+    state: Mutex<(usize, BTreeMap<usize, String>)>,
+}
+
+impl StepLog {
+    fn new(steps: usize, quiet: bool) -> Self {
+        Self {
+            quiet,
+            steps,
+            state: Mutex::new((1, BTreeMap::new())),
+        }
+    }
+
+    /// Step `k` (from 1), `what`, is done.
+    fn done(&self, k: usize, what: &str) {
+        if self.quiet {
+            return;
+        }
+        let mut guard = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let (next, waiting) = &mut *guard;
+        waiting.insert(k, what.to_string());
+        while let Some(line) = waiting.remove(next) {
+            eprintln!("[{next}/{}] {line}", self.steps);
+            *next += 1;
+        }
+    }
+}
+
+/// Run `shaketable demo`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let pool = args.jobs.pool()?;
+    let start = Instant::now();
+    ensure_dir(&args.out)?;
+    let md = args.format == Format::Md;
+    let examples_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let tuned_sync: ControllerParamsFile =
+        toml::from_str(SYNC_PARAMS).context("embedded examples/sync-params.toml")?;
+    let tracking: ControllerParamsFile =
+        toml::from_str(TRACKING_PARAMS).context("examples/tracking-params.toml")?;
+    let tracking_sync = ControllerParamsFile {
+        sync: tracking.sync,
+        ..ControllerParamsFile::default()
+    };
+    // Step numbers: 1 design, 2 valves, then the experiments in order with the commissioning
+    // step just before the first one that needs its models.
+    let steps = 3 + EXPERIMENTS.len();
+    let first_commissioned = EXPERIMENTS
+        .iter()
+        .position(|e| e.params == ParamsSource::Commissioned);
+    let step_of = |k: usize| 3 + k + usize::from(first_commissioned.is_some_and(|c| k >= c));
+    let log = StepLog::new(steps, args.quiet);
+    let experiment = |k: usize, params: ControllerParamsFile| {
+        let e = &EXPERIMENTS[k];
+        let out = experiment_step(&args, &examples_dir, e, params);
+        log.done(step_of(k), e.title);
+        out
+    };
+    // Every step is independent of the others but for the experiments that run with the
+    // commissioned models: those follow the commissioning step. All run at once on the pool;
+    // the report is assembled in step order afterwards.
+    let ((design, valves), (independent, commissioned)) = pool.install(|| {
+        rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        let out = design_summary(&args.out.join("design"));
+                        log.done(1, "hydraulic design of section 2");
+                        out
+                    },
+                    || {
+                        let out = valve_step(&args);
+                        log.done(2, "valve tuning (paper 4.1)");
+                        out
+                    },
+                )
+            },
+            || {
+                rayon::join(
+                    || {
+                        (0..EXPERIMENTS.len())
+                            .into_par_iter()
+                            .filter(|&k| EXPERIMENTS[k].params != ParamsSource::Commissioned)
+                            .map(|k| {
+                                let params = match EXPERIMENTS[k].params {
+                                    ParamsSource::TunedSync => tuned_sync.clone(),
+                                    _ => ControllerParamsFile::default(),
+                                };
+                                (k, experiment(k, params))
+                            })
+                            .collect::<Vec<_>>()
+                    },
+                    || {
+                        let c = first_commissioned?;
+                        let commissioning = commission_step(&args, &examples_dir, &tracking_sync);
+                        log.done(
+                            3 + c,
+                            "commissioning (section 3, steps 1-5): identify both tables with ASMC on, design ZPETC, add DOB",
+                        );
+                        let runs = match &commissioning {
+                            Ok((_, file)) => (0..EXPERIMENTS.len())
+                                .into_par_iter()
+                                .filter(|&k| EXPERIMENTS[k].params == ParamsSource::Commissioned)
+                                .map(|k| (k, experiment(k, file.clone())))
+                                .collect::<Vec<_>>(),
+                            Err(_) => Vec::new(),
+                        };
+                        Some((commissioning.map(|(doc, _)| doc), runs))
+                    },
+                )
+            },
+        )
+    });
+    // The report in step order; the first failed step (in that order) is the error.
+    let mut tables: Vec<TableOut> = Vec::new();
+    let mut doc = String::from("# shaketable demo: the paper's system end to end\n\n");
+    let (note, design) = design?;
+    let _ = writeln!(
+        doc,
+        "## Section 2: hydraulic design\n\n{note} Full report: [design/design.md](design/design.md).\n"
+    );
+    doc += &render(&design, true);
+    tables.push(design);
+    let valve_table = valves?;
     let _ = writeln!(
         doc,
         "\n## Valve tuning (4.1)\n\nStep plots: [valves/](valves/).\n"
     );
     doc += &render(&valve_table, true);
     tables.push(valve_table);
-
-    let tuned_sync: ControllerParamsFile =
-        toml::from_str(SYNC_PARAMS).context("embedded examples/sync-params.toml")?;
-    let mut commissioned: Option<ControllerParamsFile> = None;
-    for (k, e) in EXPERIMENTS.iter().enumerate() {
-        if e.params == ParamsSource::Commissioned && commissioned.is_none() {
-            say(
-                3 + k,
-                "commissioning (section 3, steps 1-5): identify both tables with ASMC on, design ZPETC, add DOB",
-            );
-            let tracking: ControllerParamsFile =
-                toml::from_str(TRACKING_PARAMS).context("examples/tracking-params.toml")?;
-            let tracking_sync = ControllerParamsFile {
-                sync: tracking.sync,
-                ..ControllerParamsFile::default()
-            };
-            let file = commission_step(&args, &examples_dir, &tracking_sync, &mut doc)?;
-            commissioned = Some(file);
+    let mut results: Vec<Option<anyhow::Result<ExperimentOut>>> =
+        (0..EXPERIMENTS.len()).map(|_| None).collect();
+    for (k, out) in independent {
+        results[k] = Some(out);
+    }
+    let (commissioning, commissioned_runs) = match commissioned {
+        Some((c, runs)) => (Some(c), runs),
+        None => (None, Vec::new()),
+    };
+    for (k, out) in commissioned_runs {
+        results[k] = Some(out);
+    }
+    let mut commissioning = commissioning;
+    for (k, out) in results.into_iter().enumerate() {
+        if EXPERIMENTS[k].params == ParamsSource::Commissioned
+            && let Some(c) = commissioning.take()
+        {
+            doc += &c?;
         }
-        say(3 + k + usize::from(commissioned.is_some()), e.title);
-        let params = match e.params {
-            ParamsSource::None => ControllerParamsFile::default(),
-            ParamsSource::TunedSync => tuned_sync.clone(),
-            ParamsSource::Commissioned => commissioned.clone().unwrap_or_default(),
-        };
-        let overrides = Overrides {
-            duration_s: args.quick.then_some(e.quick_s),
-            params_file: Some(params),
-            ..Overrides::default()
-        };
-        let scn = from_text(
-            e.text,
-            &format!("examples/{}.toml", e.key),
-            &examples_dir,
-            &overrides,
-        )?;
-        let t0 = Instant::now();
-        let runs = run_scenario(&scn, Supervision::Interlocks, args.quiet)
-            .with_context(|| format!("experiment {}", e.key))?;
-        let rd = report_of(&scn, &runs, t0.elapsed().as_secs_f64());
-        let dir = args.out.join(e.key);
-        ensure_dir(&dir)?;
-        report::write_run_report(&dir, &scn, &runs, &rd)?;
-        let _ = writeln!(
-            doc,
-            "\n## {}\n\nReport: [{}/report.md]({}/report.md).\n",
-            e.title, e.key, e.key
-        );
-        if let Some(t) = compare(e.title, e.comparison, &rd) {
-            doc += &render(&t, true);
-            tables.push(t);
-            for v in rd
-                .variants
-                .iter()
-                .filter(|v| v.observer.is_some_and(|o| o.f_q_hz.is_none()))
-            {
-                let _ = writeln!(
-                    doc,
-                    "\nNote: `{}` ran with its observer left out (commissioning's observer-loop check found no f_q with a stability margin for its inverse form), so it equals the inverse alone.",
-                    v.name
-                );
-            }
-        } else {
-            let _ = writeln!(doc, "```text\n{}```", report::metrics_text(&rd));
-        }
+        let out = out.context("an experiment did not run")?;
+        let ExperimentOut { doc: section, table } = out?;
+        doc += &section;
+        tables.extend(table);
     }
     let wall = start.elapsed().as_secs_f64();
     let _ = writeln!(
