@@ -88,6 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         bail!("--format: commission prints text or json");
     }
+    let pool = args.jobs.pool()?;
     // The scenario's parameter file when it exists already (tuned sync gains, earlier models),
     // an empty one otherwise: commissioning writes it.
     let text = read_text(&args.scenario)?;
@@ -101,7 +102,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
-    let pool = args.jobs.pool()?;
     let (report, file) = pool.install(|| commission_loaded(&scn, &args))?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {

@@ -230,8 +230,8 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scn = load(&args.scenario, &args.overrides.overrides())?;
     let pool = args.jobs.pool()?;
+    let scn = load(&args.scenario, &args.overrides.overrides())?;
     let start = Instant::now();
     let supervision = if args.no_interlocks {
         Supervision::None

@@ -113,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         anyhow::bail!("--format: tune-sync prints text or json");
     }
+    let pool = args.jobs.pool()?;
     let text = read_text(&args.scenario)?;
     let spec = ScenarioSpec::from_toml(&text)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
@@ -141,7 +142,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             0
         };
-    let pool = args.jobs.pool()?;
     let bar = progress::bar(1 + per_law * laws.len() as u64, "tuning sync", args.quiet);
     let (baseline, reports) = pool.install(|| tune_laws(&args, &exp, &settings, laws, &mut file, &bar))?;
     bar.finish_and_clear();
