@@ -3,6 +3,7 @@
 mod analysis_cli;
 mod examples_golden;
 mod hil;
+mod parallel_jobs;
 mod run_interlocks;
 mod run_observer_choice;
 mod sweep;
