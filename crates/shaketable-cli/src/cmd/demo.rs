@@ -443,6 +443,7 @@ fn valve_step(args: &Args) -> anyhow::Result<TableOut> {
         target_damping: 0.7,
         // The demo's steps run at once: one bar each would garble the terminal.
         quiet: true,
+        jobs: JobsArg::default(),
     })?;
     Ok(TableOut {
         title: "Valve bandwidth before / after tuning, Hz (paper: < 60 before, > 100 after)".into(),

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use rayon::prelude::*;
 use serde::Serialize;
 use shaketable::experiment::valve_tuning::{
     ValveMeasurement, ValveTuningReport, ValveTuningSettings, recorded_step_response, target_step_response,
@@ -14,6 +15,7 @@ use shaketable::hydraulics::{ValveParams, ValveTuning};
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable::types::{ACT_NAMES, N_ACT};
 
+use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
 use crate::plot::{self, Panel, Series};
 use crate::progress;
@@ -47,6 +49,8 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub jobs: JobsArg,
 }
 
 #[derive(Debug, Default, serde::Deserialize)]
@@ -89,11 +93,14 @@ pub(crate) struct Report {
 
 /// Run `shaketable tune-valves`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let report = tune_and_write(&args)?;
+    let pool = args.jobs.pool()?;
+    let report = pool.install(|| tune_and_write(&args))?;
     print_report(&report, args.format)
 }
 
 /// Tune every valve asked for and write the `--out` files; the report is returned, not printed.
+/// The valves are tuned independently, all at once on the current rayon pool (results in
+/// table and actuator order, the same for any thread count).
 pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     let params = match &args.plant {
         Some(path) => {
@@ -125,11 +132,9 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         .validate()
         .context("invalid target (--target-hz / --target-damping)")?;
 
-    let bar = progress::bar((tables.len() * N_ACT) as u64, "tuning valves", args.quiet);
-    let mut valves = Vec::new();
     let mut realised: Vec<(usize, usize, ValveParams)> = Vec::new();
     for &t in &tables {
-        for (i, &name) in ACT_NAMES.iter().enumerate() {
+        for i in 0..N_ACT {
             let mut valve = plant
                 .actuator(t, i)
                 .with_context(|| format!("table {t} has no actuator {i}"))?
@@ -137,22 +142,33 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
             if !args.from_current {
                 valve.tuning = ValveTuning::untuned();
             }
-            let r: ValveTuningReport =
-                tune_valve(&valve, &settings).with_context(|| format!("tuning table {t} valve {name}"))?;
-            valves.push(ValveRow {
-                table: t,
-                actuator: name,
-                before: r.before,
-                after: r.after,
-                initial: r.initial,
-                tuned: r.tuned,
-                evaluations: r.evaluations,
-            });
             realised.push((t, i, valve));
-            bar.inc(1);
         }
     }
+    let bar = progress::bar(realised.len() as u64, "tuning valves", args.quiet);
+    let tuned: Vec<_> = realised
+        .par_iter()
+        .map(|(_, _, valve)| {
+            let r = tune_valve(valve, &settings);
+            bar.inc(1);
+            r
+        })
+        .collect();
     bar.finish_and_clear();
+    let mut valves = Vec::new();
+    for (&(t, i, _), r) in realised.iter().zip(tuned) {
+        let name = ACT_NAMES[i];
+        let r: ValveTuningReport = r.with_context(|| format!("tuning table {t} valve {name}"))?;
+        valves.push(ValveRow {
+            table: t,
+            actuator: name,
+            before: r.before,
+            after: r.after,
+            initial: r.initial,
+            tuned: r.tuned,
+            evaluations: r.evaluations,
+        });
+    }
 
     let range = |t: usize, f: &dyn Fn(&ValveRow) -> f64| {
         let v: Vec<f64> = valves.iter().filter(|r| r.table == t).map(f).collect();
@@ -179,10 +195,15 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     if let Some(dir) = &args.out {
         ensure_dir(dir)?;
         write_text(&dir.join("valve-tuning.toml"), &tuning_toml(&report))?;
-        for &t in &tables {
-            let panels = step_panels(t, &realised, &report, &settings)?;
-            plot::save(&panels, &dir.join(format!("valve-steps-table{t}")))?;
-        }
+        // One plot per table, independent: all at once, the first error in table order.
+        let written: Vec<anyhow::Result<()>> = tables
+            .par_iter()
+            .map(|&t| {
+                let panels = step_panels(t, &realised, &report, &settings)?;
+                plot::save(&panels, &dir.join(format!("valve-steps-table{t}"))).map(|_| ())
+            })
+            .collect();
+        written.into_iter().collect::<anyhow::Result<()>>()?;
     }
     Ok(report)
 }
