@@ -1,6 +1,6 @@
-//! `--jobs`: `run`, `tune-sync` and `commission` give the same results on one thread as on two
-//! (every run seeded by itself, results taken in the sequential order), and refuse a thread
-//! count of 0 or above the limit with a message naming the flag.
+//! `--jobs`: `run`, `tune-sync`, `commission` and `tune-valves` give the same results on one
+//! thread as on two (every run seeded by itself, results taken in the sequential order), and
+//! refuse a thread count of 0 or above the limit with a message naming the flag.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -126,6 +126,28 @@ fn commission_gives_the_same_models_and_verification_on_one_and_two_threads() {
     let (two, file_two) = commission("2");
     assert_eq!(one, two);
     assert_eq!(file_one, file_two);
+}
+
+#[test]
+fn tune_valves_gives_the_same_tuning_on_one_and_two_threads() {
+    let tune = |jobs: &str| {
+        json(&shaketable(
+            &[
+                "tune-valves",
+                "--table",
+                "0",
+                "--format",
+                "json",
+                "--quiet",
+                "--jobs",
+                jobs,
+            ],
+            &[],
+        ))
+    };
+    let one = tune("1");
+    assert!(one["valves"].as_array().is_some_and(|v| v.len() > 1), "{one}");
+    assert_eq!(one, tune("2"));
 }
 
 #[test]
