@@ -20,6 +20,7 @@ use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw, SyncSpec};
 use shaketable::experiment::variant;
 use shaketable::types::Dof;
 
+use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::{Overrides, load, save_params};
@@ -70,6 +71,8 @@ pub struct Args {
     /// Output format on stdout (text or json).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub(crate) format: Format,
+    #[command(flatten)]
+    pub(crate) jobs: JobsArg,
 }
 
 /// Sync law used while commissioning.
@@ -85,6 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         bail!("--format: commission prints text or json");
     }
+    let pool = args.jobs.pool()?;
     // The scenario's parameter file when it exists already (tuned sync gains, earlier models),
     // an empty one otherwise: commissioning writes it.
     let text = read_text(&args.scenario)?;
@@ -98,7 +102,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
-    let (report, file) = commission_loaded(&scn, &args)?;
+    let (report, file) = pool.install(|| commission_loaded(&scn, &args))?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {
         Format::Json => print_json(&report)?,
