@@ -19,6 +19,7 @@
 //! | [`dsp`] | polynomials, discrete transfer functions, c2d, filters |
 //! | [`signals`] | sine, random, step, chirp, earthquake records |
 //! | [`analysis`] | error metrics, FRF, response spectra |
+//! | [`limits`] | the bounds every reader and generator checks before it allocates |
 
 pub mod analysis;
 pub mod block;
@@ -30,6 +31,7 @@ pub mod hydraulics;
 pub mod ident;
 pub mod io;
 pub mod kinematics;
+pub mod limits;
 pub mod plant;
 pub mod signals;
 pub mod types;

@@ -18,9 +18,36 @@
 //!
 //! Spectral values: `SD = max |u|`, `PSA = w^2 SD`, `SA = max |u'' + a_g| = max |2 z w u' + w^2 u|`.
 //! The response is followed for one natural period of free vibration after the record ends (the
-//! record padded with zeros for T), so a peak just after the last sample is not missed.
+//! record padded with zeros for T), so a peak just after the last sample is not missed. That
+//! free vibration is followed in steps of dt, or in [`MAX_TAIL_STEPS`] equal steps when T / dt
+//! is larger (a period far longer than the sample interval), so the work per period stays
+//! bounded.
+//!
+//! Limits: periods lie in [[`MIN_PERIOD_S`], [`MAX_PERIOD_S`]] s and a list holds at most
+//! [`MAX_PERIODS`] of them.
 
 use super::{AnalysisError, check_dt, check_signal, invalid};
+use crate::limits::clip;
+
+/// Shortest period a spectrum is computed at, s.
+pub const MIN_PERIOD_S: f64 = 1e-3;
+/// Longest period a spectrum is computed at, s.
+pub const MAX_PERIOD_S: f64 = 1e3;
+/// Most periods in one spectrum.
+pub const MAX_PERIODS: usize = 10_000;
+/// Most steps of the free vibration followed after the record ends (see the module doc).
+pub const MAX_TAIL_STEPS: usize = 100_000;
+
+fn check_period(period_s: f64) -> Result<(), AnalysisError> {
+    if period_s.is_finite() && (MIN_PERIOD_S..=MAX_PERIOD_S).contains(&period_s) {
+        Ok(())
+    } else {
+        Err(invalid(
+            "period_s",
+            format!("{period_s} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s"),
+        ))
+    }
+}
 
 /// The exact one-step recurrence of a damped SDOF under piecewise-linear load.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,15 +160,31 @@ pub fn spectrum_point(
     damping: f64,
 ) -> Result<SpectrumPoint, AnalysisError> {
     check_signal("accel", accel, 2)?;
+    check_period(period_s)?;
     let nj = NigamJennings::new(period_s, damping, dt)?;
-    let tail = (period_s / dt).ceil() as usize;
+    // At least 1: the period is positive.
+    let tail = ((period_s / dt).ceil() as usize).max(1);
     let (mut u, mut v) = (0.0, 0.0);
     let (mut sd, mut sa) = (0.0_f64, nj.absolute_acceleration(0.0, 0.0).abs());
     let load = |i: usize| if i < accel.len() { -accel[i] } else { 0.0 };
-    for i in 0..accel.len() - 1 + tail {
+    // The record, then its last step back to rest.
+    for i in 0..accel.len() {
         (u, v) = nj.step(u, v, load(i), load(i + 1));
         sd = sd.max(u.abs());
         sa = sa.max(nj.absolute_acceleration(u, v).abs());
+    }
+    // Free vibration for the rest of one period.
+    let free = tail - 1;
+    let (steps, nj_free) = if free <= MAX_TAIL_STEPS {
+        (free, nj)
+    } else {
+        let h = free as f64 * dt / MAX_TAIL_STEPS as f64;
+        (MAX_TAIL_STEPS, NigamJennings::new(period_s, damping, h)?)
+    };
+    for _ in 0..steps {
+        (u, v) = nj_free.step(u, v, 0.0, 0.0);
+        sd = sd.max(u.abs());
+        sa = sa.max(nj_free.absolute_acceleration(u, v).abs());
     }
     Ok(SpectrumPoint {
         period_s,
@@ -160,6 +203,12 @@ pub fn response_spectrum(
 ) -> Result<ResponseSpectrum, AnalysisError> {
     if periods.is_empty() {
         return Err(invalid("periods", "the period list is empty"));
+    }
+    if periods.len() > MAX_PERIODS {
+        return Err(invalid(
+            "periods",
+            format!("{} periods are more than {MAX_PERIODS}", periods.len()),
+        ));
     }
     let points = periods
         .iter()
@@ -180,34 +229,47 @@ pub fn log_spaced(start: f64, stop: f64, count: usize) -> Vec<f64> {
 }
 
 /// Parse a period list: `0.1,0.2,0.5` (explicit, seconds) or `0.03:3:100` (start:stop:count,
-/// log-spaced, both ends included). Periods must be positive and finite.
+/// log-spaced, both ends included). Periods must lie in [[`MIN_PERIOD_S`], [`MAX_PERIOD_S`]] s,
+/// and there may be 1 to [`MAX_PERIODS`] of them.
 pub fn parse_periods(text: &str) -> Result<Vec<f64>, AnalysisError> {
     let text = text.trim();
     let num = |s: &str, what: &str| -> Result<f64, AnalysisError> {
         let v: f64 = s
             .trim()
             .parse()
-            .map_err(|_| invalid("periods", format!("{what} '{}' is not a number", s.trim())))?;
-        if v.is_finite() && v > 0.0 {
+            .map_err(|_| invalid("periods", format!("{what} '{}' is not a number", clip(s.trim()))))?;
+        if v.is_finite() && (MIN_PERIOD_S..=MAX_PERIOD_S).contains(&v) {
             Ok(v)
         } else {
-            Err(invalid("periods", format!("{what} {v} is not a positive period")))
+            Err(invalid(
+                "periods",
+                format!("{what} {v} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s"),
+            ))
         }
     };
     if text.contains(':') {
         let parts: Vec<&str> = text.split(':').collect();
         if parts.len() != 3 {
-            return Err(invalid("periods", format!("'{text}' is not start:stop:count")));
+            return Err(invalid(
+                "periods",
+                format!("'{}' is not start:stop:count", clip(text)),
+            ));
         }
         let (start, stop) = (num(parts[0], "start")?, num(parts[1], "stop")?);
         let count: usize = parts[2].trim().parse().map_err(|_| {
             invalid(
                 "periods",
-                format!("count '{}' is not a whole number", parts[2].trim()),
+                format!(
+                    "count '{}' is not a whole number from 1 to {MAX_PERIODS}",
+                    clip(parts[2].trim())
+                ),
             )
         })?;
-        if count == 0 {
-            return Err(invalid("periods", "count must be at least 1"));
+        if count == 0 || count > MAX_PERIODS {
+            return Err(invalid(
+                "periods",
+                format!("count {count} is not from 1 to {MAX_PERIODS}"),
+            ));
         }
         if start >= stop && count > 1 {
             return Err(invalid(
@@ -217,6 +279,13 @@ pub fn parse_periods(text: &str) -> Result<Vec<f64>, AnalysisError> {
         }
         Ok(log_spaced(start, stop, count))
     } else {
+        let items = text.split(',').count();
+        if items > MAX_PERIODS {
+            return Err(invalid(
+                "periods",
+                format!("{items} periods are more than {MAX_PERIODS}"),
+            ));
+        }
         text.split(',')
             .enumerate()
             .map(|(i, s)| num(s, &format!("item {}", i + 1)))

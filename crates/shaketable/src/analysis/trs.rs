@@ -34,7 +34,7 @@ impl ToleranceBand {
         Ok(Self { lower, upper })
     }
 
-    /// Parse `-10,30` (percent).
+    /// Parse `-10,30` (percent): LOWER in (-100, 0], UPPER in [0, 1000]; errors in percent.
     pub fn parse_percent(text: &str) -> Result<Self, AnalysisError> {
         let parts: Vec<&str> = text.split(',').collect();
         if parts.len() != 2 {
@@ -44,11 +44,28 @@ impl ToleranceBand {
             ));
         }
         let p = |s: &str| {
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| invalid("band", format!("'{}' is not a number", s.trim())))
+            s.trim().parse::<f64>().map_err(|_| {
+                invalid(
+                    "band",
+                    format!("'{}' is not a number", crate::limits::clip(s.trim())),
+                )
+            })
         };
-        Self::try_new(p(parts[0])? / 100.0, p(parts[1])? / 100.0)
+        let (lower, upper) = (p(parts[0])?, p(parts[1])?);
+        // Checked in percent, the unit the band was given in.
+        if !(lower.is_finite() && lower > -100.0 && lower <= 0.0) {
+            return Err(invalid(
+                "band.lower",
+                format!("{lower} % is not in (-100, 0] % (give LOWER,UPPER, e.g. -10,30)"),
+            ));
+        }
+        if !(upper.is_finite() && (0.0..=1000.0).contains(&upper)) {
+            return Err(invalid(
+                "band.upper",
+                format!("{upper} % is not in [0, 1000] % (give LOWER,UPPER, e.g. -10,30)"),
+            ));
+        }
+        Self::try_new(lower / 100.0, upper / 100.0)
     }
 }
 
@@ -80,7 +97,8 @@ pub struct TrsComparison {
     pub max_deviation: f64,
 }
 
-/// Compare the PSA of `test` against `required` (same periods, same damping).
+/// Compare the PSA of `test` against `required` (same periods, same damping); a required PSA
+/// that is zero (or not finite) at any period is an error, as no ratio exists there.
 pub fn compare_spectra(
     test: &ResponseSpectrum,
     required: &ResponseSpectrum,
@@ -97,8 +115,21 @@ pub fn compare_spectra(
     }
     let mut points = Vec::with_capacity(test.points.len());
     let (mut outside, mut max_dev) = (0usize, 0.0_f64);
+    if let Some(r) = required
+        .points
+        .iter()
+        .find(|r| !(r.psa.is_finite() && r.psa > 0.0))
+    {
+        return Err(invalid(
+            "required",
+            format!(
+                "the required spectrum's PSA is {} at {} s: no ratio can be formed (is the required record all zeros?)",
+                r.psa, r.period_s
+            ),
+        ));
+    }
     for (t, r) in test.points.iter().zip(&required.points) {
-        let ratio = if r.psa > 0.0 { t.psa / r.psa } else { f64::INFINITY };
+        let ratio = t.psa / r.psa;
         let inside = ratio >= 1.0 + band.lower && ratio <= 1.0 + band.upper;
         if !inside {
             outside += 1;
@@ -164,5 +195,15 @@ mod tests {
                 .contains("band.lower")
         );
         assert!(ToleranceBand::parse_percent("-10").is_err());
+        // Reported in the percent it was typed in, not as a fraction.
+        let e = ToleranceBand::parse_percent("30,-10").unwrap_err().to_string();
+        assert!(e.contains("30 %") && !e.contains("0.3"), "{e}");
+    }
+
+    #[test]
+    fn a_zero_required_spectrum_is_refused() {
+        let e =
+            compare_spectra(&spec(&[1.0, 1.0]), &spec(&[1.0, 0.0]), ToleranceBand::default()).unwrap_err();
+        assert!(e.to_string().contains("all zeros"), "{e}");
     }
 }

@@ -39,6 +39,14 @@ pub enum DesignError {
     /// message is toml's, with line, column and field name.
     #[error("spec: {0}")]
     Toml(String),
+    /// A record the power supply cannot be sized from (too short, or without motion).
+    #[error("record {name}: {reason}")]
+    Record {
+        /// The record's name.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A field with a value the design cannot use.
     #[error("spec field `{field}`: {reason}")]
     InvalidField {
@@ -98,7 +106,7 @@ impl DesignReport {
         );
         let h_valve = valve::design_valve(spec, &h_cyl, &h_curve);
         let v_valve = valve::design_valve(spec, &v_cyl, &v_curve);
-        let power = power_supply::design_power_supply(spec, &h_cyl, &v_cyl, record);
+        let power = power_supply::design_power_supply(spec, &h_cyl, &v_cyl, record)?;
         Ok(Self {
             spec: spec.clone(),
             horizontal: DirectionDesign {

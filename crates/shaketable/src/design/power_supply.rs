@@ -25,6 +25,7 @@
 
 use serde::Serialize;
 
+use super::DesignError;
 use super::DesignSpec;
 use super::cylinder::CylinderDesign;
 use crate::signals::record::Record;
@@ -151,19 +152,36 @@ pub fn adiabatic_factor(spec: &DesignSpec) -> f64 {
         / (1.0 - spec.accumulator_min_pressure_ratio.powf(1.0 / n))
 }
 
-/// Eqs (9)-(13) for the spec, its chosen cylinders and a record.
+/// Eqs (9)-(13) for the spec, its chosen cylinders and a record. A record of fewer than two
+/// samples, or whose velocity (mean removed) is zero everywhere, has no motion to size a pump
+/// for: [`DesignError::Record`].
 pub fn design_power_supply(
     spec: &DesignSpec,
     horizontal: &CylinderDesign,
     vertical: &CylinderDesign,
     record: &Record,
-) -> PowerSupplyDesign {
+) -> Result<PowerSupplyDesign, DesignError> {
+    let bad = |reason: String| DesignError::Record {
+        name: crate::limits::clip(&record.name),
+        reason,
+    };
+    if record.len() < 2 {
+        return Err(bad(format!(
+            "{} sample(s): the power supply needs a record of at least 2 samples",
+            record.len()
+        )));
+    }
     let dt = record.dt;
     let t_total = record.duration().max(dt);
     let accel: Vec<f64> = record.accel_ms2();
     let mean = accel.iter().sum::<f64>() / accel.len() as f64;
     let velocity = integrate_baseline_corrected(&accel, dt);
-    let pgv = peak_abs(&velocity).max(f64::MIN_POSITIVE);
+    let pgv = peak_abs(&velocity);
+    if !(pgv.is_finite() && pgv > 0.0) {
+        return Err(bad(format!(
+            "its peak velocity is {pgv} m/s (a record without motion, e.g. all zeros or constant): nothing to scale to the spec's peak velocity"
+        )));
+    }
     let sh = spec.horizontal_record_peak_velocity_m_s / pgv;
     let sv = spec.vertical_record_peak_velocity_m_s / pgv;
     let vh: Vec<f64> = velocity.iter().map(|v| sh * v).collect();
@@ -230,7 +248,7 @@ pub fn design_power_supply(
     let scaled_accel: Vec<f64> = accel.iter().map(|a| sh * (a - mean)).collect();
     let displacement = cumulative_trapezoid(&vh, dt);
     let tables = spec.number_of_tables as f64;
-    PowerSupplyDesign {
+    Ok(PowerSupplyDesign {
         record_name: record.name.clone(),
         record_dt_s: dt,
         record_duration_s: record.duration(),
@@ -262,7 +280,7 @@ pub fn design_power_supply(
             total_flow_m3_s: total_flow,
             working_volume_m3: working,
         },
-    }
+    })
 }
 
 #[cfg(test)]
@@ -284,7 +302,7 @@ mod tests {
     fn paper_design(spec: &DesignSpec, record: &Record) -> PowerSupplyDesign {
         let h = design_cylinder(spec, CylinderKind::HorizontalSingleRod).unwrap();
         let v = design_cylinder(spec, CylinderKind::VerticalDoubleRod).unwrap();
-        design_power_supply(spec, &h, &v, record)
+        design_power_supply(spec, &h, &v, record).unwrap()
     }
 
     #[test]

@@ -33,9 +33,9 @@ pub struct DesignSpec {
     pub supply_pressure_pa: f64,
     /// Maximum dynamic force as a fraction of the static force (eq. 2: 80 %).
     pub dynamic_force_fraction: f64,
-    /// Horizontal cylinders per direction (paper: 2 for X, 2 for Y).
+    /// Horizontal cylinders per direction, 1 to [`MAX_COUNT`] (paper: 2 for X, 2 for Y).
     pub horizontal_cylinders_per_direction: usize,
-    /// Vertical cylinders (paper: 4).
+    /// Vertical cylinders, 1 to [`MAX_COUNT`] (paper: 4).
     pub vertical_cylinders: usize,
     /// Target area ratio phi = A_bore / A_annulus for choosing the rod (ISO 7181 ratio 2).
     pub target_area_ratio: f64,
@@ -83,7 +83,7 @@ pub struct DesignSpec {
     pub polytropic_index: f64,
     /// The paper's working volume V_wc [m^3] (eq. 12: 63.6 L), to reproduce eq. 13's 506.2 L.
     pub paper_working_volume_m3: f64,
-    /// Number of tables sharing the power supply (2).
+    /// Number of tables sharing the power supply, 1 to [`MAX_COUNT`] (2).
     pub number_of_tables: usize,
 }
 
@@ -283,11 +283,14 @@ fn fraction(field: &str, v: f64) -> Result<(), DesignError> {
     }
 }
 
+/// Most cylinders per direction, vertical cylinders or tables a spec may ask for.
+pub const MAX_COUNT: usize = 64;
+
 fn count(field: &str, n: usize) -> Result<(), DesignError> {
-    if n > 0 {
+    if (1..=MAX_COUNT).contains(&n) {
         Ok(())
     } else {
-        Err(invalid(field, "must be at least 1"))
+        Err(invalid(field, &format!("must be from 1 to {MAX_COUNT}, got {n}")))
     }
 }
 

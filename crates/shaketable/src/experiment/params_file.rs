@@ -196,14 +196,32 @@ pub enum ParamsFileError {
 }
 
 impl ControllerParamsFile {
-    /// The models as transfer functions per table (0-based) per DOF, for `n_tables` tables.
-    pub fn model_table(&self, n_tables: usize) -> Result<Vec<[Option<DiscreteTf>; N_DOF]>, ParamsFileError> {
+    /// The models as transfer functions per table (0-based) per DOF, for `n_tables` tables and
+    /// a controller running every `ts` s: a model identified at another sample period (its `dt`
+    /// more than 1e-9 relative away from `ts`) is refused, as its inverse would be wrong.
+    pub fn model_table(
+        &self,
+        n_tables: usize,
+        ts: f64,
+    ) -> Result<Vec<[Option<DiscreteTf>; N_DOF]>, ParamsFileError> {
         let mut out: Vec<[Option<DiscreteTf>; N_DOF]> = (0..n_tables).map(|_| Default::default()).collect();
         for (index, m) in self.models.iter().enumerate() {
             if m.table == 0 || m.table > n_tables {
                 return Err(ParamsFileError::Model {
                     index,
                     reason: format!("table {} does not exist (1..={n_tables})", m.table),
+                });
+            }
+            if !(m.dt.is_finite() && (m.dt - ts).abs() <= 1e-9 * ts) {
+                return Err(ParamsFileError::Model {
+                    index,
+                    reason: format!(
+                        "table {} {}: dt = {} s, but the controller runs every {ts} s: identify the model at this period (commission) or set the plant's period to {} s",
+                        m.table,
+                        m.dof.name(),
+                        m.dt,
+                        m.dt
+                    ),
                 });
             }
             let tf = DiscreteTf::try_new(Poly::new(m.num.clone()), Poly::new(m.den.clone()), m.dt).map_err(
@@ -253,10 +271,12 @@ mod tests {
         let text = toml::to_string(&f).unwrap();
         let back: ControllerParamsFile = toml::from_str(&text).unwrap();
         assert_eq!(back, f);
-        let table = back.model_table(2).unwrap();
+        let table = back.model_table(2, 1e-3).unwrap();
         assert!(table[0][2].is_none());
         assert_eq!(table[1][2].as_ref().unwrap().num.coeffs(), &[0.5, 0.1]);
-        assert!(back.model_table(1).is_err());
+        assert!(back.model_table(1, 1e-3).is_err());
+        let e = back.model_table(2, 1e-2).unwrap_err().to_string();
+        assert!(e.contains("dt = 0.001 s") && e.contains("0.01 s"), "{e}");
     }
 
     #[test]

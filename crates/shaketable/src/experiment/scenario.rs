@@ -347,16 +347,64 @@ fn default_seed() -> u64 {
     1
 }
 
+/// Longest scenario, s (about 28 h; the memory of a run is limited by the caller).
+pub const MAX_DURATION_S: f64 = 1e5;
+
+/// Longest scenario or variant name, characters.
+pub const MAX_NAME_CHARS: usize = 100;
+
+/// Refuse a name that is empty, too long, or that could leave a directory when used in a path
+/// (`/`, `\`, `..`, control characters).
+fn check_name(field: &str, name: &str) -> Result<(), ScenarioError> {
+    if name.trim().is_empty() {
+        return Err(invalid(field, "must not be empty"));
+    }
+    if name.chars().count() > MAX_NAME_CHARS {
+        return Err(invalid(
+            field,
+            format!("is longer than {MAX_NAME_CHARS} characters"),
+        ));
+    }
+    if name.contains(['/', '\\'])
+        || name.trim() == "."
+        || name.contains("..")
+        || name.chars().any(char::is_control)
+    {
+        return Err(invalid(
+            field,
+            format!(
+                "`{}` may not contain `/`, `\\`, `..` or control characters (it names files and directories)",
+                crate::limits::clip(name)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl ScenarioSpec {
     /// Parse TOML text; `source` names the file in errors.
     pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
         toml::from_str(text)
     }
 
-    /// Check the values, naming the first bad field.
+    /// Check the values, naming the first bad field: `duration_s` in (0, [`MAX_DURATION_S`]] s,
+    /// `settle_s` in [0, duration_s), names of 1 to [`MAX_NAME_CHARS`] characters usable in a
+    /// path, variant names distinct, every reference signal's parameters.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_name("name", &self.name)?;
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return Err(invalid("duration_s", "must be a positive number of seconds"));
+        }
+        if self.duration_s > MAX_DURATION_S {
+            return Err(invalid(
+                "duration_s",
+                format!("{} s is longer than {MAX_DURATION_S} s", self.duration_s),
+            ));
+        }
+        if let Some([t0, t1]) = self.plot_window_s
+            && !(t0.is_finite() && t1.is_finite() && t0 < t1)
+        {
+            return Err(invalid("plot_window_s", "must be [t0, t1] with t0 < t1"));
         }
         if !(self.settle_s.is_finite() && self.settle_s >= 0.0 && self.settle_s < self.duration_s) {
             return Err(invalid("settle_s", "must be >= 0 and shorter than duration_s"));
@@ -366,8 +414,15 @@ impl ScenarioSpec {
             return Err(invalid("variant", "at least one [[variant]] is needed"));
         }
         for (k, v) in self.variants.iter().enumerate() {
-            if v.name.trim().is_empty() {
-                return Err(invalid(format!("variant[{k}].name"), "must not be empty"));
+            check_name(&format!("variant[{k}].name"), &v.name)?;
+            if let Some(j) = self.variants[..k].iter().position(|w| w.name == v.name) {
+                return Err(invalid(
+                    format!("variant[{k}].name"),
+                    format!(
+                        "`{}` is also the name of variant[{j}]: each variant needs its own",
+                        crate::limits::clip(&v.name)
+                    ),
+                ));
             }
             if let Some(f) = v.tracking.f_q_hz
                 && !(f.is_finite() && f > 0.0)

@@ -182,7 +182,7 @@ pub fn setup_for(
         Some(ObserverChoice::LeftOut) | None => None,
     };
     let models = params
-        .model_table(plant.num_tables)
+        .model_table(plant.num_tables, ts)
         .map_err(|source| VariantError::Params {
             variant: spec.name.clone(),
             source,

@@ -31,6 +31,16 @@ pub enum ArxError {
         /// Why it is rejected.
         reason: &'static str,
     },
+    /// An order or delay above its bound.
+    #[error("{field} = {value} is above {max}")]
+    TooLarge {
+        /// Field name.
+        field: &'static str,
+        /// Value given.
+        value: usize,
+        /// Largest accepted.
+        max: usize,
+    },
     /// Not enough samples for the requested orders.
     #[error("need more than {need} samples for these orders, got {got}")]
     TooShort {
@@ -74,11 +84,26 @@ pub struct ArxOrders {
     pub delay: usize,
 }
 
+/// Most a or b coefficients of a model (`na`, `nb`).
+pub const MAX_ORDER: usize = 100;
+/// Longest input delay, samples.
+pub const MAX_DELAY: usize = 10_000;
+
 impl ArxOrders {
-    /// Validated orders.
+    /// Validated orders: `na` in 0..=[`MAX_ORDER`], `nb` in 1..=[`MAX_ORDER`], `delay` in
+    /// 0..=[`MAX_DELAY`].
     pub fn try_new(na: usize, nb: usize, delay: usize) -> Result<Self, ArxError> {
         if nb == 0 {
             return Err(ArxError::NoInput);
+        }
+        for (field, value, max) in [
+            ("na", na, MAX_ORDER),
+            ("nb", nb, MAX_ORDER),
+            ("delay", delay, MAX_DELAY),
+        ] {
+            if value > max {
+                return Err(ArxError::TooLarge { field, value, max });
+            }
         }
         Ok(Self { na, nb, delay })
     }

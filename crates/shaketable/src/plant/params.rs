@@ -13,9 +13,10 @@ use crate::hydraulics::{ActuatorParams, OilParams, ParamError, SupplyParams};
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
-    /// Number of tables N >= 1. Default 2 (the paper's dual table).
+    /// Number of tables, 1 to [`MAX_TABLES`]. Default 2 (the paper's dual table).
     pub num_tables: usize,
-    /// Controller period, s. Default 1 ms (paper section 4: "The sample time ... is 1 ms").
+    /// Controller period, s, [`MIN_PERIOD_S`] to [`MAX_PERIOD_S`]. Default 1 ms (paper section
+    /// 4: "The sample time ... is 1 ms").
     pub period: f64,
     /// RK4 sub-steps per period. Default 2 (h = 500 µs; a stiffness guard splits a sub-step
     /// further while a pole would leave RK4's stability region; justification in docs/plant.md).
@@ -44,6 +45,13 @@ pub struct PlantParams {
     /// Spreads between tables and valves.
     pub spreads: SpreadParams,
 }
+
+/// Most tables one plant may have.
+pub const MAX_TABLES: usize = 64;
+/// Shortest controller period, s (100 kHz).
+pub const MIN_PERIOD_S: f64 = 1e-5;
+/// Longest controller period, s (10 Hz).
+pub const MAX_PERIOD_S: f64 = 0.1;
 
 impl Default for PlantParams {
     fn default() -> Self {
@@ -109,7 +117,20 @@ impl PlantParams {
                 reason: "at least one table",
             });
         }
-        positive("period", self.period)?;
+        if self.num_tables > MAX_TABLES {
+            return Err(ParamError {
+                field: "num_tables".into(),
+                value: self.num_tables as f64,
+                reason: "at most 64 tables",
+            });
+        }
+        if !(self.period.is_finite() && (MIN_PERIOD_S..=MAX_PERIOD_S).contains(&self.period)) {
+            return Err(ParamError {
+                field: "period".into(),
+                value: self.period,
+                reason: "the controller period must be from 1e-5 to 0.1 s",
+            });
+        }
         if self.substeps == 0 || self.substeps > 1000 {
             return Err(ParamError {
                 field: "substeps".into(),

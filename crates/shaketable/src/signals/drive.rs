@@ -61,6 +61,18 @@ impl TableLimits {
     }
 }
 
+/// Longest pad (and taper) accepted, s.
+pub const MAX_PAD_S: f64 = 3600.0;
+
+/// Samples of the drive made from `record_len` samples at `dt` with pads of `pad_s`:
+/// `record_len + 2 round(pad_s / dt)`, or `None` when that is not a finite count of at most
+/// [`crate::limits::MAX_SAMPLES`] (what [`generate_drive`] refuses).
+pub fn drive_samples(record_len: usize, dt: f64, pad_s: f64) -> Option<usize> {
+    let pad = crate::limits::sample_count(pad_s, dt)?;
+    let n = pad.checked_mul(2)?.checked_add(record_len)?;
+    (n <= crate::limits::MAX_SAMPLES).then_some(n)
+}
+
 /// How the record is scaled before processing.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -84,9 +96,9 @@ pub struct DriveParams {
     pub highpass_order: usize,
     /// Cosine taper at both ends of the displacement, in s.
     pub taper_s: f64,
-    /// Zero padding (rest) added before and after the record, in s: the high-pass's transients
-    /// and the taper then fall in the pads instead of on the record. The drive is `2 pad_s`
-    /// longer than the record and the record starts at `t = pad_s`.
+    /// Zero padding (rest) added before and after the record, in s, 0 to [`MAX_PAD_S`]: the
+    /// high-pass's transients and the taper then fall in the pads instead of on the record. The
+    /// drive is `2 pad_s` longer than the record and the record starts at `t = pad_s`.
     pub pad_s: f64,
     /// Table limits.
     pub limits: TableLimits,
@@ -137,11 +149,14 @@ impl DriveParams {
                 format!("{} is not in 1..=8", self.highpass_order),
             );
         }
-        if !(self.taper_s.is_finite() && self.taper_s >= 0.0) {
-            return bad("taper_s", format!("{} s is negative", self.taper_s));
+        if !(self.taper_s.is_finite() && (0.0..=MAX_PAD_S).contains(&self.taper_s)) {
+            return bad(
+                "taper_s",
+                format!("{} s is outside 0 to {MAX_PAD_S} s", self.taper_s),
+            );
         }
-        if !(self.pad_s.is_finite() && self.pad_s >= 0.0) {
-            return bad("pad_s", format!("{} s is negative", self.pad_s));
+        if !(self.pad_s.is_finite() && (0.0..=MAX_PAD_S).contains(&self.pad_s)) {
+            return bad("pad_s", format!("{} s is outside 0 to {MAX_PAD_S} s", self.pad_s));
         }
         let l = self.limits;
         for (field, v) in [
@@ -306,12 +321,32 @@ fn double_integrate_central(a: &[f64], dt: f64) -> Vec<f64> {
 /// Turn `accel` (m/s^2 at step `dt`) into a displacement drive; see the module docs.
 pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Drive, DriveError> {
     params.validate()?;
-    if !(dt.is_finite() && dt > 0.0) {
+    if !crate::limits::dt_in_range(dt) {
         return Err(DriveError::InvalidParameter {
             field: "dt",
-            reason: format!("{dt} s is not a positive sample step"),
+            reason: format!(
+                "{dt} s is outside {} to {} s",
+                crate::limits::MIN_DT_S,
+                crate::limits::MAX_DT_S
+            ),
         });
     }
+    if accel.len() < 2 {
+        return Err(DriveError::BadRecord(format!(
+            "{} sample(s): at least 2 are needed",
+            accel.len()
+        )));
+    }
+    let Some(total) = drive_samples(accel.len(), dt, params.pad_s) else {
+        return Err(DriveError::InvalidParameter {
+            field: "pad_s",
+            reason: format!(
+                "{} s of pads at {dt} s make more than {} samples",
+                params.pad_s,
+                crate::limits::MAX_SAMPLES
+            ),
+        });
+    };
     if let Some(i) = accel.iter().position(|v| !v.is_finite()) {
         return Err(DriveError::BadRecord(format!("sample {i} is not finite")));
     }
@@ -326,7 +361,7 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
             ),
         });
     }
-    let duration = (accel.len() as f64 + 2.0 * (params.pad_s / dt).round()).max(1.0) * dt - dt;
+    let duration = (total.max(1) - 1) as f64 * dt;
     if 2.0 * params.taper_s >= duration {
         return Err(DriveError::InvalidParameter {
             field: "taper_s",
@@ -344,7 +379,7 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
         Scaling::Factor(k) => k,
         Scaling::TargetPga(a) => a / pga0,
     };
-    let pad = (params.pad_s / dt).round() as usize;
+    let pad = (total - accel.len()) / 2;
     let mut base: Vec<f64> = accel.iter().map(|a| a * scale).collect();
     remove_polynomial(&mut base, params.baseline_order);
     let mut padded = vec![0.0; accel.len() + 2 * pad];

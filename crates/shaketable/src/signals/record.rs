@@ -17,10 +17,22 @@
 //! (`NPTS=` or `N points`), the count is checked; surplus values are accepted only when they are
 //! all exactly zero (the padding of a fixed-format last line, as `elcentro.dat` carries one extra
 //! `0.00000`), and are dropped.
+//!
+//! Limits: the sample interval must lie in [1e-6, 10] s ([`crate::limits::MIN_DT_S`],
+//! [`crate::limits::MAX_DT_S`]), whether from the header, the time column or `dt_override`; a
+//! declared count must be a whole number (`NPTS= -5` or a 23-digit count is an error, not a
+//! skipped check); a header that declares another quantity (`VELOCITY TIME SERIES`, PEER's
+//! `.VT2`, or `DISPLACEMENT`) or another unit than g (`UNITS OF CM/S/S`) is refused. Errors
+//! quote at most [`crate::limits::ECHO_CHARS`] characters of a token or a header line, and a
+//! record's name is cut at [`MAX_NAME_CHARS`] characters.
 
 use thiserror::Error;
 
+use crate::limits::{MAX_DT_S, MIN_DT_S, clip, dt_in_range};
 use crate::units::G;
+
+/// Longest record name kept from a header line, in characters.
+pub const MAX_NAME_CHARS: usize = 200;
 
 /// An acceleration record sampled at a uniform interval.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -64,9 +76,25 @@ pub enum RecordError {
         "{file}: line {line}: no sample interval: the header has no `DT=` (or \"spacing of ... sec\") and none was given"
     )]
     MissingDt { file: String, line: usize },
-    /// A sample interval that is not a positive finite number.
-    #[error("{file}: line {line}: sample interval must be positive and finite, got {value}")]
+    /// A sample interval in the file outside [1e-6, 10] s.
+    #[error("{file}: line {line}: sample interval {value} s is outside {MIN_DT_S} to {MAX_DT_S} s")]
     InvalidDt { file: String, line: usize, value: f64 },
+    /// A sample interval given by the caller (`--dt`) outside [1e-6, 10] s.
+    #[error("{file}: the given sample interval {value} s is outside {MIN_DT_S} to {MAX_DT_S} s")]
+    InvalidGivenDt { file: String, value: f64 },
+    /// A declared point count that is not a whole number of samples.
+    #[error("{file}: line {line}: the declared point count `{text}` is not a whole number of samples")]
+    InvalidNpts { file: String, line: usize, text: String },
+    /// A header that declares another quantity or unit than acceleration in g.
+    #[error("{file}: line {line}: the header says `{header}`: an acceleration record in g is needed")]
+    NotAcceleration {
+        file: String,
+        line: usize,
+        header: String,
+    },
+    /// A sample given to [`Record::try_new`] that is NaN or infinite.
+    #[error("{file}: sample {index} is not finite")]
+    NonFiniteSample { file: String, index: usize },
     /// A two-column record whose time column is not uniformly sampled.
     #[error("{file}: line {line}: uneven time step: {found} s where the record's mean step is {expected} s")]
     UnevenTime {
@@ -92,22 +120,17 @@ impl Record {
     /// A record from its parts, checking the interval and the values.
     pub fn try_new(name: impl Into<String>, dt: f64, accel_g: Vec<f64>) -> Result<Self, RecordError> {
         let name = name.into();
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(RecordError::InvalidDt {
+        if !dt_in_range(dt) {
+            return Err(RecordError::InvalidGivenDt {
                 file: name,
-                line: 0,
                 value: dt,
             });
         }
         if accel_g.is_empty() {
             return Err(RecordError::Empty { file: name });
         }
-        if let Some(i) = accel_g.iter().position(|a| !a.is_finite()) {
-            return Err(RecordError::NonFinite {
-                file: name,
-                line: i + 1,
-                token: accel_g[i].to_string(),
-            });
+        if let Some(index) = accel_g.iter().position(|a| !a.is_finite()) {
+            return Err(RecordError::NonFiniteSample { file: name, index });
         }
         Ok(Self { name, dt, accel_g })
     }
@@ -149,6 +172,9 @@ struct Header {
     name: Option<String>,
     npts: Option<(usize, usize)>,
     dt: Option<(f64, usize)>,
+    /// The first header problem met (a bad count, another quantity): reported once the data
+    /// is known to follow.
+    problem: Option<RecordError>,
 }
 
 /// A data line: its 1-based number and its values.
@@ -163,11 +189,10 @@ struct DataLine {
 pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Result<Record, RecordError> {
     let file = || source.to_string();
     if let Some(dt) = dt_override
-        && !(dt.is_finite() && dt > 0.0)
+        && !dt_in_range(dt)
     {
-        return Err(RecordError::InvalidDt {
+        return Err(RecordError::InvalidGivenDt {
             file: file(),
-            line: 0,
             value: dt,
         });
     }
@@ -188,7 +213,7 @@ pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Resul
         }
         if let Some(comment) = line.strip_prefix('#') {
             if data.is_empty() {
-                read_header_line(comment.trim(), line_no, &mut header);
+                read_header_line(comment.trim(), line_no, &mut header, source);
             }
             continue;
         }
@@ -200,7 +225,7 @@ pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Resul
         let all_numeric = parsed.iter().all(Option::is_some);
         if !data_started && !all_numeric {
             // Still in the free-text header.
-            read_header_line(line, line_no, &mut header);
+            read_header_line(line, line_no, &mut header, source);
             data_started = value_after(&line.to_ascii_uppercase(), "NPTS").is_some();
             continue;
         }
@@ -212,14 +237,14 @@ pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Resul
                     return Err(RecordError::NonNumeric {
                         file: file(),
                         line: line_no,
-                        token: token.to_string(),
+                        token: clip(token),
                     });
                 }
                 Some(v) if !v.is_finite() => {
                     return Err(RecordError::NonFinite {
                         file: file(),
                         line: line_no,
-                        token: token.to_string(),
+                        token: clip(token),
                     });
                 }
                 Some(v) => values.push(*v),
@@ -231,6 +256,9 @@ pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Resul
         });
     }
 
+    if let Some(problem) = header.problem.take() {
+        return Err(problem);
+    }
     let Some(first) = data.first() else {
         return Err(RecordError::Empty { file: file() });
     };
@@ -245,7 +273,7 @@ pub fn parse_record(text: &str, source: &str, dt_override: Option<f64>) -> Resul
     let dt = match (dt_override, header.dt) {
         (Some(dt), _) => dt,
         (None, Some((dt, line))) => {
-            if !(dt.is_finite() && dt > 0.0) {
+            if !dt_in_range(dt) {
                 return Err(RecordError::InvalidDt {
                     file: file(),
                     line,
@@ -323,6 +351,13 @@ fn two_column_record(
             given,
         });
     }
+    if !dt_in_range(dt) {
+        return Err(RecordError::InvalidDt {
+            file: source.to_string(),
+            line: data[1].line,
+            value: dt,
+        });
+    }
     let accel = data.iter().map(|d| d.values[1]).collect();
     Record::try_new(name, dt, accel)
 }
@@ -336,13 +371,30 @@ fn parse_number(token: &str) -> Option<f64> {
 }
 
 /// Read `NPTS=`, `DT=`, "N points" and "spacing of X sec" from one header line, and keep the
-/// first descriptive line as the record's name.
-fn read_header_line(line: &str, line_no: usize, header: &mut Header) {
+/// first descriptive line as the record's name; a count that is not a whole number or a
+/// quantity other than acceleration in g is kept as the header's problem.
+fn read_header_line(line: &str, line_no: usize, header: &mut Header, source: &str) {
     let upper = line.to_ascii_uppercase();
     if header.npts.is_none()
-        && let Some(n) = value_after(&upper, "NPTS").and_then(|v| usize_of(&v))
+        && let Some(text) = value_after(&upper, "NPTS")
     {
-        header.npts = Some((n, line_no));
+        match usize_of(&text) {
+            Some(n) => header.npts = Some((n, line_no)),
+            None => {
+                header.problem.get_or_insert(RecordError::InvalidNpts {
+                    file: source.to_string(),
+                    line: line_no,
+                    text: clip(&text),
+                });
+            }
+        }
+    }
+    if header.problem.is_none() && !quantity_is_acceleration_in_g(&upper) {
+        header.problem = Some(RecordError::NotAcceleration {
+            file: source.to_string(),
+            line: line_no,
+            header: clip(line.trim()),
+        });
     }
     if header.dt.is_none()
         && let Some(dt) = dt_field(&upper)
@@ -364,8 +416,38 @@ fn read_header_line(line: &str, line_no: usize, header: &mut Header) {
         && !upper.starts_with("ACCELERATION")
         && line.chars().any(char::is_alphabetic);
     if header.name.is_none() && descriptive {
-        header.name = Some(line.trim_end_matches([',', '$']).trim().to_string());
+        header.name = Some(
+            line.trim_end_matches([',', '$'])
+                .trim()
+                .chars()
+                .take(MAX_NAME_CHARS)
+                .collect(),
+        );
     }
+}
+
+/// False for a header line that declares a velocity or displacement series (PEER `.VT2` /
+/// `.DT2`: `VELOCITY TIME SERIES IN UNITS OF CM/S`) or acceleration in another unit than g.
+fn quantity_is_acceleration_in_g(upper: &str) -> bool {
+    let upper = upper.trim_start();
+    for quantity in ["VELOCITY", "DISPLACEMENT"] {
+        if let Some(rest) = upper.strip_prefix(quantity)
+            && (rest.trim_start().starts_with("TIME") || rest.contains("UNITS OF"))
+        {
+            return false;
+        }
+    }
+    if upper.starts_with("ACCELERATION")
+        && let Some(pos) = upper.find("UNITS OF")
+    {
+        let unit = upper[pos + "UNITS OF".len()..]
+            .split_whitespace()
+            .next()
+            .unwrap_or("")
+            .trim_end_matches(['.', ',', ';']);
+        return unit == "G";
+    }
+    true
 }
 
 /// The numeric text following `key` and an `=` (e.g. `NPTS=  5372,` -> `5372`).
@@ -635,8 +717,51 @@ mod tests {
         ));
         assert!(matches!(
             parse_record("0.1\n", "neg.txt", Some(-1.0)),
-            Err(RecordError::InvalidDt { .. })
+            Err(RecordError::InvalidGivenDt { .. })
         ));
+        // A given interval's error names no line (it is not in the file).
+        let e = parse_record("0.1\n", "g.txt", Some(0.0)).unwrap_err().to_string();
+        assert!(!e.contains("line"), "{e}");
+        assert!(matches!(
+            parse_record("NPTS= 3, DT= 1e-300 SEC\n0.1 0.2 0.3\n", "tiny.AT2", None),
+            Err(RecordError::InvalidDt { line: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn a_count_that_is_not_a_whole_number_is_an_error_not_a_skipped_check() {
+        for npts in ["-5", "12345678901234567890123"] {
+            let text = format!("NPTS= {npts}, DT= 0.01 SEC\n0.1 0.2 0.3\n");
+            let e = parse_record(&text, "n.AT2", None).unwrap_err();
+            assert!(matches!(e, RecordError::InvalidNpts { line: 1, .. }), "{e}");
+        }
+    }
+
+    #[test]
+    fn velocity_displacement_and_other_units_are_refused() {
+        let velocity = "PEER NGA STRONG MOTION DATABASE RECORD\nevent\n\
+                        VELOCITY TIME SERIES IN UNITS OF CM/S\nNPTS= 2, DT= .0100 SEC\n0.1 0.2\n";
+        let e = parse_record(velocity, "v.VT2", None).unwrap_err();
+        assert!(matches!(e, RecordError::NotAcceleration { line: 3, .. }), "{e}");
+        assert!(e.to_string().contains("VELOCITY"), "{e}");
+        let cm = velocity.replace(
+            "VELOCITY TIME SERIES IN UNITS OF CM/S",
+            "ACCELERATION TIME SERIES IN UNITS OF CM/S/S",
+        );
+        assert!(matches!(
+            parse_record(&cm, "cm.AT2", None),
+            Err(RecordError::NotAcceleration { .. })
+        ));
+        let disp = velocity.replace("VELOCITY", "DISPLACEMENT");
+        assert!(parse_record(&disp, "d.DT2", None).is_err());
+    }
+
+    #[test]
+    fn a_huge_token_is_quoted_short() {
+        let text = format!("DT= 0.01\n0.1\n0.2 {}\n", "x".repeat(100_000));
+        let e = parse_record(&text, "big.txt", None).unwrap_err().to_string();
+        assert!(e.len() < 200, "{}", e.len());
+        assert!(e.contains("100000 bytes"), "{e}");
     }
 
     #[test]
