@@ -13,7 +13,8 @@
 //! - every data row has one cell per header column, and every cell is a finite number;
 //! - lines end with `\n`, `\r\n` or `\r`; a UTF-8 byte-order mark before the header is skipped.
 //!
-//! Errors echo at most [`ECHO_CHARS`] characters of a cell or a name, whatever the input holds.
+//! Errors echo at most [`shaketable::limits::ECHO_CHARS`] characters of a cell or a name,
+//! whatever the input holds.
 //!
 //! The writer formats every value in its shortest form that reads back to the same `f64`
 //! (`ryu`), a row at a time into a buffered file.
@@ -24,9 +25,6 @@ use std::io::{self, BufWriter, Read, Write};
 use std::path::Path;
 
 use anyhow::{Context, anyhow, bail};
-
-/// Longest part of a cell or a column name that an error message repeats, in characters.
-pub const ECHO_CHARS: usize = 60;
 
 /// Bytes read from a file at a time by [`Table::read`].
 const READ_BLOCK: usize = 1 << 18;
@@ -62,8 +60,19 @@ impl Table {
 
     /// Read and parse a CSV file, a block at a time: memory holds the columns and one block
     /// (a little more only while a quoted cell or a line runs past a block).
+    ///
+    /// The columns take about as many bytes as the file (a number of 8 characters or more per
+    /// cell): a file larger than the memory limit (`--max-memory-mb`) is refused before it is
+    /// read.
     pub fn read(path: &Path) -> anyhow::Result<Self> {
         let file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        if let Ok(meta) = file.metadata() {
+            crate::limits::check_memory(
+                &format!("reading {}", path.display()),
+                meta.len() as f64,
+                "use a smaller file",
+            )?;
+        }
         Self::read_from(file, &path.display().to_string(), READ_BLOCK)
     }
 
@@ -136,6 +145,7 @@ impl Table {
     /// The error names the first line whose step departs.
     pub fn uniform_step(&self, time_column: &str) -> anyhow::Result<f64> {
         let t = self.column(time_column)?;
+        let time_column = clip(time_column.as_bytes());
         if t.len() < 2 {
             bail!("column '{time_column}': need at least two samples to know the sampling step");
         }
@@ -156,21 +166,9 @@ impl Table {
     }
 }
 
-/// At most [`ECHO_CHARS`] characters of `bytes` for an error message, control characters and
-/// invalid UTF-8 replaced by U+FFFD; a longer text ends in `...` and its size.
+/// At most [`shaketable::limits::ECHO_CHARS`] characters of `bytes` for an error message (the library's rule).
 fn clip(bytes: &[u8]) -> String {
-    let head = &bytes[..bytes.len().min(4 * ECHO_CHARS)];
-    let mut chars: Vec<char> = String::from_utf8_lossy(head).chars().collect();
-    let cut = chars.len() > ECHO_CHARS || head.len() < bytes.len();
-    chars.truncate(if cut { ECHO_CHARS - 3 } else { ECHO_CHARS });
-    let mut out: String = chars
-        .into_iter()
-        .map(|c| if c.is_control() { '\u{fffd}' } else { c })
-        .collect();
-    if cut {
-        out.push_str(&format!("... ({} bytes)", bytes.len()));
-    }
-    out
+    shaketable::limits::clip_bytes(bytes)
 }
 
 /// Spaces, tabs and form feeds: trimmed around cells, and what a blank line is made of.

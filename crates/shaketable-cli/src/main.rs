@@ -2,6 +2,7 @@
 
 mod cmd;
 mod csv_input;
+mod limits;
 mod output;
 mod plot;
 mod progress;
@@ -25,6 +26,34 @@ input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing ar
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Largest memory a request may need, MB (1 to 16777216): every command estimates what it
+    /// will allocate (a run's recording, a drive's samples, ...) and refuses above this,
+    /// saying the estimate.
+    #[arg(
+        long,
+        global = true,
+        env = limits::ENV_MAX_MEMORY_MB,
+        default_value_t = limits::DEFAULT_MAX_MEMORY_MB,
+        value_parser = clap::value_parser!(u64).range(1..=limits::MAX_MEMORY_MB)
+    )]
+    max_memory_mb: u64,
+}
+
+/// The error and its causes, joined by `: `, each cause left out when the text so far already
+/// ends with it (an error whose message repeats its source would otherwise say it twice).
+fn error_text(err: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in err.chain() {
+        let part = cause.to_string();
+        if text.ends_with(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
 }
 
 #[derive(Debug, Subcommand)]
@@ -69,6 +98,7 @@ fn main() -> std::process::ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    limits::set_max_memory_mb(cli.max_memory_mb);
     let result = match cli.command {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Design(a) => cmd::design::run(a),
@@ -88,11 +118,11 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(err) if err.downcast_ref::<output::VariantsTripped>().is_some() => {
-            eprintln!("note: {err:#}");
+            eprintln!("note: {}", error_text(&err));
             std::process::ExitCode::from(output::EXIT_TRIPPED)
         }
         Err(err) => {
-            eprintln!("error: {err:#}");
+            eprintln!("error: {}", error_text(&err));
             std::process::ExitCode::FAILURE
         }
     }

@@ -95,7 +95,17 @@ pub fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Read a text file, with the path in the error.
+/// Read a text file, with the path in the error. A file larger than the memory limit
+/// (`--max-memory-mb`) is refused before it is read.
 pub fn read_text(path: &Path) -> anyhow::Result<String> {
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.is_file()
+    {
+        crate::limits::check_memory(
+            &format!("reading {}", path.display()),
+            meta.len() as f64,
+            "use a smaller file",
+        )?;
+    }
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }

@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use shaketable::control::dof_state::DofState;
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::reference::{assemble, signal_trajectory};
-use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec};
+use shaketable::experiment::scenario::{MAX_DURATION_S, ScenarioSpec, SignalSpec};
 use shaketable::plant::PlantParams;
 use shaketable::signals::record::{Record, parse_record};
 use shaketable::types::N_DOF;
@@ -36,8 +36,9 @@ pub struct LoadedScenario {
 /// The command-line flags that override a scenario file (`run`, `control`).
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct OverrideFlags {
-    /// Override the scenario's duration, s.
-    #[arg(long)]
+    /// Override the scenario's duration, s (above 0, at most 100000; the memory of the run is
+    /// limited by --max-memory-mb).
+    #[arg(long, value_parser = crate::limits::positive_up_to(MAX_DURATION_S, "s"))]
     pub duration: Option<f64>,
     /// Override the scenario's seed (plant spreads, noise, random references; must match the
     /// plant server's for a like-for-like `control` run).
@@ -93,18 +94,7 @@ pub fn from_text(
     }
     spec.validate()
         .with_context(|| format!("{source}: invalid scenario"))?;
-    let mut plant = match &spec.plant {
-        Some(table) => toml::Value::Table(table.clone())
-            .try_into::<PlantParams>()
-            .with_context(|| format!("{source}: invalid [plant] table"))?,
-        None => PlantParams::default(),
-    };
-    if overrides.seed.is_some() || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
-        plant.seed = spec.seed;
-    }
-    plant
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+    let plant = plant_of(&spec, overrides.seed.is_some(), source)?;
     let params = match (&overrides.params, &spec.params) {
         _ if overrides.params_file.is_some() => overrides.params_file.clone().unwrap_or_default(),
         (Some(p), _) => load_params(p)?,
@@ -112,7 +102,16 @@ pub fn from_text(
         (None, None) => ControllerParamsFile::default(),
     };
     let dt = plant.period;
-    let n = (spec.duration_s / dt).round() as usize;
+    check_names(&spec, source)?;
+    check_run_memory(
+        &format!("{source}: a run of {} s at {} s per period", spec.duration_s, dt),
+        spec.duration_s,
+        &plant,
+        1,
+        "use a shorter duration_s (or --duration)",
+    )?;
+    // Bounded by the scenario's checks (duration_s <= 1e5 s, period >= 1e-5 s).
+    let n = shaketable::limits::sample_count(spec.duration_s, dt).unwrap_or(0);
     if n < 2 {
         bail!(
             "{source}: duration_s = {} s is shorter than two controller periods",
@@ -152,6 +151,65 @@ pub fn from_text(
     })
 }
 
+/// The plant of a scenario: defaults, its `[plant]` table, then its seed (unless the table sets
+/// one and `seed_overridden` is false), validated.
+pub fn plant_of(spec: &ScenarioSpec, seed_overridden: bool, source: &str) -> anyhow::Result<PlantParams> {
+    let mut plant = match &spec.plant {
+        Some(table) => toml::Value::Table(table.clone())
+            .try_into::<PlantParams>()
+            .with_context(|| format!("{source}: invalid [plant] table"))?,
+        None => PlantParams::default(),
+    };
+    if seed_overridden || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
+        plant.seed = spec.seed;
+    }
+    plant
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+    Ok(plant)
+}
+
+/// Refuse `runs` recordings of `duration_s` on `plant` held at once above the memory limit
+/// (the estimate is [`crate::limits::run_bytes`] per run; `what` names the request).
+pub fn check_run_memory(
+    what: &str,
+    duration_s: f64,
+    plant: &PlantParams,
+    runs: usize,
+    how: &str,
+) -> anyhow::Result<()> {
+    let samples = duration_s / plant.period;
+    crate::limits::check_memory(
+        what,
+        runs.max(1) as f64 * crate::limits::run_bytes(samples, plant.period, plant.num_tables),
+        how,
+    )
+}
+
+/// Refuse two variants whose CSV files would have the same name (`report::slug`).
+fn check_names(spec: &ScenarioSpec, source: &str) -> anyhow::Result<()> {
+    for (k, v) in spec.variants.iter().enumerate() {
+        let slug = crate::report::slug(&v.name);
+        if slug.is_empty() {
+            bail!(
+                "{source}: variant[{k}].name `{}` has no letter or digit to name its CSV file",
+                shaketable::limits::clip(&v.name)
+            );
+        }
+        if let Some(j) = spec.variants[..k]
+            .iter()
+            .position(|w| crate::report::slug(&w.name) == slug)
+        {
+            bail!(
+                "{source}: variant[{k}].name `{}` and variant[{j}].name `{}` would both write {slug}.csv: rename one",
+                shaketable::limits::clip(&v.name),
+                shaketable::limits::clip(&spec.variants[j].name)
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Read a controller parameter file.
 pub fn load_params(path: &Path) -> anyhow::Result<ControllerParamsFile> {
     let text = read_text(path)?;
@@ -162,4 +220,51 @@ pub fn load_params(path: &Path) -> anyhow::Result<ControllerParamsFile> {
 pub fn save_params(path: &Path, params: &ControllerParamsFile) -> anyhow::Result<()> {
     let text = toml::to_string_pretty(params).context("cannot serialize the parameter file")?;
     crate::output::write_text(path, &text)
+}
+
+/// Write the `[sync]` gains of `params` into the parameter file at `path`: a new file is
+/// written whole; in an existing one only the `[sync.smc]` / `[sync.asmc]` tables are
+/// replaced, so its comments, its models and the rest of its layout stay as they were.
+pub fn update_sync_gains(path: &Path, params: &ControllerParamsFile) -> anyhow::Result<()> {
+    if !path.exists() {
+        let text = toml::to_string(params).context("cannot serialize the parameter file")?;
+        return crate::output::write_text(path, &text);
+    }
+    let text = read_text(path)?;
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .with_context(|| format!("{}: invalid parameter file", path.display()))?;
+    let fresh: toml_edit::DocumentMut = toml::to_string(params)
+        .context("cannot serialize the parameter file")?
+        .parse()
+        .context("cannot re-read the serialized parameter file")?;
+    let Some(new_sync) = fresh.get("sync").and_then(|s| s.as_table()) else {
+        return crate::output::write_text(path, &doc.to_string());
+    };
+    if !doc.contains_key("sync") {
+        let mut table = toml_edit::Table::new();
+        table.set_implicit(true);
+        doc.insert("sync", toml_edit::Item::Table(table));
+    }
+    let sync = doc["sync"]
+        .as_table_mut()
+        .with_context(|| format!("{}: `sync` is not a table", path.display()))?;
+    for (law, gains) in new_sync.iter() {
+        let Some(new_gains) = gains.as_table() else {
+            continue;
+        };
+        match sync.get_mut(law).and_then(|t| t.as_table_mut()) {
+            // Keep the table's place and decoration (comments above it), replace its values.
+            Some(old) => {
+                old.clear();
+                for (k, v) in new_gains.iter() {
+                    old.insert(k, v.clone());
+                }
+            }
+            None => {
+                sync.insert(law, toml_edit::Item::Table(new_gains.clone()));
+            }
+        }
+    }
+    crate::output::write_text(path, &doc.to_string())
 }

@@ -41,6 +41,17 @@ pub fn clip_bytes(bytes: &[u8]) -> String {
     out
 }
 
+/// A number as an error message shows it: plain decimals for ordinary magnitudes, the
+/// exponent form below 1e-4 or from 1e6 on (`1e-300`, not 300 zeros).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Whether `dt` is a sample interval the library accepts: finite, in
 /// [[`MIN_DT_S`], [`MAX_DT_S`]].
 pub fn dt_in_range(dt: f64) -> bool {
@@ -78,5 +89,8 @@ mod tests {
         assert_eq!(sample_count(f64::NAN, 1e-3), None);
         assert_eq!(sample_count(1.0, 0.0), None);
         assert!(dt_in_range(0.02) && !dt_in_range(1e-300) && !dt_in_range(f64::INFINITY));
+        assert_eq!(num(1e-300), "1e-300");
+        assert_eq!(num(0.02), "0.02");
+        assert_eq!(num(1e30), "1e30");
     }
 }

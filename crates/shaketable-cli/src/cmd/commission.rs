@@ -37,20 +37,21 @@ pub struct Args {
     /// parameter file when present), SMC, or none.
     #[arg(long, value_enum, default_value_t = SyncChoice::Asmc)]
     pub(crate) sync: SyncChoice,
-    /// Number of a coefficients (poles) of the ARX models (eq 20); the paper's eq 43 has 6.
-    #[arg(long, default_value_t = 6)]
+    /// Number of a coefficients (poles) of the ARX models (eq 20), 0 to 100; the paper's eq 43
+    /// has 6.
+    #[arg(long, default_value_t = 6, value_parser = crate::limits::int_in(0, shaketable::ident::arx::MAX_ORDER))]
     pub(crate) na: usize,
-    /// Number of b coefficients (eq 20); 7 gives eq 43's 6 zeros.
-    #[arg(long, default_value_t = 7)]
+    /// Number of b coefficients (eq 20), 1 to 100; 7 gives eq 43's 6 zeros.
+    #[arg(long, default_value_t = 7, value_parser = crate::limits::int_in(1, shaketable::ident::arx::MAX_ORDER))]
     pub(crate) nb: usize,
-    /// Input delay of the ARX models, samples.
-    #[arg(long, default_value_t = 0)]
+    /// Input delay of the ARX models, samples (0 to 10000).
+    #[arg(long, default_value_t = 0, value_parser = crate::limits::int_in(0, shaketable::ident::arx::MAX_DELAY))]
     pub(crate) delay: usize,
-    /// Length of the identification run (random +-1 mm, 0.1-100 Hz), s.
-    #[arg(long, default_value_t = 8.0)]
+    /// Length of the identification run (random +-1 mm, 0.1-100 Hz), s (above 0, at most 600).
+    #[arg(long, default_value_t = 8.0, value_parser = crate::limits::positive_up_to(600.0, "s"))]
     pub(crate) ident_duration: f64,
-    /// Upper band edge of the identification signal, Hz.
-    #[arg(long, default_value_t = 100.0)]
+    /// Upper band edge of the identification signal, Hz (above 0, below the Nyquist frequency).
+    #[arg(long, default_value_t = 100.0, value_parser = crate::limits::positive_up_to(1e5, "Hz"))]
     pub(crate) ident_f2: f64,
     /// Seed of the identification signal's random phases (default: the scenario's seed + 1000;
     /// the observer check and tuning runs use seed + 1 and + 2): a second identification with
@@ -61,8 +62,9 @@ pub struct Args {
     /// Install the batch least-squares model instead of the RLS one.
     #[arg(long)]
     pub(crate) batch: bool,
-    /// Q-filter frequency of the disturbance observer (eq 37), Hz.
-    #[arg(long, default_value_t = 48.0)]
+    /// Q-filter frequency of the disturbance observer (eq 37), Hz (above 0, below the Nyquist
+    /// frequency).
+    #[arg(long, default_value_t = 48.0, value_parser = crate::limits::positive_up_to(1e5, "Hz"))]
     pub(crate) f_q: f64,
     /// Skip the verification run (identification and inverse design only).
     #[arg(long)]
@@ -98,6 +100,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
+    crate::scenario_io::check_run_memory(
+        &format!(
+            "{}: an identification run of {} s",
+            scn.source, args.ident_duration
+        ),
+        args.ident_duration,
+        &scn.plant,
+        1,
+        "use a shorter --ident-duration",
+    )?;
     let (report, file) = commission_loaded(&scn, &args)?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {

@@ -47,24 +47,25 @@ pub struct Args {
     /// Variant to run (default: the first of the scenario).
     #[arg(long)]
     pub variant: Option<String>,
-    /// Loop rate, Hz (1 kHz default; the plant still steps one of its periods per command).
-    #[arg(long, default_value_t = 1000.0)]
+    /// Loop rate, Hz, 1 to 100000 (1 kHz default; the plant still steps one of its periods per
+    /// command).
+    #[arg(long, default_value_t = 1000.0, value_parser = crate::limits::float_in(1.0, 100_000.0, "Hz"))]
     pub rate: f64,
-    /// SCHED_FIFO priority of the loop thread (needs CAP_SYS_NICE; refused = warning).
-    #[arg(long)]
+    /// SCHED_FIFO priority of the loop thread, 1 to 99 (needs CAP_SYS_NICE; refused = warning).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub rt_priority: Option<i32>,
-    /// Pin the loop thread to this CPU.
-    #[arg(long)]
+    /// Pin the loop thread to this CPU (0 to 4095).
+    #[arg(long, value_parser = crate::limits::int_in(0, 4095))]
     pub cpu: Option<usize>,
     /// Lock the process memory (mlockall).
     #[arg(long)]
     pub lock_memory: bool,
-    /// Ramp-down duration after an interlock trip, s.
-    #[arg(long, default_value_t = 2.0)]
+    /// Ramp-down duration after an interlock trip, s (above 0, at most 60).
+    #[arg(long, default_value_t = 2.0, value_parser = crate::limits::positive_up_to(60.0, "s"))]
     pub ramp: f64,
-    /// How long each step waits for its measurement, µs (then the last one is held, stale).
-    /// Default 800 µs in real time, 1 s with --lockstep.
-    #[arg(long)]
+    /// How long each step waits for its measurement, µs, 1 to 10000000 (then the last one is
+    /// held, stale). Default 800 µs in real time, 1 s with --lockstep.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
     pub reply_timeout_us: Option<u64>,
     /// Lockstep: no deadlines, each period starts as soon as the plant answered the previous
     /// one (as fast as a simulated `plant-server` runs: tests, CI). Real time otherwise. With

@@ -25,7 +25,8 @@ pub struct Args {
     /// Short runs (a few seconds each) for a quick look; the full suite takes a few minutes.
     #[arg(long)]
     pub quick: bool,
-    /// Output format of the summary on stdout (text or md; json prints every table as data).
+    /// Output format of the summary on stdout (text or md; json prints every table as data;
+    /// csv is refused).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
     /// No progress bars.
@@ -428,6 +429,9 @@ fn commission_step(
 
 /// Run `shaketable demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.format == Format::Csv {
+        anyhow::bail!("--format csv: demo prints text, md or json");
+    }
     let start = Instant::now();
     ensure_dir(&args.out)?;
     let md = args.format == Format::Md;

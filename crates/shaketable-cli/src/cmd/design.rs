@@ -26,8 +26,9 @@ pub struct Args {
     /// text, acceleration in g. Default: El Centro 1940 NS (`elcentro.dat`, built in).
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// Sample interval [s] of the record, for files that do not state one (or to override it).
-    #[arg(long)]
+    /// Sample interval [s] of the record (1e-6 to 10), for files that do not state one (or to
+    /// override it).
+    #[arg(long, value_parser = crate::limits::float_in(1e-6, 10.0, "s"))]
     pub dt: Option<f64>,
     /// Output format on stdout: text table, JSON (SI units), Markdown, or CSV rows.
     #[arg(long, value_enum, default_value_t)]
@@ -47,6 +48,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => DesignSpec::paper(),
     };
     let record = load_record(args.record.as_deref(), args.dt)?;
+    // The power supply holds one flow series per cylinder and about a dozen more.
+    let series = 2 * spec.horizontal_cylinders_per_direction + spec.vertical_cylinders + 12;
+    crate::limits::check_memory(
+        &format!("the power supply from {} samples", record.len()),
+        (series * record.len()) as f64 * 8.0,
+        "use a shorter record",
+    )?;
     let report = DesignReport::compute(&spec, &record).map_err(|e| match &args.spec {
         Some(path) => anyhow::anyhow!("{}: {e}", path.display()),
         None => anyhow::anyhow!("{e}"),

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use shaketable::signals::drive::{Axis, DriveParams, DriveReport, Scaling, TableLimits, generate_drive};
 use shaketable::units::G;
 
@@ -26,45 +26,49 @@ pub enum AxisArg {
 pub struct Args {
     /// Acceleration record in g: PEER .AT2, elcentro.dat style, or plain one/two-column text.
     pub record: PathBuf,
-    /// Multiply the record by this factor.
-    #[arg(long, conflicts_with = "target_pga")]
+    /// Multiply the record by this factor (above 0, at most 1e6).
+    #[arg(long, conflicts_with = "target_pga", value_parser = crate::limits::positive_up_to(1e6, ""))]
     pub scale: Option<f64>,
-    /// Scale the record so its PGA becomes this value, in g.
-    #[arg(long)]
+    /// Scale the record so its PGA becomes this value, in g (above 0, at most 100).
+    #[arg(long, value_parser = crate::limits::positive_up_to(100.0, "g"))]
     pub target_pga: Option<f64>,
-    /// High-pass corner in Hz (zero-phase Butterworth on the displacement).
-    #[arg(long, default_value_t = 0.1)]
+    /// High-pass corner in Hz (zero-phase Butterworth on the displacement), above 0 and below
+    /// the record's Nyquist frequency.
+    #[arg(long, default_value_t = 0.1, value_parser = crate::limits::positive_up_to(1e5, "Hz"))]
     pub highpass: f64,
-    /// Butterworth order of the high-pass (per pass; forward-backward doubles the roll-off).
-    #[arg(long, default_value_t = 4)]
+    /// Butterworth order of the high-pass, 1 to 8 (per pass; forward-backward doubles the
+    /// roll-off).
+    #[arg(long, default_value_t = 4, value_parser = crate::limits::int_in(1, 8))]
     pub highpass_order: usize,
-    /// Order of the baseline polynomial removed from the acceleration (0 mean, 1 linear, ...).
-    #[arg(long, default_value_t = 1)]
+    /// Order of the baseline polynomial removed from the acceleration, 0 to 6 (0 mean, 1
+    /// linear, ...).
+    #[arg(long, default_value_t = 1, value_parser = crate::limits::int_in(0, 6))]
     pub baseline_order: usize,
-    /// Cosine taper at both ends of the displacement, in s.
-    #[arg(long, default_value_t = 1.0)]
+    /// Cosine taper at both ends of the displacement, in s (0 to 3600).
+    #[arg(long, default_value_t = 1.0, value_parser = crate::limits::float_in(0.0, 3600.0, "s"))]
     pub taper: f64,
-    /// Rest (zero acceleration) added before and after the record, in s; filter transients and
-    /// tapers fall there. The drive is 2 x PAD longer; the record starts at t = PAD.
-    #[arg(long, default_value_t = 5.0)]
+    /// Rest (zero acceleration) added before and after the record, in s (0 to 3600); filter
+    /// transients and tapers fall there. The drive is 2 x PAD longer; the record starts at
+    /// t = PAD. Its memory (about 128 bytes a sample) is limited by --max-memory-mb.
+    #[arg(long, default_value_t = 5.0, value_parser = crate::limits::float_in(0.0, 3600.0, "s"))]
     pub pad: f64,
     /// Table axis (sets the stroke limit: X/Y +-0.125 m, Z +-0.1 m).
     #[arg(long, value_enum, default_value_t = AxisArg::X)]
     pub axis: AxisArg,
-    /// Override the half stroke in m.
-    #[arg(long)]
+    /// Override the half stroke in m (above 0, at most 10).
+    #[arg(long, value_parser = crate::limits::positive_up_to(10.0, "m"))]
     pub stroke: Option<f64>,
-    /// Override the velocity limit in m/s (default 0.5).
-    #[arg(long)]
+    /// Override the velocity limit in m/s (default 0.5; above 0, at most 100).
+    #[arg(long, value_parser = crate::limits::positive_up_to(100.0, "m/s"))]
     pub max_vel: Option<f64>,
-    /// Override the acceleration limit in g (default 2).
-    #[arg(long)]
+    /// Override the acceleration limit in g (default 2; above 0, at most 100).
+    #[arg(long, value_parser = crate::limits::positive_up_to(100.0, "g"))]
     pub max_acc: Option<f64>,
     /// Scale the drive down to fit the limits instead of refusing.
     #[arg(long)]
     pub fit: bool,
-    /// Sample step in s, overriding (or supplying) the record's own.
-    #[arg(long)]
+    /// Sample step in s (1e-6 to 10), overriding (or supplying) the record's own.
+    #[arg(long, value_parser = crate::limits::float_in(1e-6, 10.0, "s"))]
     pub dt: Option<f64>,
     /// Output CSV with columns t, pos, vel, acc (SI); a plot stem.svg/png is written beside it.
     #[arg(long)]
@@ -120,6 +124,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..DriveParams::paper_defaults(axis)
     };
     let source = args.record.display().to_string();
+    // The drive, its report and plots hold about 16 vectors of the padded length.
+    let Some(samples) = shaketable::signals::drive::drive_samples(rec.len(), rec.dt, args.pad) else {
+        bail!(
+            "--pad {} s at dt = {} s: the drive would have more than {} samples",
+            args.pad,
+            rec.dt,
+            shaketable::limits::MAX_SAMPLES
+        );
+    };
+    crate::limits::check_memory(
+        &format!(
+            "the drive from {source} ({samples} samples at {} s)",
+            shaketable::limits::num(rec.dt)
+        ),
+        samples as f64 * 16.0 * 8.0,
+        "use a shorter --pad or a longer --dt",
+    )?;
     let drive =
         generate_drive(&rec.accel_ms2(), rec.dt, &params).with_context(|| format!("drive from {source}"))?;
     let tr = &drive.trajectory;

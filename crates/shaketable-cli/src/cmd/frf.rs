@@ -21,14 +21,15 @@ pub struct Args {
     /// Column holding the output (response) signal.
     #[arg(long)]
     pub output: String,
-    /// Sample rate in Hz (required unless --time is given).
-    #[arg(long)]
+    /// Sample rate in Hz, above 0 and at most 1e7 (required unless --time is given).
+    #[arg(long, value_parser = crate::limits::positive_up_to(1e7, "Hz"))]
     pub fs: Option<f64>,
     /// Time column in s: checked for uniform sampling (and against --fs when both are given).
     #[arg(long)]
     pub time: Option<String>,
-    /// Welch segment length in samples (Hann window, 50 % overlap).
-    #[arg(long, default_value_t = 1024)]
+    /// Welch segment length in samples (Hann window, 50 % overlap), 8 to 16777216 and at most
+    /// the number of data rows.
+    #[arg(long, default_value_t = 1024, value_parser = crate::limits::int_in(8, 1 << 24))]
     pub nperseg: usize,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -119,6 +120,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let x = table.column(&args.input).with_context(|| source.clone())?;
     let y = table.column(&args.output).with_context(|| source.clone())?;
+    if args.nperseg > x.len() {
+        bail!(
+            "--nperseg {} is longer than the data ({} rows of {source}): give at most {}",
+            args.nperseg,
+            x.len(),
+            x.len()
+        );
+    }
     check_varies(&source, &args.input, "input", x)?;
     check_varies(&source, &args.output, "output", y)?;
     let est = welch_h1(x, y, fs, args.nperseg).with_context(|| format!("FRF of {source}"))?;

@@ -31,29 +31,29 @@ pub struct Args {
     /// Name of the output column (y, e.g. the measured displacement).
     #[arg(long)]
     output: String,
-    /// Number of a coefficients (poles), n of eq 20.
-    #[arg(long)]
+    /// Number of a coefficients (poles), n of eq 20, 0 to 100.
+    #[arg(long, value_parser = crate::limits::int_in(0, shaketable::ident::arx::MAX_ORDER))]
     na: usize,
-    /// Number of b coefficients, m + 1 of eq 20.
-    #[arg(long)]
+    /// Number of b coefficients, m + 1 of eq 20, 1 to 100.
+    #[arg(long, value_parser = crate::limits::int_in(1, shaketable::ident::arx::MAX_ORDER))]
     nb: usize,
-    /// Input delay d in samples (eq 20).
-    #[arg(long, default_value_t = 0)]
+    /// Input delay d in samples (eq 20), 0 to 10000.
+    #[arg(long, default_value_t = 0, value_parser = crate::limits::int_in(0, shaketable::ident::arx::MAX_DELAY))]
     delay: usize,
     /// RLS forgetting factor lambda in (0, 1]; 1 is eq 23 as printed.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::limits::positive_up_to(1.0, ""))]
     forgetting: f64,
-    /// RLS initial covariance P(0) = alpha I.
-    #[arg(long, default_value_t = 1e4)]
+    /// RLS initial covariance P(0) = alpha I (above 0, at most 1e12).
+    #[arg(long, default_value_t = 1e4, value_parser = crate::limits::positive_up_to(1e12, ""))]
     p0: f64,
-    /// Reset the RLS covariance every N updates.
-    #[arg(long, conflicts_with = "reset_trace")]
+    /// Reset the RLS covariance every N updates (N >= 1).
+    #[arg(long, conflicts_with = "reset_trace", value_parser = crate::limits::int_in(1, usize::MAX))]
     reset_every: Option<usize>,
-    /// Reset the RLS covariance whenever its trace exceeds this value.
-    #[arg(long)]
+    /// Reset the RLS covariance whenever its trace exceeds this value (above 0).
+    #[arg(long, value_parser = crate::limits::positive_up_to(f64::MAX, ""))]
     reset_trace: Option<f64>,
-    /// Sample period in seconds (alternative to --time).
-    #[arg(long, conflicts_with = "time")]
+    /// Sample period in seconds, 1e-6 to 10 (alternative to --time).
+    #[arg(long, conflicts_with = "time", value_parser = crate::limits::float_in(1e-6, 10.0, "s"))]
     dt: Option<f64>,
     /// Name of a uniformly sampled time column (s) giving the sample period.
     #[arg(long)]
@@ -61,8 +61,9 @@ pub struct Args {
     /// Frequencies (Hz) for the model-vs-data frequency response, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,5,10,20,50,100")]
     freqs: Vec<f64>,
-    /// Segment length (samples) of the H1 estimate of the data's response.
-    #[arg(long, default_value_t = 1024)]
+    /// Segment length (samples) of the H1 estimate of the data's response, 8 to 10000000; a
+    /// segment longer than the data is cut to the data's length (with a warning).
+    #[arg(long, default_value_t = 1024, value_parser = crate::limits::int_in(8, 10_000_000))]
     segment: usize,
     /// Output format: text, json or md.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -172,10 +173,28 @@ fn run_identification(args: &Args) -> anyhow::Result<Report> {
         (None, Some(dt)) => dt,
         (None, None) => bail!("give the sample period with --dt SECONDS or --time COLUMN"),
     };
-    if !(dt.is_finite() && dt > 0.0) {
-        bail!("--dt: {dt} is not a positive sample period");
+    if !shaketable::limits::dt_in_range(dt) {
+        bail!("--dt: {dt} s is not a sample period from 1e-6 to 10 s");
     }
-    let orders = ArxOrders::try_new(args.na, args.nb, args.delay).context("--nb")?;
+    let orders = ArxOrders::try_new(args.na, args.nb, args.delay).context("--na / --nb / --delay")?;
+    if u.len() <= orders.start() + orders.n_params() {
+        bail!(
+            "{source}: {} samples are too few for --na {} --nb {} --delay {} (more than {} are needed)",
+            u.len(),
+            args.na,
+            args.nb,
+            args.delay,
+            orders.start() + orders.n_params()
+        );
+    }
+    if args.segment > u.len() {
+        eprintln!(
+            "warning: --segment {} is longer than the data ({} samples): the H1 estimate uses one segment of {} samples",
+            args.segment,
+            u.len(),
+            u.len()
+        );
+    }
     let reset = match (args.reset_every, args.reset_trace) {
         (Some(n), _) => CovarianceReset::Periodic(n),
         (None, Some(t)) => CovarianceReset::TraceAbove(t),

@@ -20,15 +20,17 @@ pub enum PaperModel {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Numerator coefficients in descending powers of z, space- or comma-separated
-    /// (e.g. "0.1 -0.05" or "0.1,-0.05").
+    /// (e.g. "0.1 -0.05" or "0.1,-0.05"), 1 to 200 of them; an empty item ("1,,2") is an
+    /// error.
     #[arg(long, allow_hyphen_values = true, required_unless_present = "model")]
     num: Option<String>,
     /// Denominator coefficients in descending powers of z, space- or comma-separated.
     #[arg(long, allow_hyphen_values = true, required_unless_present = "model")]
     den: Option<String>,
-    /// Sample period in seconds (default 0.001, the paper's controller period).
-    #[arg(long, default_value_t = 0.001)]
-    dt: f64,
+    /// Sample period in seconds, 1e-6 to 10 (default 0.001, the paper's controller period;
+    /// the paper's models of --model are sampled at 0.001 s and take no other).
+    #[arg(long, value_parser = crate::limits::float_in(1e-6, 10.0, "s"))]
+    dt: Option<f64>,
     /// Use one of the paper's identified models of eq 43 instead of --num/--den.
     #[arg(long, value_enum, conflicts_with_all = ["num", "den"])]
     model: Option<PaperModel>,
@@ -74,21 +76,36 @@ struct Report {
     check: Vec<CheckRow>,
 }
 
+/// Most coefficients of --num or --den.
+pub const MAX_COEFFS: usize = 200;
+
 /// Parse coefficients separated by commas and/or whitespace; the error names the flag and token.
+/// Between two commas there must be a number (`1,,2` is refused, not read as `1 2`).
 pub fn parse_coeffs(text: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
     let mut out = Vec::new();
-    for (i, tok) in text
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .enumerate()
-    {
-        let v: f64 = tok
-            .parse()
-            .with_context(|| format!("--{flag}: coefficient {} '{tok}' is not a number", i + 1))?;
-        if !v.is_finite() {
-            bail!("--{flag}: coefficient {} '{tok}' is not finite", i + 1);
+    let commas = text.contains(',');
+    for (item, field) in text.split(',').enumerate() {
+        let tokens: Vec<&str> = field.split_whitespace().collect();
+        if commas && tokens.is_empty() {
+            bail!(
+                "--{flag}: item {} between commas is empty (give one number between each two commas)",
+                item + 1
+            );
         }
-        out.push(v);
+        for tok in tokens {
+            let i = out.len() + 1;
+            if i > MAX_COEFFS {
+                bail!("--{flag}: more than {MAX_COEFFS} coefficients");
+            }
+            let shown = shaketable::limits::clip(tok);
+            let v: f64 = tok
+                .parse()
+                .map_err(|_| anyhow::anyhow!("--{flag}: coefficient {i} '{shown}' is not a number"))?;
+            if !v.is_finite() {
+                bail!("--{flag}: coefficient {i} '{shown}' is not finite");
+            }
+            out.push(v);
+        }
     }
     if out.is_empty() {
         bail!("--{flag}: no coefficients given");
@@ -98,6 +115,13 @@ pub fn parse_coeffs(text: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
 
 fn model_from_args(args: &Args) -> anyhow::Result<DiscreteTf> {
     if let Some(m) = args.model {
+        if let Some(dt) = args.dt
+            && (dt - 0.001).abs() > 1e-12
+        {
+            bail!(
+                "--dt {dt}: the paper's models (--model) are sampled at 0.001 s; give --num and --den for a model at another period"
+            );
+        }
         return Ok(match m {
             PaperModel::PaperGd => paper::g_d(),
             PaperModel::PaperGd2 => paper::g_d2(),
@@ -108,7 +132,7 @@ fn model_from_args(args: &Args) -> anyhow::Result<DiscreteTf> {
     };
     let num = parse_coeffs(num, "num")?;
     let den = parse_coeffs(den, "den")?;
-    DiscreteTf::try_new(Poly::new(num), Poly::new(den), args.dt).context("invalid model")
+    DiscreteTf::try_new(Poly::new(num), Poly::new(den), args.dt.unwrap_or(0.001)).context("invalid model")
 }
 
 fn pairs(z: &[nalgebra::Complex<f64>]) -> Vec<[f64; 2]> {

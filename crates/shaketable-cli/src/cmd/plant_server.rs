@@ -26,8 +26,8 @@ pub struct Args {
     /// Override the seed of the plant (spreads, sensor noise).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Stop after this many seconds without any frame.
-    #[arg(long, default_value_t = 10.0)]
+    /// Stop after this many seconds without any frame (above 0, at most 86400).
+    #[arg(long, default_value_t = 10.0, value_parser = crate::limits::positive_up_to(86_400.0, "s"))]
     pub idle_timeout: f64,
     /// Output format of the address line and of the summary printed at the end.
     #[arg(long, value_enum, default_value_t = Format::Text)]

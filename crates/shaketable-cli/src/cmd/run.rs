@@ -231,6 +231,19 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scn = load(&args.scenario, &args.overrides.overrides())?;
+    // Every variant's recording is held until the CSV files are written.
+    crate::scenario_io::check_run_memory(
+        &format!(
+            "{}: {} variants of {} s",
+            scn.source,
+            scn.spec.variants.len(),
+            scn.spec.duration_s
+        ),
+        scn.spec.duration_s,
+        &scn.plant,
+        scn.spec.variants.len(),
+        "use a shorter duration_s (or --duration) or fewer variants",
+    )?;
     let out = args
         .out
         .clone()

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use shaketable::analysis::AnalysisError;
 use shaketable::analysis::spectrum::{ResponseSpectrum, parse_periods, spectrum_point};
 use shaketable::analysis::trs::{ToleranceBand, TrsComparison, compare_spectra};
 use shaketable::signals::record::{Record, parse_record};
@@ -18,19 +19,21 @@ use crate::plot::{self, Panel, Series};
 pub struct Args {
     /// Acceleration record in g: PEER .AT2, elcentro.dat style, or plain one/two-column text.
     pub record: PathBuf,
-    /// Damping ratio (0.05 = 5 %).
-    #[arg(long, default_value_t = 0.05)]
+    /// Damping ratio (0.05 = 5 %), 0 to 0.99.
+    #[arg(long, default_value_t = 0.05, value_parser = crate::limits::float_in(0.0, 0.99, ""))]
     pub damping: f64,
-    /// Periods in s: a list `0.1,0.2,0.5` or log-spaced `start:stop:count`.
+    /// Periods in s: a list `0.1,0.2,0.5` or log-spaced `start:stop:count`; periods from
+    /// 0.001 to 1000 s, at most 10000 of them.
     #[arg(long, default_value = "0.03:3:100")]
     pub periods: String,
-    /// Sample step in s, overriding (or supplying) the record's own.
-    #[arg(long)]
+    /// Sample step in s (1e-6 to 10), overriding (or supplying) the record's own.
+    #[arg(long, value_parser = crate::limits::float_in(1e-6, 10.0, "s"))]
     pub dt: Option<f64>,
     /// Required-spectrum record (RRS): compare this record's PSA (TRS) against it.
     #[arg(long)]
     pub compare: Option<PathBuf>,
-    /// Tolerance band on TRS/RRS in percent, LOWER,UPPER.
+    /// Tolerance band on TRS/RRS in percent, LOWER,UPPER: LOWER in (-100, 0], UPPER in
+    /// [0, 1000].
     #[arg(long, default_value = "-10,30", allow_hyphen_values = true)]
     pub band: String,
     /// Output format.
@@ -96,15 +99,23 @@ fn spectrum_of(rec: &Record, periods: &[f64], damping: f64, quiet: bool) -> anyh
 
 /// Run `shaketable spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let periods = parse_periods(&args.periods)?;
+    let flag = |flag: &str, e: AnalysisError| match e {
+        AnalysisError::InvalidArgument { field, reason } if field == "periods" => {
+            anyhow::anyhow!("{flag}: {reason}")
+        }
+        AnalysisError::InvalidArgument { field, reason } => anyhow::anyhow!("{flag} ({field}): {reason}"),
+        other => anyhow::anyhow!("{flag}: {other}"),
+    };
+    let periods = parse_periods(&args.periods).map_err(|e| flag("--periods", e))?;
+    let band = ToleranceBand::parse_percent(&args.band).map_err(|e| flag("--band", e))?;
     let rec = read_record(&args.record, args.dt)?;
     let spec = spectrum_of(&rec, &periods, args.damping, args.quiet)?;
-    let band = ToleranceBand::parse_percent(&args.band)?;
     let required = match &args.compare {
         Some(path) => {
             let other = read_record(path, args.dt)?;
             let rrs = spectrum_of(&other, &periods, args.damping, args.quiet)?;
-            let cmp = compare_spectra(&spec, &rrs, band)?;
+            let cmp = compare_spectra(&spec, &rrs, band)
+                .map_err(|e| flag(&format!("--compare {}", path.display()), e))?;
             Some((path.display().to_string(), rrs, cmp))
         }
         None => None,

@@ -16,7 +16,7 @@ use shaketable::experiment::sync_tuning::{
 use shaketable::signals::record::{Record, parse_record};
 use shaketable::types::Dof;
 
-use crate::output::{Format, print_json, read_text, write_text};
+use crate::output::{Format, print_json, read_text};
 use crate::progress;
 
 /// Which tuning routine.
@@ -50,14 +50,16 @@ pub struct Args {
     /// Law(s) to tune.
     #[arg(long, value_enum, default_value_t = LawChoice::Both)]
     pub law: LawChoice,
-    /// Parameter file to write the gains to (created, or updated keeping its other entries).
+    /// Parameter file to write the gains to (created, or updated: only its `[sync.smc]` /
+    /// `[sync.asmc]` tables are replaced, its comments and other entries are kept).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Length of each tuning run, s (default 3 s; the scenario's settle_s is left out).
-    #[arg(long, default_value_t = 3.0)]
+    /// Length of each tuning run, s, above 0 and at most 3600 (default 3 s; the scenario's
+    /// settle_s is left out).
+    #[arg(long, default_value_t = 3.0, value_parser = crate::limits::positive_up_to(3600.0, "s"))]
     pub duration: f64,
-    /// Closed-loop runs the optimizer may use per law.
-    #[arg(long, default_value_t = 60)]
+    /// Closed-loop runs the optimizer may use per law, 1 to 100000.
+    #[arg(long, default_value_t = 60, value_parser = crate::limits::int_in(1, 100_000))]
     pub max_evaluations: usize,
     /// Output format (text or json).
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -113,6 +115,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     spec.validate()
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let source = args.scenario.display().to_string();
+    crate::scenario_io::check_run_memory(
+        &format!("{source}: a tuning run of {} s", args.duration),
+        args.duration,
+        &crate::scenario_io::plant_of(&spec, false, &source)?,
+        1,
+        "use a shorter --duration",
+    )?;
     let mut file = match &args.out {
         Some(p) if p.exists() => toml::from_str::<ControllerParamsFile>(&read_text(p)?)
             .with_context(|| format!("invalid parameter file {}", p.display()))?,
@@ -214,8 +224,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     if let Some(p) = &args.out {
-        let text = toml::to_string(&file).context("cannot serialize the parameter file")?;
-        write_text(p, &text)?;
+        crate::scenario_io::update_sync_gains(p, &file)?;
     }
     let report = Report {
         scenario: spec.name.clone(),

@@ -21,8 +21,9 @@ use crate::progress;
 /// Arguments of `shaketable tune-valves`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Plant parameters: a TOML file with a `[plant]` table (a scenario file works; other
-    /// tables are ignored). Default: the paper's dual table with its default spreads.
+    /// Plant parameters: a TOML file with a `[plant]` table, or a scenario file (checked as a
+    /// scenario; its `[plant]` table is used). Anything else (another kind of file, a misspelled
+    /// key) is refused. Default: the paper's dual table with its default spreads.
     pub plant: Option<PathBuf>,
     /// Output format of the report on stdout.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -35,11 +36,11 @@ pub struct Args {
     /// (`ValveTuning::untuned`, about 60 Hz).
     #[arg(long)]
     pub from_current: bool,
-    /// Natural frequency of the common target step response, Hz.
-    #[arg(long, default_value_t = 125.0)]
+    /// Natural frequency of the common target step response, Hz (above 0, at most 1000).
+    #[arg(long, default_value_t = 125.0, value_parser = crate::limits::positive_up_to(1000.0, "Hz"))]
     pub target_hz: f64,
-    /// Damping ratio of the common target step response.
-    #[arg(long, default_value_t = 0.7)]
+    /// Damping ratio of the common target step response (above 0, at most 10).
+    #[arg(long, default_value_t = 0.7, value_parser = crate::limits::positive_up_to(10.0, ""))]
     pub target_damping: f64,
     /// Tune only this table (0-based); default: every table.
     #[arg(long)]
@@ -53,6 +54,39 @@ pub struct Args {
 struct PlantFile {
     #[serde(default)]
     plant: PlantParams,
+}
+
+/// The plant of a plant file (`[plant]` only) or of a scenario file (every key checked as a
+/// scenario's); any other top-level key is refused, naming it.
+fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
+    let table: toml::Table = toml::from_str(text).with_context(|| format!("invalid plant file {source}"))?;
+    let scenario_keys = [
+        "name",
+        "description",
+        "duration_s",
+        "seed",
+        "settle_s",
+        "plot_window_s",
+        "reference",
+        "params",
+        "interlock",
+        "variant",
+    ];
+    let is_scenario = table.keys().any(|k| scenario_keys.contains(&k.as_str()));
+    if is_scenario {
+        let spec = shaketable::experiment::scenario::ScenarioSpec::from_toml(text)
+            .with_context(|| format!("{source}: invalid scenario"))?;
+        spec.validate()
+            .with_context(|| format!("{source}: invalid scenario"))?;
+    } else if let Some(key) = table.keys().find(|k| k.as_str() != "plant") {
+        anyhow::bail!(
+            "{source}: unknown key `{}`: a plant file holds a [plant] table (the plant parameters) or is a scenario (design specs go to `shaketable design`)",
+            shaketable::limits::clip(key)
+        );
+    }
+    Ok(toml::from_str::<PlantFile>(text)
+        .with_context(|| format!("invalid plant file {source}"))?
+        .plant)
 }
 
 #[derive(Debug, Serialize)]
@@ -98,9 +132,7 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     let params = match &args.plant {
         Some(path) => {
             let text = read_text(path)?;
-            toml::from_str::<PlantFile>(&text)
-                .with_context(|| format!("invalid plant file {}", path.display()))?
-                .plant
+            read_plant_file(&text, &path.display().to_string())?
         }
         None => PlantFile::default().plant,
     };

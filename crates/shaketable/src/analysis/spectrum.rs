@@ -44,7 +44,10 @@ fn check_period(period_s: f64) -> Result<(), AnalysisError> {
     } else {
         Err(invalid(
             "period_s",
-            format!("{period_s} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s"),
+            format!(
+                "{} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s",
+                crate::limits::num(period_s)
+            ),
         ))
     }
 }
@@ -243,7 +246,10 @@ pub fn parse_periods(text: &str) -> Result<Vec<f64>, AnalysisError> {
         } else {
             Err(invalid(
                 "periods",
-                format!("{what} {v} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s"),
+                format!(
+                    "{what} {} s is outside {MIN_PERIOD_S} to {MAX_PERIOD_S} s",
+                    crate::limits::num(v)
+                ),
             ))
         }
     };

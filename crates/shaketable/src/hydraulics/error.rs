@@ -2,7 +2,7 @@
 
 /// A parameter failed validation; `field` names it (dotted path, e.g. `horizontal.valve.rated_flow`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid parameter `{field}` = {value}: {reason}")]
+#[error("invalid parameter `{field}` = {}: {reason}", crate::limits::num(*value))]
 pub struct ParamError {
     /// Dotted path of the offending field.
     pub field: String,

@@ -325,9 +325,10 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
         return Err(DriveError::InvalidParameter {
             field: "dt",
             reason: format!(
-                "{dt} s is outside {} to {} s",
-                crate::limits::MIN_DT_S,
-                crate::limits::MAX_DT_S
+                "{} s is outside {} to {} s",
+                crate::limits::num(dt),
+                crate::limits::num(crate::limits::MIN_DT_S),
+                crate::limits::num(crate::limits::MAX_DT_S)
             ),
         });
     }

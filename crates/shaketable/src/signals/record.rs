@@ -28,7 +28,7 @@
 
 use thiserror::Error;
 
-use crate::limits::{MAX_DT_S, MIN_DT_S, clip, dt_in_range};
+use crate::limits::{MAX_DT_S, MIN_DT_S, clip, dt_in_range, num};
 use crate::units::G;
 
 /// Longest record name kept from a header line, in characters.
@@ -77,10 +77,10 @@ pub enum RecordError {
     )]
     MissingDt { file: String, line: usize },
     /// A sample interval in the file outside [1e-6, 10] s.
-    #[error("{file}: line {line}: sample interval {value} s is outside {MIN_DT_S} to {MAX_DT_S} s")]
+    #[error("{file}: line {line}: sample interval {} s is outside {} to {} s", num(*value), num(MIN_DT_S), num(MAX_DT_S))]
     InvalidDt { file: String, line: usize, value: f64 },
     /// A sample interval given by the caller (`--dt`) outside [1e-6, 10] s.
-    #[error("{file}: the given sample interval {value} s is outside {MIN_DT_S} to {MAX_DT_S} s")]
+    #[error("{file}: the given sample interval {} s is outside {} to {} s", num(*value), num(MIN_DT_S), num(MAX_DT_S))]
     InvalidGivenDt { file: String, value: f64 },
     /// A declared point count that is not a whole number of samples.
     #[error("{file}: line {line}: the declared point count `{text}` is not a whole number of samples")]
