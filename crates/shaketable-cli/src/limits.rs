@@ -54,6 +54,8 @@ pub fn check_memory(what: &str, bytes: f64, how: &str) -> anyhow::Result<()> {
 fn human_mb(mb: f64) -> String {
     if !mb.is_finite() {
         "an unbounded amount".to_string()
+    } else if mb < 100.0 {
+        format!("{mb:.1} MB")
     } else if mb < 1e5 {
         format!("{mb:.0} MB")
     } else {

@@ -85,7 +85,7 @@ pub fn from_text(
     dir: &Path,
     overrides: &Overrides,
 ) -> anyhow::Result<LoadedScenario> {
-    let mut spec = ScenarioSpec::from_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
+    let mut spec: ScenarioSpec = parse_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
     if let Some(d) = overrides.duration_s {
         spec.duration_s = d;
     }
@@ -157,7 +157,12 @@ pub fn plant_of(spec: &ScenarioSpec, seed_overridden: bool, source: &str) -> any
     let mut plant = match &spec.plant {
         Some(table) => toml::Value::Table(table.clone())
             .try_into::<PlantParams>()
-            .with_context(|| format!("{source}: invalid [plant] table"))?,
+            .map_err(|e| {
+                anyhow::anyhow!(
+                    "{source}: invalid [plant] table: {}",
+                    shaketable::limits::clip_to(e.message().trim(), shaketable::limits::MESSAGE_CHARS)
+                )
+            })?,
         None => PlantParams::default(),
     };
     if seed_overridden || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
@@ -213,7 +218,13 @@ fn check_names(spec: &ScenarioSpec, source: &str) -> anyhow::Result<()> {
 /// Read a controller parameter file.
 pub fn load_params(path: &Path) -> anyhow::Result<ControllerParamsFile> {
     let text = read_text(path)?;
-    toml::from_str(&text).with_context(|| format!("{}: invalid parameter file", path.display()))
+    parse_toml(&text).with_context(|| format!("{}: invalid parameter file", path.display()))
+}
+
+/// Parse TOML text into `T`, the error in a few words with its line and column (and never
+/// more than a short excerpt of the text: [`shaketable::limits::toml_error_text`]).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> anyhow::Result<T> {
+    toml::from_str(text).map_err(|e| anyhow::anyhow!("{}", shaketable::limits::toml_error_text(text, &e)))
 }
 
 /// Write a controller parameter file.

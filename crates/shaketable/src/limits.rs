@@ -27,10 +27,24 @@ pub fn clip(text: &str) -> String {
 
 /// [`clip`] for bytes that may not be UTF-8 (invalid sequences become U+FFFD).
 pub fn clip_bytes(bytes: &[u8]) -> String {
-    let head = &bytes[..bytes.len().min(4 * ECHO_CHARS)];
+    clip_bytes_to(bytes, ECHO_CHARS)
+}
+
+/// Longest message of a parser (e.g. TOML's "unknown field ..., expected one of ...") that an
+/// error repeats, in characters.
+pub const MESSAGE_CHARS: usize = 400;
+
+/// [`clip`] to `max` characters (at least 4).
+pub fn clip_to(text: &str, max: usize) -> String {
+    clip_bytes_to(text.as_bytes(), max)
+}
+
+fn clip_bytes_to(bytes: &[u8], max: usize) -> String {
+    let max = max.max(4);
+    let head = &bytes[..bytes.len().min(4 * max)];
     let mut chars: Vec<char> = String::from_utf8_lossy(head).chars().collect();
-    let cut = chars.len() > ECHO_CHARS || head.len() < bytes.len();
-    chars.truncate(if cut { ECHO_CHARS - 3 } else { ECHO_CHARS });
+    let cut = chars.len() > max || head.len() < bytes.len();
+    chars.truncate(if cut { max - 3 } else { max });
     let mut out: String = chars
         .into_iter()
         .map(|c| if c.is_control() { '\u{fffd}' } else { c })
@@ -39,6 +53,35 @@ pub fn clip_bytes(bytes: &[u8]) -> String {
         out.push_str(&format!("... ({} bytes)", bytes.len()));
     }
     out
+}
+
+/// A TOML error in `text` in a few words: `line L, column C: message: `excerpt``, the message
+/// cut at [`MESSAGE_CHARS`] and the excerpt of the line at [`ECHO_CHARS`] characters (from the
+/// line's start, or from the error's column when that is far in; TOML's own rendering repeats
+/// the whole line, however long).
+pub fn toml_error_text(text: &str, err: &toml::de::Error) -> String {
+    let message = clip_to(err.message().trim(), MESSAGE_CHARS);
+    let Some(span) = err.span() else {
+        return message;
+    };
+    let start = span.start.min(text.len());
+    // A span may not fall on a character boundary in text it was not made from.
+    let start = (0..=start).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
+    let before = &text[..start];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    // The line from its start when the error is near it (the key shows), else from the error.
+    let from = if column <= 40 { line_start } else { start };
+    let excerpt = text[from..].split(['\n', '\r']).next().unwrap_or("");
+    if excerpt.trim().is_empty() {
+        format!("line {line}, column {column}: {message}")
+    } else {
+        format!(
+            "line {line}, column {column}: {message}: `{}`",
+            clip(excerpt.trim_end())
+        )
+    }
 }
 
 /// A number as an error message shows it: plain decimals for ordinary magnitudes, the
@@ -80,6 +123,22 @@ mod tests {
         // Multi-byte characters are never split.
         let wide = "é".repeat(500);
         assert!(clip(&wide).contains("(1000 bytes)"));
+    }
+
+    #[test]
+    fn toml_errors_are_short_and_point_at_the_place() {
+        let text = format!("a = 1\nb = \"x\"\n{} = 3\n", "k".repeat(10_000));
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct T {
+            a: i64,
+            b: String,
+        }
+        let e = toml::from_str::<T>(&text).unwrap_err();
+        let msg = toml_error_text(&text, &e);
+        assert!(msg.starts_with("line 3, column 1:"), "{msg}");
+        assert!(msg.len() < 2 * MESSAGE_CHARS, "{}", msg.len());
     }
 
     #[test]

@@ -90,7 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The scenario's parameter file when it exists already (tuned sync gains, earlier models),
     // an empty one otherwise: commissioning writes it.
     let text = read_text(&args.scenario)?;
-    let spec = ScenarioSpec::from_toml(&text)
+    let spec: ScenarioSpec = crate::scenario_io::parse_toml(&text)
         .with_context(|| format!("{}: invalid scenario", args.scenario.display()))?;
     let dir = args.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
     let existing = spec.params.as_ref().map(|p| dir.join(p)).filter(|p| p.exists());

@@ -55,9 +55,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (series * record.len()) as f64 * 8.0,
         "use a shorter record",
     )?;
-    let report = DesignReport::compute(&spec, &record).map_err(|e| match &args.spec {
-        Some(path) => anyhow::anyhow!("{}: {e}", path.display()),
-        None => anyhow::anyhow!("{e}"),
+    let report = DesignReport::compute(&spec, &record).map_err(|e| match (&e, &args.spec, &args.record) {
+        (shaketable::design::DesignError::Record { .. }, _, Some(path)) => {
+            anyhow::anyhow!("{}: {e}", path.display())
+        }
+        (_, Some(path), _) => anyhow::anyhow!("{}: {e}", path.display()),
+        _ => anyhow::anyhow!("{e}"),
     })?;
     let lines = report.lines();
     match args.format {

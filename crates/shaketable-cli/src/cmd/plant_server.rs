@@ -45,7 +45,7 @@ pub fn plant_params(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<Pl
     };
     let text = read_text(path)?;
     let value: toml::Table =
-        toml::from_str(&text).with_context(|| format!("{}: invalid TOML", path.display()))?;
+        crate::scenario_io::parse_toml(&text).with_context(|| format!("{}: invalid TOML", path.display()))?;
     let is_scenario = ["variant", "reference", "duration_s"]
         .iter()
         .any(|k| value.contains_key(*k));
@@ -57,9 +57,13 @@ pub fn plant_params(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<Pl
         };
         from_text(&text, &path.display().to_string(), &dir, &overrides)?.plant
     } else {
-        toml::Value::Table(value)
-            .try_into::<PlantParams>()
-            .with_context(|| format!("{}: invalid plant parameters", path.display()))?
+        toml::Value::Table(value).try_into::<PlantParams>().map_err(|e| {
+            anyhow::anyhow!(
+                "{}: invalid plant parameters: {}",
+                path.display(),
+                shaketable::limits::clip_to(e.message().trim(), shaketable::limits::MESSAGE_CHARS)
+            )
+        })?
     };
     if let (Some(s), false) = (seed, is_scenario) {
         params.seed = s;

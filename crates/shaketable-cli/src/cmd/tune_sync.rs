@@ -111,7 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("--format: tune-sync prints text or json");
     }
     let text = read_text(&args.scenario)?;
-    let spec = ScenarioSpec::from_toml(&text)
+    let spec: ScenarioSpec = crate::scenario_io::parse_toml(&text)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     spec.validate()
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
@@ -124,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "use a shorter --duration",
     )?;
     let mut file = match &args.out {
-        Some(p) if p.exists() => toml::from_str::<ControllerParamsFile>(&read_text(p)?)
+        Some(p) if p.exists() => crate::scenario_io::parse_toml::<ControllerParamsFile>(&read_text(p)?)
             .with_context(|| format!("invalid parameter file {}", p.display()))?,
         _ => ControllerParamsFile::default(),
     };

@@ -59,7 +59,8 @@ struct PlantFile {
 /// The plant of a plant file (`[plant]` only) or of a scenario file (every key checked as a
 /// scenario's); any other top-level key is refused, naming it.
 fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
-    let table: toml::Table = toml::from_str(text).with_context(|| format!("invalid plant file {source}"))?;
+    let table: toml::Table =
+        crate::scenario_io::parse_toml(text).with_context(|| format!("invalid plant file {source}"))?;
     let scenario_keys = [
         "name",
         "description",
@@ -74,8 +75,8 @@ fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
     ];
     let is_scenario = table.keys().any(|k| scenario_keys.contains(&k.as_str()));
     if is_scenario {
-        let spec = shaketable::experiment::scenario::ScenarioSpec::from_toml(text)
-            .with_context(|| format!("{source}: invalid scenario"))?;
+        let spec: shaketable::experiment::scenario::ScenarioSpec =
+            crate::scenario_io::parse_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
         spec.validate()
             .with_context(|| format!("{source}: invalid scenario"))?;
     } else if let Some(key) = table.keys().find(|k| k.as_str() != "plant") {
@@ -84,9 +85,13 @@ fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
             shaketable::limits::clip(key)
         );
     }
-    Ok(toml::from_str::<PlantFile>(text)
+    let plant = crate::scenario_io::parse_toml::<PlantFile>(text)
         .with_context(|| format!("invalid plant file {source}"))?
-        .plant)
+        .plant;
+    plant
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+    Ok(plant)
 }
 
 #[derive(Debug, Serialize)]

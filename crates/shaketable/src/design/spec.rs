@@ -132,7 +132,8 @@ impl DesignSpec {
     /// Parse and validate a TOML spec. Every field is optional and defaults to the paper's value;
     /// unknown fields are errors.
     pub fn from_toml_str(text: &str) -> Result<Self, DesignError> {
-        let raw: SpecToml = toml::from_str(text).map_err(|e| DesignError::Toml(e.to_string()))?;
+        let raw: SpecToml =
+            toml::from_str(text).map_err(|e| DesignError::Toml(crate::limits::toml_error_text(text, &e)))?;
         let spec = raw.into_spec();
         spec.validate()?;
         Ok(spec)

@@ -239,7 +239,8 @@ fn load_from_file(path: &std::path::Path, duration: Option<f64>, rows: usize, jo
         .unwrap_or(PlantParams::default().period);
     let samples = duration.unwrap_or(spec.duration_s) / period;
     // Anything else is refused, with its reason, when the scenario loads.
-    if !(samples.is_finite() && samples > 0.0) {
+    let periods = shaketable::plant::params::MIN_PERIOD_S..=shaketable::plant::params::MAX_PERIOD_S;
+    if !(samples.is_finite() && samples > 0.0 && periods.contains(&period)) {
         return None;
     }
     let tables = get("num_tables")
