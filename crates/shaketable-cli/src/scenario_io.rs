@@ -279,3 +279,42 @@ pub fn update_sync_gains(path: &Path, params: &ControllerParamsFile) -> anyhow::
     }
     crate::output::write_text(path, &doc.to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shaketable::experiment::params_file::SyncGains;
+
+    #[test]
+    fn updating_the_sync_gains_keeps_the_files_comments_and_models() {
+        let dir = std::env::temp_dir().join(format!("shaketable-params-edit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("params.toml");
+        let original = include_str!("../../../examples/tracking-params.toml");
+        std::fs::write(&path, original).unwrap();
+        let mut file: ControllerParamsFile = toml::from_str(original).unwrap();
+        file.sync.asmc = Some(SyncGains {
+            k: Some(0.5),
+            beta: Some(0.25),
+            eps: Some(0.125),
+            tau: Some(0.75),
+            ..SyncGains::default()
+        });
+        update_sync_gains(&path, &file).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        // Every comment line of the original is still there, the models too.
+        for line in original.lines().filter(|l| l.trim_start().starts_with('#')) {
+            assert!(text.contains(line), "lost: {line}");
+        }
+        let back: ControllerParamsFile = toml::from_str(&text).unwrap();
+        assert_eq!(back.sync.asmc, file.sync.asmc);
+        assert_eq!(back.sync.smc, file.sync.smc);
+        assert_eq!(back.models, file.models);
+        assert_eq!(back.observer, file.observer);
+        // A new file is written whole.
+        let fresh = dir.join("new.toml");
+        update_sync_gains(&fresh, &file).unwrap();
+        assert_eq!(load_params(&fresh).unwrap().sync.asmc, file.sync.asmc);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

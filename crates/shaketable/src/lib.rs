@@ -37,6 +37,9 @@ pub mod signals;
 pub mod types;
 pub mod units;
 
+#[cfg(test)]
+mod test_support;
+
 pub use block::Block;
 pub use io::Plant;
 pub use types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};

@@ -1,6 +1,7 @@
 //! End-to-end tests of the `shaketable` binary, in one test binary.
 
 mod analysis_cli;
+mod bad_inputs;
 mod examples_golden;
 mod hil;
 mod run_interlocks;

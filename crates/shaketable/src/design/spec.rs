@@ -554,4 +554,37 @@ mod tests {
             other => panic!("{other:?}"),
         }
     }
+
+    mod properties {
+        use proptest::prelude::*;
+
+        use super::super::*;
+        use crate::test_support::{mutate, mutation};
+
+        const PAPER: &str = include_str!("../../../../examples/design-paper.toml");
+
+        /// Parse and, for a valid spec, compute the whole design on a short record.
+        fn exercise(text: &str) {
+            let Ok(spec) = DesignSpec::from_toml_str(text) else {
+                return;
+            };
+            let record =
+                crate::signals::record::Record::try_new("r", 0.01, vec![0.0, 0.1, -0.2, 0.05, 0.0]).unwrap();
+            let _ = crate::design::DesignReport::compute(&spec, &record);
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(256))]
+
+            #[test]
+            fn arbitrary_text_never_panics(text in "(?s).{0,300}") {
+                exercise(&text);
+            }
+
+            #[test]
+            fn mutated_specs_never_panic(edits in prop::collection::vec(mutation(), 1..6)) {
+                exercise(&mutate(PAPER, &edits));
+            }
+        }
+    }
 }

@@ -301,4 +301,48 @@ mod tests {
             ObserverChoice::FQ(48.0, ObserverSource::Default)
         );
     }
+
+    mod properties {
+        use proptest::prelude::*;
+
+        use super::super::*;
+        use crate::test_support::{mutate, mutation};
+
+        const FILES: [&str; 2] = [
+            include_str!("../../../../examples/tracking-params.toml"),
+            include_str!("../../../../examples/sync-params.toml"),
+        ];
+
+        fn exercise(text: &str) {
+            let Ok(file) = toml::from_str::<ControllerParamsFile>(text) else {
+                return;
+            };
+            for tables in [1, 2, 64] {
+                if let Ok(models) = file.model_table(tables, 1e-3) {
+                    for tf in models.iter().flatten().flatten() {
+                        let _ = tf.freq_response(10.0);
+                    }
+                }
+            }
+            let _ = file.observer.choose(true, None, 48.0);
+            let _ = toml::to_string(&file);
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(256))]
+
+            #[test]
+            fn arbitrary_text_never_panics(text in "(?s).{0,300}") {
+                exercise(&text);
+            }
+
+            #[test]
+            fn mutated_parameter_files_never_panic(
+                which in 0usize..FILES.len(),
+                edits in prop::collection::vec(mutation(), 1..6),
+            ) {
+                exercise(&mutate(FILES[which], &edits));
+            }
+        }
+    }
 }

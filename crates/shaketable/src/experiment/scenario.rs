@@ -640,4 +640,57 @@ tracking = { feedforward = "preview", dob = true }
         let s = ScenarioSpec::from_toml(&SINE.replace("[reference.z]", "[reference.w]")).unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("reference.w"));
     }
+
+    mod properties {
+        use proptest::prelude::*;
+
+        use super::super::*;
+        use crate::test_support::{mutate, mutation};
+
+        const EXAMPLES: [&str; 4] = [
+            include_str!("../../../../examples/paper-sync-sine-12hz.toml"),
+            include_str!("../../../../examples/paper-tracking-random.toml"),
+            include_str!("../../../../examples/plant-step.toml"),
+            include_str!("../../../../examples/paper-compound-elcentro.toml"),
+        ];
+
+        /// Parse, validate and, for a valid scenario, build a short piece of every reference
+        /// that needs no file: nothing may panic.
+        fn exercise(text: &str) {
+            let Ok(spec) = ScenarioSpec::from_toml(text) else {
+                return;
+            };
+            if spec.validate().is_err() {
+                return;
+            }
+            let _ = spec.interlock.params(1e-3);
+            let dt = 1e-3;
+            let n = crate::limits::sample_count(spec.duration_s, dt)
+                .unwrap_or(0)
+                .clamp(2, 2000);
+            for (dof, signal) in spec.references() {
+                if !matches!(signal, SignalSpec::Record { .. }) {
+                    let _ =
+                        crate::experiment::reference::signal_trajectory(dof, &signal, n, dt, spec.seed, None);
+                }
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(256))]
+
+            #[test]
+            fn arbitrary_text_never_panics(text in "(?s).{0,300}") {
+                exercise(&text);
+            }
+
+            #[test]
+            fn mutated_scenarios_never_panic(
+                which in 0usize..EXAMPLES.len(),
+                edits in prop::collection::vec(mutation(), 1..6),
+            ) {
+                exercise(&mutate(EXAMPLES[which], &edits));
+            }
+        }
+    }
 }

@@ -792,4 +792,59 @@ mod tests {
         assert!(Record::try_new("r", 0.01, vec![]).is_err());
         assert!(Record::try_new("r", 0.01, vec![f64::INFINITY]).is_err());
     }
+
+    mod properties {
+        use proptest::prelude::*;
+
+        use super::super::*;
+        use crate::test_support::{mutate, mutation};
+
+        const PEER: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nImperial Valley-02, 5/19/1940, El Centro Array #9, 180\n\
+                            ACCELERATION TIME SERIES IN UNITS OF G\nNPTS=    8, DT=   .0100 SEC,\n\
+                            0.1000000E-02 0.2000000E-02 -0.1000000E-02 0.5000000E-03\n\
+                            0.1D-02 0.2E-02 -0.1E-02 0.0\n";
+        const PLAIN: &str = "# 5 points at equal spacing of 0.02 sec\n0.1\n0.2\n-0.3\n0.0\n0.05\n";
+        const TWO: &str = "time accel\n0.00 0.0\n0.02, 0.1\n0.04 -0.3\n0.06 0.2\n";
+
+        /// What a parsed record must be: a dt in range, finite samples, at least one.
+        fn check(text: &str, dt: Option<f64>) {
+            if let Ok(r) = parse_record(text, "p", dt) {
+                assert!(crate::limits::dt_in_range(r.dt), "{}", r.dt);
+                assert!(!r.accel_g.is_empty() && r.accel_g.iter().all(|a| a.is_finite()));
+                assert!(r.name.chars().count() <= MAX_NAME_CHARS.max(1));
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(512))]
+
+            #[test]
+            fn arbitrary_text_never_panics(text in "(?s).{0,400}", dt in prop::option::of(-1.0f64..1.0)) {
+                check(&text, dt);
+            }
+
+            #[test]
+            fn mutated_records_never_panic(
+                which in 0usize..3,
+                edits in prop::collection::vec(mutation(), 1..6),
+                dt in prop::option::of(prop_oneof![Just(0.01), Just(1e-300), Just(-1.0), Just(f64::NAN)]),
+            ) {
+                let base = [PEER, PLAIN, TWO][which];
+                check(&mutate(base, &edits), dt);
+            }
+        }
+
+        #[test]
+        fn errors_quote_short_tokens_and_lines() {
+            let long = "y".repeat(10_000);
+            for text in [
+                format!("DT= 0.01\n0.1 {long}\n"),
+                format!("NPTS= {long}9, DT= 0.01\n0.1\n"),
+                format!("VELOCITY TIME SERIES {long}\nNPTS= 1, DT= 0.01\n0.1\n"),
+            ] {
+                let e = parse_record(&text, "f", None).unwrap_err().to_string();
+                assert!(e.len() < 300, "{}", e.len());
+            }
+        }
+    }
 }
