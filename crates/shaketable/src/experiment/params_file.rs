@@ -329,7 +329,7 @@ mod tests {
         }
 
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(256))]
+            #![proptest_config(ProptestConfig::with_cases(1024))]
 
             #[test]
             fn arbitrary_text_never_panics(text in "(?s).{0,300}") {

@@ -816,7 +816,7 @@ mod tests {
         }
 
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(512))]
+            #![proptest_config(ProptestConfig::with_cases(2048))]
 
             #[test]
             fn arbitrary_text_never_panics(text in "(?s).{0,400}", dt in prop::option::of(-1.0f64..1.0)) {
@@ -839,7 +839,7 @@ mod tests {
             let long = "y".repeat(10_000);
             for text in [
                 format!("DT= 0.01\n0.1 {long}\n"),
-                format!("NPTS= {long}9, DT= 0.01\n0.1\n"),
+                format!("NPTS= {}, DT= 0.01\n0.1\n", "9".repeat(10_000)),
                 format!("VELOCITY TIME SERIES {long}\nNPTS= 1, DT= 0.01\n0.1\n"),
             ] {
                 let e = parse_record(&text, "f", None).unwrap_err().to_string();
