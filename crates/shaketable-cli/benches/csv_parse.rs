@@ -9,6 +9,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 #[allow(dead_code, unused_imports)] // the bench uses the reader only (and builds without its tests)
 #[path = "../src/csv_input.rs"]
 mod csv_input;
+// The reader checks a file's size against the memory limit.
+#[allow(dead_code, unused_imports)]
+#[path = "../src/limits.rs"]
+mod limits;
 
 use csv_input::Table;
 

@@ -23,6 +23,9 @@
 //! (`scenario_io`) and run with the CLI's building blocks, so the numbers are those of
 //! `shaketable run`.
 
+#[allow(dead_code, unused_imports)]
+#[path = "../src/limits.rs"]
+mod limits;
 #[allow(dead_code)]
 #[path = "../src/output.rs"]
 mod output;

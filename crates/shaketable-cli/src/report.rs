@@ -17,20 +17,7 @@ use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::LoadedScenario;
 
-/// A file-name-safe version of a variant name.
-pub fn slug(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '-'
-            }
-        })
-        .collect();
-    s.trim_matches('-').to_string()
-}
+pub use crate::scenario_io::slug;
 
 /// Unit label and scale to display a DOF (mm for translations, mrad for rotations).
 fn display_unit(dof: usize) -> (&'static str, f64) {

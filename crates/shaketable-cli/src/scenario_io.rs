@@ -191,22 +191,34 @@ pub fn check_run_memory(
     )
 }
 
-/// Refuse two variants whose CSV files would have the same name (`report::slug`).
+/// A file-name-safe version of a variant name.
+pub fn slug(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    s.trim_matches('-').to_string()
+}
+
+/// Refuse two variants whose CSV files would have the same name ([`slug`]).
 fn check_names(spec: &ScenarioSpec, source: &str) -> anyhow::Result<()> {
     for (k, v) in spec.variants.iter().enumerate() {
-        let slug = crate::report::slug(&v.name);
-        if slug.is_empty() {
+        let file = slug(&v.name);
+        if file.is_empty() {
             bail!(
                 "{source}: variant[{k}].name `{}` has no letter or digit to name its CSV file",
                 shaketable::limits::clip(&v.name)
             );
         }
-        if let Some(j) = spec.variants[..k]
-            .iter()
-            .position(|w| crate::report::slug(&w.name) == slug)
-        {
+        if let Some(j) = spec.variants[..k].iter().position(|w| slug(&w.name) == file) {
             bail!(
-                "{source}: variant[{k}].name `{}` and variant[{j}].name `{}` would both write {slug}.csv: rename one",
+                "{source}: variant[{k}].name `{}` and variant[{j}].name `{}` would both write {file}.csv: rename one",
                 shaketable::limits::clip(&v.name),
                 shaketable::limits::clip(&spec.variants[j].name)
             );

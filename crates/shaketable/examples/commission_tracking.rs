@@ -88,7 +88,7 @@ fn main() {
             );
         }
     }
-    let models = file.model_table(plant.num_tables).unwrap();
+    let models = file.model_table(plant.num_tables, plant.period).unwrap();
     let mut tracked = [false; N_DOF];
     tracked[Dof::Z.index()] = true;
     let observer = params.observer(dt).unwrap();

@@ -100,7 +100,10 @@ fn spectrum_of(rec: &Record, periods: &[f64], damping: f64, quiet: bool) -> anyh
 /// Run `shaketable spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let flag = |flag: &str, e: AnalysisError| match e {
-        AnalysisError::InvalidArgument { field, reason } if field == "periods" => {
+        AnalysisError::InvalidArgument {
+            field: "periods",
+            reason,
+        } => {
             anyhow::anyhow!("{flag}: {reason}")
         }
         AnalysisError::InvalidArgument { field, reason } => anyhow::anyhow!("{flag} ({field}): {reason}"),

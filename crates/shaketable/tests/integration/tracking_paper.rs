@@ -144,7 +144,7 @@ fn tracking_results_on(
         sync,
         sync_source: "test".into(),
     };
-    let models = file.model_table(plant.num_tables).unwrap();
+    let models = file.model_table(plant.num_tables, plant.period).unwrap();
     let mut tracked = [false; N_DOF];
     tracked[Dof::Z.index()] = true;
     let skip = (1.0 / plant.period) as usize;
@@ -178,7 +178,7 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
     // (measured, docs/tracking-results.md), which no linear model can match.
     let plant = balanced_plant();
     let (file, mut params) = commissioned(&plant, None);
-    let models = file.model_table(plant.num_tables).unwrap();
+    let models = file.model_table(plant.num_tables, plant.period).unwrap();
     assert_eq!(file.models.len(), 2, "one z model per table");
     params.excitation.seed += 1;
     let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
