@@ -20,6 +20,7 @@
 //! | [`signals`] | sine, random, step, chirp, earthquake records |
 //! | [`analysis`] | error metrics, FRF, response spectra |
 //! | [`paper`] | the paper's published values: Table 4, eqs 43-44, Tables 2, 3, 5, 6 |
+//! | [`limits`] | the bounds every reader and generator checks before it allocates |
 
 pub mod analysis;
 pub mod block;
@@ -31,11 +32,15 @@ pub mod hydraulics;
 pub mod ident;
 pub mod io;
 pub mod kinematics;
+pub mod limits;
 pub mod paper;
 pub mod plant;
 pub mod signals;
 pub mod types;
 pub mod units;
+
+#[cfg(test)]
+mod test_support;
 
 pub use block::Block;
 pub use io::Plant;
