@@ -127,6 +127,7 @@ pub fn from_text(
                 let path = dir.join(file);
                 let text = read_text(&path).with_context(|| format!("{source}: reference.{}", dof.name()))?;
                 let record = parse_record(&text, &path.display().to_string(), None)?;
+                check_record_memory(&record, &path, dt)?;
                 Some(record)
             }
             _ => None,
@@ -204,6 +205,22 @@ pub fn slug(name: &str) -> String {
         })
         .collect();
     s.trim_matches('-').to_string()
+}
+
+/// Refuse a record whose drive at controller period `dt` (the whole record resampled, its
+/// 5 s pads, about 16 vectors while it is made) would need more memory than the limit.
+pub fn check_record_memory(record: &Record, path: &Path, dt: f64) -> anyhow::Result<()> {
+    let samples = (record.duration() + 2.0 * 5.0) / dt;
+    crate::limits::check_memory(
+        &format!(
+            "the drive of record {} ({} s at {} s per period)",
+            path.display(),
+            shaketable::limits::num(record.duration()),
+            shaketable::limits::num(dt)
+        ),
+        samples * 16.0 * 8.0,
+        "use a shorter record",
+    )
 }
 
 /// Refuse two variants whose CSV files would have the same name ([`slug`]).

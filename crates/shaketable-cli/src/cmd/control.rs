@@ -79,7 +79,7 @@ pub struct Args {
     /// Do not write the CSV file.
     #[arg(long)]
     pub no_csv: bool,
-    /// Output format of the metrics on stdout.
+    /// Output format of the metrics on stdout: text or json (md and csv are refused).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
@@ -125,6 +125,9 @@ fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usiz
 
 /// Run `shaketable control`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.format, Format::Text | Format::Json) {
+        bail!("--format: control prints text or json (the CSV file is written to --out)");
+    }
     let scn = load(&args.scenario, &args.overrides.overrides())?;
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];

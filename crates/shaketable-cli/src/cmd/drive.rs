@@ -73,7 +73,8 @@ pub struct Args {
     /// Output CSV with columns t, pos, vel, acc (SI); a plot stem.svg/png is written beside it.
     #[arg(long)]
     pub out: PathBuf,
-    /// Report format (text or json; md is text with headings).
+    /// Report format (text or json; md is text with headings; csv is refused: the drive
+    /// itself is the CSV file of --out).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
@@ -91,6 +92,11 @@ struct DriveJson<'a> {
 
 /// Run `shaketable drive`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.format == Format::Csv {
+        bail!(
+            "--format csv: drive prints its report as text, md or json (the drive itself is the CSV of --out)"
+        );
+    }
     let rec = super::spectrum::read_record(&args.record, args.dt)?;
     let axis = match args.axis {
         AxisArg::X => Axis::X,

@@ -29,7 +29,8 @@ pub struct Args {
     /// Stop after this many seconds without any frame (above 0, at most 86400).
     #[arg(long, default_value_t = 10.0, value_parser = crate::limits::positive_up_to(86_400.0, "s"))]
     pub idle_timeout: f64,
-    /// Output format of the address line and of the summary printed at the end.
+    /// Output format of the address line and of the summary printed at the end: text or json
+    /// (md and csv are refused).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
@@ -76,6 +77,9 @@ pub fn plant_params(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<Pl
 
 /// Run `shaketable plant-server`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.format, Format::Text | Format::Json) {
+        anyhow::bail!("--format: plant-server prints text or json");
+    }
     if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
         anyhow::bail!("--idle-timeout must be > 0 s, got {}", args.idle_timeout);
     }

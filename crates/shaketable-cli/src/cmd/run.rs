@@ -28,7 +28,7 @@ pub struct Args {
     /// (default: `out/<scenario name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Output format of the metrics on stdout.
+    /// Output format of the metrics on stdout: text or json (md and csv are refused).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
     #[command(flatten)]
@@ -230,6 +230,9 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
 
 /// Run `shaketable run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if !matches!(args.format, Format::Text | Format::Json) {
+        anyhow::bail!("--format: run prints text or json (the CSV files are written to --out)");
+    }
     let scn = load(&args.scenario, &args.overrides.overrides())?;
     // Every variant's recording is held until the CSV files are written.
     crate::scenario_io::check_run_memory(

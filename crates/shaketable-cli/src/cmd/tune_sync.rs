@@ -92,6 +92,8 @@ struct Report {
 
 fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, Record)>> {
     let dir = scenario.parent().unwrap_or(Path::new("."));
+    let source = scenario.display().to_string();
+    let period = crate::scenario_io::plant_of(spec, false, &source)?.period;
     let mut out = Vec::new();
     for (dof, signal) in spec.references() {
         if let SignalSpec::Record { file, .. } = &signal {
@@ -99,6 +101,7 @@ fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof
             let text = read_text(&path)?;
             let rec = parse_record(&text, &path.display().to_string(), None)
                 .with_context(|| format!("reference.{}: record {}", dof.name(), path.display()))?;
+            crate::scenario_io::check_record_memory(&rec, &path, period)?;
             out.push((dof, rec));
         }
     }

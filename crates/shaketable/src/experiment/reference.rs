@@ -46,7 +46,9 @@ pub fn resample(values: &[f64], from_dt: f64, dt: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The displacement drive of a record for one DOF at step `dt` (see [`generate_drive`]).
+/// The displacement drive of a record for one DOF at step `dt` (see [`generate_drive`]); a
+/// record that would make more than [`crate::limits::MAX_SAMPLES`] samples at `dt` is refused.
+/// The drive covers the whole record (and its pads), whatever the run's length.
 pub fn record_drive(
     dof: Dof,
     record: &Record,
@@ -61,6 +63,18 @@ pub fn record_drive(
         Dof::Z => Axis::Z,
         _ => return Err(err(dof, "records drive translations only (x, y, z)")),
     };
+    let duration = record.duration();
+    if crate::limits::sample_count(duration, dt).is_none_or(|n| n >= crate::limits::MAX_SAMPLES) {
+        return Err(err(
+            dof,
+            format!(
+                "the record's {} s at {} s per period make more than {} samples",
+                crate::limits::num(duration),
+                crate::limits::num(dt),
+                crate::limits::MAX_SAMPLES
+            ),
+        ));
+    }
     let accel = resample(&record.accel_ms2(), record.dt, dt);
     let mut params = DriveParams::paper_defaults(axis);
     params.highpass_hz = highpass_hz;
