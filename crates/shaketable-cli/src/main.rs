@@ -21,7 +21,7 @@ use clap::{Parser, Subcommand};
     long_about = None,
     after_help = "Exit status: 0 when everything ran to the end; 3 when a run completed (report written) \
 but a controller variant tripped the safety interlocks (`run`, `control`); 1 on errors (bad \
-input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument)."
+input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument, a flag's value outside its range)."
 )]
 struct Cli {
     #[command(subcommand)]

@@ -76,6 +76,9 @@ fn step_err(step: usize, reason: impl ToString) -> CommissionError {
     }
 }
 
+/// Longest identification run, s.
+pub const MAX_RUN_S: f64 = 3600.0;
+
 /// The identification excitation (step 2): a band-limited random multisine on one DOF.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Excitation {
@@ -255,6 +258,12 @@ impl CommissionParams {
         }
         if !(e.settle_s.is_finite() && e.settle_s >= 0.0) {
             return Err(param("excitation.settle_s", "must be >= 0"));
+        }
+        if e.duration_s > MAX_RUN_S {
+            return Err(param(
+                "excitation.duration_s",
+                format!("is longer than {MAX_RUN_S} s"),
+            ));
         }
         let samples = ((e.duration_s - e.settle_s) / dt).floor();
         if !(e.duration_s.is_finite() && samples >= (4 * self.frf_segment.max(1)) as f64) {

@@ -263,6 +263,12 @@ impl SyncExperiment {
         let plant = scenario_plant(spec)?;
         let dt = plant.period;
         let duration = duration_s.unwrap_or(spec.duration_s);
+        if duration > super::scenario::MAX_DURATION_S {
+            return Err(SyncTuningError::Scenario(format!(
+                "duration {duration} s is longer than {} s",
+                super::scenario::MAX_DURATION_S
+            )));
+        }
         if !(duration.is_finite() && duration > spec.settle_s) {
             return Err(SyncTuningError::Scenario(format!(
                 "duration {duration} s must exceed settle_s = {} s",
