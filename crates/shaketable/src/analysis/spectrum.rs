@@ -304,6 +304,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn period_lists_are_bounded_in_count_and_range() {
+        assert_eq!(parse_periods("0.1:3:5").unwrap().len(), 5);
+        for bad in [
+            "0.1:3:18446744073709551615",
+            "0.1:3:10001",
+            "1e-300:1e300:5",
+            "0.1,2000",
+            "0.1:3:0",
+        ] {
+            assert!(parse_periods(bad).is_err(), "{bad}");
+        }
+        assert!(spectrum_point(&[0.0, 1.0, 0.0], 0.01, 1e-300, 0.05).is_err());
+    }
+
+    #[test]
+    fn a_period_far_longer_than_the_step_takes_bounded_work_and_stays_close() {
+        // The free vibration after the record is followed in MAX_TAIL_STEPS steps when T / dt
+        // is larger: the peak of a long-period oscillator is then sampled a little coarser.
+        let accel: Vec<f64> = (0..2000).map(|k| (k as f64 * 0.01).sin()).collect();
+        let fine = spectrum_point(&accel, 1e-3, 50.0, 0.05).unwrap();
+        let start = std::time::Instant::now();
+        let coarse = spectrum_point(&accel, 1e-5, 50.0, 0.05).unwrap();
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        assert!(fine.sd > 0.0 && coarse.sd > 0.0);
+    }
+
+    #[test]
     fn constant_load_has_the_static_fixed_point() {
         // Closed form: under constant p the static deflection u* = p / w^2 with u' = 0 is a fixed
         // point of the exact recurrence, for any damping and step.

@@ -555,6 +555,17 @@ mod tests {
         }
     }
 
+    #[test]
+    fn counts_are_bounded() {
+        for text in [
+            "[cylinders]\nvertical_cylinders = 99999999999\n",
+            "[power_supply]\nnumber_of_tables = 0\n",
+        ] {
+            let e = DesignSpec::from_toml_str(text).unwrap_err().to_string();
+            assert!(e.contains("1 to 64"), "{e}");
+        }
+    }
+
     mod properties {
         use proptest::prelude::*;
 

@@ -641,6 +641,21 @@ tracking = { feedforward = "preview", dob = true }
         assert!(s.validate().unwrap_err().to_string().contains("reference.w"));
     }
 
+    #[test]
+    fn names_that_leave_a_directory_or_repeat_are_refused() {
+        for (from, to, field) in [
+            ("name = \"t\"", "name = \"../../x\"", "name"),
+            ("name = \"t\"", "name = \"\"", "name"),
+            ("name = \"ASMC\"", "name = \"none\"", "variant[1].name"),
+            ("name = \"ASMC\"", "name = \"a/b\"", "variant[1].name"),
+            ("duration_s = 2.0", "duration_s = 1e20", "duration_s"),
+        ] {
+            let s = ScenarioSpec::from_toml(&SINE.replacen(from, to, 1)).unwrap();
+            let e = s.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("`{field}`")), "{to}: {e}");
+        }
+    }
+
     mod properties {
         use proptest::prelude::*;
 

@@ -271,6 +271,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn orders_and_delay_are_bounded() {
+        assert!(ArxOrders::try_new(6, 7, 0).is_ok());
+        assert!(matches!(
+            ArxOrders::try_new(usize::MAX, 2, 0),
+            Err(ArxError::TooLarge { field: "na", .. })
+        ));
+        assert!(matches!(
+            ArxOrders::try_new(2, 2, usize::MAX),
+            Err(ArxError::TooLarge { field: "delay", .. })
+        ));
+    }
+
+    #[test]
     fn transfer_function_of_delayed_first_order() {
         // y(t) = 0.9 y(t-1) + 0.5 u(t-2)  ->  G = 0.5 z^-2/(1 - 0.9 z^-1) = 0.5/(z^2 - 0.9 z).
         let m = ArxModel::try_new(ArxOrders::try_new(1, 1, 2).unwrap(), vec![-0.9], vec![0.5]).unwrap();

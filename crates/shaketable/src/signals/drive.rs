@@ -490,6 +490,21 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
 mod tests {
     use super::*;
 
+    #[test]
+    fn pads_are_bounded_and_counted_without_overflow() {
+        assert_eq!(drive_samples(100, 0.01, 1.0), Some(300));
+        assert_eq!(drive_samples(100, 1e-300, 5.0), None);
+        let mut p = DriveParams::paper_defaults(Axis::X);
+        p.pad_s = 1e30;
+        assert!(matches!(
+            p.validate(),
+            Err(DriveError::InvalidParameter { field: "pad_s", .. })
+        ));
+        let accel = vec![0.0, 1.0, -1.0, 0.5];
+        let e = generate_drive(&accel, 1e-300, &DriveParams::paper_defaults(Axis::X)).unwrap_err();
+        assert!(e.to_string().contains("1e-300"), "{e}");
+    }
+
     fn elcentro() -> (Vec<f64>, f64) {
         let text = include_str!("../../tests/data/analysis_elcentro.dat");
         let rec = crate::signals::record::parse_record(text, "analysis_elcentro.dat", None).unwrap();
