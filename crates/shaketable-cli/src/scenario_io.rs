@@ -128,11 +128,17 @@ pub fn from_text(
     };
     let dt = plant.period;
     check_names(&spec, source)?;
-    check_run_memory(
-        &format!("{source}: a run of {} s at {} s per period", spec.duration_s, dt),
-        spec.duration_s,
-        &plant,
-        1,
+    // The reference: one DOF state a sample, built from per-DOF trajectories (position,
+    // velocity, acceleration of up to six DOFs). What a run records on top is checked by the
+    // command that runs it, with its decimation (`record_every`).
+    let reference_bytes =
+        std::mem::size_of::<DofState>() as f64 + (N_DOF * 3 * std::mem::size_of::<f64>()) as f64;
+    crate::limits::check_memory(
+        &format!(
+            "{source}: a reference of {} s at {} s per period",
+            spec.duration_s, dt
+        ),
+        spec.duration_s / dt * reference_bytes,
         "use a shorter duration_s (or --duration)",
     )?;
     // Bounded by the scenario's checks (duration_s <= 1e5 s, period >= 1e-5 s).
