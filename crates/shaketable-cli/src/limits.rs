@@ -12,7 +12,6 @@ use std::sync::OnceLock;
 
 use anyhow::bail;
 use shaketable::limits::{clip, num};
-use shaketable::types::{ActVec, DofVec};
 
 /// Memory limit when neither the flag nor the environment sets one, MB.
 pub const DEFAULT_MAX_MEMORY_MB: u64 = 2048;
@@ -64,17 +63,19 @@ fn human_mb(mb: f64) -> String {
 }
 
 /// Bytes of one supervised run of `samples` controller periods of `period` s on `tables`
-/// tables: the recording of every channel (twice, for the copy a tripped run's metrics take,
-/// plus the 2 s ramp-down after a trip) and the reference (the estimate `run`, `control`,
-/// `tune-sync`, `commission` and `sweep` use).
+/// tables: the recording of every channel (twice, for the copy the report takes, plus the 2 s
+/// ramp-down after a trip) and the reference (the estimate `tune-sync` and `commission` use).
 pub fn run_bytes(samples: f64, period: f64, tables: usize) -> f64 {
-    let tables = tables as f64;
-    let dof = std::mem::size_of::<DofVec>() as f64;
-    let act = std::mem::size_of::<ActVec>() as f64;
-    let per_sample = 8.0 + dof + tables * (4.0 * dof + 3.0 * act);
-    let recorded = samples + 2.0 / period + 2.0;
+    runs_bytes(samples, period, tables, 1, 1)
+}
+
+/// Bytes of `runs` supervised runs sharing one reference of `samples` periods, each recording
+/// every `record_every`-th sample (`run`'s estimate; [`run_bytes`] is one run recording all).
+pub fn runs_bytes(samples: f64, period: f64, tables: usize, record_every: usize, runs: usize) -> f64 {
+    let per_sample = shaketable::experiment::recording::bytes_per_sample(tables) as f64;
+    let recorded = samples / record_every.max(1) as f64 + 2.0 / period + 2.0;
     let reference = std::mem::size_of::<shaketable::control::dof_state::DofState>() as f64;
-    2.0 * recorded * per_sample + samples * reference
+    2.0 * runs.max(1) as f64 * recorded * per_sample + samples * reference
 }
 
 /// A float flag in `[lo, hi]` (`unit` for the message, e.g. "s"): the value parser of a clap

@@ -237,22 +237,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     args.overrides.apply_recording(&mut scn);
     // The reference is shared by the variants; each variant's recording is held, decimated to
     // `record_every`, until the CSV files are written.
-    {
-        let samples = scn.reference.len() as f64;
-        let per_sample = shaketable::experiment::recording::bytes_per_sample(scn.plant.num_tables) as f64;
-        let recorded = samples / scn.record_every as f64 + 2.0 / scn.plant.period + 2.0;
-        let reference = std::mem::size_of::<shaketable::control::dof_state::DofState>() as f64;
-        crate::limits::check_memory(
-            &format!(
-                "{}: {} variants of {} s",
-                scn.source,
-                scn.spec.variants.len(),
-                scn.spec.duration_s
-            ),
-            samples * reference + 2.0 * scn.spec.variants.len() as f64 * recorded * per_sample,
-            "use a shorter duration_s (or --duration), fewer variants or a larger --record-every",
-        )?;
-    }
+    crate::limits::check_memory(
+        &format!(
+            "{}: {} variants of {} s",
+            scn.source,
+            scn.spec.variants.len(),
+            scn.spec.duration_s
+        ),
+        crate::limits::runs_bytes(
+            scn.reference.len() as f64,
+            scn.plant.period,
+            scn.plant.num_tables,
+            scn.record_every,
+            scn.spec.variants.len(),
+        ),
+        "use a shorter duration_s (or --duration), fewer variants or a larger --record-every",
+    )?;
     let out = args
         .out
         .clone()

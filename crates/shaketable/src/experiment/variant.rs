@@ -64,36 +64,30 @@ pub fn resolve_sync(
     };
     let g = spec.sync.gains.or(tuned.unwrap_or_default());
     let classical = spec.sync.law == SyncLaw::Smc;
-    let required: &[(&str, Option<f64>)] = if classical {
-        &[("k", g.k), ("beta", g.beta)]
+    // Eq 17 has no eps, tau (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
+    let adaptive = if classical {
+        Some((0.0, 0.0))
     } else {
-        &[("k", g.k), ("beta", g.beta), ("eps", g.eps), ("tau", g.tau)]
+        g.eps.zip(g.tau)
     };
-    let missing: Vec<&str> = required
-        .iter()
-        .filter(|(_, v)| v.is_none())
-        .map(|(n, _)| *n)
-        .collect();
-    if !missing.is_empty() {
+    let (Some(k), Some(beta), Some((eps, tau))) = (g.k, g.beta, adaptive) else {
+        let required: &[(&str, Option<f64>)] = if classical {
+            &[("k", g.k), ("beta", g.beta)]
+        } else {
+            &[("k", g.k), ("beta", g.beta), ("eps", g.eps), ("tau", g.tau)]
+        };
+        let missing: Vec<&str> = required
+            .iter()
+            .filter(|(_, v)| v.is_none())
+            .map(|(n, _)| *n)
+            .collect();
         return Err(invalid(format!(
             "no tuned {} gains ({} missing): tune them with `shaketable tune-sync SCENARIO.toml --out PARAMS.toml` and name that file in the scenario's `params`, or set them in the variant's `sync = {{ ... }}`",
             name.to_uppercase(),
             missing.join(", ")
         )));
-    }
-    let unset = f64::NAN;
-    // The classical law of eq 17 (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
-    let (eps, tau) = if classical {
-        (0.0, 0.0)
-    } else {
-        (g.eps.unwrap_or(unset), g.tau.unwrap_or(unset))
     };
-    let defaults = SyncParams::from_gains(crate::control::sync::ReachingGains {
-        k: g.k.unwrap_or(unset),
-        beta: g.beta.unwrap_or(unset),
-        eps,
-        tau,
-    });
+    let defaults = SyncParams::from_gains(crate::control::sync::ReachingGains { k, beta, eps, tau });
     let p = SyncParams {
         lambda: g.lambda.map_or(defaults.lambda, DofVec::repeat),
         switching: g

@@ -87,16 +87,6 @@ impl MultiTablePlant {
             balance_chamber_area: params.balance.area,
         })
     }
-
-    /// Every table's description ([`Self::describe_table`]).
-    pub fn describe_tables(&self) -> Vec<TableDescription> {
-        (0..crate::Plant::num_tables(self))
-            .map(|t| {
-                self.describe_table(t)
-                    .expect("every table index below num_tables exists")
-            })
-            .collect()
-    }
 }
 
 #[cfg(test)]
