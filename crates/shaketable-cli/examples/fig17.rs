@@ -189,7 +189,8 @@ fn run_variant(
         .variants
         .first()
         .with_context(|| format!("the scenario has no variant `{name}`"))?;
-    let mut setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
+    let tables = shaketable::plant::describe_tables(&scn.plant)?;
+    let mut setup = setup_for(spec, &scn.params, &tables, scn.tracked)?;
     let mut plant = MultiTablePlant::try_new(scn.plant.clone())?;
     if let Some(design) = &opts.design {
         for (t, b) in setup.base.iter_mut().enumerate() {

@@ -8,6 +8,7 @@ mod output;
 mod plot;
 mod progress;
 mod report;
+mod rig_args;
 mod scenario_io;
 
 use clap::{Parser, Subcommand};

@@ -7,6 +7,7 @@ use shaketable::control::sync::SyncParams;
 use shaketable::experiment::commission::{CommissionParams, CommissionTarget, commission, verify};
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::rig::SimulatedRig;
 use shaketable::experiment::scenario::SignalSpec;
 use shaketable::plant::PlantParams;
 use shaketable::types::{Dof, N_DOF};
@@ -30,7 +31,7 @@ fn main() {
     let dt = plant.period;
     let base = vec![BaseLoopParams::paper_defaults(dt); plant.num_tables];
     let target = CommissionTarget {
-        plant: &plant,
+        rig: &SimulatedRig::new(plant.clone()).unwrap(),
         base: &base,
         sync: if args.iter().any(|a| a == "nosync") {
             None

@@ -69,7 +69,7 @@ fn simulate(spec: &ScenarioSpec, dof: usize, injection: &[f64]) -> Result<Diff, 
     let setup = setup_for(
         &spec.variants[0],
         &ControllerParamsFile::default(),
-        &plant_params,
+        &shaketable::plant::describe_tables(&plant_params)?,
         tracked,
     )?;
     let mut plant = MultiTablePlant::try_new(plant_params.clone())?;

@@ -75,6 +75,8 @@ pub struct Args {
     pub(crate) format: Format,
     #[command(flatten)]
     pub(crate) jobs: JobsArg,
+    #[command(flatten)]
+    pub(crate) rig: crate::rig_args::RigArgs,
 }
 
 /// Sync law used while commissioning.
@@ -114,7 +116,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         1,
         "use a shorter --ident-duration",
     )?;
-    let (report, file) = pool.install(|| commission_loaded(&scn, &args))?;
+    let rig = args.rig.open(
+        &scn.plant,
+        scn.spec.interlock.params(scn.plant.period),
+        false,
+        true,
+    )?;
+    let (report, file) = pool.install(|| commission_loaded(&scn, &*rig, &args))?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {
         Format::Json => print_json(&report)?,
@@ -360,13 +368,13 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
 /// used): the report and the parameter file with the installed models.
 pub(crate) fn commission_loaded(
     scn: &crate::scenario_io::LoadedScenario,
+    rig: &dyn shaketable::experiment::rig::TestRig,
     args: &Args,
 ) -> anyhow::Result<(
     shaketable::experiment::commission::CommissionReport,
     ControllerParamsFile,
 )> {
-    let plant = scn.plant.clone();
-    let dt = plant.period;
+    let dt = rig.period();
     let mut file = scn.params.clone();
     let law = match args.sync {
         SyncChoice::Asmc => SyncLaw::Asmc,
@@ -394,7 +402,7 @@ pub(crate) fn commission_loaded(
     // The base loops exactly as `run` builds them for the scenario's first variant (gains designed
     // for this plant, IFS/GBC switches), so the identified loop is the loop that will be run.
     let first = scn.spec.variants.first().context("the scenario has no variant")?;
-    let base = variant::setup_for(first, &file, &plant, scn.tracked)?.base;
+    let base = variant::setup_for(first, &file, rig.tables(), scn.tracked)?.base;
     let mut params = CommissionParams::paper();
     params.orders.na = args.na;
     params.orders.nb = args.nb;
@@ -413,7 +421,7 @@ pub(crate) fn commission_loaded(
     let reference = scn.reference.clone();
     let skip = (scn.spec.settle_s / dt).round() as usize;
     let target = CommissionTarget {
-        plant: &plant,
+        rig,
         base: &base,
         sync,
         sync_source,

@@ -132,7 +132,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     args.overrides.apply_recording(&mut scn);
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];
-    let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
+    let tables = shaketable::plant::describe_tables(&scn.plant).context("invalid plant parameters")?;
+    let setup = setup_for(spec, &scn.params, &tables, scn.tracked)?;
     let controller = ClosedLoop::try_new(&setup, scn.reference.clone())
         .with_context(|| format!("variant `{}`", spec.name))?;
     let dt = scn.plant.period;

@@ -404,8 +404,15 @@ fn commission_step(
         no_verify: true,
         format: Format::Text,
         jobs: JobsArg::default(),
+        rig: crate::rig_args::RigArgs::default(),
     };
-    let (report, file) = crate::cmd::commission::commission_loaded(&scn, &cargs)?;
+    let rig = cargs.rig.open(
+        &scn.plant,
+        scn.spec.interlock.params(scn.plant.period),
+        false,
+        true,
+    )?;
+    let (report, file) = crate::cmd::commission::commission_loaded(&scn, &*rig, &cargs)?;
     crate::cmd::commission::write_outputs(&cargs.out, &report, &file, &scn.spec.name)?;
     let mut doc = String::from(
         "\n## Commissioning (section 3)\n\nIdentified models, FRFs and inverses: [commission/commission.md](commission/commission.md).\n\n",

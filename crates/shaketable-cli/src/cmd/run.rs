@@ -6,20 +6,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use rayon::prelude::*;
 use serde::Serialize;
-use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
+use shaketable::experiment::rig::{RigTest, TestRig, map_tests};
 use shaketable::experiment::runner::RunMetrics;
-use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised, run_unsupervised};
+use shaketable::experiment::supervised::TripReport;
 use shaketable::experiment::variant::{observer_choice, setup_for};
-use shaketable::plant::MultiTablePlant;
 
 use crate::jobs::JobsArg;
 use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
 use crate::progress;
 use crate::report;
+use crate::rig_args::RigArgs;
 use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
 
 /// Arguments of `shaketable run`.
@@ -48,6 +47,8 @@ pub struct Args {
     pub quiet: bool,
     #[command(flatten)]
     pub jobs: JobsArg,
+    #[command(flatten)]
+    pub rig: RigArgs,
 }
 
 /// The JSON document printed by `run --format json` (a contract: add keys, rename none).
@@ -112,9 +113,10 @@ impl From<TripReport> for TripJson {
 /// Whether the offline run is supervised by the interlocks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Supervision {
-    /// Interlocks with the paper's limits (`InterlockParams::paper_defaults`), 2 s ramp-down.
+    /// Interlocks with the scenario's limits (`[interlock]`, the paper's by default), 2 s
+    /// ramp-down.
     Interlocks,
-    /// The bare loop (`runner::run`): nothing stops a diverging variant.
+    /// The bare loop: nothing stops a diverging variant (simulation only).
     None,
 }
 
@@ -128,42 +130,55 @@ pub struct VariantRun {
     pub trip: Option<TripReport>,
 }
 
-/// Run every variant of a loaded scenario, all at once on the current rayon pool (`run` installs
-/// one of `--jobs` threads); the results are in the scenario's order. Every variant runs on its
-/// own plant built from the scenario's seed, so they do not depend on the thread count. A
-/// variant that fails (or panics) fails the whole, naming the first such variant.
+/// Run every variant of a loaded scenario on the simulated plant, all at once on the current
+/// rayon pool (`run` installs one of `--jobs` threads): [`run_scenario_on`] on identical
+/// simulated rigs.
 pub fn run_scenario(
     scn: &LoadedScenario,
     supervision: Supervision,
     quiet: bool,
 ) -> anyhow::Result<Vec<VariantRun>> {
+    let rig = RigArgs::default().open(
+        &scn.plant,
+        scn.spec.interlock.params(scn.plant.period),
+        supervision == Supervision::Interlocks,
+        false,
+    )?;
+    run_scenario_on(scn, &*rig, quiet)
+}
+
+/// Run every variant of a loaded scenario on `rig`; the results are in the scenario's order.
+/// On identical simulated rigs the variants run at once, each on its own plant built from the
+/// scenario's seed, so they do not depend on the thread count; on one rig one after the other.
+/// A variant that fails (or panics) fails the whole, naming the first such variant.
+pub fn run_scenario_on(
+    scn: &LoadedScenario,
+    rig: &dyn TestRig,
+    quiet: bool,
+) -> anyhow::Result<Vec<VariantRun>> {
     let n = scn.reference.len();
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
-    let runs: Vec<anyhow::Result<VariantRun>> = (0..scn.spec.variants.len())
-        .into_par_iter()
-        .map(|v| {
-            catch_unwind(AssertUnwindSafe(|| {
-                run_variant(scn, v, skip, supervision, &mut |_| bar.inc(1000))
-            }))
-            .unwrap_or_else(|_| {
-                Err(anyhow::anyhow!(
-                    "variant `{}`: the simulation panicked",
-                    scn.spec.variants[v].name
-                ))
-            })
+    let tick = |_: usize| bar.inc(1000);
+    let variants: Vec<usize> = (0..scn.spec.variants.len()).collect();
+    let runs: Vec<anyhow::Result<VariantRun>> = map_tests(rig, &variants, |&v| {
+        catch_unwind(AssertUnwindSafe(|| run_variant(scn, rig, v, skip, &tick))).unwrap_or_else(|_| {
+            Err(anyhow::anyhow!(
+                "variant `{}`: the simulation panicked",
+                scn.spec.variants[v].name
+            ))
         })
-        .collect();
+    });
     bar.finish_and_clear();
     runs.into_iter().collect()
 }
 
 fn run_variant(
     scn: &LoadedScenario,
+    rig: &dyn TestRig,
     v: usize,
     skip: usize,
-    supervision: Supervision,
-    progress: &mut dyn FnMut(usize),
+    progress: &(dyn Fn(usize) + Sync),
 ) -> anyhow::Result<VariantRun> {
     let spec = &scn.spec.variants[v];
     let start = Instant::now();
@@ -173,37 +188,20 @@ fn run_variant(
             spec.name
         );
     }
-    let setup = setup_for(spec, &scn.params, &scn.plant, scn.tracked)?;
-    let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())
+    let setup = setup_for(spec, &scn.params, rig.tables(), scn.tracked)?;
+    let run = rig
+        .play(RigTest {
+            record_every: scn.record_every,
+            progress: Some(progress),
+            ..RigTest::new(&setup, &scn.reference, skip)
+        })
         .with_context(|| format!("variant `{}`", spec.name))?;
-    let mut plant = MultiTablePlant::try_new(scn.plant.clone()).context("invalid plant parameters")?;
-    let setup = SupervisedSetup {
-        interlock: scn.spec.interlock.params(scn.plant.period),
-        skip,
-        record_every: scn.record_every,
-        ..SupervisedSetup::paper_defaults(scn.plant.period, plant.dof_matrices().clone())
-    };
-    let (recording, metrics, trip) = match supervision {
-        Supervision::None => {
-            let (recording, metrics) = run_unsupervised(&mut plant, &mut controller, setup, progress)
-                .with_context(|| format!("variant `{}`", spec.name))?;
-            (recording, metrics, None)
-        }
-        Supervision::Interlocks => run_supervised(&mut plant, controller, setup, progress).map_err(|e| {
-            anyhow::anyhow!(
-                "variant `{}`: {} (after {} samples)",
-                spec.name,
-                e.error,
-                e.recording.len()
-            )
-        })?,
-    };
     Ok(VariantRun {
         name: spec.name.clone(),
-        recording,
-        metrics,
+        recording: run.recording,
+        metrics: run.metrics,
         wall_time_s: start.elapsed().as_secs_f64(),
-        trip,
+        trip: run.trip,
     })
 }
 
@@ -260,12 +258,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Before the simulation: an unwritable output directory must not cost the results.
     ensure_writable_dir(&out)?;
     let start = Instant::now();
-    let supervision = if args.no_interlocks {
-        Supervision::None
-    } else {
-        Supervision::Interlocks
-    };
-    let runs = pool.install(|| run_scenario(&scn, supervision, args.quiet))?;
+    if args.no_interlocks && args.rig.is_sequential(false) {
+        anyhow::bail!("--no-interlocks: a rig (--plant, --sequential) always runs under the interlock");
+    }
+    let rig = args.rig.open(
+        &scn.plant,
+        scn.spec.interlock.params(scn.plant.period),
+        !args.no_interlocks,
+        false,
+    )?;
+    let runs = pool.install(|| run_scenario_on(&scn, &*rig, args.quiet))?;
     let wall = start.elapsed().as_secs_f64();
     if !args.no_csv {
         for r in &runs {
@@ -278,6 +280,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Format::Json => print_json(&doc)?,
         _ => {
             print!("{}", report::metrics_text(&doc));
+            println!("played on {}", args.rig.describe(false));
             println!("wrote {}", out.display());
         }
     }

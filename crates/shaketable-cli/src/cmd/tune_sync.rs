@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
@@ -72,6 +71,8 @@ pub struct Args {
     pub quiet: bool,
     #[command(flatten)]
     pub jobs: JobsArg,
+    #[command(flatten)]
+    pub rig: crate::rig_args::RigArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -93,6 +94,8 @@ struct Report {
     baseline: SyncEvaluation,
     laws: Vec<LawReport>,
     out: Option<String>,
+    /// Where the tests were played.
+    rig: String,
 }
 
 fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, Record)>> {
@@ -138,7 +141,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         _ => ControllerParamsFile::default(),
     };
     let records = load_records(&spec, &args.scenario)?;
-    let exp = SyncExperiment::from_scenario(&spec, file.clone(), Some(args.duration), &records)
+    let plant = crate::scenario_io::plant_of(&spec, false, &source)?;
+    let rig = args
+        .rig
+        .open(&plant, spec.interlock.params(plant.period), false, true)?;
+    let exp = SyncExperiment::from_scenario_on(rig, &spec, file.clone(), Some(args.duration), &records)
         .with_context(|| format!("scenario {}", args.scenario.display()))?;
     let settings = TuningSettings {
         max_evaluations: args.max_evaluations,
@@ -167,6 +174,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         baseline,
         laws: reports,
         out: args.out.as_ref().map(|p| p.display().to_string()),
+        rig: args.rig.describe(true),
     };
     match args.format {
         Format::Json => print_json(&report),
@@ -190,10 +198,9 @@ fn tune_laws(
 ) -> anyhow::Result<(SyncEvaluation, Vec<LawReport>)> {
     let baseline = exp.baseline()?;
     bar.inc(1);
-    let manuals: Vec<_> = laws
-        .par_iter()
-        .map(|&law| tune_manual(exp, law, &baseline, settings, &mut |_| bar.inc(1)))
-        .collect();
+    let manuals = shaketable::experiment::rig::map_tests(exp.rig(), laws, |&law| {
+        tune_manual(exp, law, &baseline, settings, &mut |_| bar.inc(1))
+    });
     let mut reports: Vec<LawReport> = Vec::new();
     for (&law, manual) in laws.iter().zip(manuals) {
         let manual = manual?;

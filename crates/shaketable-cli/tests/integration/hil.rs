@@ -285,7 +285,7 @@ fn run_fault(
     let setup = setup_for(
         &spec.variants[0],
         &ControllerParamsFile::default(),
-        &params,
+        &shaketable::plant::describe_tables(&params).unwrap(),
         tracked,
     )
     .unwrap();

@@ -5,6 +5,7 @@ mod bad_inputs;
 mod examples_golden;
 mod hil;
 mod parallel_jobs;
+mod procedures_linked;
 mod run_interlocks;
 mod run_observer_choice;
 mod sweep;

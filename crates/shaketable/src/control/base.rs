@@ -162,6 +162,35 @@ impl BaseLoop {
         &self.params
     }
 
+    /// Take over from `previous`, the loop that held the same table until now (bumpless
+    /// transfer between two tests on a rig): the feedback zero, the pose estimate and status,
+    /// and the running state of every block whose parameters (and on/off switch) are the same
+    /// in both loops. A block whose parameters differ starts from its initial state, as it
+    /// would on a fresh start. With equal parameters the result is `previous` itself.
+    pub fn continue_from(&mut self, previous: &BaseLoop) {
+        if self.params == previous.params {
+            *self = previous.clone();
+            return;
+        }
+        let (now, before) = (&self.params, &previous.params);
+        self.origin = previous.origin;
+        self.zero_samples_taken = previous.zero_samples_taken;
+        self.state = previous.state;
+        self.status = previous.status;
+        if now.estimator == before.estimator {
+            self.estimator = previous.estimator.clone();
+        }
+        if now.tvc == before.tvc && now.matrices == before.matrices && now.mode == before.mode {
+            self.tvc = previous.tvc.clone();
+        }
+        if now.ifs == before.ifs && now.ifs_enabled == before.ifs_enabled {
+            self.ifs = previous.ifs.clone();
+        }
+        if now.gbc == before.gbc && now.gbc_enabled == before.gbc_enabled {
+            self.gbc = previous.gbc.clone();
+        }
+    }
+
     /// Switch IFS (its integral restarts from zero when switched on).
     pub fn set_ifs_enabled(&mut self, on: bool) {
         if on && !self.params.ifs_enabled {

@@ -66,6 +66,8 @@ pub enum ClosedLoopError {
     },
     #[error("the reference is empty")]
     EmptyReference,
+    #[error("table signs: {0}")]
+    TableSigns(&'static str),
     #[error("band limit of the drive: {0}")]
     BandLimit(String),
 }
@@ -185,8 +187,34 @@ pub struct ClosedLoop {
     /// ramp-down), one per table; allocated at construction.
     override_reference: Vec<DofVec>,
     overridden: bool,
+    /// Sign of the reference per table (+1 in phase, -1 anti-phase): the loop-matrix runs of
+    /// commissioning drive the tables apart. +1 unless [`ClosedLoop::set_table_signs`].
+    table_sign: Vec<f64>,
+    /// Bumpless transfer from the controller that held the tables before this one
+    /// ([`ClosedLoop::continue_from`]); None on a fresh start.
+    handover: Option<Handover>,
+    /// Controller period, s.
+    ts: f64,
     initial: Box<ClosedLoopInitial>,
 }
+
+/// The fade of a bumpless transfer: table i's loop reference (tracked reference plus sync
+/// correction) starts where the previous controller left it, `from_i`, and blends into this
+/// controller's own over `samples` periods: `u_i(k) = own_i(k) + d_i w(k)`, with
+/// `d_i = from_i - own_i(0)` and `w(k) = (1 + cos(pi k / samples)) / 2` (1 at the first tick,
+/// 0 from `samples` on, zero slope at both ends). The term goes to the base loop beside the
+/// sync correction, not through the reference generator, so the generator's velocity and
+/// acceleration feed-forward see no step.
+#[derive(Debug, Clone)]
+struct Handover {
+    from: Vec<DofVec>,
+    offset: Vec<DofVec>,
+    samples: usize,
+    tick: usize,
+}
+
+/// Length of the fade of a bumpless transfer, s.
+pub const HANDOVER_S: f64 = 0.2;
 
 #[derive(Debug, Clone)]
 struct ClosedLoopInitial {
@@ -239,8 +267,94 @@ impl ClosedLoop {
             tracked_reference: vec![DofVec::zeros(); n],
             override_reference: vec![DofVec::zeros(); n],
             overridden: false,
+            table_sign: vec![1.0; n],
+            handover: None,
+            ts: setup.ts,
             initial,
         })
+    }
+
+    /// Play the reference with sign `signs[i]` (+1 or -1) on table `i`: `r_i = s_i r`. Only for
+    /// a controller without a tracking chain (the chain's inverse and observer are built for the
+    /// reference as given); one sign per table.
+    pub fn set_table_signs(&mut self, signs: &[f64]) -> Result<(), ClosedLoopError> {
+        if signs.len() != self.table_sign.len() {
+            return Err(ClosedLoopError::TableCount {
+                what: "table signs",
+                expected: self.table_sign.len(),
+                got: signs.len(),
+            });
+        }
+        if signs.iter().any(|s| s.abs() != 1.0) {
+            return Err(ClosedLoopError::TableSigns("each must be +1 or -1"));
+        }
+        if self.tracking.iter().flatten().any(Option::is_some) {
+            return Err(ClosedLoopError::TableSigns(
+                "a controller with a tracking chain plays the reference as given",
+            ));
+        }
+        self.table_sign.copy_from_slice(signs);
+        Ok(())
+    }
+
+    /// Take over the tables from `previous`, the controller that held them until now (bumpless
+    /// transfer between two tests on a rig): every table's base loop continues from the
+    /// previous one's ([`BaseLoop::continue_from`]: feedback zero, estimates, integrators), the
+    /// reference generators keep their state, and the loop reference fades from where the
+    /// previous controller left it into this one's ([`HANDOVER_S`], see `Handover`). The sync
+    /// law and the tracking chain start afresh (their states belong to the test).
+    pub fn continue_from(&mut self, previous: &ClosedLoop) {
+        for (base, before) in self.base.iter_mut().zip(&previous.base) {
+            base.continue_from(before);
+        }
+        if self.ts == previous.ts {
+            for (generator, before) in self.generators.iter_mut().zip(&previous.generators) {
+                *generator = before.clone();
+            }
+        }
+        let n = self.base.len();
+        let from = (0..n)
+            .map(|i| {
+                previous
+                    .tracked_reference
+                    .get(i)
+                    .zip(previous.corrections.get(i))
+                    .map_or_else(DofVec::zeros, |(r, c)| r + c)
+            })
+            .collect();
+        self.handover = Some(Handover {
+            from,
+            offset: vec![DofVec::zeros(); n],
+            samples: ((HANDOVER_S / self.ts).round() as usize).max(1),
+            tick: 0,
+        });
+    }
+
+    /// Mean over the tables of the last loop reference (tracked reference plus sync
+    /// correction): where a controller that takes over from this one should start.
+    pub fn mean_loop_reference(&self) -> DofVec {
+        let n = self.base.len().max(1) as f64;
+        self.tracked_reference
+            .iter()
+            .zip(&self.corrections)
+            .fold(DofVec::zeros(), |acc, (r, c)| acc + r + c)
+            / n
+    }
+
+    /// The handover term of table `i` this tick (zero without a handover or once faded);
+    /// `own` is this controller's loop reference for the table.
+    fn handover_term(&mut self, i: usize, own: &DofVec) -> DofVec {
+        let Some(h) = &mut self.handover else {
+            return DofVec::zeros();
+        };
+        if h.tick == 0 {
+            h.offset[i] = h.from[i] - own;
+        }
+        if h.tick >= h.samples {
+            return DofVec::zeros();
+        }
+        let w = 0.5 * (1.0 + (std::f64::consts::PI * h.tick as f64 / h.samples as f64).cos());
+        h.offset[i] * w
     }
 
     /// Number of tables.
@@ -289,7 +403,8 @@ impl ClosedLoop {
                 let pos = self.override_reference[i];
                 self.tracked_reference[i] = pos;
                 let loop_reference = self.generators[i].step(&pos);
-                commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
+                let correction = self.corrections[i] + self.handover_term(i, &(pos + self.corrections[i]));
+                commands[i] = self.base[i].command(&loop_reference, &correction, &measurements[i]);
                 continue;
             }
             let mut pos = r.pos;
@@ -310,9 +425,20 @@ impl ClosedLoop {
                     }
                 };
             }
+            if self.table_sign[i] != 1.0 {
+                pos *= self.table_sign[i];
+            }
             self.tracked_reference[i] = pos;
             let loop_reference = self.generators[i].step(&pos);
-            commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
+            if self.handover.is_none() {
+                commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
+            } else {
+                let correction = self.corrections[i] + self.handover_term(i, &(pos + self.corrections[i]));
+                commands[i] = self.base[i].command(&loop_reference, &correction, &measurements[i]);
+            }
+        }
+        if let Some(h) = &mut self.handover {
+            h.tick += 1;
         }
     }
 
@@ -365,6 +491,7 @@ impl ClosedLoop {
         self.tracking = self.initial.tracking.clone();
         self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros());
         self.overridden = false;
+        self.handover = None;
     }
 }
 

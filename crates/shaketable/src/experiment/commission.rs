@@ -31,7 +31,6 @@ use nalgebra::Complex;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::Plant as _;
 use crate::analysis::frf::{FrfEstimate, welch_h1};
 use crate::analysis::phase::wrap_deg;
 use crate::control::base::BaseLoopParams;
@@ -44,17 +43,18 @@ use crate::dsp::tf::DiscreteTf;
 use crate::ident::{
     ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms,
 };
-use crate::plant::{MultiTablePlant, PlantParams};
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
 
 use super::params_file::ControllerParamsFile;
 use super::recording::Recording;
-use super::runner::{RunError, RunMetrics, run};
+use super::rig::{RigTest, TestRig, join_tests, map_tests};
+use super::runner::{RunError, RunMetrics};
 use super::scenario::FeedForward;
 use crate::control::closed_loop::{
-    ClosedLoop, ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
+    ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
 };
+use std::sync::Arc;
 
 /// Errors of the commissioning procedure, naming the field or the step.
 #[derive(Debug, thiserror::Error)]
@@ -422,10 +422,11 @@ pub struct CommissionReport {
     pub verification: Vec<VariantResult>,
 }
 
-/// The closed loop being commissioned: plant, base loops and sync law.
-#[derive(Debug, Clone)]
+/// The closed loop being commissioned: rig, base loops and sync law.
+#[derive(Clone)]
 pub struct CommissionTarget<'a> {
-    pub plant: &'a PlantParams,
+    /// Where the tests are played (the simulated plant, or a real rig over the link).
+    pub rig: &'a dyn TestRig,
     /// Base-loop parameters, one per table.
     pub base: &'a [BaseLoopParams],
     /// Sync law (step 1); None identifies and runs without sync control.
@@ -452,7 +453,7 @@ pub fn identification_run(
     params: &CommissionParams,
     dof: Dof,
 ) -> Result<IdentificationRecord, CommissionError> {
-    let dt = target.plant.period;
+    let dt = target.rig.period();
     params.validate(dt)?;
     let e = &params.excitation;
     let n = (e.duration_s / dt).round() as usize;
@@ -477,7 +478,7 @@ pub fn identification_run(
         tracking: TrackingSetup::default(),
         ts: dt,
     };
-    let (rec, _) = play(target.plant, &setup, reference, 0)?;
+    let (rec, _) = play(target.rig, &setup, reference, 0)?;
     let scale = 1e3; // m -> mm, rad -> mrad
     let centred = |v: Vec<f64>| {
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
@@ -634,17 +635,20 @@ pub fn identify(
     Ok((model, tf))
 }
 
-/// Run one controller setup on a fresh plant built from `plant` over the whole reference.
+/// Play one controller setup over the whole reference on `rig`; a test the interlock stopped
+/// is an error (its result would be the ramp-down's).
 pub fn play(
-    plant: &PlantParams,
+    rig: &dyn TestRig,
     setup: &ClosedLoopSetup,
-    reference: Vec<DofState>,
+    reference: impl Into<Arc<[DofState]>>,
     skip: usize,
 ) -> Result<(Recording, RunMetrics), CommissionError> {
-    let mut sim =
-        MultiTablePlant::try_new(plant.clone()).map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
-    let mut ctl = ClosedLoop::try_new(setup, reference)?;
-    Ok(run(&mut sim, &mut ctl, None, skip, &mut |_| {})?)
+    let reference = reference.into();
+    let run = rig.play(RigTest::new(setup, &reference, skip))?;
+    match run.trip {
+        Some(trip) => Err(CommissionError::Run(RunError::Tripped(Box::new(trip)))),
+        None => Ok((run.recording, run.metrics)),
+    }
 }
 
 /// One tracking variant of the comparison.
@@ -722,7 +726,7 @@ pub fn variant_setup(
                 .then(GainCompensationParams::tracking_defaults),
             band_limit_hz: None,
         },
-        ts: target.plant.period,
+        ts: target.rig.period(),
     }
 }
 
@@ -751,20 +755,17 @@ pub fn verify_with_observers(
 ) -> Result<Vec<VariantResult>, CommissionError> {
     // The variants' runs are independent: all at once, the results (and the first error) in
     // the variants' order.
-    let runs: Vec<_> = tracking_variants()
-        .par_iter()
-        .map(|v| {
-            let observer = observers[usize::from(v.feedforward == FeedForward::Preview)];
-            let mut v = *v;
-            v.dob &= observer.is_some();
-            let fallback = observers.iter().flatten().next().copied();
-            let Some(observer) = observer.or(fallback) else {
-                v.dob = false;
-                return play_variant(target, models, tracked, &v, None, reference, skip);
-            };
-            play_variant(target, models, tracked, &v, Some(observer), reference, skip)
-        })
-        .collect();
+    let runs = map_tests(target.rig, &tracking_variants(), |v| {
+        let observer = observers[usize::from(v.feedforward == FeedForward::Preview)];
+        let mut v = *v;
+        v.dob &= observer.is_some();
+        let fallback = observers.iter().flatten().next().copied();
+        let Some(observer) = observer.or(fallback) else {
+            v.dob = false;
+            return play_variant(target, models, tracked, &v, None, reference, skip);
+        };
+        play_variant(target, models, tracked, &v, Some(observer), reference, skip)
+    });
     runs.into_iter().collect()
 }
 
@@ -785,14 +786,14 @@ fn play_variant(
         observer.unwrap_or(DobParams {
             f_q_hz: 48.0,
             kind: QFilterKind::Eq37,
-            dt: target.plant.period,
+            dt: target.rig.period(),
             nominal_delay: 0,
         }),
     );
     if observer.is_none() {
         setup.tracking.observer = None;
     }
-    let (_, metrics) = play(target.plant, &setup, reference.to_vec(), skip)?;
+    let (_, metrics) = play(target.rig, &setup, reference.to_vec(), skip)?;
     Ok(VariantResult {
         name: v.name.to_string(),
         feedforward: v.feedforward,
@@ -822,7 +823,7 @@ fn signed_run(
     dof: Dof,
     signs: &[f64],
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), CommissionError> {
-    let dt = target.plant.period;
+    let dt = target.rig.period();
     let e = &params.excitation;
     let n = (check.duration_s / dt).round() as usize;
     let skip = (e.settle_s / dt).round() as usize;
@@ -843,27 +844,30 @@ fn signed_run(
         tracking: TrackingSetup::default(),
         ts: dt,
     };
-    let nt = target.plant.num_tables;
-    let mut sim = MultiTablePlant::try_new(target.plant.clone())
-        .map_err(|e| CommissionError::Run(RunError::Plant(e)))?;
-    let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); n])?;
-    let mut commands = vec![crate::io::TableCommand::default(); nt];
-    let mut measurements = vec![crate::io::TableMeasurement::default(); nt];
-    let mut refs = vec![DofVec::zeros(); nt];
-    let mut outputs = vec![Vec::with_capacity(n); nt];
-    let plant_err = |e| CommissionError::Run(RunError::Plant(e));
-    sim.step(&commands, &mut measurements).map_err(plant_err)?;
-    for k in 0..n {
-        for (i, r) in refs.iter_mut().enumerate() {
-            r[j] = signs[i] * traj.pos[k];
-        }
-        ctl.override_reference(&refs);
-        ctl.tick(k, &measurements, &mut commands);
-        sim.step(&commands, &mut measurements).map_err(plant_err)?;
-        for (i, out) in outputs.iter_mut().enumerate() {
-            out.push(ctl.base(i).dof_state().pos[j]);
-        }
+    // The common reference on DOF `dof`, played with each table's sign.
+    let reference: Arc<[DofState]> = traj
+        .pos
+        .iter()
+        .take(n)
+        .map(|&x| {
+            let mut state = DofState::default();
+            state.pos[j] = x;
+            state
+        })
+        .collect();
+    let run = target.rig.play(RigTest {
+        table_signs: Some(signs),
+        ..RigTest::new(&setup, &reference, 0)
+    })?;
+    if let Some(trip) = run.trip {
+        return Err(CommissionError::Run(RunError::Tripped(Box::new(trip))));
     }
+    let outputs: Vec<Vec<f64>> = run
+        .recording
+        .tables
+        .iter()
+        .map(|t| t.measured.iter().map(|q| q[j]).collect())
+        .collect();
     let centred = |v: &[f64]| {
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
         v.iter().map(|x| (x - mean) * 1e3).collect::<Vec<f64>>()
@@ -881,11 +885,12 @@ pub fn measure_loop_matrix(
     check: &ObserverCheckParams,
     dof: Dof,
 ) -> Result<LoopMatrix, CommissionError> {
-    let nt = target.plant.num_tables;
-    let fs = 1.0 / target.plant.period;
+    let nt = target.rig.num_tables();
+    let fs = 1.0 / target.rig.period();
     let welch = |u: &[f64], y: &[f64]| welch_h1(u, y, fs, params.frf_segment).map_err(|e| step_err(5, e));
     // The in-phase and anti-phase runs are independent: both at once.
-    let (in_phase, anti_phase) = rayon::join(
+    let (in_phase, anti_phase) = join_tests(
+        target.rig,
         || signed_run(target, params, check, dof, &vec![1.0; nt]),
         || (nt == 2).then(|| signed_run(target, params, check, dof, &[1.0, -1.0])),
     );
@@ -1062,10 +1067,9 @@ pub fn check_observer(
 ) -> Result<ObserverCheckReport, CommissionError> {
     let mut candidates = check.candidates_hz.clone();
     candidates.sort_by(f64::total_cmp);
-    let per_dof: Vec<_> = dofs
-        .par_iter()
-        .map(|&dof| check_observer_dof(target, params, check, models, dof, &candidates))
-        .collect();
+    let per_dof = map_tests(target.rig, dofs, |&dof| {
+        check_observer_dof(target, params, check, models, dof, &candidates)
+    });
     let mut forms = Vec::new();
     for checked in per_dof {
         forms.extend(checked?);
@@ -1104,7 +1108,7 @@ fn check_observer_dof(
     candidates: &[f64],
 ) -> Result<Vec<ObserverFormCheck>, CommissionError> {
     const FORMS: [FeedForward; 2] = [FeedForward::Causal, FeedForward::Preview];
-    let dt = target.plant.period;
+    let dt = target.rig.period();
     let lm = measure_loop_matrix(target, params, check, dof)?;
     let table_models: Vec<DiscreteTf> = models
         .iter()
@@ -1164,20 +1168,17 @@ fn check_observer_dof(
                 .chain(std::iter::once((i, None)))
         })
         .collect();
-    let runs: Vec<Result<f64, CommissionError>> = tasks
-        .par_iter()
-        .map(|&(i, f_q)| {
-            ObserverTuning {
-                target,
-                params,
-                check,
-                models,
-                dof,
-                form: FORMS[i],
-            }
-            .tracking_rms(f_q)
-        })
-        .collect();
+    let runs: Vec<Result<f64, CommissionError>> = map_tests(target.rig, &tasks, |&(i, f_q)| {
+        ObserverTuning {
+            target,
+            params,
+            check,
+            models,
+            dof,
+            form: FORMS[i],
+        }
+        .tracking_rms(f_q)
+    });
     let mut runs = tasks.iter().zip(runs);
     let mut forms = Vec::new();
     for (i, scan) in scans.into_iter().enumerate() {
@@ -1252,7 +1253,7 @@ impl ObserverTuning<'_> {
     /// Mean over tables of the RMS tracking error (this DOF, m) with the observer at `f_q`
     /// (None: the inverse alone).
     fn tracking_rms(&self, f_q: Option<f64>) -> Result<f64, CommissionError> {
-        let dt = self.target.plant.period;
+        let dt = self.target.rig.period();
         let e = &self.params.excitation;
         let n = (self.check.tuning_duration_s / dt).round() as usize;
         let skip = (e.settle_s / dt).round() as usize;
@@ -1290,7 +1291,7 @@ impl ObserverTuning<'_> {
             ..self.params.observer(dt)?
         };
         let setup = variant_setup(self.target, self.models, tracked, &variant, observer);
-        let (_, metrics) = play(self.target.plant, &setup, reference, skip)?;
+        let (_, metrics) = play(self.target.rig, &setup, reference, skip)?;
         let tables = metrics.tracking.len().max(1) as f64;
         Ok(metrics.tracking.iter().map(|t| t.rms.get(j)).sum::<f64>() / tables)
     }
@@ -1305,15 +1306,15 @@ pub fn commission(
     file: &mut ControllerParamsFile,
     verification: Option<(&[DofState], usize)>,
 ) -> Result<(CommissionReport, Vec<IdentificationRecord>), CommissionError> {
-    let dt = target.plant.period;
+    let dt = target.rig.period();
     params.validate(dt)?;
-    if target.base.len() != target.plant.num_tables {
+    if target.base.len() != target.rig.num_tables() {
         return Err(param(
             "base",
             format!(
                 "{} base loops for {} tables",
                 target.base.len(),
-                target.plant.num_tables
+                target.rig.num_tables()
             ),
         ));
     }
@@ -1325,14 +1326,12 @@ pub fn commission(
     let mut models_out = Vec::new();
     let mut records = Vec::new();
     let mut table: Vec<[Option<DiscreteTf>; N_DOF]> =
-        (0..target.plant.num_tables).map(|_| Default::default()).collect();
+        (0..target.rig.num_tables()).map(|_| Default::default()).collect();
     let mut tracked = [false; N_DOF];
     // Step 2: one identification run per DOF with sync on (independent runs, all at once).
-    let runs: Vec<_> = params
-        .dofs
-        .par_iter()
-        .map(|&dof| identification_run(target, params, dof))
-        .collect();
+    let runs = map_tests(target.rig, &params.dofs, |&dof| {
+        identification_run(target, params, dof)
+    });
     for (&dof, record) in params.dofs.iter().zip(runs) {
         let record = record?;
         // Steps 2-3: fit and inverse design of each table's record (independent, all at once);

@@ -5,6 +5,7 @@ pub mod metrics;
 pub mod params_file;
 pub mod recording;
 pub mod reference;
+pub mod rig;
 pub mod runner;
 pub mod scenario;
 pub mod supervised;

@@ -20,6 +20,9 @@ pub enum RunError {
     Setup(#[from] crate::control::interlock::InterlockError),
     #[error("{0}")]
     Loop(String),
+    /// The interlock stopped the test (it then ramped down): the run has no result.
+    #[error("the interlock tripped: {}", .0.trip)]
+    Tripped(Box<super::supervised::TripReport>),
 }
 
 /// Metrics of one run (the JSON contract of `shaketable run`, per variant).

@@ -244,6 +244,39 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         Ok(())
     }
 
+    /// Instead of [`Supervised::start`] for a plant already running: `measurements` is its last
+    /// measurement (what the controller before this one read after the plant's last step), so
+    /// the plant is not stepped here. For a test that follows another on a rig with no reset.
+    pub fn resume<P>(
+        &mut self,
+        plant: &P,
+        measurements: &[TableMeasurement],
+    ) -> Result<(), SupervisedError<P::Error>>
+    where
+        P: SupervisedPlant,
+        P::Error: std::error::Error + 'static,
+    {
+        let tables = self.controller.borrow().num_tables();
+        if plant.num_tables() != tables || measurements.len() != tables {
+            return Err(SupervisedError::TableMismatch {
+                controller: tables,
+                plant: plant.num_tables().min(measurements.len()),
+            });
+        }
+        self.measurements.copy_from_slice(measurements);
+        self.pose_source = if plant.ground_truth(0).is_some() {
+            PoseSource::Truth
+        } else {
+            PoseSource::Measured
+        };
+        Ok(())
+    }
+
+    /// The measurements of the plant's last step.
+    pub fn measurements(&self) -> &[TableMeasurement] {
+        &self.measurements
+    }
+
     /// One controller period: reference (or ramp), controller, plant step, record, interlock.
     /// `timing` is the health of the real-time loop (default offline); the link flags are read
     /// from the plant after its step. Allocation-free.

@@ -1,4 +1,5 @@
-//! Tuning the synchronization law (paper section 4.2, Table 4) on the simulated plant.
+//! Tuning the synchronization law (paper section 4.2, Table 4) on a rig (the simulated plant
+//! or a real one over the link: [`super::rig`]).
 //!
 //! The paper tunes SMC and ASMC by hand: "the parameters are adjusted from zero, each one raised
 //! until the synchronization error stops falling". Two routines here, both on short closed-loop
@@ -38,21 +39,23 @@
 //!   pair no worse than the unsynchronized one on a broadband test.
 //!
 //! ## Parallel runs
-//! Independent runs go at once on the current rayon pool (the caller chooses its size with
-//! `ThreadPool::install`): the scenario run and the probe of each evaluation, the optimizer's
-//! initial simplex and shrink steps ([`minimize_batched`]), and the starts of
-//! [`asmc_fair_start`]. Each run builds its plant from the experiment's parameters and seed, and
-//! the results are taken in the sequential order, so gains, costs and evaluation counts are the
-//! same for any number of threads. The manual procedure stays sequential: each raise depends on
-//! whether the one before it helped.
+//! On a rig that plays tests concurrently (identical simulated rigs), independent runs go at
+//! once on the current rayon pool (the caller chooses its size with `ThreadPool::install`): the
+//! scenario run and the probe of each evaluation, the optimizer's initial simplex and shrink
+//! steps ([`minimize_batched`]), and the starts of [`asmc_fair_start`]. Each run is on its own
+//! rig built from the experiment's parameters and seed, and the results are taken in the
+//! sequential order, so gains, costs and evaluation counts are the same for any number of
+//! threads. On one rig (a real table) the same runs are played one after the other in that
+//! order. The manual procedure stays sequential: each raise depends on whether the one before
+//! it helped.
 
-use crate::Plant;
+use super::rig::{RigTest, SimulatedRig, TestRig, join_tests, map_tests};
 use crate::control::dof_state::DofState;
 use crate::control::sync::{DEFAULT_PERIOD, PAPER_ASMC, PAPER_SMC, Switching, SyncParams};
 use crate::dsp::nelder_mead::minimize_batched;
-use crate::plant::{MultiTablePlant, PlantParams};
+use crate::plant::PlantParams;
 use crate::types::{N_ACT, N_DOF};
-use rayon::prelude::*;
+use std::sync::Arc;
 
 use crate::signals::record::Record;
 use crate::types::Dof;
@@ -61,10 +64,10 @@ use super::metrics::DofErrorStats;
 use super::params_file::{ControllerParamsFile, SyncGains};
 use super::recording::Recording;
 use super::reference::{ReferenceError, assemble, signal_trajectory};
-use super::runner::{self, RunError, RunMetrics};
+use super::runner::{RunError, RunMetrics};
 use super::scenario::{BaseSpec, ScenarioSpec, SignalSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
 use super::variant::{VariantError, resolve_sync, setup_for};
-use crate::control::closed_loop::{ClosedLoop, ClosedLoopError};
+use crate::control::closed_loop::ClosedLoopError;
 
 /// Cost of a rejected (diverging) gain set.
 pub const REJECTED_COST: f64 = 1e6;
@@ -169,18 +172,18 @@ fn scored(tracked: &[bool; N_DOF]) -> Vec<usize> {
     if d.is_empty() { vec![0, 1, 2] } else { d }
 }
 
-/// The closed-loop experiment every gain set is judged on: plant, reference, base loop.
-#[derive(Debug, Clone)]
+/// The closed-loop experiment every gain set is judged on: rig, reference, base loop.
+#[derive(Clone)]
 pub struct SyncExperiment {
-    plant: PlantParams,
-    reference: Vec<DofState>,
+    rig: Arc<dyn TestRig + Send>,
+    reference: Arc<[DofState]>,
     base: BaseSpec,
     tracking: TrackingSpec,
     params: ControllerParamsFile,
     tracked: [bool; N_DOF],
     skip: usize,
     /// The broadband robustness probe (see the module doc), same DOFs as the reference.
-    probe: Vec<DofState>,
+    probe: Arc<[DofState]>,
     /// Samples of the probe left out of its metric.
     probe_skip: usize,
 }
@@ -223,18 +226,18 @@ pub struct SyncTuningResult {
 
 impl SyncExperiment {
     /// The experiment: `reference` (one state per controller period) played by the base loop
-    /// `base` on `plant`; metrics leave out the first `skip` samples. `params` supplies anything
+    /// `base` on `rig`; metrics leave out the first `skip` samples. `params` supplies anything
     /// else the variant needs (identified models when `tracking` uses feed-forward).
     pub fn new(
-        plant: PlantParams,
+        rig: Arc<dyn TestRig + Send>,
         reference: Vec<DofState>,
         base: BaseSpec,
         tracking: TrackingSpec,
         params: ControllerParamsFile,
         skip: usize,
     ) -> Result<Self, SyncTuningError> {
-        if plant.num_tables < 2 {
-            return Err(SyncTuningError::TooFewTables(plant.num_tables));
+        if rig.num_tables() < 2 {
+            return Err(SyncTuningError::TooFewTables(rig.num_tables()));
         }
         if reference.is_empty() {
             return Err(ClosedLoopError::EmptyReference.into());
@@ -245,11 +248,11 @@ impl SyncExperiment {
                 *t |= s.pos[j] != 0.0;
             }
         }
-        let dt = plant.period;
-        let probe = broadband_probe(&tracked, dt)?;
+        let dt = rig.period();
+        let probe = broadband_probe(&tracked, dt)?.into();
         Ok(Self {
-            plant,
-            reference,
+            rig,
+            reference: reference.into(),
             base,
             tracking,
             params,
@@ -260,9 +263,23 @@ impl SyncExperiment {
         })
     }
 
-    /// The experiment of a scenario: its plant and reference over `duration_s` (the scenario's
-    /// when None), the base and tracking settings of its first variant, `settle_s` skipped.
+    /// The experiment of a scenario on its simulated plant (identical rigs, [`SimulatedRig`]):
+    /// see [`SyncExperiment::from_scenario_on`].
     pub fn from_scenario(
+        spec: &ScenarioSpec,
+        params: ControllerParamsFile,
+        duration_s: Option<f64>,
+        records: &[(Dof, Record)],
+    ) -> Result<Self, SyncTuningError> {
+        let plant = scenario_plant(spec)?;
+        let rig = SimulatedRig::new(plant).map_err(RunError::from)?;
+        Self::from_scenario_on(Arc::new(rig), spec, params, duration_s, records)
+    }
+
+    /// The experiment of a scenario on `rig`: its reference over `duration_s` (the scenario's
+    /// when None), the base and tracking settings of its first variant, `settle_s` skipped.
+    pub fn from_scenario_on(
+        rig: Arc<dyn TestRig + Send>,
         spec: &ScenarioSpec,
         params: ControllerParamsFile,
         duration_s: Option<f64>,
@@ -270,8 +287,7 @@ impl SyncExperiment {
     ) -> Result<Self, SyncTuningError> {
         spec.validate()
             .map_err(|e| SyncTuningError::Scenario(e.to_string()))?;
-        let plant = scenario_plant(spec)?;
-        let dt = plant.period;
+        let dt = rig.period();
         let duration = duration_s.unwrap_or(spec.duration_s);
         if duration > super::scenario::MAX_DURATION_S {
             return Err(SyncTuningError::Scenario(format!(
@@ -290,7 +306,7 @@ impl SyncExperiment {
         let first = &spec.variants[0];
         let skip = (spec.settle_s / dt).round() as usize;
         Self::new(
-            plant,
+            rig,
             reference,
             first.base.clone(),
             first.tracking.clone(),
@@ -314,9 +330,9 @@ impl SyncExperiment {
         self.reference.is_empty()
     }
 
-    /// The plant parameters.
-    pub fn plant(&self) -> &PlantParams {
-        &self.plant
+    /// The rig the experiment plays on.
+    pub fn rig(&self) -> &dyn TestRig {
+        &*self.rig
     }
 
     /// The variant with law `law` and the given inline gains.
@@ -342,16 +358,18 @@ impl SyncExperiment {
         &self,
         variant: &VariantSpec,
         params: &ControllerParamsFile,
-        reference: &[DofState],
+        reference: &Arc<[DofState]>,
         skip: usize,
     ) -> Result<(Recording, RunMetrics), SyncTuningError> {
         let mut file = self.params.clone();
         file.sync = params.sync;
-        let setup = setup_for(variant, &file, &self.plant, self.tracked)?;
-        let mut plant = MultiTablePlant::try_new(self.plant.clone()).map_err(RunError::from)?;
-        debug_assert_eq!(plant.num_tables(), setup.base.len());
-        let mut ctl = ClosedLoop::try_new(&setup, reference.to_vec())?;
-        Ok(runner::run(&mut plant, &mut ctl, None, skip, &mut |_| {})?)
+        let setup = setup_for(variant, &file, self.rig.tables(), self.tracked)?;
+        let run = self.rig.play(RigTest::new(&setup, reference, skip))?;
+        // A test the interlock stopped has diverged, as a plant that failed.
+        if let Some(trip) = run.trip {
+            return Err(SyncTuningError::Run(RunError::Tripped(Box::new(trip))));
+        }
+        Ok((run.recording, run.metrics))
     }
 
     /// RMS sync error of the broadband probe over the scored DOFs with this variant (infinite
@@ -364,7 +382,7 @@ impl SyncExperiment {
             self.probe_skip,
         ) {
             Ok((_, metrics)) => Ok(self.quadratic_mean(&metrics.sync.rms)),
-            Err(SyncTuningError::Run(RunError::Plant(_))) => Ok(f64::INFINITY),
+            Err(SyncTuningError::Run(RunError::Plant(_) | RunError::Tripped(_))) => Ok(f64::INFINITY),
             Err(e) => Err(e),
         }
     }
@@ -388,14 +406,17 @@ impl SyncExperiment {
         // The scenario run and the broadband probe are independent (each builds its own plant
         // from the same parameters): both run at once. The probe's outcome, error included, is
         // dropped when the scenario run diverged, as if it had not been run.
-        let (run, probe) = rayon::join(
+        let (run, probe) = join_tests(
+            self.rig(),
             || self.run_variant(&variant, &ControllerParamsFile::default()),
             || self.probe_sync_rms(&variant),
         );
         let mut eval = match run {
             Ok((rec, metrics)) => self.score(&rec, &metrics, baseline),
             // A plant that fails (e.g. pressures leave the model's range) has diverged.
-            Err(SyncTuningError::Run(RunError::Plant(_))) => return Ok(SyncEvaluation::rejected()),
+            Err(SyncTuningError::Run(RunError::Plant(_) | RunError::Tripped(_))) => {
+                return Ok(SyncEvaluation::rejected());
+            }
             Err(e) => return Err(e),
         };
         if !eval.diverged {
@@ -738,10 +759,9 @@ pub fn asmc_fair_start(
         .map(|&sigma0| asmc_start_from_smc(smc, sigma0, ASMC_START_TAU))
         .collect::<Result<Vec<_>, _>>()?;
     // The runs are independent: all at once, then judged in the order of the matching points.
-    let runs: Vec<_> = starts
-        .par_iter()
-        .map(|g| exp.evaluate(SyncLaw::Asmc, g, Some(baseline)))
-        .collect();
+    let runs = map_tests(exp.rig(), &starts, |g| {
+        exp.evaluate(SyncLaw::Asmc, g, Some(baseline))
+    });
     let mut best: Option<(SyncGains, SyncEvaluation)> = None;
     for (g, e) in starts.into_iter().zip(runs) {
         let e = e?;
@@ -819,10 +839,7 @@ pub fn tune_optimize(
             candidates.push(start);
         }
         candidates.extend(xs.iter().map(|x| from_coords(law, &start, x)));
-        let runs: Vec<_> = candidates
-            .par_iter()
-            .map(|g| exp.evaluate(law, g, Some(baseline)))
-            .collect();
+        let runs = map_tests(exp.rig(), &candidates, |g| exp.evaluate(law, g, Some(baseline)));
         let mut costs = Vec::with_capacity(xs.len());
         for (i, (g, run)) in candidates.into_iter().zip(runs).enumerate() {
             let is_start = start_in_batch && i == 0;

@@ -5,10 +5,9 @@
 //! tuned value in the parameter file ([`resolve_sync`]); the reaching gains have no default.
 
 use crate::control::base::{BaseLoopParams, BaseMode as LoopMode};
-use crate::control::base_design::BaseDesign;
+use crate::control::base_design::{BaseDesign, TableDescription};
 use crate::control::dob::{DobParams, QFilterKind};
 use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
-use crate::plant::PlantParams;
 use crate::types::{DofVec, N_DOF};
 
 use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError};
@@ -129,29 +128,36 @@ pub fn observer_choice(spec: &VariantSpec, params: &ControllerParamsFile) -> Opt
     Some(section.choose(form == FeedForward::Preview, spec.tracking.f_q_hz, DEFAULT_F_Q_HZ))
 }
 
-/// Build the closed-loop setup of one variant for a plant; `tracked` marks the DOFs that have
-/// a reference (they get the tracking chain when the variant asks for one).
+/// Build the closed-loop setup of one variant for a rig described by `tables` (one
+/// [`TableDescription`] per table: what a lab knows or measures of its tables, written by the
+/// simulated plant's [`crate::plant::describe_tables`] or read from a rig file); `tracked` marks
+/// the DOFs that have a reference (they get the tracking chain when the variant asks for one).
 pub fn setup_for(
     spec: &VariantSpec,
     params: &ControllerParamsFile,
-    plant: &PlantParams,
+    tables: &[TableDescription],
     tracked: [bool; N_DOF],
 ) -> Result<ClosedLoopSetup, VariantError> {
-    let ts = plant.period;
     let invalid = |reason: String| VariantError::Invalid {
         variant: spec.name.clone(),
         reason,
     };
-    // Gains designed for this plant, per table (masses, payload share, real valve flow gains:
-    // `control::base_design`, from the plant's own description), then the variant's switches.
-    let mut base = Vec::with_capacity(plant.num_tables);
-    let built =
-        crate::plant::MultiTablePlant::try_new(plant.clone()).map_err(|e| invalid(format!("plant: {e}")))?;
-    for t in 0..plant.num_tables {
-        let description = built
-            .describe_table(t)
-            .map_err(|e| invalid(format!("plant: {e}")))?;
-        let mut b = BaseLoopParams::designed(&description, &BaseDesign::default())
+    let Some(first) = tables.first() else {
+        return Err(invalid("the rig describes no table".into()));
+    };
+    let ts = first.period_s;
+    if let Some((t, d)) = tables.iter().enumerate().find(|(_, d)| d.period_s != ts) {
+        return Err(invalid(format!(
+            "table {} runs at {} s per period, table 1 at {ts} s",
+            t + 1,
+            d.period_s
+        )));
+    }
+    // Gains designed for each table (masses, payload share, real valve flow gains:
+    // `control::base_design`, from the table's description), then the variant's switches.
+    let mut base = Vec::with_capacity(tables.len());
+    for (t, description) in tables.iter().enumerate() {
+        let mut b = BaseLoopParams::designed(description, &BaseDesign::default())
             .map_err(|e| invalid(format!("base loop of table {}: {e}", t + 1)))?;
         b.ifs_enabled = spec.base.ifs;
         b.gbc_enabled = spec.base.gbc;
@@ -176,7 +182,7 @@ pub fn setup_for(
         Some(ObserverChoice::LeftOut) | None => None,
     };
     let models = params
-        .model_table(plant.num_tables, ts)
+        .model_table(tables.len(), ts)
         .map_err(|source| VariantError::Params {
             variant: spec.name.clone(),
             source,
@@ -201,6 +207,7 @@ mod tests {
     use super::*;
     use crate::experiment::params_file::SyncGains;
     use crate::experiment::scenario::ScenarioSpec;
+    use crate::plant::PlantParams;
 
     fn variant(text: &str) -> VariantSpec {
         let s = format!("name = \"t\"\nduration_s = 1.0\n[[variant]]\nname = \"v\"\n{text}");
@@ -268,10 +275,10 @@ mod tests {
     #[test]
     fn feed_forward_without_a_model_is_refused_when_the_loop_is_built() {
         let v = variant("tracking = { feedforward = \"causal\" }");
-        let plant = PlantParams::default();
+        let tables = crate::plant::describe_tables(&PlantParams::default()).unwrap();
         let mut tracked = [false; N_DOF];
         tracked[2] = true;
-        let setup = setup_for(&v, &ControllerParamsFile::default(), &plant, tracked).unwrap();
+        let setup = setup_for(&v, &ControllerParamsFile::default(), &tables, tracked).unwrap();
         let reference = vec![crate::control::dof_state::DofState::default(); 10];
         let err = crate::control::closed_loop::ClosedLoop::try_new(&setup, reference).unwrap_err();
         assert!(err.to_string().contains("commission"), "{err}");

@@ -33,6 +33,13 @@ fn point_mass(m: f64, r: Vector3<f64>) -> Matrix6<f64> {
     .mass_matrix()
 }
 
+/// Every table of the plant built from `params`, as [`MultiTablePlant::describe_table`] gives
+/// it: the description the controller's gain design reads when the plant is simulated.
+pub fn describe_tables(params: &super::PlantParams) -> Result<Vec<TableDescription>, PlantError> {
+    let plant = MultiTablePlant::try_new(params.clone())?;
+    (0..params.num_tables).map(|t| plant.describe_table(t)).collect()
+}
+
 impl MultiTablePlant {
     /// Table `table` as a [`TableDescription`] from the nominal parameters: valve flow gains at
     /// null, oil-column stiffness at mid stroke, areas, the layout, and the mass per DOF of the

@@ -17,7 +17,7 @@ pub mod table;
 pub use assembly::{MultiTablePlant, PlantError, TABLE_STATES, TableTruth};
 pub use balance::{BalanceParams, InitialBalanceCharge};
 pub use body::RigidMass;
-pub use description::null_velocity_gain;
+pub use description::{describe_tables, null_velocity_gain};
 pub use params::PlantParams;
 pub use sensors::{ChannelParams, SensorParams};
 pub use specimen::SpecimenParams;

@@ -13,6 +13,7 @@ use shaketable::experiment::commission::{
 };
 use shaketable::experiment::params_file::{ControllerParamsFile, ObserverChoice};
 use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::rig::SimulatedRig;
 use shaketable::experiment::scenario::SignalSpec;
 use shaketable::plant::PlantParams;
 use shaketable::types::{Dof, N_DOF};
@@ -47,7 +48,7 @@ fn balanced_plant() -> PlantParams {
 fn commissioned(plant: &PlantParams, sync: Option<SyncParams>) -> (ControllerParamsFile, CommissionParams) {
     let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
     let target = CommissionTarget {
-        plant,
+        rig: &SimulatedRig::new(plant.clone()).unwrap(),
         base: &base,
         sync,
         sync_source: "test".into(),
@@ -112,13 +113,13 @@ fn scenario_commissioned(
     let base = shaketable::experiment::variant::setup_for(
         &spec.variants[0],
         &ControllerParamsFile::default(),
-        plant,
+        &shaketable::plant::describe_tables(plant).unwrap(),
         tracked,
     )
     .unwrap()
     .base;
     let target = CommissionTarget {
-        plant,
+        rig: &SimulatedRig::new(plant.clone()).unwrap(),
         base: &base,
         sync,
         sync_source: "test".into(),
@@ -139,7 +140,7 @@ fn tracking_results_on(
     reference: Vec<DofState>,
 ) -> Vec<VariantResult> {
     let target = CommissionTarget {
-        plant,
+        rig: &SimulatedRig::new(plant.clone()).unwrap(),
         base,
         sync,
         sync_source: "test".into(),
@@ -183,7 +184,7 @@ fn commissioning_identifies_the_closed_loop_frf_below_30_hz() {
     params.excitation.seed += 1;
     let base = vec![BaseLoopParams::paper_defaults(plant.period); plant.num_tables];
     let target = CommissionTarget {
-        plant: &plant,
+        rig: &SimulatedRig::new(plant.clone()).unwrap(),
         base: &base,
         sync: None,
         sync_source: "test".into(),

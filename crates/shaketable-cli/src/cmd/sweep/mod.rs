@@ -24,7 +24,7 @@ use shaketable::experiment::runner::{RunMetrics, run as run_loop};
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
 use shaketable::experiment::variant::{observer_choice, setup_for};
-use shaketable::plant::{MultiTablePlant, PlantParams};
+use shaketable::plant::{MultiTablePlant, PlantParams, describe_tables};
 use shaketable::types::{ActVec, DofVec};
 
 use crate::cmd::run::Supervision;
@@ -146,7 +146,8 @@ fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
     let row = cx.space.row(i);
     let plant_params = plant_of(scn, &cx.params, &row);
     let mut setup = if cx.redesign {
-        setup_for(spec, &scn.params, &plant_params, scn.tracked).map_err(|e| e.to_string())?
+        let tables = describe_tables(&plant_params).map_err(|e| format!("plant: {e}"))?;
+        setup_for(spec, &scn.params, &tables, scn.tracked).map_err(|e| e.to_string())?
     } else {
         cx.setups[v].clone()
     };
@@ -315,6 +316,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             anyhow::anyhow!("sample {i} ({}): invalid plant: {e}", values.join(", "))
         })?;
     }
+    let tables = describe_tables(&scn.plant).context("invalid plant parameters")?;
     let mut setups = Vec::with_capacity(variants);
     for spec in &scn.spec.variants {
         if observer_choice(spec, &scn.params) == Some(ObserverChoice::LeftOut) {
@@ -324,7 +326,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         setups.push(
-            setup_for(spec, &scn.params, &scn.plant, scn.tracked)
+            setup_for(spec, &scn.params, &tables, scn.tracked)
                 .with_context(|| format!("{}: cannot build the controller", scn.source))?,
         );
     }

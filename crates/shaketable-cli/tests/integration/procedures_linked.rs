@@ -1,0 +1,190 @@
+//! The procedures over the I/O link: `run`, `commission` and `tune-sync` with
+//! `--plant HOST:PORT --lockstep` against `shaketable plant-server` give what the same
+//! procedure gives offline on one simulated plant played as a rig (`--sequential`, the default
+//! of `commission` and `tune-sync`): the same code drives both, the server steps the same plant
+//! once per command frame, so the results are identical (the requirement is 1 %). Against the
+//! identical fresh rigs (`--identical-rigs`) the identified models agree within 1 % from 0.1 to
+//! 30 Hz (identification is the first test, from rest on both).
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use serde_json::Value;
+use shaketable::experiment::params_file::ControllerParamsFile;
+use shaketable::types::Dof;
+
+const BIN: &str = env!("CARGO_BIN_EXE_shaketable");
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shaketable-linked-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A plant server of `scenario` on a free loopback port: the child and its address.
+fn serve(scenario: &Path) -> (Child, String) {
+    let mut server = Command::new(BIN)
+        .args(["plant-server", "--bind", "127.0.0.1:0", "--idle-timeout", "5"])
+        .arg(scenario)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("address line")
+        .to_string();
+    (server, addr)
+}
+
+fn ok(out: std::process::Output) -> Vec<u8> {
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+fn shaketable(args: &[&str], extra: &[&str]) -> Vec<u8> {
+    ok(Command::new(BIN).args(args).args(extra).output().unwrap())
+}
+
+fn params(dir: &Path) -> ControllerParamsFile {
+    toml::from_str(&std::fs::read_to_string(dir.join("params.toml")).unwrap()).unwrap()
+}
+
+#[test]
+fn commissioning_over_the_link_equals_the_offline_commissioning() {
+    let scenario = example("paper-tracking-random.toml");
+    let s = scenario.to_str().unwrap();
+    let (mut server, addr) = serve(&scenario);
+    let quick = ["--ident-duration", "6", "--no-verify"];
+    let (a, b, c) = (
+        tmp("commission-linked"),
+        tmp("commission-offline"),
+        tmp("commission-fresh"),
+    );
+    shaketable(
+        &[
+            "commission",
+            s,
+            "--plant",
+            &addr,
+            "--lockstep",
+            "--out",
+            a.to_str().unwrap(),
+        ],
+        &quick,
+    );
+    server.kill().ok();
+    shaketable(&["commission", s, "--out", b.to_str().unwrap()], &quick);
+    shaketable(
+        &["commission", s, "--identical-rigs", "--out", c.to_str().unwrap()],
+        &quick,
+    );
+    let linked = std::fs::read_to_string(a.join("params.toml")).unwrap();
+    assert_eq!(linked, std::fs::read_to_string(b.join("params.toml")).unwrap());
+    // The models' frequency responses against the fresh rigs' (evaluated from the files).
+    let (pa, pc) = (params(&a), params(&c));
+    let (ma, mc) = (pa.model_table(2, 1e-3).unwrap(), pc.model_table(2, 1e-3).unwrap());
+    for t in 0..2 {
+        let (ga, gc) = (
+            ma[t][Dof::Z.index()].as_ref().unwrap(),
+            mc[t][Dof::Z.index()].as_ref().unwrap(),
+        );
+        for k in 0..=200 {
+            let f = 0.1 * 300f64.powf(k as f64 / 200.0);
+            let (ha, hc) = (ga.freq_response(f), gc.freq_response(f));
+            let rel = (ha - hc).norm() / hc.norm();
+            assert!(rel < 0.01, "table {} at {f:.2} Hz: {:.3} %", t + 1, 100.0 * rel);
+        }
+    }
+}
+
+#[test]
+fn sync_tuning_over_the_link_equals_the_offline_tuning() {
+    let scenario = example("paper-sync-random.toml");
+    let s = scenario.to_str().unwrap();
+    let (mut server, addr) = serve(&scenario);
+    let quick = [
+        "--law",
+        "smc",
+        "--duration",
+        "1.5",
+        "--max-evaluations",
+        "4",
+        "--format",
+        "json",
+    ];
+    let linked: Value = serde_json::from_slice(&shaketable(
+        &["tune-sync", s, "--plant", &addr, "--lockstep"],
+        &quick,
+    ))
+    .unwrap();
+    server.kill().ok();
+    let offline: Value = serde_json::from_slice(&shaketable(&["tune-sync", s], &quick)).unwrap();
+    let gains = |doc: &Value| doc["laws"][0]["result"]["gains"].clone();
+    assert!(gains(&linked)["k"].as_f64().unwrap() > 0.0, "{linked}");
+    assert_eq!(gains(&linked), gains(&offline));
+    assert_eq!(linked["baseline"], offline["baseline"]);
+}
+
+#[test]
+fn a_run_over_the_link_equals_the_run_on_one_simulated_plant() {
+    let scenario = example("paper-sync-random.toml");
+    let s = scenario.to_str().unwrap();
+    let (mut server, addr) = serve(&scenario);
+    let common = ["--duration", "2", "--no-csv", "-q", "--format", "json"];
+    let out = tmp("run-linked");
+    let linked: Value = serde_json::from_slice(&shaketable(
+        &[
+            "run",
+            s,
+            "--plant",
+            &addr,
+            "--lockstep",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &common,
+    ))
+    .unwrap();
+    server.kill().ok();
+    let out = tmp("run-sequential");
+    let offline: Value = serde_json::from_slice(&shaketable(
+        &["run", s, "--sequential", "--out", out.to_str().unwrap()],
+        &common,
+    ))
+    .unwrap();
+    let metrics = |doc: &Value| {
+        doc["variants"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| {
+                (
+                    v["name"].clone(),
+                    v["tracking"].clone(),
+                    v["sync"].clone(),
+                    v["forces"].clone(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(metrics(&linked).len(), 3);
+    assert_eq!(metrics(&linked), metrics(&offline));
+}
