@@ -17,17 +17,18 @@ fn frames(c: &mut Criterion) {
     let header = FrameHeader {
         kind: FrameKind::Measurement,
         num_tables: 2,
+        session: 0,
         sequence: 12345,
         timestamp_ns: 1,
         status: 0,
     };
     let mut bytes = Vec::with_capacity(1024);
-    c.bench_function("encode dual-table measurement frame (612 B)", |b| {
+    c.bench_function("encode dual-table measurement frame (620 B)", |b| {
         b.iter(|| protocol::encode(black_box(&header), black_box(&payload), &mut bytes).unwrap())
     });
     protocol::encode(&header, &payload, &mut bytes).unwrap();
     let mut out = vec![0.0; payload.len()];
-    c.bench_function("decode dual-table measurement frame (612 B)", |b| {
+    c.bench_function("decode dual-table measurement frame (620 B)", |b| {
         b.iter(|| protocol::decode_into(black_box(&bytes), 2, &mut out).unwrap())
     });
 }

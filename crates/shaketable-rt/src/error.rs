@@ -26,11 +26,27 @@ pub enum RtError {
         expected: usize,
     },
     /// No answer to `Hello` within the handshake timeout.
-    #[error("no plant server answered at {addr} within {timeout_ms} ms")]
+    #[error(
+        "no plant server answered at {addr} within {timeout_ms} ms (a server that requires a link key does not answer a controller without it)"
+    )]
     HandshakeTimeout { addr: String, timeout_ms: u128 },
+    /// The server answered, but with frames this end must refuse (another protocol version, or
+    /// another key).
+    #[error("the plant server at {addr} answered, but: {reason}")]
+    HandshakeRefused {
+        addr: String,
+        #[source]
+        reason: FrameError,
+    },
     /// Too many consecutive steps without a fresh measurement.
     #[error("link lost: {consecutive_stale} consecutive measurements missing")]
     LinkLost { consecutive_stale: u32 },
+    /// The operating system's random source failed (session ids come from it).
+    #[error("the system random source failed: {0}")]
+    Random(String),
+    /// The link key could not be used.
+    #[error("link key: {0}")]
+    Key(#[from] crate::auth::KeyError),
     /// The remote plant reported an error on this step (status bit PLANT_ERROR).
     #[error("remote plant failed on step {sequence}")]
     RemotePlant { sequence: u64 },

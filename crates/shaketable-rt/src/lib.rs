@@ -68,9 +68,11 @@
 //! | [`link_stats`] | sequence window, loss/duplicate/reorder/late counters |
 //! | [`server`] | `PlantServer<P>` |
 //! | [`network_plant`] | `NetworkPlant`, a `shaketable::Plant` over the link |
+//! | [`auth`] | the shared link key (HMAC-SHA256) and random session ids |
 //! | [`fault`] | link fault injection by sequence number |
 //! | [`plant_faults`] | plant faults (valve stuck, supply loss, LVDT dropout) from a given step |
 
+pub mod auth;
 pub mod clock;
 pub mod error;
 pub mod fault;
@@ -83,10 +85,11 @@ pub mod protocol;
 pub mod server;
 pub mod timing;
 
+pub use auth::{KeyError, LinkKey};
 pub use error::RtError;
 pub use fault::{FaultAction, FaultPlan};
 pub use fixed_rate::{FixedRateLoop, LoopConfig, LoopReport, Tick, apply_realtime_settings};
-pub use link_stats::{Arrival, LinkStats, SequenceWindow};
+pub use link_stats::{Arrival, LinkStats, Rejection, SequenceWindow};
 pub use network_plant::{Freshness, NetworkPlant, NetworkPlantConfig};
 pub use plant_faults::{FaultyPlant, PlantFault};
 pub use server::{PlantServer, ServeSummary, ServerConfig, StopReason};

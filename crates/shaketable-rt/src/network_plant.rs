@@ -10,7 +10,9 @@
 //! ```
 //!
 //! Older answers arriving later are counted as late (and reordered if a newer one was already
-//! in), repeats as duplicates, undecodable datagrams as malformed; none of them stop the loop.
+//! in), repeats as duplicates, undecodable datagrams as malformed, frames of another session or
+//! with a bad tag as rejected; none of them stop the loop. The socket is connected to the
+//! server, so the kernel drops datagrams from any other address.
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Duration;
@@ -23,10 +25,11 @@ use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, DofVec};
 
 use crate::RtError;
+use crate::auth::{LinkKey, TAG_LEN};
 use crate::clock::monotonic_ns;
 use crate::fault::{FaultAction, FaultPlan, corrupt};
-use crate::link_stats::{Arrival, LinkStats, SequenceWindow};
-use crate::protocol::{self, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
+use crate::link_stats::{Arrival, LinkStats, Rejection, SequenceWindow};
+use crate::protocol::{self, FrameError, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
 use crate::server::is_timeout;
 
 /// Configuration of a [`NetworkPlant`].
@@ -46,6 +49,9 @@ pub struct NetworkPlantConfig {
     /// Ask the server for the plant's ground truth (a `Truth` frame per step; simulated plants
     /// only). [`GroundTruth::ground_truth`] then returns it.
     pub want_truth: bool,
+    /// Shared key of the link (the server's must be the same): every frame carries its
+    /// HMAC-SHA256 tag, and answers without a valid one are dropped.
+    pub key: Option<LinkKey>,
 }
 
 impl Default for NetworkPlantConfig {
@@ -57,6 +63,7 @@ impl Default for NetworkPlantConfig {
             fail_after_consecutive_stale: Some(1_000),
             faults: FaultPlan::default(),
             want_truth: false,
+            key: None,
         }
     }
 }
@@ -90,6 +97,8 @@ pub struct NetworkPlant {
     truth: Vec<TrueState>,
     /// Sequence number of the last truth frame received (None: the server sends none).
     truth_seq: Option<u64>,
+    /// The session id the server gave in its HelloAck.
+    session: u64,
 }
 
 impl NetworkPlant {
@@ -129,7 +138,7 @@ impl NetworkPlant {
             socket,
             period_s: 0.0,
             next_seq: 1,
-            tx: Vec::with_capacity(protocol::frame_len(FrameKind::Command, n)),
+            tx: Vec::with_capacity(protocol::frame_len(FrameKind::Command, n) + TAG_LEN),
             rx: vec![0u8; MAX_DATAGRAM + 1].into_boxed_slice(),
             payload_out: vec![0.0; COMMAND_CHANNELS * n],
             payload_in: vec![0.0; MEASUREMENT_CHANNELS * n],
@@ -142,6 +151,7 @@ impl NetworkPlant {
             truth_in: vec![0.0; protocol::TRUTH_VALUES * n],
             truth: vec![TrueState::default(); n],
             truth_seq: None,
+            session: 0,
             config,
         };
         plant.handshake(server)?;
@@ -149,10 +159,13 @@ impl NetworkPlant {
     }
 
     fn handshake(&mut self, server: SocketAddr) -> Result<(), RtError> {
+        // The nonce ties the HelloAck to this connect (the server echoes it as the sequence).
+        let nonce = crate::auth::random_session_id().map_err(|e| RtError::Random(e.to_string()))?;
         let hello = FrameHeader {
             kind: FrameKind::Hello,
             num_tables: self.config.num_tables as u8,
-            sequence: 0,
+            session: 0,
+            sequence: nonce,
             timestamp_ns: monotonic_ns(),
             status: if self.config.want_truth {
                 status::WANT_TRUTH
@@ -161,11 +174,13 @@ impl NetworkPlant {
             },
         };
         let start = monotonic_ns();
-        let limit = self.config.handshake_timeout.as_nanos() as u64;
-        while monotonic_ns() - start < limit {
-            protocol::encode(&hello, &[], &mut self.tx)?;
+        let limit = u64::try_from(self.config.handshake_timeout.as_nanos()).unwrap_or(u64::MAX);
+        // The first reason an answer was refused, to say instead of a bare timeout.
+        let mut refused: Option<FrameError> = None;
+        while monotonic_ns().saturating_sub(start) < limit {
+            protocol::encode_keyed(&hello, &[], self.config.key.as_ref(), &mut self.tx)?;
             self.send_tx()?;
-            let resend_at = monotonic_ns() + 100_000_000;
+            let resend_at = monotonic_ns().saturating_add(100_000_000);
             loop {
                 let now = monotonic_ns();
                 if now >= resend_at {
@@ -174,14 +189,21 @@ impl NetworkPlant {
                 let Some(len) = self.recv_until(resend_at)? else {
                     break;
                 };
-                let Ok(h) = protocol::decode_header(&self.rx[..len]) else {
-                    self.stats.frames_malformed += 1;
-                    continue;
+                let h = match protocol::decode_header_keyed(&self.rx[..len], self.config.key.as_ref()) {
+                    Ok(h) => h,
+                    Err(e) => {
+                        count_bad(&mut self.stats, &e);
+                        if matches!(e, FrameError::WrongVersion(_)) || e.is_auth() {
+                            refused.get_or_insert(e);
+                        }
+                        continue;
+                    }
                 };
-                if h.kind != FrameKind::HelloAck {
+                if h.kind != FrameKind::HelloAck || h.sequence != nonce || h.session == 0 {
+                    self.stats.reject(Rejection::WrongSession);
                     continue;
                 }
-                self.stats.frames_received += 1;
+                self.stats.frames_received = self.stats.frames_received.saturating_add(1);
                 let got = usize::from(h.num_tables);
                 if got != self.config.num_tables {
                     return Err(RtError::TableCount {
@@ -199,8 +221,15 @@ impl NetworkPlant {
                     });
                 }
                 self.period_s = period[0];
+                self.session = h.session;
                 return Ok(());
             }
+        }
+        if let Some(reason) = refused {
+            return Err(RtError::HandshakeRefused {
+                addr: server.to_string(),
+                reason,
+            });
         }
         Err(RtError::HandshakeTimeout {
             addr: server.to_string(),
@@ -208,30 +237,40 @@ impl NetworkPlant {
         })
     }
 
+    /// The session id the server gave (non-zero once connected).
+    pub fn session_id(&self) -> u64 {
+        self.session
+    }
+
     /// Receive one datagram before `deadline_ns`; None on timeout. Connection-refused (no server
     /// yet) counts as nothing received.
     fn recv_until(&mut self, deadline_ns: u64) -> Result<Option<usize>, RtError> {
-        let now = monotonic_ns();
-        if now >= deadline_ns {
-            return Ok(None);
-        }
-        self.socket
-            .set_read_timeout(Some(Duration::from_nanos((deadline_ns - now).max(1_000))))
-            .map_err(RtError::io("setting the client read timeout"))?;
-        match self.socket.recv(&mut self.rx) {
-            Ok(len) => Ok(Some(len)),
-            Err(e) if is_timeout(&e) => Ok(None),
-            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
-                // Nobody listens yet: wait out the rest of the slot rather than spin.
-                crate::clock::sleep_until(deadline_ns.min(monotonic_ns() + 100_000));
-                Ok(None)
+        loop {
+            let now = monotonic_ns();
+            if now >= deadline_ns {
+                return Ok(None);
             }
-            Err(e) => Err(RtError::io("receiving a frame")(e)),
+            self.socket
+                .set_read_timeout(Some(Duration::from_nanos((deadline_ns - now).max(1_000))))
+                .map_err(RtError::io("setting the client read timeout"))?;
+            return match self.socket.recv(&mut self.rx) {
+                Ok(len) => Ok(Some(len)),
+                Err(e) if is_timeout(&e) => Ok(None),
+                // A signal (the operator's stop) interrupted the wait: wait out the rest.
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
+                    // Nobody listens (yet, or any more): wait out the rest of the slot rather
+                    // than spin.
+                    crate::clock::sleep_until(deadline_ns.min(monotonic_ns().saturating_add(100_000)));
+                    Ok(None)
+                }
+                Err(e) => Err(RtError::io("receiving a frame")(e)),
+            };
         }
     }
 
     fn send_tx(&mut self) -> Result<(), RtError> {
-        self.stats.frames_sent += 1;
+        self.stats.frames_sent = self.stats.frames_sent.saturating_add(1);
         match self.socket.send(&self.tx) {
             Ok(_) => Ok(()),
             Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => Ok(()),
@@ -269,11 +308,12 @@ impl NetworkPlant {
         let header = FrameHeader {
             kind: FrameKind::Shutdown,
             num_tables: self.config.num_tables as u8,
+            session: self.session,
             sequence: self.next_seq,
             timestamp_ns: monotonic_ns(),
             status: self.command_status,
         };
-        protocol::encode(&header, &[], &mut self.tx)?;
+        protocol::encode_keyed(&header, &[], self.config.key.as_ref(), &mut self.tx)?;
         self.send_tx()
     }
 
@@ -285,11 +325,12 @@ impl NetworkPlant {
         let header = FrameHeader {
             kind: FrameKind::Command,
             num_tables: self.config.num_tables as u8,
+            session: self.session,
             sequence,
             timestamp_ns: monotonic_ns(),
             status: flags,
         };
-        protocol::encode(&header, &self.payload_out, &mut self.tx)?;
+        protocol::encode_keyed(&header, &self.payload_out, self.config.key.as_ref(), &mut self.tx)?;
         match self.config.faults.action(sequence) {
             FaultAction::Send | FaultAction::Delay(_) => self.send_tx(),
             FaultAction::Drop => Ok(()),
@@ -302,6 +343,15 @@ impl NetworkPlant {
                 self.send_tx()
             }
         }
+    }
+}
+
+/// Count a datagram that did not decode.
+fn count_bad(stats: &mut LinkStats, e: &FrameError) {
+    match e {
+        FrameError::WrongVersion(_) => stats.reject(Rejection::WrongVersion),
+        e if e.is_auth() => stats.reject(Rejection::Unauthenticated),
+        _ => stats.frames_malformed = stats.frames_malformed.saturating_add(1),
     }
 }
 
@@ -361,20 +411,32 @@ impl Plant for NetworkPlant {
             self.payload_out[j * COMMAND_CHANNELS..(j + 1) * COMMAND_CHANNELS].copy_from_slice(&ch);
         }
         let sequence = self.next_seq;
-        self.next_seq += 1;
+        self.next_seq = self.next_seq.saturating_add(1);
         let sent_at = monotonic_ns();
         self.send_command(sequence)?;
-        let deadline = sent_at + self.config.reply_timeout.as_nanos() as u64;
+        let deadline =
+            sent_at.saturating_add(u64::try_from(self.config.reply_timeout.as_nanos()).unwrap_or(u64::MAX));
         let mut remote_error = false;
         let fresh = loop {
             let Some(len) = self.recv_until(deadline)? else {
                 break false;
             };
-            if let Ok(h) = protocol::decode_header(&self.rx[..len])
-                && h.kind == FrameKind::Truth
-            {
-                if protocol::decode_into(&self.rx[..len], n, &mut self.truth_in).is_ok()
-                    && h.sequence == sequence
+            let frame = &self.rx[..len];
+            let key = self.config.key.as_ref();
+            let header = match protocol::decode_header_keyed(frame, key) {
+                Ok(h) => h,
+                Err(e) => {
+                    count_bad(&mut self.stats, &e);
+                    continue;
+                }
+            };
+            if header.session != self.session {
+                self.stats.reject(Rejection::WrongSession);
+                continue;
+            }
+            if header.kind == FrameKind::Truth {
+                if protocol::decode_into_keyed(frame, key, n, &mut self.truth_in).is_ok()
+                    && header.sequence == sequence
                 {
                     for (t, chunk) in self
                         .truth
@@ -388,45 +450,43 @@ impl Plant for NetworkPlant {
                 }
                 continue;
             }
-            let header = match protocol::decode_into(&self.rx[..len], n, &mut self.payload_in) {
-                Ok(h) if h.kind == FrameKind::Measurement => h,
+            match protocol::decode_into_keyed(frame, key, n, &mut self.payload_in) {
+                Ok(h) if h.kind == FrameKind::Measurement => {}
                 Ok(_) => continue, // e.g. a late HelloAck: harmless
                 Err(_) => {
-                    self.stats.frames_malformed += 1;
+                    self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
                     continue;
                 }
-            };
-            self.stats.frames_received += 1;
-            let arrival = self.window.record(header.sequence);
+            }
             if header.sequence > sequence {
-                // Never sent: a confused peer.
-                self.stats.frames_received -= 1;
-                self.stats.frames_malformed += 1;
+                // Never sent: a confused peer. Not recorded (it would move the window).
+                self.stats.reject(Rejection::TooFarAhead);
                 continue;
             }
-            match arrival {
+            self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+            match self.window.record(header.sequence) {
                 Arrival::Duplicate => {
-                    self.stats.frames_duplicated += 1;
+                    self.stats.frames_duplicated = self.stats.frames_duplicated.saturating_add(1);
                     continue;
                 }
                 Arrival::Reordered | Arrival::TooOld => {
-                    self.stats.frames_reordered += 1;
+                    self.stats.frames_reordered = self.stats.frames_reordered.saturating_add(1);
                 }
-                Arrival::InOrder | Arrival::Gap { .. } => {}
+                Arrival::InOrder | Arrival::Gap { .. } | Arrival::TooFarAhead => {}
             }
             if header.sequence < sequence {
-                self.stats.frames_late += 1;
+                self.stats.frames_late = self.stats.frames_late.saturating_add(1);
                 continue;
             }
             remote_error = header.status & status::PLANT_ERROR != 0;
             break true;
         };
         if fresh {
-            let rtt = monotonic_ns() - sent_at;
+            let rtt = monotonic_ns().saturating_sub(sent_at);
             self.stats.rtt_last_ns = rtt;
             self.stats.rtt_max_ns = self.stats.rtt_max_ns.max(rtt);
-            self.stats.rtt_sum_ns += rtt;
-            self.stats.fresh_steps += 1;
+            self.stats.rtt_sum_ns = self.stats.rtt_sum_ns.saturating_add(rtt);
+            self.stats.fresh_steps = self.stats.fresh_steps.saturating_add(1);
             for (j, m) in self.last.iter_mut().enumerate() {
                 let mut ch = [0.0; MEASUREMENT_CHANNELS];
                 ch.copy_from_slice(
@@ -437,8 +497,8 @@ impl Plant for NetworkPlant {
             self.consecutive_stale = 0;
             self.freshness = Freshness::Fresh;
         } else {
-            self.stats.stale_steps += 1;
-            self.consecutive_stale += 1;
+            self.stats.stale_steps = self.stats.stale_steps.saturating_add(1);
+            self.consecutive_stale = self.consecutive_stale.saturating_add(1);
             self.stats.max_consecutive_stale = self.stats.max_consecutive_stale.max(self.consecutive_stale);
             self.freshness = Freshness::Stale;
         }

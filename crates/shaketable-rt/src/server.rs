@@ -11,6 +11,13 @@
 //! are answered again from the cache (status `REPLAY`) without stepping; older commands
 //! (reordered) are dropped, never applied (the plant cannot step backwards); skipped sequence
 //! numbers are counted as lost commands. Malformed datagrams are counted and dropped.
+//!
+//! Only the controller that opened the session drives the plant: the HelloAck carries a random
+//! session id; every later frame must come from the same address and port, carry that id (and,
+//! on a keyed link, a valid HMAC tag), and stay inside the sequence window. Anything else is
+//! counted in [`LinkStats`] (`frames_rejected` and its parts) and dropped: never answered,
+//! never stepped, never a reason to stop. A new Hello from another address is refused while the
+//! session is live (a frame from its controller within `session_takeover`).
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Duration;
@@ -22,10 +29,11 @@ use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::io::{TableCommand, TableMeasurement};
 
 use crate::RtError;
+use crate::auth::{LinkKey, random_session_id};
 use crate::clock::monotonic_ns;
 use crate::fault::{FaultAction, FaultPlan, corrupt};
-use crate::link_stats::{Arrival, LinkStats, SequenceWindow};
-use crate::protocol::{self, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
+use crate::link_stats::{Arrival, LinkStats, MAX_AHEAD, Rejection, SequenceWindow};
+use crate::protocol::{self, FrameError, FrameHeader, FrameKind, MAX_DATAGRAM, MAX_TABLES, status};
 
 /// Configuration of a [`PlantServer`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -34,6 +42,12 @@ pub struct ServerConfig {
     pub idle_timeout: Duration,
     /// Faults to inject into the measurement frames sent (tests only; empty by default).
     pub faults: FaultPlan,
+    /// Shared key: every frame must carry its HMAC-SHA256 tag. Required when binding an
+    /// address other than loopback.
+    pub key: Option<LinkKey>,
+    /// A Hello from another address may replace the session only after its controller has
+    /// been silent this long.
+    pub session_takeover: Duration,
 }
 
 impl Default for ServerConfig {
@@ -41,15 +55,28 @@ impl Default for ServerConfig {
         Self {
             idle_timeout: Duration::from_secs(10),
             faults: FaultPlan::default(),
+            key: None,
+            session_takeover: Duration::from_secs(1),
         }
     }
+}
+
+/// The live session: who may drive the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Session {
+    id: u64,
+    peer: SocketAddr,
+    /// The controller's Hello nonce (a repeated Hello with it is answered with the same id).
+    nonce: u64,
+    /// Last accepted frame of this session, CLOCK_MONOTONIC ns.
+    last_seen_ns: u64,
 }
 
 /// Why [`PlantServer::serve`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
-    /// A shutdown frame arrived.
+    /// A shutdown frame arrived from the session's controller.
     Shutdown,
     /// No frame for `idle_timeout`.
     IdleTimeout,
@@ -66,8 +93,11 @@ pub struct ServeSummary {
     pub sessions: u64,
     /// Why it stopped.
     pub stop_reason: StopReason,
-    /// Server-side link counters (`frames_lost` = command sequence numbers skipped).
+    /// Server-side link counters (`frames_lost` = command sequence numbers skipped;
+    /// `frames_rejected` = frames dropped because they were not the session's).
     pub link: LinkStats,
+    /// Whether frames had to carry the shared key's tag.
+    pub keyed: bool,
 }
 
 /// A plant served over UDP. All buffers are allocated in [`PlantServer::new`].
@@ -97,6 +127,7 @@ where
     sessions: u64,
     /// The session asked for truth frames and the plant has ground truth.
     want_truth: bool,
+    session: Option<Session>,
     truth_out: Vec<f64>,
     truth_tx: Vec<u8>,
 }
@@ -121,7 +152,24 @@ where
                 reason: "must be > 0".into(),
             });
         }
+        if config.session_takeover.is_zero() {
+            return Err(RtError::Config {
+                field: "session_takeover",
+                reason: "must be > 0".into(),
+            });
+        }
         let socket = UdpSocket::bind(bind).map_err(RtError::io("binding the plant server socket"))?;
+        let local = socket
+            .local_addr()
+            .map_err(RtError::io("reading the server address"))?;
+        if !local.ip().is_loopback() && config.key.is_none() {
+            return Err(RtError::Config {
+                field: "key",
+                reason: format!(
+                    "a shared link key is required to serve on {local}, which is not a loopback address"
+                ),
+            });
+        }
         let measurement_len = protocol::frame_len(FrameKind::Measurement, num_tables);
         Ok(Self {
             plant,
@@ -135,7 +183,7 @@ where
             tx: Vec::with_capacity(measurement_len),
             payload_in: vec![0.0; COMMAND_CHANNELS * num_tables],
             payload_out: vec![0.0; MEASUREMENT_CHANNELS * num_tables],
-            window: SequenceWindow::new(),
+            window: SequenceWindow::with_max_ahead(MAX_AHEAD),
             stats: LinkStats::default(),
             last_reply_seq: None,
             last_reply_status: 0,
@@ -145,6 +193,7 @@ where
             plant_errors: 0,
             sessions: 0,
             want_truth: false,
+            session: None,
             truth_out: vec![0.0; protocol::TRUTH_VALUES * num_tables],
             truth_tx: Vec::with_capacity(protocol::frame_len(FrameKind::Truth, num_tables)),
         })
@@ -174,7 +223,7 @@ where
         loop {
             let now = monotonic_ns();
             self.release_delayed(now)?;
-            let mut wait = idle_ns.saturating_sub(now - last_activity);
+            let mut wait = idle_ns.saturating_sub(now.saturating_sub(last_activity));
             if let Some((release, _)) = self.delayed_until {
                 wait = wait.min(release.saturating_sub(now));
             }
@@ -185,13 +234,18 @@ where
                 .set_read_timeout(Some(Duration::from_nanos(wait.max(1_000))))
                 .map_err(RtError::io("setting the server read timeout"))?;
             match self.socket.recv_from(&mut self.rx) {
-                Ok((len, from)) => {
-                    last_activity = monotonic_ns();
-                    if self.handle(len, from)? == Handled::Shutdown {
-                        return Ok(self.summary(StopReason::Shutdown));
-                    }
-                }
-                Err(e) if is_timeout(&e) || e.kind() == std::io::ErrorKind::ConnectionRefused => {}
+                Ok((len, from)) => match self.handle(len, from)? {
+                    Handled::Shutdown => return Ok(self.summary(StopReason::Shutdown)),
+                    // Only the session's frames (and a Hello that opens one) keep the server up.
+                    Handled::Accepted => last_activity = monotonic_ns(),
+                    Handled::Dropped => {}
+                },
+                Err(e)
+                    if is_timeout(&e)
+                        || matches!(
+                            e.kind(),
+                            std::io::ErrorKind::ConnectionRefused | std::io::ErrorKind::Interrupted
+                        ) => {}
                 Err(e) => return Err(RtError::io("receiving a frame")(e)),
             }
         }
@@ -204,61 +258,149 @@ where
             sessions: self.sessions,
             stop_reason,
             link: self.stats,
+            keyed: self.config.key.is_some(),
         }
     }
 
     fn handle(&mut self, len: usize, from: SocketAddr) -> Result<Handled, RtError> {
         let Some(frame) = self.rx.get(..len) else {
-            self.stats.frames_malformed += 1;
-            return Ok(Handled::Continue);
+            self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+            return Ok(Handled::Dropped);
         };
-        let header = match protocol::decode_into(frame, self.num_tables, &mut self.payload_in) {
+        // The header first (checksum, tag, layout); the payload only of a session's command.
+        let header = match protocol::decode_header_keyed(frame, self.config.key.as_ref()) {
+            Ok(h)
+                if matches!(
+                    h.kind,
+                    FrameKind::Command | FrameKind::Measurement | FrameKind::Truth
+                ) && usize::from(h.num_tables) != self.num_tables =>
+            {
+                self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+                return Ok(Handled::Dropped);
+            }
             Ok(h) => h,
+            Err(FrameError::WrongVersion(_)) => {
+                self.stats.reject(Rejection::WrongVersion);
+                return Ok(Handled::Dropped);
+            }
+            Err(e) if e.is_auth() => {
+                self.stats.reject(Rejection::Unauthenticated);
+                return Ok(Handled::Dropped);
+            }
             Err(_) => {
-                self.stats.frames_malformed += 1;
-                return Ok(Handled::Continue);
+                self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+                return Ok(Handled::Dropped);
             }
         };
-        self.stats.frames_received += 1;
+        let now = monotonic_ns();
+        if header.kind == FrameKind::Hello {
+            return self.hello(&header, from, now);
+        }
+        // Every other frame belongs to the live session, or to nobody.
+        let Some(session) = self.session.as_mut() else {
+            self.stats.reject(Rejection::WrongSession);
+            return Ok(Handled::Dropped);
+        };
+        if from != session.peer {
+            self.stats.reject(Rejection::Foreign);
+            return Ok(Handled::Dropped);
+        }
+        if header.session != session.id {
+            self.stats.reject(Rejection::WrongSession);
+            return Ok(Handled::Dropped);
+        }
         match header.kind {
-            FrameKind::Hello => {
-                self.window.reset();
-                self.last_reply_seq = None;
-                self.sessions += 1;
-                self.want_truth =
-                    header.status & status::WANT_TRUTH != 0 && self.plant.ground_truth(0).is_some();
-                let reply = FrameHeader {
-                    kind: FrameKind::HelloAck,
-                    num_tables: self.num_tables as u8,
-                    sequence: header.sequence,
-                    timestamp_ns: monotonic_ns(),
-                    status: 0,
-                };
-                protocol::encode(&reply, &[self.plant.period()], &mut self.tx)?;
-                self.send_tx(from)?;
+            FrameKind::Shutdown => {
+                self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+                Ok(Handled::Shutdown)
             }
-            FrameKind::Shutdown => return Ok(Handled::Shutdown),
-            FrameKind::Command => match self.window.record(header.sequence) {
-                Arrival::InOrder => self.step_and_reply(header.sequence, 0, from)?,
-                Arrival::Gap { missing } => {
-                    self.stats.frames_lost += missing;
-                    self.step_and_reply(header.sequence, status::GAP_BEFORE, from)?;
+            FrameKind::Command => {
+                if protocol::payload(frame, &mut self.payload_in).is_err() {
+                    self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+                    return Ok(Handled::Dropped);
                 }
-                Arrival::Duplicate => {
-                    self.stats.frames_duplicated += 1;
-                    if self.last_reply_seq == Some(header.sequence) {
-                        self.reply(header.sequence, self.last_reply_status | status::REPLAY, from)?;
+                let arrival = self.window.record(header.sequence);
+                if arrival == Arrival::TooFarAhead {
+                    self.stats.reject(Rejection::TooFarAhead);
+                    return Ok(Handled::Dropped);
+                }
+                session.last_seen_ns = now;
+                self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+                match arrival {
+                    Arrival::InOrder => self.step_and_reply(header.sequence, 0, from)?,
+                    Arrival::Gap { missing } => {
+                        self.stats.frames_lost = self.stats.frames_lost.saturating_add(missing);
+                        self.step_and_reply(header.sequence, status::GAP_BEFORE, from)?;
                     }
+                    Arrival::Duplicate => {
+                        self.stats.frames_duplicated = self.stats.frames_duplicated.saturating_add(1);
+                        if self.last_reply_seq == Some(header.sequence) {
+                            self.reply(header.sequence, self.last_reply_status | status::REPLAY, from)?;
+                        }
+                    }
+                    Arrival::Reordered | Arrival::TooOld => {
+                        self.stats.frames_reordered = self.stats.frames_reordered.saturating_add(1);
+                    }
+                    Arrival::TooFarAhead => {}
                 }
-                Arrival::Reordered | Arrival::TooOld => self.stats.frames_reordered += 1,
-            },
+                Ok(Handled::Accepted)
+            }
             // Frames a server should never receive.
-            FrameKind::Measurement | FrameKind::HelloAck | FrameKind::Truth => {
-                self.stats.frames_received -= 1;
-                self.stats.frames_malformed += 1;
+            FrameKind::Measurement | FrameKind::HelloAck | FrameKind::Truth | FrameKind::Hello => {
+                self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+                Ok(Handled::Dropped)
             }
         }
-        Ok(Handled::Continue)
+    }
+
+    /// A Hello: opens a session when none is live (or its controller has been silent for
+    /// `session_takeover`); repeated by the session's controller with the same nonce, it is
+    /// answered again with the same id; from anyone else while the session is live, dropped.
+    fn hello(&mut self, header: &FrameHeader, from: SocketAddr, now: u64) -> Result<Handled, RtError> {
+        let takeover_ns = self.config.session_takeover.as_nanos().min(u128::from(u64::MAX)) as u64;
+        let id = match self.session {
+            Some(s) if s.peer == from && s.nonce == header.sequence => s.id,
+            Some(s) if s.peer != from && now.saturating_sub(s.last_seen_ns) < takeover_ns => {
+                self.stats.reject(Rejection::WrongSession);
+                return Ok(Handled::Dropped);
+            }
+            _ => {
+                let id = random_session_id().map_err(|e| RtError::Random(e.to_string()))?;
+                self.window.reset();
+                self.last_reply_seq = None;
+                self.sessions = self.sessions.saturating_add(1);
+                self.want_truth =
+                    header.status & status::WANT_TRUTH != 0 && self.plant.ground_truth(0).is_some();
+                id
+            }
+        };
+        self.session = Some(Session {
+            id,
+            peer: from,
+            nonce: header.sequence,
+            last_seen_ns: now,
+        });
+        self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+        let reply = FrameHeader {
+            kind: FrameKind::HelloAck,
+            num_tables: self.num_tables as u8,
+            session: id,
+            sequence: header.sequence,
+            timestamp_ns: monotonic_ns(),
+            status: 0,
+        };
+        protocol::encode_keyed(
+            &reply,
+            &[self.plant.period()],
+            self.config.key.as_ref(),
+            &mut self.tx,
+        )?;
+        self.send_tx(from)?;
+        Ok(Handled::Accepted)
+    }
+
+    fn session_id(&self) -> u64 {
+        self.session.map_or(0, |s| s.id)
     }
 
     fn step_and_reply(&mut self, sequence: u64, mut flags: u32, from: SocketAddr) -> Result<(), RtError> {
@@ -267,11 +409,11 @@ where
             ch.copy_from_slice(&self.payload_in[j * COMMAND_CHANNELS..(j + 1) * COMMAND_CHANNELS]);
             *c = TableCommand::from_channels(&ch);
         }
-        self.steps += 1;
+        self.steps = self.steps.saturating_add(1);
         match self.plant.step(&self.commands, &mut self.measurements) {
             Ok(()) => self.last_good.copy_from_slice(&self.measurements),
             Err(_) => {
-                self.plant_errors += 1;
+                self.plant_errors = self.plant_errors.saturating_add(1);
                 flags |= status::PLANT_ERROR;
             }
         }
@@ -303,12 +445,18 @@ where
         let header = FrameHeader {
             kind: FrameKind::Truth,
             num_tables: self.num_tables as u8,
+            session: self.session_id(),
             sequence,
             timestamp_ns: monotonic_ns(),
             status: 0,
         };
-        protocol::encode(&header, &self.truth_out, &mut self.truth_tx)?;
-        self.stats.frames_sent += 1;
+        protocol::encode_keyed(
+            &header,
+            &self.truth_out,
+            self.config.key.as_ref(),
+            &mut self.truth_tx,
+        )?;
+        self.stats.frames_sent = self.stats.frames_sent.saturating_add(1);
         send_ignoring_refused(&self.socket, &self.truth_tx, to)
     }
 
@@ -316,11 +464,12 @@ where
         let header = FrameHeader {
             kind: FrameKind::Measurement,
             num_tables: self.num_tables as u8,
+            session: self.session_id(),
             sequence,
             timestamp_ns: monotonic_ns(),
             status: flags,
         };
-        protocol::encode(&header, &self.payload_out, &mut self.tx)?;
+        protocol::encode_keyed(&header, &self.payload_out, self.config.key.as_ref(), &mut self.tx)?;
         match self.config.faults.action(sequence) {
             FaultAction::Send => self.send_tx(to),
             FaultAction::Drop => Ok(()),
@@ -335,12 +484,12 @@ where
             FaultAction::Delay(ns) => {
                 // One delayed frame at a time; a newer delay flushes the older one first.
                 if let Some((_, addr)) = self.delayed_until.take() {
-                    self.stats.frames_sent += 1;
+                    self.stats.frames_sent = self.stats.frames_sent.saturating_add(1);
                     let _ = self.socket.send_to(&self.delayed, addr);
                 }
                 self.delayed.clear();
                 self.delayed.extend_from_slice(&self.tx);
-                self.delayed_until = Some((monotonic_ns() + ns, to));
+                self.delayed_until = Some((monotonic_ns().saturating_add(ns), to));
                 Ok(())
             }
         }
@@ -351,21 +500,25 @@ where
             && now >= release
         {
             self.delayed_until = None;
-            self.stats.frames_sent += 1;
+            self.stats.frames_sent = self.stats.frames_sent.saturating_add(1);
             send_ignoring_refused(&self.socket, &self.delayed, addr)?;
         }
         Ok(())
     }
 
     fn send_tx(&mut self, to: SocketAddr) -> Result<(), RtError> {
-        self.stats.frames_sent += 1;
+        self.stats.frames_sent = self.stats.frames_sent.saturating_add(1);
         send_ignoring_refused(&self.socket, &self.tx, to)
     }
 }
 
 #[derive(Debug, PartialEq, Eq)]
 enum Handled {
-    Continue,
+    /// A frame of the session (or a Hello that opened or repeated it).
+    Accepted,
+    /// Counted and dropped.
+    Dropped,
+    /// The session's controller asked to stop.
     Shutdown,
 }
 

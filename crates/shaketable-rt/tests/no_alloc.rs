@@ -68,9 +68,11 @@ fn the_per_tick_paths_do_not_allocate() {
     let mut bytes = Vec::with_capacity(1024);
     let payload = vec![0.25; 72];
     let mut decoded = vec![0.0; 72];
+    let key = shaketable_rt::LinkKey::new(b"a test key of more than 16 bytes").unwrap();
     let header = FrameHeader {
         kind: FrameKind::Measurement,
         num_tables: 2,
+        session: 0,
         sequence: 1,
         timestamp_ns: 0,
         status: 0,
@@ -88,6 +90,8 @@ fn the_per_tick_paths_do_not_allocate() {
             interlock.check(&input).unwrap();
             protocol::encode(&header, &payload, &mut bytes).unwrap();
             protocol::decode_into(&bytes, 2, &mut decoded).unwrap();
+            protocol::encode_keyed(&header, &payload, Some(&key), &mut bytes).unwrap();
+            protocol::decode_into_keyed(&bytes, Some(&key), 2, &mut decoded).unwrap();
             timing.record(k * 1_000, 500, false);
         }
     });
@@ -98,6 +102,8 @@ fn the_per_tick_paths_do_not_allocate() {
         "127.0.0.1:0",
         ServerConfig {
             idle_timeout: Duration::from_secs(5),
+            // Keyed: the HMAC of every frame is inside the measured step too.
+            key: Some(key.clone()),
             ..Default::default()
         },
     )
@@ -108,6 +114,7 @@ fn the_per_tick_paths_do_not_allocate() {
         addr,
         NetworkPlantConfig {
             reply_timeout: Duration::from_secs(1),
+            key: Some(key),
             ..Default::default()
         },
     )

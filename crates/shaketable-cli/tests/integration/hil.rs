@@ -306,6 +306,7 @@ fn run_fault(
         ServerConfig {
             idle_timeout: Duration::from_secs(5),
             faults: link_faults,
+            ..ServerConfig::default()
         },
     )
     .unwrap();

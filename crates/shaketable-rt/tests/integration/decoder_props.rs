@@ -11,6 +11,7 @@ fn valid_frame(seq: u64, status: u32, values: &[f64]) -> Vec<u8> {
         &FrameHeader {
             kind: FrameKind::Measurement,
             num_tables: 2,
+            session: 0,
             sequence: seq,
             timestamp_ns: seq.wrapping_mul(1_000_000),
             status,
@@ -40,10 +41,14 @@ proptest! {
     fn arbitrary_bytes_behind_a_valid_magic_and_version_never_panic(
         tail in proptest::collection::vec(any::<u8>(), 0..800),
     ) {
-        let mut bytes = b"STBL\x01\x00".to_vec();
+        let mut bytes = b"STBL".to_vec();
+        bytes.extend_from_slice(&protocol::VERSION.to_le_bytes());
         bytes.extend_from_slice(&tail);
         let mut out = [0.0; 72];
         let _ = protocol::decode_into(&bytes, 2, &mut out);
+        // Keyed decoding goes through the tag check too.
+        let key = protocol::LinkKey::new(b"a property-test key").unwrap();
+        let _ = protocol::decode_into_keyed(&bytes, Some(&key), 2, &mut out);
     }
 
     #[test]

@@ -212,6 +212,7 @@ fn serve(plant: LagPlant, faults: FaultPlan) -> (SocketAddr, JoinHandle<LagPlant
     let config = ServerConfig {
         idle_timeout: Duration::from_secs(5),
         faults,
+        ..ServerConfig::default()
     };
     let mut server = PlantServer::new(plant, "127.0.0.1:0", config).unwrap();
     let addr = server.local_addr().unwrap();

@@ -15,10 +15,10 @@ use shaketable_rt::{
     ServerConfig, StopReason,
 };
 
-const STEPS: usize = 1_000;
+pub(crate) const STEPS: usize = 1_000;
 
 /// Run the fixture controller for `STEPS` steps on any plant and record every measurement.
-fn closed_loop<P>(plant: &mut P) -> Vec<[TableMeasurement; 2]>
+pub(crate) fn closed_loop<P>(plant: &mut P) -> Vec<[TableMeasurement; 2]>
 where
     P: Plant<Command = TableCommand, Measurement = TableMeasurement>,
     P::Error: std::fmt::Debug,
@@ -147,6 +147,7 @@ fn garbage_datagrams_are_counted_and_never_stop_the_server() {
         &FrameHeader {
             kind: FrameKind::Command,
             num_tables: 1, // wrong table count for a dual-table server
+            session: 0,
             sequence: 1,
             timestamp_ns: 0,
             status: 0,
@@ -172,7 +173,17 @@ fn garbage_datagrams_are_counted_and_never_stop_the_server() {
 
 #[test]
 fn a_table_count_mismatch_is_refused_at_the_handshake() {
-    let (addr, server) = start_server(LagPlant::new(&[0.01]));
+    let mut server = PlantServer::new(
+        LagPlant::new(&[0.01]),
+        "127.0.0.1:0",
+        ServerConfig {
+            idle_timeout: Duration::from_millis(300),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let addr = server.local_addr().unwrap();
+    let server = std::thread::spawn(move || server.serve().unwrap());
     let err = NetworkPlant::connect(
         addr,
         NetworkPlantConfig {
@@ -193,18 +204,24 @@ fn a_table_count_mismatch_is_refused_at_the_handshake() {
         ),
         "{err}"
     );
+    // A Shutdown from another socket (outside the session) does not stop the server: it stops
+    // on its idle timeout, having counted the frame as foreign.
     let raw = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut bytes = Vec::new();
     let shutdown = FrameHeader {
         kind: FrameKind::Shutdown,
         num_tables: 1,
+        session: 0,
         sequence: 0,
         timestamp_ns: 0,
         status: 0,
     };
     protocol::encode(&shutdown, &[], &mut bytes).unwrap();
     raw.send_to(&bytes, addr).unwrap();
-    assert_eq!(server.join().unwrap().stop_reason, StopReason::Shutdown);
+    let summary = server.join().unwrap();
+    assert_eq!(summary.stop_reason, StopReason::IdleTimeout);
+    assert_eq!(summary.link.frames_foreign, 1);
+    assert_eq!(summary.link.frames_rejected, 1);
 }
 
 #[test]

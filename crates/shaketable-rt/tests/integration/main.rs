@@ -7,3 +7,4 @@ mod common;
 mod decoder_props;
 mod faults;
 mod loopback;
+mod session;
