@@ -29,6 +29,7 @@ use serde::Serialize;
 
 use crate::control::interlock::{
     InterlockError, InterlockInput, InterlockParams, SafetySupervisor, SupervisorMode, TimingFlags, Trip,
+    TripCause,
 };
 use crate::io::{GroundTruth, SupervisedPlant, TableCommand, TableMeasurement, TrueState};
 use crate::kinematics::DofMatrices;
@@ -156,6 +157,8 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     trip: Option<TripReport>,
     pose_source: PoseSource,
     k: usize,
+    /// The operator asked to stop: the next tick trips `OperatorStop` (unless tripped already).
+    stop_requested: bool,
 }
 
 impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
@@ -214,6 +217,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             trip: None,
             pose_source: PoseSource::Truth,
             k: 0,
+            stop_requested: false,
             controller,
             setup,
         })
@@ -297,7 +301,19 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                 link,
                 timing,
             };
-            if let Some(trip) = supervisor.check(&input, &self.ramp_from)? {
+            let mut tripped = supervisor.check(&input, &self.ramp_from)?;
+            if tripped.is_none() && self.stop_requested {
+                let stop = Trip {
+                    cause: TripCause::OperatorStop,
+                    table: None,
+                    channel: None,
+                    value: 0.0,
+                    limit: 0.0,
+                    time_s: t,
+                };
+                tripped = Some(supervisor.trip_external(stop, &self.ramp_from)?);
+            }
+            if let Some(trip) = tripped {
                 self.trip = Some(TripReport {
                     trip,
                     sample: k,
@@ -392,6 +408,13 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             }
         }
         report.ramp_sync_error_max = worst.into();
+    }
+
+    /// Ask the run to stop as an operator does: at the end of the next tick the interlock
+    /// latches an `OperatorStop` trip (unless a trip is latched already) and the synchronized
+    /// ramp-down starts, as for any trip. No effect on an unsupervised run. Allocation-free.
+    pub fn request_stop(&mut self) {
+        self.stop_requested = true;
     }
 
     /// Controller periods ticked so far.
@@ -593,6 +616,53 @@ mod tests {
             assert_eq!(rec_a.tables[t].valve_command, rec_b.tables[t].valve_command);
         }
         assert_eq!(metrics_a, metrics_b);
+    }
+
+    #[test]
+    fn an_operator_stop_trips_at_the_next_tick_and_ramps_both_tables_to_rest() {
+        // Reference: the same run without the stop (same plant, same controller) up to the stop
+        // sample, which the stop must not change; after it, the ramp of T_r = 0.2 s to rest.
+        let params = plant_params();
+        let dt = params.period;
+        let n = 1000;
+        let stop_at = 300;
+        let mut setup = SupervisedSetup::paper_defaults(
+            dt,
+            MultiTablePlant::try_new(params.clone())
+                .unwrap()
+                .dof_matrices()
+                .clone(),
+        );
+        setup.ramp_s = 0.2;
+        let mut free_plant = MultiTablePlant::try_new(params.clone()).unwrap();
+        let (free, _, free_trip) =
+            run_supervised(&mut free_plant, controller(n, dt), setup.clone(), &mut |_| {}).unwrap();
+        assert!(free_trip.is_none());
+        let mut plant = MultiTablePlant::try_new(params).unwrap();
+        let mut sup = Supervised::new(controller(n, dt), setup, dt).unwrap();
+        sup.start(&mut plant).unwrap();
+        loop {
+            if sup.ticks() == stop_at {
+                sup.request_stop();
+            }
+            if sup.tick(&mut plant, TimingFlags::default()).unwrap() == TickStatus::Done {
+                break;
+            }
+        }
+        let trip = *sup.trip().expect("the stop latches a trip");
+        assert_eq!(trip.trip.cause, TripCause::OperatorStop);
+        assert_eq!(trip.sample, stop_at);
+        assert_eq!(trip.trip.channel_name(), "-");
+        let rec = sup.recording();
+        for t in 0..2 {
+            assert_eq!(rec.tables[t].pose[..stop_at], free.tables[t].pose[..stop_at]);
+        }
+        let rest = trip.rest_time_s.expect("the ramp reaches rest");
+        assert!(
+            (rest - stop_at as f64 * dt - 0.2).abs() < 1.5 * dt,
+            "rest at {rest}"
+        );
+        assert!(trip.ramp_sync_error_max.z < 2e-3);
     }
 
     #[test]

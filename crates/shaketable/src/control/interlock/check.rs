@@ -71,6 +71,12 @@ impl Interlock {
         self.trip.is_some()
     }
 
+    /// Latch `trip` from outside the checks (e.g. the operator's stop) unless a trip is already
+    /// latched; returns the latched trip (the first one wins, as for checked trips).
+    pub fn latch(&mut self, trip: Trip) -> Trip {
+        *self.trip.get_or_insert(trip)
+    }
+
     /// Clear the latch and the per-table memory (operator acknowledgement).
     pub fn reset(&mut self) {
         self.trip = None;

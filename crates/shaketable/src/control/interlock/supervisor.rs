@@ -75,6 +75,20 @@ impl SafetySupervisor {
         Ok(trip)
     }
 
+    /// Trip from outside the checks (the operator's stop): latch `trip` unless one is latched and
+    /// start the ramp from `reference_in_force`, exactly as a checked trip does.
+    pub fn trip_external(
+        &mut self,
+        trip: Trip,
+        reference_in_force: &[DofVec],
+    ) -> Result<Trip, InterlockError> {
+        let latched = self.interlock.latch(trip);
+        if !self.ramp.is_active() {
+            self.ramp.start(latched.time_s, reference_in_force)?;
+        }
+        Ok(latched)
+    }
+
     /// The latched trip.
     pub fn trip(&self) -> Option<&Trip> {
         self.interlock.trip()

@@ -44,6 +44,9 @@ pub enum TripCause {
     ControllerOverrun,
     /// A command was NaN or infinite (`channel` = command wire index, 0..12).
     CommandNotFinite,
+    /// The operator asked the run to stop (SIGINT/SIGTERM to `control`): not a limit, but the
+    /// same synchronized ramp-down.
+    OperatorStop,
 }
 
 /// A latched interlock trip: what, where, how much, when.
@@ -84,7 +87,7 @@ impl Trip {
             }
             BalancePressureLow | BalancePressureHigh => format!("balance.{ch}"),
             CommandNotFinite => command_channel_name(ch),
-            LinkLoss | LateFrames | ControllerOverrun => "-".to_string(),
+            LinkLoss | LateFrames | ControllerOverrun | OperatorStop => "-".to_string(),
         }
     }
 }
