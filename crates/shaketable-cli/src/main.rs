@@ -4,11 +4,13 @@ mod cmd;
 mod csv_input;
 mod jobs;
 mod limits;
+mod link_args;
 mod output;
 mod plot;
 mod progress;
 mod report;
 mod scenario_io;
+mod stop_signal;
 
 use clap::{Parser, Subcommand};
 
@@ -21,8 +23,10 @@ use clap::{Parser, Subcommand};
     about,
     long_about = None,
     after_help = "Exit status: 0 when everything ran to the end; 3 when a run completed (report written) \
-but a controller variant tripped the safety interlocks (`run`, `control`); 1 on errors (bad \
-input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument, a flag's value outside its range)."
+but a controller variant tripped the safety interlocks (`run`, `control`; for `control` also after an \
+operator stop by SIGINT/SIGTERM or a lost plant server); 1 on errors (bad \
+input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument, a flag's value outside its range); \
+128 + the signal number when `control` gets a second SIGINT/SIGTERM during its ramp-down."
 )]
 struct Cli {
     #[command(subcommand)]

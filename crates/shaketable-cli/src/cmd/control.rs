@@ -6,6 +6,12 @@
 //! supervised run (`experiment::supervised::Supervised::tick`); only the plant is remote. The
 //! plant server steps once per command frame, so with the same scenario and seed the numbers
 //! equal the offline run's unless frames are lost.
+//!
+//! Stopping: SIGINT/SIGTERM trips the interlock with `operator_stop` (the same synchronized
+//! ramp-down as any trip), then Shutdown is sent and the full report written (exit 3); a second
+//! signal exits at once. A plant server that dies mid-run trips `link_loss` after the
+//! interlock's stale-tick count; the ramp is commanded (to nobody, but recorded) and the report
+//! written with the metrics up to the loss (exit 3).
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -22,11 +28,10 @@ use shaketable::experiment::supervised::{
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
-use shaketable_rt::{
-    FixedRateLoop, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, RtError, TimingSummary,
-};
+use shaketable_rt::{FixedRateLoop, LinkStats, LoopConfig, NetworkPlantConfig, RtError, TimingSummary};
 
 use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
+use crate::link_args::LinkArgs;
 use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
 use crate::report;
 use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
@@ -39,6 +44,8 @@ pub struct Args {
     /// Address of the plant server (`shaketable plant-server`) or DAQ speaking the protocol.
     #[arg(long)]
     pub plant: String,
+    #[command(flatten)]
+    pub link: LinkArgs,
     /// Output directory for the CSV of every channel and `report.md` (default: `out/<scenario>-hil`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -155,7 +162,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         record_every: scn.record_every,
     };
     let mut sup = Supervised::new(controller, supervised_setup, dt).context("interlock parameters")?;
-    let mut net = NetworkPlant::connect(
+    // From here on SIGINT/SIGTERM is an operator's stop, not an abrupt end.
+    crate::stop_signal::install()?;
+    // With the interlock's link-loss trip on, a dead link is the interlock's to handle: the
+    // network plant holds the last measurement and the ramp runs to its end (bounded by the
+    // ramp duration). Without it (--no-timing-trips) the plant gives up after 1000 stale steps.
+    let link_trip_on = (1..u32::MAX).contains(&interlock.max_consecutive_stale);
+    let mut net = args.link.open(
         args.plant.as_str(),
         NetworkPlantConfig {
             num_tables: scn.plant.num_tables,
@@ -165,10 +178,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 REALTIME_REPLY_TIMEOUT_US
             })),
             want_truth: true,
+            fail_after_consecutive_stale: if link_trip_on {
+                None
+            } else {
+                NetworkPlantConfig::default().fail_after_consecutive_stale
+            },
             ..NetworkPlantConfig::default()
         },
-    )
-    .with_context(|| format!("cannot reach the plant at {}", args.plant))?;
+    )?;
     if (net.period() - dt).abs() > 1e-12 * dt {
         bail!(
             "the plant at {} runs at {} s per step but the scenario's controller period is {} s",
@@ -200,6 +217,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let timing = TimingFlags {
                 consecutive_overruns: tick.consecutive_overruns,
             };
+            if crate::stop_signal::requested() {
+                sup.request_stop();
+            }
             match sup.tick(&mut net, timing) {
                 Ok(TickStatus::Continue) => {
                     if sup.is_tripped() {

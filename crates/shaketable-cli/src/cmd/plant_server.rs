@@ -2,6 +2,10 @@
 //!
 //! One controller period per command frame (docs/protocol.md); it sends the plant's ground truth
 //! too when the controller asks for it (`Truth` frames), so `control` can score true poses.
+//!
+//! Only the controller that opened the session drives the plant; every other frame is counted
+//! and dropped (the summary says how many, and why). Beyond loopback the link key is required;
+//! listening on every interface (0.0.0.0, [::]) prints a warning.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -11,6 +15,7 @@ use anyhow::Context;
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable_rt::{PlantServer, ServerConfig};
 
+use crate::link_args::LinkArgs;
 use crate::output::{Format, print_json, read_text};
 use crate::scenario_io::{Overrides, from_text};
 
@@ -18,8 +23,11 @@ use crate::scenario_io::{Overrides, from_text};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Address to listen on (UDP). Port 0 picks a free port; the bound address is printed.
+    /// An address other than loopback needs the link key (--link-key-file or --link-key-env).
     #[arg(long, default_value = "127.0.0.1:9000")]
     pub bind: String,
+    #[command(flatten)]
+    pub link: LinkArgs,
     /// Plant parameters (TOML, the `PlantParams` fields) or a scenario file (its `[plant]` table
     /// and seed are used). Default: the paper's dual-table plant.
     pub config: Option<PathBuf>,
@@ -85,8 +93,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let params = plant_params(args.config.as_deref(), args.seed)?;
     let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
+    let key = args.link.key()?;
+    let addrs: Vec<std::net::SocketAddr> = std::net::ToSocketAddrs::to_socket_addrs(args.bind.as_str())
+        .with_context(|| format!("--bind {}: not an address", args.bind))?
+        .collect();
+    if key.is_none()
+        && let Some(open) = addrs.iter().find(|a| !a.ip().is_loopback())
+    {
+        anyhow::bail!(
+            "--bind {}: {open} is reachable beyond this machine, so the link needs a shared key: \
+give --link-key-file PATH (or --link-key-env VAR) here and the same key to `control`",
+            args.bind
+        );
+    }
+    if let Some(any) = addrs.iter().find(|a| a.ip().is_unspecified()) {
+        eprintln!(
+            "warning: listening on every interface ({}): any host that reaches this port can send \
+frames; only those tagged with the link key are accepted",
+            any.ip()
+        );
+    }
+    if let Some(k) = &key {
+        eprintln!(
+            "link key: sha256 {}.. (the same at both ends when the keys agree)",
+            k.fingerprint()
+        );
+    }
     let config = ServerConfig {
         idle_timeout: Duration::from_secs_f64(args.idle_timeout),
+        key,
         ..ServerConfig::default()
     };
     let mut server = PlantServer::new(plant, args.bind.as_str(), config)
@@ -100,14 +135,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = server.serve().context("plant server")?;
     match args.format {
         Format::Json => print_json(&summary)?,
-        _ => println!(
-            "stopped ({:?}): {} steps, {} plant errors, {} sessions, {} malformed frames",
-            summary.stop_reason,
-            summary.steps,
-            summary.plant_errors,
-            summary.sessions,
-            summary.link.frames_malformed
-        ),
+        _ => {
+            let l = &summary.link;
+            println!(
+                "stopped ({:?}): {} steps, {} plant errors, {} sessions, {} malformed frames, {} frames dropped",
+                summary.stop_reason,
+                summary.steps,
+                summary.plant_errors,
+                summary.sessions,
+                l.frames_malformed,
+                l.frames_rejected
+            );
+            if l.frames_rejected > 0 {
+                println!(
+                    "dropped: {} from other senders, {} of other sessions, {} failed authentication, {} far ahead of the sequence, {} of another protocol version",
+                    l.frames_foreign,
+                    l.frames_wrong_session,
+                    l.frames_unauthenticated,
+                    l.frames_too_far_ahead,
+                    l.frames_wrong_version
+                );
+            }
+        }
     }
     Ok(())
 }
