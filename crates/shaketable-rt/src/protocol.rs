@@ -489,6 +489,37 @@ mod tests {
     }
 
     #[test]
+    fn the_layout_table_of_docs_protocol_md_is_the_encoded_one() {
+        // Each fixed field's (offset, size) as documented, against where `encode` puts it.
+        let doc = include_str!("../../../docs/protocol.md");
+        let row = |field: &str| -> (usize, usize) {
+            let line = doc
+                .lines()
+                .find(|l| l.contains(&format!("| `{field}` |")))
+                .unwrap_or_else(|| panic!("docs/protocol.md has no row for `{field}`"));
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            (cells[1].parse().unwrap(), cells[2].parse().unwrap())
+        };
+        let fields = [
+            ("magic", 0, 4),
+            ("version", 4, 2),
+            ("kind", 6, 1),
+            ("num_tables", 7, 1),
+            ("session", 8, 8),
+            ("sequence", 16, 8),
+            ("timestamp_ns", 24, 8),
+            ("status", 32, 4),
+            ("payload_len", 36, 4),
+        ];
+        for (field, offset, size) in fields {
+            assert_eq!(row(field), (offset, size), "`{field}`");
+        }
+        assert_eq!(HEADER_LEN, 40);
+        assert!(doc.contains("| 40+8k | 4 | `crc32` |") && doc.contains("| 44+8k | 32 | `tag` |"));
+        assert!(doc.contains(&format!("| `u16` = {VERSION} |")));
+    }
+
+    #[test]
     fn keyed_frames_are_checked_and_each_key_mismatch_has_its_own_error() {
         let key = LinkKey::new(b"0123456789abcdef0123").unwrap();
         let other = LinkKey::new(b"fedcba98765432100123").unwrap();

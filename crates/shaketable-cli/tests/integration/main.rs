@@ -4,6 +4,7 @@ mod analysis_cli;
 mod bad_inputs;
 mod examples_golden;
 mod hil;
+mod link_safety;
 mod parallel_jobs;
 mod run_interlocks;
 mod run_observer_choice;
