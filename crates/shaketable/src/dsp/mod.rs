@@ -5,6 +5,7 @@ pub mod c2d;
 pub mod filter;
 pub mod nelder_mead;
 pub mod poly;
+pub mod resample;
 pub mod tf;
 
 pub use c2d::ContinuousTf;
