@@ -5,13 +5,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use shaketable::control::dof_state::DofState;
+use shaketable::experiment::drive_check::DriveLimits;
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::recording::decimation_for;
-use shaketable::experiment::reference::{assemble, signal_trajectory};
+use shaketable::experiment::reference::{SignalSource, build_reference, record_drive_samples};
 use shaketable::experiment::scenario::{MAX_DURATION_S, ScenarioSpec, SignalSpec};
 use shaketable::plant::PlantParams;
+use shaketable::signals::drive::parse_drive_csv;
 use shaketable::signals::record::{Record, parse_record};
-use shaketable::types::N_DOF;
+use shaketable::types::{Dof, N_DOF};
 
 use crate::output::read_text;
 
@@ -149,29 +151,25 @@ pub fn from_text(
             spec.duration_s
         );
     }
-    let mut trajectories = Vec::new();
-    let mut records = Vec::new();
-    let mut tracked = [false; N_DOF];
-    for (dof, signal) in spec.references() {
-        let record = match &signal {
-            SignalSpec::Record { file, .. } => {
-                let path = dir.join(file);
-                let text = read_text(&path).with_context(|| format!("{source}: reference.{}", dof.name()))?;
-                let record = parse_record(&text, &path.display().to_string(), None)?;
-                check_record_memory(&record, &path, dt)?;
-                Some(record)
-            }
-            _ => None,
-        };
-        let t = signal_trajectory(dof, &signal, n, dt, spec.seed, record.as_ref())
-            .with_context(|| format!("{source}: cannot build the reference"))?;
-        tracked[dof.index()] = true;
-        if let Some(r) = record {
-            records.push((dof.index(), r));
-        }
-        trajectories.push((dof, t));
+    let sources = load_sources(&spec, dir, dt, source)?;
+    let limits = DriveLimits::new(&plant, &spec.interlock.params(dt));
+    let built = build_reference(&spec, n, dt, &sources, &limits)
+        .with_context(|| format!("{source}: cannot build the reference"))?;
+    for note in &built.notes {
+        eprintln!("note: {note}");
     }
-    let reference: std::sync::Arc<[DofState]> = assemble(n, &trajectories).into();
+    let mut tracked = [false; N_DOF];
+    for (dof, _) in spec.references() {
+        tracked[dof.index()] = true;
+    }
+    let records = sources
+        .into_iter()
+        .filter_map(|(dof, s)| match s {
+            SignalSource::Record(r) => Some((dof.index(), r)),
+            SignalSource::Drive(_) => None,
+        })
+        .collect();
+    let reference: std::sync::Arc<[DofState]> = built.states.into();
     let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
         spec,
@@ -240,15 +238,47 @@ pub fn slug(name: &str) -> String {
     s.trim_matches('-').to_string()
 }
 
-/// Refuse a record whose drive at controller period `dt` (the whole record resampled, its
-/// 5 s pads, about 16 vectors while it is made) would need more memory than the limit.
-pub fn check_record_memory(record: &Record, path: &Path, dt: f64) -> anyhow::Result<()> {
-    let samples = (record.duration() + 2.0 * 5.0) / dt;
+/// Read the files of the scenario's `signal = "record"` and `signal = "drive"` references
+/// (paths relative to `dir`), each checked for memory at controller period `dt`.
+pub fn load_sources(
+    spec: &ScenarioSpec,
+    dir: &Path,
+    dt: f64,
+    source: &str,
+) -> anyhow::Result<Vec<(Dof, SignalSource)>> {
+    let mut out = Vec::new();
+    for (dof, signal) in spec.references() {
+        let (SignalSpec::Record { file, .. } | SignalSpec::Drive { file, .. }) = &signal else {
+            continue;
+        };
+        let path = dir.join(file);
+        let field = format!("{source}: reference.{}.file", dof.name());
+        let text = read_text(&path).with_context(|| field.clone())?;
+        let name = path.display().to_string();
+        let loaded = if let SignalSpec::Record { .. } = signal {
+            let record = parse_record(&text, &name, None).with_context(|| field.clone())?;
+            let samples = record_drive_samples(&record, &signal, dt).unwrap_or(f64::INFINITY);
+            check_drive_memory(&path, record.duration(), samples, dt)?;
+            SignalSource::Record(record)
+        } else {
+            let drive = parse_drive_csv(&text, &name).with_context(|| field.clone())?;
+            let seconds = (drive.len() - 1) as f64 * drive.dt;
+            check_drive_memory(&path, seconds, seconds / dt + 1.0, dt)?;
+            SignalSource::Drive(drive)
+        };
+        out.push((dof, loaded));
+    }
+    Ok(out)
+}
+
+/// Refuse a drive of `samples` at `dt` from the file at `path` (`seconds` long as read) whose
+/// making (about 16 vectors) would need more memory than the limit.
+fn check_drive_memory(path: &Path, seconds: f64, samples: f64, dt: f64) -> anyhow::Result<()> {
     crate::limits::check_memory(
         &format!(
-            "the drive of record {} ({} s at {} s per period)",
+            "the drive of {} ({} s at {} s per period)",
             path.display(),
-            shaketable::limits::num(record.duration()),
+            shaketable::limits::num(seconds),
             shaketable::limits::num(dt)
         ),
         samples * 16.0 * 8.0,

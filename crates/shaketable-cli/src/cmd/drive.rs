@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use shaketable::signals::drive::{Axis, DriveParams, DriveReport, Scaling, TableLimits, generate_drive};
+use shaketable::signals::drive::{
+    Axis, DriveError, DriveParams, DriveReport, Scaling, TableLimits, generate_drive,
+};
 use shaketable::units::G;
 
 use crate::csv_input::write_columns;
@@ -147,8 +149,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         samples as f64 * 16.0 * 8.0,
         "use a shorter --pad or a longer --dt",
     )?;
-    let drive =
-        generate_drive(&rec.accel_ms2(), rec.dt, &params).with_context(|| format!("drive from {source}"))?;
+    let drive = generate_drive(&rec.accel_ms2(), rec.dt, &params)
+        .map_err(|e| match e {
+            DriveError::LimitExceeded { .. } => {
+                anyhow::anyhow!("{e} (--scale or --target-pga), or --fit scales it down")
+            }
+            other => other.into(),
+        })
+        .with_context(|| format!("drive from {source}"))?;
     let tr = &drive.trajectory;
     let t = tr.times();
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -10,12 +10,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
-use shaketable::experiment::scenario::{ScenarioSpec, SignalSpec, SyncLaw};
+use shaketable::experiment::reference::SignalSource;
+use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{
     SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, asmc_fair_start, store, tune_manual,
     tune_optimize,
 };
-use shaketable::signals::record::{Record, parse_record};
 use shaketable::types::Dof;
 
 use crate::jobs::JobsArg;
@@ -95,22 +95,11 @@ struct Report {
     out: Option<String>,
 }
 
-fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, Record)>> {
+fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, SignalSource)>> {
     let dir = scenario.parent().unwrap_or(Path::new("."));
     let source = scenario.display().to_string();
     let period = crate::scenario_io::plant_of(spec, false, &source)?.period;
-    let mut out = Vec::new();
-    for (dof, signal) in spec.references() {
-        if let SignalSpec::Record { file, .. } = &signal {
-            let path = dir.join(file);
-            let text = read_text(&path)?;
-            let rec = parse_record(&text, &path.display().to_string(), None)
-                .with_context(|| format!("reference.{}: record {}", dof.name(), path.display()))?;
-            crate::scenario_io::check_record_memory(&rec, &path, period)?;
-            out.push((dof, rec));
-        }
-    }
-    Ok(out)
+    crate::scenario_io::load_sources(spec, dir, period, &source)
 }
 
 /// Run `shaketable tune-sync`.

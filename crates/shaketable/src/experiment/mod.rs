@@ -1,6 +1,7 @@
 //! Scenario to closed loop to recorded run: the diagram of Fig. 9 wired from blocks.
 
 pub mod commission;
+pub mod drive_check;
 pub mod metrics;
 pub mod params_file;
 pub mod recording;

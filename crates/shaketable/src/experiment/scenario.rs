@@ -80,7 +80,13 @@ pub enum SignalSpec {
         #[serde(default)]
         log: bool,
     },
-    /// An earthquake acceleration record turned into a displacement drive.
+    /// An earthquake acceleration record turned into a displacement drive by the `drive`
+    /// command's processing ([`crate::signals::drive::generate_drive`]): the window
+    /// `start_s..end_s` of the record, resampled to the controller period, scaled, baseline
+    /// removed, padded with `pad_s` of rest at both ends, integrated twice, high-passed at
+    /// `highpass_hz` (zero-phase Butterworth on the displacement), tapered over `taper_s` at both
+    /// ends; then checked against the table ([`crate::experiment::drive_check`]) or, with
+    /// `fit = true`, scaled down to its binding limit.
     Record {
         /// Path of the record, relative to the scenario file.
         file: String,
@@ -93,7 +99,49 @@ pub enum SignalSpec {
         /// High-pass corner of the drive generation, Hz.
         #[serde(default = "default_highpass")]
         highpass_hz: f64,
+        /// Scale the drive down to the table's binding limit instead of refusing it (the scale
+        /// used is reported).
+        #[serde(default)]
+        fit: bool,
+        /// Rest added before and after the record, s (0 to 3600; default 5): the record starts
+        /// at `t = pad_s`.
+        #[serde(default = "default_pad")]
+        pad_s: f64,
+        /// Cosine taper at both ends of the drive's displacement, s (0 to 3600; default 1).
+        #[serde(default = "default_taper")]
+        taper_s: f64,
+        /// Play the record from this time of the record, s (default: its start).
+        #[serde(default)]
+        start_s: Option<f64>,
+        /// Play the record up to this time of the record, s (default: its end).
+        #[serde(default)]
+        end_s: Option<f64>,
+        /// How the record's step is brought to the controller period.
+        #[serde(default)]
+        resample: Resample,
     },
+    /// A drive CSV as `shaketable drive --out` writes it (t, pos, vel, acc; SI: m, m/s,
+    /// m/s^2), played as it is, resampled to the controller period when its step differs.
+    Drive {
+        /// Path of the drive CSV, relative to the scenario file.
+        file: String,
+        /// How the drive's step is brought to the controller period.
+        #[serde(default)]
+        resample: Resample,
+    },
+}
+
+/// How a record's or a drive's samples are brought to the controller period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Resample {
+    /// Kaiser-windowed sinc interpolation, zero phase, anti-aliased
+    /// ([`crate::dsp::resample`]).
+    #[default]
+    BandLimited,
+    /// Linear interpolation between samples (images of the record's spectrum above its Nyquist
+    /// frequency stay in the drive, attenuated by sinc^2).
+    Linear,
 }
 
 fn default_fade() -> f64 {
@@ -101,6 +149,12 @@ fn default_fade() -> f64 {
 }
 fn default_highpass() -> f64 {
     0.1
+}
+fn default_pad() -> f64 {
+    5.0
+}
+fn default_taper() -> f64 {
+    1.0
 }
 
 /// Synchronization law of a variant.
@@ -537,6 +591,11 @@ fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
             scale,
             target_pga_g,
             highpass_hz,
+            pad_s,
+            taper_s,
+            start_s,
+            end_s,
+            ..
         } => {
             if file.trim().is_empty() {
                 return Err(invalid(format!("{field}.file"), "must name a record file"));
@@ -553,7 +612,42 @@ fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
                     "give scale or target_pga_g, not both",
                 ));
             }
-            positive(field, "highpass_hz", *highpass_hz)
+            positive(field, "highpass_hz", *highpass_hz)?;
+            let max = crate::signals::drive::MAX_PAD_S;
+            for (name, v) in [("pad_s", *pad_s), ("taper_s", *taper_s)] {
+                if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                    return Err(invalid(
+                        format!("{field}.{name}"),
+                        format!("must be 0 to {max} s (got {v})"),
+                    ));
+                }
+            }
+            if let Some(t) = start_s
+                && !(t.is_finite() && *t >= 0.0)
+            {
+                return Err(invalid(
+                    format!("{field}.start_s"),
+                    format!("must be a time >= 0 s in the record (got {t})"),
+                ));
+            }
+            if let Some(t) = end_s
+                && !(t.is_finite() && *t > start_s.unwrap_or(0.0))
+            {
+                return Err(invalid(
+                    format!("{field}.end_s"),
+                    format!(
+                        "must be a time after start_s ({} s) in the record (got {t})",
+                        start_s.unwrap_or(0.0)
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        SignalSpec::Drive { file, .. } => {
+            if file.trim().is_empty() {
+                return Err(invalid(format!("{field}.file"), "must name a drive CSV file"));
+            }
+            Ok(())
         }
     }
 }
@@ -684,7 +778,7 @@ tracking = { feedforward = "preview", dob = true }
                 .unwrap_or(0)
                 .clamp(2, 2000);
             for (dof, signal) in spec.references() {
-                if !matches!(signal, SignalSpec::Record { .. }) {
+                if !matches!(signal, SignalSpec::Record { .. } | SignalSpec::Drive { .. }) {
                     let _ =
                         crate::experiment::reference::signal_trajectory(dof, &signal, n, dt, spec.seed, None);
                 }

@@ -54,13 +54,13 @@ use crate::plant::{MultiTablePlant, PlantParams};
 use crate::types::{N_ACT, N_DOF};
 use rayon::prelude::*;
 
-use crate::signals::record::Record;
 use crate::types::Dof;
 
+use super::drive_check::DriveLimits;
 use super::metrics::DofErrorStats;
 use super::params_file::{ControllerParamsFile, SyncGains};
 use super::recording::Recording;
-use super::reference::{ReferenceError, assemble, signal_trajectory};
+use super::reference::{ReferenceError, SignalSource, assemble, build_reference, signal_trajectory};
 use super::runner::{self, RunError, RunMetrics};
 use super::scenario::{BaseSpec, ScenarioSpec, SignalSpec, SyncLaw, SyncSpec, TrackingSpec, VariantSpec};
 use super::variant::{VariantError, resolve_sync, setup_for};
@@ -129,19 +129,18 @@ pub fn scenario_plant(spec: &ScenarioSpec) -> Result<PlantParams, SyncTuningErro
     Ok(plant)
 }
 
-/// The reference of a scenario, `n` samples at `dt` (records are looked up in `records` by DOF).
+/// The reference of a scenario, `n` samples at `dt` on `plant` (record and drive files are
+/// looked up in `sources` by DOF), checked against the table as a run checks it
+/// ([`super::reference::build_reference`]).
 pub fn scenario_reference(
     spec: &ScenarioSpec,
+    plant: &PlantParams,
     n: usize,
     dt: f64,
-    records: &[(Dof, Record)],
+    sources: &[(Dof, SignalSource)],
 ) -> Result<Vec<DofState>, SyncTuningError> {
-    let mut trajectories = Vec::new();
-    for (dof, signal) in spec.references() {
-        let record = records.iter().find(|(d, _)| *d == dof).map(|(_, r)| r);
-        trajectories.push((dof, signal_trajectory(dof, &signal, n, dt, spec.seed, record)?));
-    }
-    Ok(assemble(n, &trajectories))
+    let limits = DriveLimits::new(plant, &spec.interlock.params(dt));
+    Ok(build_reference(spec, n, dt, sources, &limits)?.states)
 }
 
 /// The broadband robustness probe: random +-[`PROBE_PEAK`] over [`PROBE_BAND_HZ`] on each DOF
@@ -266,7 +265,7 @@ impl SyncExperiment {
         spec: &ScenarioSpec,
         params: ControllerParamsFile,
         duration_s: Option<f64>,
-        records: &[(Dof, Record)],
+        sources: &[(Dof, SignalSource)],
     ) -> Result<Self, SyncTuningError> {
         spec.validate()
             .map_err(|e| SyncTuningError::Scenario(e.to_string()))?;
@@ -286,7 +285,7 @@ impl SyncExperiment {
             )));
         }
         let n = (duration / dt).round() as usize;
-        let reference = scenario_reference(spec, n, dt, records)?;
+        let reference = scenario_reference(spec, &plant, n, dt, sources)?;
         let first = &spec.variants[0];
         let skip = (spec.settle_s / dt).round() as usize;
         Self::new(

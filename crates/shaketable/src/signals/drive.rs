@@ -194,7 +194,7 @@ pub enum DriveError {
     BadRecord(String),
     /// The drive exceeds a table limit and `fit` was not asked.
     #[error(
-        "the drive exceeds the table's {limit} limit: needs {required:.4} {unit}, the table allows {allowed:.4} {unit} ({excess_percent:.1} % over); scale by {max_scale:.3} or less (--scale), or ask to fit (--fit)"
+        "the drive exceeds the table's {limit} limit: needs {required:.4} {unit}, the table allows {allowed:.4} {unit} ({excess_percent:.1} % over); a scale of {max_scale:.3} or less fits"
     )]
     LimitExceeded {
         /// "stroke", "velocity" or "acceleration".
@@ -486,9 +486,178 @@ pub fn generate_drive(accel: &[f64], dt: f64, params: &DriveParams) -> Result<Dr
     })
 }
 
+/// Why a drive CSV could not be read; every variant names the file, and the line when one is at
+/// fault.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DriveFileError {
+    /// A line that is not what [`parse_drive_csv`] expects.
+    #[error("{file}: line {line}: {reason}")]
+    Line {
+        /// The file.
+        file: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Too few rows or no header.
+    #[error("{file}: {reason}")]
+    File {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Read a drive CSV as `shaketable drive --out` writes it: the header `t,pos,vel,acc`, then rows
+/// of four finite numbers (SI: s, m, m/s, m/s^2) with a uniform time step in
+/// [[`crate::limits::MIN_DT_S`], [`crate::limits::MAX_DT_S`]] (each step within 1e-6 of the mean
+/// step, relative), at least 3 rows. The columns are played as they are: the trajectory holds
+/// the file's position, velocity and acceleration, its step is the mean time step. Empty lines
+/// are skipped; a token is quoted in errors at most [`crate::limits::ECHO_CHARS`] characters long.
+pub fn parse_drive_csv(text: &str, source: &str) -> Result<Trajectory, DriveFileError> {
+    let line_err = |line: usize, reason: String| DriveFileError::Line {
+        file: source.to_string(),
+        line,
+        reason,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r').trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let Some((header_line, header)) = lines.next() else {
+        return Err(DriveFileError::File {
+            file: source.to_string(),
+            reason: "empty: a drive CSV starts with the header `t,pos,vel,acc`".into(),
+        });
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    if names != ["t", "pos", "vel", "acc"] {
+        return Err(line_err(
+            header_line,
+            format!(
+                "header `{}`: a drive CSV has the columns `t,pos,vel,acc` (as `shaketable drive --out` writes)",
+                crate::limits::clip(header)
+            ),
+        ));
+    }
+    let (mut t, mut pos, mut vel, mut acc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut line_of = Vec::new();
+    for (line, row) in lines {
+        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        if cells.len() != 4 {
+            return Err(line_err(
+                line,
+                format!("{} values where t, pos, vel, acc are 4", cells.len()),
+            ));
+        }
+        let mut v = [0.0; 4];
+        for (k, cell) in cells.iter().enumerate() {
+            let x: f64 = cell.parse().map_err(|_| {
+                line_err(
+                    line,
+                    format!(
+                        "`{}` in column {} is not a number",
+                        crate::limits::clip(cell),
+                        names[k]
+                    ),
+                )
+            })?;
+            if !x.is_finite() {
+                return Err(line_err(
+                    line,
+                    format!(
+                        "`{}` in column {} is not finite",
+                        crate::limits::clip(cell),
+                        names[k]
+                    ),
+                ));
+            }
+            v[k] = x;
+        }
+        if t.len() >= crate::limits::MAX_SAMPLES {
+            return Err(line_err(
+                line,
+                format!("more than {} rows", crate::limits::MAX_SAMPLES),
+            ));
+        }
+        t.push(v[0]);
+        pos.push(v[1]);
+        vel.push(v[2]);
+        acc.push(v[3]);
+        line_of.push(line);
+    }
+    let n = t.len();
+    if n < 3 {
+        return Err(DriveFileError::File {
+            file: source.to_string(),
+            reason: format!("{n} row(s) of data: a drive needs at least 3"),
+        });
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    if !crate::limits::dt_in_range(dt) {
+        return Err(line_err(
+            line_of[n - 1],
+            format!(
+                "the time column's mean step {} s is outside {} to {} s",
+                crate::limits::num(dt),
+                crate::limits::num(crate::limits::MIN_DT_S),
+                crate::limits::num(crate::limits::MAX_DT_S)
+            ),
+        ));
+    }
+    for k in 1..n {
+        let step = t[k] - t[k - 1];
+        if (step - dt).abs() > 1e-6 * dt {
+            return Err(line_err(
+                line_of[k],
+                format!(
+                    "uneven time step: {} s where the file's mean step is {} s",
+                    crate::limits::num(step),
+                    crate::limits::num(dt)
+                ),
+            ));
+        }
+    }
+    Ok(Trajectory { dt, pos, vel, acc })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_drive_csv_reads_back_exactly_and_bad_lines_are_named() {
+        let text = "t,pos,vel,acc\n0,0,0,0\n0.001,1e-6,0.001,1\n0.002,4e-6,0.003,2\n0.003,9e-6,0.005,2\n";
+        let tr = parse_drive_csv(text, "d.csv").unwrap();
+        assert_eq!(tr.pos, vec![0.0, 1e-6, 4e-6, 9e-6]);
+        assert_eq!(tr.acc, vec![0.0, 1.0, 2.0, 2.0]);
+        assert!((tr.dt - 0.001).abs() < 1e-15);
+        for (bad, words) in [
+            ("", "empty"),
+            ("time,x\n0,1\n", "line 1: header `time,x`"),
+            (
+                "t,pos,vel,acc\n0,0,0,0\n0.001,NaN,0,0\n0.002,0,0,0\n",
+                "line 3: `NaN` in column pos is not finite",
+            ),
+            (
+                "t,pos,vel,acc\n0,0,0,0\n0.001,x,0,0\n",
+                "line 3: `x` in column pos is not a number",
+            ),
+            ("t,pos,vel,acc\n0,0,0,0\n0.001,0,0\n", "line 3: 3 values"),
+            ("t,pos,vel,acc\n0,0,0,0\n0.001,0,0,0\n", "2 row(s)"),
+            (
+                "t,pos,vel,acc\n0,0,0,0\n0.001,0,0,0\n0.003,0,0,0\n0.004,0,0,0\n",
+                "line 3: uneven time step",
+            ),
+            ("t,pos,vel,acc\n0,0,0,0\n0,0,0,0\n0,0,0,0\n", "mean step 0 s"),
+        ] {
+            let e = parse_drive_csv(bad, "d.csv").unwrap_err().to_string();
+            assert!(e.starts_with("d.csv: ") && e.contains(words), "{bad:?}: {e}");
+        }
+    }
 
     #[test]
     fn pads_are_bounded_and_counted_without_overflow() {
