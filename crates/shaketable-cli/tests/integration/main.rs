@@ -2,6 +2,7 @@
 
 mod analysis_cli;
 mod bad_inputs;
+mod drive_scenarios;
 mod examples_golden;
 mod hil;
 mod parallel_jobs;
