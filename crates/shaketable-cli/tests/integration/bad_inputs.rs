@@ -1348,6 +1348,13 @@ const CASES: &[Case] = &[
         env: None,
     },
     Case {
+        name: "scenario record fit fraction above one",
+        args: &["run", "{bad}/s_record_fit_fraction.toml"],
+        code: 1,
+        words: &["reference.z.fit_fraction", "(0, 1]", "1.5"],
+        env: None,
+    },
+    Case {
         name: "scenario drive missing",
         args: &["run", "{bad}/s_drive_missing.toml"],
         code: 1,

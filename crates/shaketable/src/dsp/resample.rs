@@ -141,7 +141,10 @@ pub fn resample_band_limited(x: &[f64], from_dt: f64, to_dt: f64) -> Vec<f64> {
         let hi = (base + reach).min(len - 1);
         (lo..=hi).map(|j| x[j as usize] * weights(j - base)).sum()
     };
-    match rational_ratio(from_dt, to_dt) {
+    // The phase table (q x 2 reach weights) is kept to 1e7 weights; beyond, direct evaluation.
+    let ratio =
+        rational_ratio(from_dt, to_dt).filter(|(_, q)| q.saturating_mul(2 * reach as u64) <= 10_000_000);
+    match ratio {
         Some((p, q)) => {
             // Output m sits at input position m p / q = base + r / q.
             let taps = (2 * reach) as usize;

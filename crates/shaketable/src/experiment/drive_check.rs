@@ -33,6 +33,10 @@ use crate::design::power_supply::{adiabatic_factor, cumulative_trapezoid};
 use crate::plant::PlantParams;
 use crate::signals::trajectory::Trajectory;
 
+/// Relative slack before a limit counts as exceeded: a drive fitted to a limit (scaled by
+/// `1 / ratio`) lands on it to rounding, and must pass.
+pub const TOLERANCE: f64 = 1e-9;
+
 /// Axis names of the translation DOFs, in order.
 pub const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -251,7 +255,7 @@ pub fn accumulator_use(
         lowest = lowest.min(*v);
         let delivered = v - lowest;
         worst = worst.max(delivered);
-        if first.is_none() && delivered > s.accumulator_working_volume_m3 {
+        if first.is_none() && delivered > s.accumulator_working_volume_m3 * (1.0 + TOLERANCE) {
             first = Some(k as f64 * dt);
         }
     }
@@ -283,7 +287,7 @@ pub fn fit_scale(axes: &[(usize, &Trajectory)], limits: &DriveLimits) -> (f64, O
     let mut best = (1.0, None);
     for (j, tr) in axes {
         for u in axis_use(*j, tr, limits) {
-            if u.ratio > 1.0 && 1.0 / u.ratio < best.0 {
+            if u.ratio > 1.0 + TOLERANCE && 1.0 / u.ratio < best.0 {
                 best = (1.0 / u.ratio, Some(u.limit));
             }
         }
@@ -303,7 +307,7 @@ pub fn check(axes: &[(usize, &Trajectory)], limits: &DriveLimits) -> Result<(), 
     let worst = axes
         .iter()
         .flat_map(|(j, tr)| axis_use(*j, tr, limits))
-        .filter(|u| u.ratio > 1.0)
+        .filter(|u| u.ratio > 1.0 + TOLERANCE)
         .max_by(|a, b| a.ratio.total_cmp(&b.ratio));
     if let Some(u) = worst {
         let unit = match u.limit {

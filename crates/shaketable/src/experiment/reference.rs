@@ -289,7 +289,17 @@ pub fn signal_trajectory(
             let Some(SignalSource::Drive(drive)) = source else {
                 return Err(err(dof, "drive not loaded"));
             };
-            drive_at(drive, dt, how)
+            // Only what the run plays, and the resampling kernel's reach beyond it.
+            let reach = crate::dsp::resample::HALF_WIDTH as f64 * (dt / drive.dt).max(1.0) + 2.0;
+            let keep = (((n.saturating_sub(1)) as f64 * dt / drive.dt).ceil() + reach).min(drive.len() as f64)
+                as usize;
+            let cut = Trajectory {
+                dt: drive.dt,
+                pos: drive.pos[..keep].to_vec(),
+                vel: drive.vel[..keep].to_vec(),
+                acc: drive.acc[..keep].to_vec(),
+            };
+            drive_at(&cut, dt, how)
         }
     };
     // Hold the last value (at rest) when a signal is shorter than the run; cut when longer.
@@ -299,6 +309,28 @@ pub fn signal_trajectory(
     traj.vel.resize(n, 0.0);
     traj.acc.resize(n, 0.0);
     Ok(traj)
+}
+
+/// The factor a record's `scale` or `target_pga_g` applies to its acceleration (that of
+/// [`generate_drive`]: `target / PGA` of the played window, in m/s^2).
+fn record_scale(record: &Record, spec: &SignalSpec) -> f64 {
+    let SignalSpec::Record {
+        scale,
+        target_pga_g,
+        start_s,
+        end_s,
+        ..
+    } = *spec
+    else {
+        return 1.0;
+    };
+    match (scale, target_pga_g) {
+        (_, Some(g)) => record_window(record, start_s, end_s)
+            .map(|w| g / w.pga_g())
+            .unwrap_or(1.0),
+        (Some(k), None) => k,
+        (None, None) => 1.0,
+    }
 }
 
 /// A scenario's reference, checked against the table.
@@ -354,16 +386,33 @@ pub fn build_reference(
     for (dof, signal) in &refs {
         let source = sources.iter().find(|(d, _)| d == dof).map(|(_, s)| s);
         let mut t = signal_trajectory(*dof, signal, n, dt, spec.seed, source)?;
-        if let SignalSpec::Record { fit: true, .. } = signal
+        let record_scale = match (signal, source) {
+            (SignalSpec::Record { fit: true, .. }, Some(SignalSource::Record(r))) => record_scale(r, signal),
+            _ => 1.0,
+        };
+        if let SignalSpec::Record {
+            fit: true,
+            fit_fraction,
+            ..
+        } = *signal
             && dof.index() < 3
         {
-            let (k, binding) = drive_check::fit_scale(&[(dof.index(), &t)], limits);
+            // Fit to fit_fraction f of the limits: if k fits the drive t / f exactly to a
+            // limit (k t / f at it), k t is at f times it. The supply is not linear in the
+            // scale (the pump's flow is subtracted): it is fitted to at most its volume.
+            let mut probe = t.clone();
+            probe.scale(1.0 / fit_fraction);
+            let (k, binding) = drive_check::fit_scale(&[(dof.index(), &probe)], limits);
             if let Some(limit) = binding {
                 t.scale(k);
                 notes.push(format!(
-                    "{}: fit = true: the drive is scaled by {:.6} to the table's {limit} limit{}",
+                    "{}: fit = true: the drive is scaled by {:.6} to {} % of the table's {limit} limit (the record by {:.6} x {:.6} = {:.6}){}",
                     field_of(*dof, signal),
                     k,
+                    100.0 * fit_fraction,
+                    record_scale,
+                    k,
+                    record_scale * k,
                     if limit == Limit::Accumulator {
                         " (this axis alone)"
                     } else {
@@ -630,6 +679,19 @@ mod tests {
         assert!(!e.contains("--fit") && !e.contains("--scale"), "{e}");
         let fit = scenario("[reference.z]\nsignal = \"record\"\nfile = \"elcentro.dat\"\nfit = true\n");
         let built = build_reference(&fit, 42_000, 1e-3, &sources, &limits).unwrap();
+        // fit_fraction = 0.85: 85 % of the stroke.
+        let part = scenario(
+            "[reference.z]\nsignal = \"record\"\nfile = \"elcentro.dat\"\nfit = true\nfit_fraction = 0.85\n",
+        );
+        let b = build_reference(&part, 42_000, 1e-3, &sources, &limits).unwrap();
+        let peak85 = b.states.iter().fold(0.0f64, |m, s| m.max(s.pos[2].abs()));
+        assert!((peak85 / 0.085 - 1.0).abs() < 1e-12, "{peak85}");
+        assert!((b.fit_scales[0].1 / built.fit_scales[0].1 - 0.85).abs() < 1e-12);
+        // Linear resampling too (the fitted drive lands on the limit to rounding, and passes).
+        let linear = scenario(
+            "[reference.z]\nsignal = \"record\"\nfile = \"elcentro.dat\"\nfit = true\nresample = \"linear\"\n",
+        );
+        assert!(build_reference(&linear, 42_000, 1e-3, &sources, &limits).is_ok());
         let (dof, k) = built.fit_scales[0];
         assert_eq!(dof, Dof::Z);
         assert!(k < 1.0 && k > 0.1, "{k}");

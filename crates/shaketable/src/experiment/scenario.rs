@@ -103,6 +103,11 @@ pub enum SignalSpec {
         /// used is reported).
         #[serde(default)]
         fit: bool,
+        /// With `fit`, the fraction of the binding limit the drive is fitted to, in (0, 1]
+        /// (default 1: exactly at the limit; 0.85 leaves the tracking error room before the
+        /// end stops and the interlock).
+        #[serde(default = "default_fit_fraction")]
+        fit_fraction: f64,
         /// Rest added before and after the record, s (0 to 3600; default 5): the record starts
         /// at `t = pad_s`.
         #[serde(default = "default_pad")]
@@ -149,6 +154,9 @@ fn default_fade() -> f64 {
 }
 fn default_highpass() -> f64 {
     0.1
+}
+fn default_fit_fraction() -> f64 {
+    1.0
 }
 fn default_pad() -> f64 {
     5.0
@@ -591,6 +599,7 @@ fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
             scale,
             target_pga_g,
             highpass_hz,
+            fit_fraction,
             pad_s,
             taper_s,
             start_s,
@@ -613,6 +622,12 @@ fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
                 ));
             }
             positive(field, "highpass_hz", *highpass_hz)?;
+            if !(fit_fraction.is_finite() && *fit_fraction > 0.0 && *fit_fraction <= 1.0) {
+                return Err(invalid(
+                    format!("{field}.fit_fraction"),
+                    format!("must be in (0, 1] (got {fit_fraction})"),
+                ));
+            }
             let max = crate::signals::drive::MAX_PAD_S;
             for (name, v) in [("pad_s", *pad_s), ("taper_s", *taper_s)] {
                 if !(v.is_finite() && (0.0..=max).contains(&v)) {
@@ -756,11 +771,12 @@ tracking = { feedforward = "preview", dob = true }
         use super::super::*;
         use crate::test_support::{mutate, mutation};
 
-        const EXAMPLES: [&str; 4] = [
+        const EXAMPLES: [&str; 5] = [
             include_str!("../../../../examples/paper-sync-sine-12hz.toml"),
             include_str!("../../../../examples/paper-tracking-random.toml"),
             include_str!("../../../../examples/plant-step.toml"),
             include_str!("../../../../examples/paper-compound-elcentro.toml"),
+            include_str!("../../../../examples/record-fit-elcentro.toml"),
         ];
 
         /// Parse, validate and, for a valid scenario, build a short piece of every reference
@@ -777,11 +793,31 @@ tracking = { feedforward = "preview", dob = true }
             let n = crate::limits::sample_count(spec.duration_s, dt)
                 .unwrap_or(0)
                 .clamp(2, 2000);
+            // Files are stood in for by a short record and a short drive, so the record and
+            // drive options (window, pads, taper, resampling) meet mutated values too; pads
+            // past 10 s are left out to keep each case short.
+            let record = crate::signals::record::Record::try_new(
+                "r",
+                0.02,
+                (0..60).map(|k| 0.1 * (k as f64 * 0.7).sin()).collect(),
+            )
+            .ok()
+            .map(crate::experiment::reference::SignalSource::Record);
+            let drive = crate::experiment::reference::SignalSource::Drive(
+                crate::signals::trajectory::Trajectory::from_position(
+                    (0..50).map(|k| 1e-3 * (k as f64 * 0.3).sin()).collect(),
+                    0.01,
+                ),
+            );
             for (dof, signal) in spec.references() {
-                if !matches!(signal, SignalSpec::Record { .. } | SignalSpec::Drive { .. }) {
-                    let _ =
-                        crate::experiment::reference::signal_trajectory(dof, &signal, n, dt, spec.seed, None);
-                }
+                let source = match &signal {
+                    SignalSpec::Record { pad_s, .. } if *pad_s > 10.0 => continue,
+                    SignalSpec::Record { .. } => record.as_ref(),
+                    SignalSpec::Drive { .. } => Some(&drive),
+                    _ => None,
+                };
+                let _ =
+                    crate::experiment::reference::signal_trajectory(dof, &signal, n, dt, spec.seed, source);
             }
         }
 
