@@ -153,6 +153,23 @@ pub fn metrics_text(doc: &RunReport) -> String {
                 t.report.trip.value,
                 t.report.trip.limit
             );
+            let r = &t.report;
+            s += &row("ramp sync max".into(), arr(&r.ramp_sync_error_max));
+            s += &row("sync at trip".into(), arr(&r.trip_sync_error));
+            s += &row(
+                "ramp sync max in limit".into(),
+                arr(&r.ramp_sync_error_max_within_limit),
+            );
+            let recovery = r
+                .sync_recovery_time_s
+                .map_or("never".to_string(), |d| format!("{:.1} ms", d * 1e3));
+            let leader = r
+                .leader
+                .map_or("none (common trajectory)".to_string(), |l| format!("table {l}"));
+            let _ = writeln!(
+                s,
+                "  ramp-down: back within the sync limit after {recovery}; followed a table that lost authority: {leader}"
+            );
         }
         let f = &v.metrics.forces;
         let _ = writeln!(

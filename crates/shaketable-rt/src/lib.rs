@@ -48,7 +48,7 @@
 //!         link: net.link_flags(),
 //!         timing: TimingFlags { consecutive_overruns: tick.consecutive_overruns },
 //!     };
-//!     if supervisor.check(&input, &reference).unwrap().is_some() {
+//!     if supervisor.check(&input).unwrap().is_some() {
 //!         net.set_command_status(status::TRIPPED);
 //!     }
 //!     if mode == SupervisorMode::AtRest { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }

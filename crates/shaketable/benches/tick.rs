@@ -84,7 +84,6 @@ fn bench(c: &mut Criterion) {
     limits.sync_error *= 10.0;
     let mut supervisor = SafetySupervisor::new(limits, 2.0, 2).expect("supervisor");
     let mut dof = [DofState::default(); 2];
-    let refs = [DofVec::zeros(); 2];
     let mut k = 0usize;
     let mut tick = |k: usize, ctl: &mut ClosedLoop, sup: &mut SafetySupervisor, cmds: &mut [TableCommand]| {
         let m = &recorded[k % recorded.len()];
@@ -99,7 +98,7 @@ fn bench(c: &mut Criterion) {
             link: LinkFlags::default(),
             timing: TimingFlags::default(),
         };
-        black_box(sup.check(&input, &refs).expect("check"));
+        black_box(sup.check(&input).expect("check"));
     };
     c.bench_function(
         "full dual-table tick (base+ASMC+preview ZPETC+DOB+interlock)",

@@ -107,7 +107,7 @@ where
             link: flags,
             timing: TimingFlags::default(),
         };
-        if supervisor.check(&input, &dof_reference).unwrap().is_some() && trip_step.is_none() {
+        if supervisor.check(&input).unwrap().is_some() && trip_step.is_none() {
             trip_step = Some(k);
         }
         if ramp_done_step.is_some_and(|d| k >= d + 20) {

@@ -185,6 +185,12 @@ pub struct ClosedLoop {
     /// ramp-down), one per table; allocated at construction.
     override_reference: Vec<DofVec>,
     overridden: bool,
+    /// Ramp-down states that replace the whole chain (tracking chain and reference generator)
+    /// while `state_overridden`; allocated at construction.
+    override_state: Vec<DofState>,
+    state_overridden: bool,
+    /// Sync correction applied while `state_overridden`.
+    override_sync: bool,
     initial: Box<ClosedLoopInitial>,
 }
 
@@ -239,6 +245,9 @@ impl ClosedLoop {
             tracked_reference: vec![DofVec::zeros(); n],
             override_reference: vec![DofVec::zeros(); n],
             overridden: false,
+            override_state: vec![DofState::default(); n],
+            state_overridden: false,
+            override_sync: true,
             initial,
         })
     }
@@ -282,7 +291,20 @@ impl ClosedLoop {
             }
             None => self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros()),
         }
+        if self.state_overridden && !self.override_sync {
+            self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros());
+        }
         for i in 0..n.min(measurements.len()).min(commands.len()) {
+            if self.state_overridden {
+                // Shutdown after an interlock trip: the ramp state goes straight to the base
+                // loop; no feed-forward inverse, no observer (both were built for the test
+                // reference: the inverses differ between tables, and their states hold the
+                // reference's past and, for the preview, its future).
+                let loop_reference = self.override_state[i];
+                self.tracked_reference[i] = loop_reference.pos;
+                commands[i] = self.base[i].command(&loop_reference, &self.corrections[i], &measurements[i]);
+                continue;
+            }
             if self.overridden {
                 // Ramp-down after an interlock trip: the override goes straight to the reference
                 // generator and the base loop, with the sync correction still added.
@@ -342,9 +364,27 @@ impl ClosedLoop {
         self.overridden = true;
     }
 
-    /// True once [`ClosedLoop::override_reference`] has been called (until `reset`).
+    /// From the next tick on, drive every table's base loop with `reference` (one DOF state per
+    /// table: the ramp-down's position, velocity and acceleration; extra or missing tables are
+    /// ignored) instead of the tracking chain and the reference generator, with the sync
+    /// correction when `sync` is true (zero otherwise): the interlock's shutdown, where every
+    /// table gets the same trajectory. The position goes to the base loop as it is (no lead for
+    /// the loop's lag: on the Loma Prieta shutdown of the README a lead of `1 / w_c` on the
+    /// ramp velocity raised the sync error after the trip from 1.92 mm to 2.15 mm: it asks both
+    /// tables for the same extra displacement, which the two loops, of different real flow
+    /// gains, deliver differently). Call it every tick with the ramp's value. Allocation-free.
+    pub fn override_state(&mut self, reference: &[DofState], sync: bool) {
+        for (o, r) in self.override_state.iter_mut().zip(reference) {
+            *o = *r;
+        }
+        self.override_sync = sync;
+        self.state_overridden = true;
+    }
+
+    /// True once [`ClosedLoop::override_reference`] or [`ClosedLoop::override_state`] has been
+    /// called (until `reset`).
     pub fn is_overridden(&self) -> bool {
-        self.overridden
+        self.overridden || self.state_overridden
     }
 
     /// Switch IFS on every table (phases of the paper's Figs. 15-16).
@@ -365,6 +405,8 @@ impl ClosedLoop {
         self.tracking = self.initial.tracking.clone();
         self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros());
         self.overridden = false;
+        self.state_overridden = false;
+        self.override_sync = true;
     }
 }
 

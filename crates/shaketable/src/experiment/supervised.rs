@@ -5,20 +5,25 @@
 //!
 //! ```text
 //!  tick k (t = k T):
-//!    tripped?  ── yes ─► ramp reference r_j(t) = q_j(t0) s(t) ─► ClosedLoop::override_reference
+//!    tripped?  ── yes ─► ramp state p(t) (one for every table; a follower of a table that has
+//!                         lost authority gets that table's measured state)
+//!                         ─► ClosedLoop::override_state (sync on while every table has authority)
 //!    ClosedLoop::tick(k, y[k], u[k])            (tracking chain, sync control, base loops)
 //!    plant.step(u[k]) -> y[k+1]
 //!    record sample k (pose: ground truth when the plant has it, else H_h * LVDT)
 //!    SafetySupervisor::check(y[k+1], u[k], DOF estimates, link flags, timing flags, t)
-//!      first trip ─► log cause and time, start the ramp from every table's reference in force
+//!      first trip ─► log cause and time, start the ramp from the tables' mean measured state
 //!  stop: after the reference (no trip), or when the ramp has reached rest (trip)
 //! ```
 //!
 //! Without a trip the samples are exactly those of [`super::runner::run`] (same order of plant
 //! steps and controller ticks), so a supervised run that never trips reproduces an unsupervised
-//! one bit for bit. After a trip the ramp-down goes to the same base loops, sync control kept on
-//! (the ramp's common shape `s(t)` only shrinks the reference sync error; see
-//! [`crate::control::interlock::RampDown`]). Tracking and force metrics cover the samples before
+//! one bit for bit. After a trip every base loop gets the same shutdown trajectory, started from
+//! the tables' mean measured position and velocity (zero reference sync error from the first
+//! ramp tick), with the feed-forward inverse and the observer out of the loop and the sync law
+//! on ([`crate::control::interlock::RampDown`], [`SafetySupervisor`]); a table whose
+//! measurement is not finite is reported as having lost authority (its base loop sends zero
+//! commands) and the others follow it. Tracking and force metrics cover the samples before
 //! the trip (the scenario reference no longer applies after it); the sync error during the
 //! ramp-down is reported in [`TripReport`]. [`Supervised::tick`] does not allocate: the recording
 //! is reserved for the reference plus the ramp.
@@ -112,6 +117,20 @@ pub struct TripReport {
     pub rest_time_s: Option<f64>,
     /// Largest |q_2 - q_1| per DOF (neighbouring tables; recorded pose) from the trip to the end.
     pub ramp_sync_error_max: DofValues,
+    /// |q_2 - q_1| per DOF at the tripping sample (largest over neighbouring tables; recorded
+    /// pose): where the shutdown starts from. A sync-error trip starts beyond the limit.
+    pub trip_sync_error: DofValues,
+    /// Largest |q_2 - q_1| per DOF from the first sample after the trip at which that DOF is
+    /// within the sync limit to the end: the sync error the shutdown lets through once it has
+    /// the tables together (0 for a DOF never back within the limit; see
+    /// `sync_recovery_time_s`).
+    pub ramp_sync_error_max_within_limit: DofValues,
+    /// Time from the trip until every DOF's sync error is within the limit, s (0 when it is
+    /// at the trip; None if it never is before the end).
+    pub sync_recovery_time_s: Option<f64>,
+    /// The table the others followed in the ramp-down because it had lost authority (1-based
+    /// like `table`'s display; None: every table followed the common trajectory).
+    pub leader: Option<usize>,
 }
 
 /// A finished supervised run: the recording, its metrics (before any trip) and the trip.
@@ -143,8 +162,7 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     commands: Vec<TableCommand>,
     measurements: Vec<TableMeasurement>,
     dof_states: Vec<crate::control::dof_state::DofState>,
-    ramp: Vec<DofVec>,
-    ramp_from: Vec<DofVec>,
+    ramp: Vec<crate::control::dof_state::DofState>,
     forces: ForceMaxima,
     scorer: RunScorer,
     /// The last sample's reference and poses, folded into `scorer` when the next sample comes
@@ -152,6 +170,8 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     pending: Option<DofVec>,
     pending_poses: Vec<DofVec>,
     poses: Vec<DofVec>,
+    /// Per DOF: the sync error has been within the limit at some sample since the trip.
+    sync_recovered: [bool; N_DOF],
     max_ticks: usize,
     trip: Option<TripReport>,
     pose_source: PoseSource,
@@ -203,13 +223,13 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             commands: vec![TableCommand::default(); n_tables],
             measurements: vec![TableMeasurement::default(); n_tables],
             dof_states: vec![Default::default(); n_tables],
-            ramp: vec![DofVec::zeros(); n_tables],
-            ramp_from: vec![DofVec::zeros(); n_tables],
+            ramp: vec![Default::default(); n_tables],
             forces: ForceMaxima::default(),
             scorer: RunScorer::new(n_tables),
             pending: None,
             pending_poses: vec![DofVec::zeros(); n_tables],
             poses: vec![DofVec::zeros(); n_tables],
+            sync_recovered: [false; N_DOF],
             max_ticks,
             trip: None,
             pose_source: PoseSource::Truth,
@@ -258,12 +278,15 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     {
         let k = self.k;
         let t = k as f64 * self.dt;
-        let mode = match &self.supervisor {
-            Some(supervisor) => supervisor.reference(t, &mut self.ramp)?,
-            None => SupervisorMode::Running,
+        let (mode, sync) = match &self.supervisor {
+            Some(supervisor) => (
+                supervisor.reference_states(t, &mut self.ramp)?,
+                supervisor.sync_enabled(),
+            ),
+            None => (SupervisorMode::Running, true),
         };
         if mode != SupervisorMode::Running {
-            self.controller.borrow_mut().override_reference(&self.ramp);
+            self.controller.borrow_mut().override_state(&self.ramp, sync);
         }
         self.controller
             .borrow_mut()
@@ -285,10 +308,14 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         for (i, d) in self.dof_states.iter_mut().enumerate() {
             *d = *controller.base(i).dof_state();
         }
-        if self.trip.is_none() {
-            for (i, r) in self.ramp_from.iter_mut().enumerate() {
-                *r = *controller.tracked_reference(i);
+        for (i, m) in self.measurements.iter().enumerate() {
+            // The base loop sends zero commands after a non-finite measurement: that table is
+            // no longer driven (the others follow it in the ramp-down).
+            if !m.is_finite() {
+                supervisor.mark_lost_authority(i);
             }
+        }
+        if self.trip.is_none() {
             let input = InterlockInput {
                 time_s: t,
                 measurements: &self.measurements,
@@ -297,16 +324,20 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                 link,
                 timing,
             };
-            if let Some(trip) = supervisor.check(&input, &self.ramp_from)? {
+            if let Some(trip) = supervisor.check(&input)? {
                 self.trip = Some(TripReport {
                     trip,
                     sample: k,
                     rest_time_s: None,
                     ramp_sync_error_max: DofValues::default(),
+                    trip_sync_error: DofValues::from(self.sync_error_now()),
+                    ramp_sync_error_max_within_limit: DofValues::default(),
+                    sync_recovery_time_s: None,
+                    leader: None,
                 });
                 // The metrics cover the samples before the trip.
                 self.pending = None;
-                self.track_ramp_sync();
+                self.track_ramp_sync(t);
             }
         } else {
             // Keep the interlock's memory current during the ramp (its latch holds the first trip).
@@ -318,8 +349,8 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                 link,
                 timing,
             };
-            supervisor.check(&input, &self.ramp_from)?;
-            self.track_ramp_sync();
+            supervisor.check(&input)?;
+            self.track_ramp_sync(t);
         }
         self.k += 1;
         let done = match (&mut self.trip, mode) {
@@ -382,16 +413,37 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         }
     }
 
-    fn track_ramp_sync(&mut self) {
+    /// Largest |q_{i+1} - q_i| per DOF of the recorded poses of this sample.
+    fn sync_error_now(&self) -> DofVec {
+        let mut now = DofVec::zeros();
+        for pair in self.poses.windows(2) {
+            for j in 0..N_DOF {
+                now[j] = now[j].max((pair[1][j] - pair[0][j]).abs());
+            }
+        }
+        now
+    }
+
+    fn track_ramp_sync(&mut self, t: f64) {
+        let now = self.sync_error_now();
+        let limit = self.setup.interlock.sync_error;
+        let leader = self.supervisor.as_ref().and_then(|s| s.leader());
         let Some(report) = &mut self.trip else { return };
         let mut worst = DofVec::from(report.ramp_sync_error_max);
-        for pair in self.poses.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            for j in 0..N_DOF {
-                worst[j] = worst[j].max((b[j] - a[j]).abs());
+        let mut within = DofVec::from(report.ramp_sync_error_max_within_limit);
+        for j in 0..N_DOF {
+            worst[j] = worst[j].max(now[j]);
+            self.sync_recovered[j] |= now[j] <= limit[j];
+            if self.sync_recovered[j] {
+                within[j] = within[j].max(now[j]);
             }
         }
         report.ramp_sync_error_max = worst.into();
+        report.ramp_sync_error_max_within_limit = within.into();
+        if report.sync_recovery_time_s.is_none() && self.sync_recovered.iter().all(|r| *r) {
+            report.sync_recovery_time_s = Some((t - report.trip.time_s).max(0.0));
+        }
+        report.leader = leader.map(|l| l + 1);
     }
 
     /// Controller periods ticked so far.

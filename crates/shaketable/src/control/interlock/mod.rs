@@ -13,7 +13,10 @@
 //!  timing flags ─┘   │   actuator stroke/velocity/accel, DOF position/velocity/accel, sync ─►   │   (latched)
 //!                    │   link loss, late frames, controller overruns                           │
 //!                    └──────────────────────────────────────────────────────────────────────────┘
-//!  on a trip:  RampDown  r_j(t) = q_j(t0) * (1 + cos(pi (t - t0) / T_r)) / 2   for every table j
+//!  on a trip:  RampDown  one trajectory p(t) for every table, from the tables' mean measured
+//!               state (p0, v0): brake to a stop within the acceleration and position limits,
+//!               then p_b (1 + cos(pi sigma)) / 2 to rest; a table that has lost authority
+//!               leads and the others follow its measured motion (SafetySupervisor)
 //! ```
 //!
 //! Inputs are plain values: [`TableMeasurement`]/[`TableCommand`] from the I/O contract, DOF
@@ -37,7 +40,7 @@ use crate::io::{TableCommand, TableMeasurement};
 pub use check::Interlock;
 pub use params::{InterlockParams, SensorRanges};
 pub use ramp::RampDown;
-pub use supervisor::{SafetySupervisor, SupervisorMode};
+pub use supervisor::{AUTHORITY_SATURATION_TICKS, SafetySupervisor, SupervisorMode};
 pub use trip::{Trip, TripCause, command_channel_name, measurement_channel_name};
 
 /// Error in [`InterlockParams`] or in the inputs of a check; names the offending field.

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::control::dof_state::DofState;
 use crate::types::DofVec;
 
 use super::*;
@@ -12,66 +13,214 @@ use super::*;
 pub enum SupervisorMode {
     /// No trip: follow the test reference.
     Running,
-    /// Tripped: follow the ramp-down reference (sync control stays on).
+    /// Tripped: follow the ramp-down reference (sync control on while every table has authority).
     RampingDown,
     /// The ramp has reached rest: hold zero; the run may end.
     AtRest,
 }
 
+/// Consecutive ticks with a valve held at full opening after which a table counts as having
+/// lost authority during the ramp-down: 20 ms, several times the ~10 ms time constant of a
+/// 15 Hz displacement loop, so a healthy table braking hard for a moment is not taken for one
+/// whose valve or supply has failed.
+pub const AUTHORITY_SATURATION_TICKS: u32 = 20;
+
 /// The interlock and the ramp-down wired together, for any loop (offline or real time):
 ///
 /// ```text
-///   every tick:  mode = supervisor.reference(t, &mut reference)   // ramp overrides after a trip
-///                controller(reference) -> commands -> plant -> measurements
-///                supervisor.check(&input, &reference)             // a first trip starts the ramp
+///   every tick:  mode = supervisor.reference_states(t, &mut reference)  // ramp overrides after a trip
+///                controller(reference, sync on iff supervisor.sync_enabled()) -> commands
+///                plant -> measurements, DOF estimates
+///                supervisor.check(&input)                               // a first trip starts the ramp
 /// ```
 ///
-/// The ramp starts from the DOF reference in force at the tripping tick, for every table at once.
+/// ## The shutdown
+///
+/// On the first trip the ramp ([`RampDown`]) starts from the mean measured DOF state of the
+/// tables, `p0 = mean_j q_j(t0)`, `v0 = mean_j q'_j(t0)`, and **every table gets the same
+/// reference** `p(t)`: the reference sync error is zero from the first ramp tick, and the
+/// measured one is the difference of the tables' tracking errors only, which their loops and
+/// the sync law (kept on) remove.
+///
+/// **A table that has lost authority** cannot follow any reference: its supply pressure is gone
+/// (a chamber or balance pressure trip names it), its controller has stopped driving it (the
+/// loop reports it with [`SafetySupervisor::mark_lost_authority`], e.g. a base loop that sends
+/// zero commands after a non-finite measurement), or its valves stay at full opening for
+/// [`AUTHORITY_SATURATION_TICKS`] ticks during the ramp (a valve stuck open, a table that
+/// cannot brake as hard as the other). The specimen is protected only if the tables move
+/// together, so when exactly one table `l` has lost authority it becomes the leader: the ramp
+/// starts from its state, it keeps the ramp as its own reference (whatever authority it has
+/// left works towards rest), and every other table follows its measured motion,
+/// `r_j(t) = q_l(t)` (position, velocity, acceleration estimates). The cross-coupled sync law
+/// is then switched off ([`SafetySupervisor::sync_enabled`]): a follower already tracks the
+/// leader directly, and adding the sync correction `u_j ~ -(q_j - q_l)` on top of
+/// `r_j = q_l` would double its gain on the sync error. When several tables lose authority
+/// there is nobody to follow: the common ramp stays. The leader, once chosen, is kept.
 #[derive(Debug, Clone)]
 pub struct SafetySupervisor {
     interlock: Interlock,
     ramp: RampDown,
+    /// Latest DOF estimates seen by `check`.
+    latest: Vec<DofState>,
+    /// Tables reported or found to have lost authority.
+    lost: Vec<bool>,
+    /// Consecutive ramp ticks with a saturated valve, per table.
+    saturated_ticks: Vec<u32>,
+    leader: Option<usize>,
 }
 
 impl SafetySupervisor {
-    /// Validate `params`, build the ramp of `ramp_duration_s` for `num_tables` tables.
+    /// Validate `params`, build the ramp of `ramp_duration_s` for `num_tables` tables. The ramp
+    /// brakes at half the DOF acceleration limit (the other half is the tracking loops' margin)
+    /// and stops within the DOF position limit.
     pub fn new(
         params: InterlockParams,
         ramp_duration_s: f64,
         num_tables: usize,
     ) -> Result<Self, InterlockError> {
+        let ramp = RampDown::with_braking(
+            ramp_duration_s,
+            num_tables,
+            params.dof_acceleration * 0.5,
+            params.dof_position,
+        )?;
         Ok(Self {
             interlock: Interlock::new(params, num_tables)?,
-            ramp: RampDown::new(ramp_duration_s, num_tables)?,
+            ramp,
+            latest: vec![DofState::default(); num_tables],
+            lost: vec![false; num_tables],
+            saturated_ticks: vec![0; num_tables],
+            leader: None,
         })
     }
 
-    /// The mode at `time_s`; when ramping (or at rest) `reference` is overwritten with the ramp.
+    /// The mode at `time_s`; when ramping (or at rest) `reference` is overwritten with every
+    /// table's ramp position (see [`SafetySupervisor::reference_states`]).
     pub fn reference(&self, time_s: f64, reference: &mut [DofVec]) -> Result<SupervisorMode, InterlockError> {
-        if !self.ramp.is_active() {
+        self.check_len("reference", reference.len())?;
+        let Some(common) = self.ramp.state(time_s) else {
             return Ok(SupervisorMode::Running);
+        };
+        for (j, r) in reference.iter_mut().enumerate() {
+            *r = self.table_reference(j, &common).pos;
         }
-        self.ramp.reference(time_s, reference)?;
-        Ok(if self.ramp.is_done(time_s) {
+        Ok(self.mode(time_s))
+    }
+
+    /// The mode at `time_s`; when ramping (or at rest) `reference` is overwritten with every
+    /// table's ramp state (position, velocity, acceleration): the common trajectory, or the
+    /// leader's measured state for the followers of a table that has lost authority.
+    pub fn reference_states(
+        &self,
+        time_s: f64,
+        reference: &mut [DofState],
+    ) -> Result<SupervisorMode, InterlockError> {
+        self.check_len("reference", reference.len())?;
+        let Some(common) = self.ramp.state(time_s) else {
+            return Ok(SupervisorMode::Running);
+        };
+        for (j, r) in reference.iter_mut().enumerate() {
+            *r = self.table_reference(j, &common);
+        }
+        Ok(self.mode(time_s))
+    }
+
+    fn table_reference(&self, j: usize, common: &DofState) -> DofState {
+        match self.leader {
+            Some(l) if l != j => {
+                let q = self.latest[l];
+                if q.is_finite() { q } else { *common }
+            }
+            _ => *common,
+        }
+    }
+
+    fn mode(&self, time_s: f64) -> SupervisorMode {
+        if self.ramp.is_done(time_s) {
             SupervisorMode::AtRest
         } else {
             SupervisorMode::RampingDown
-        })
+        }
     }
 
-    /// Check this tick; on the first trip start the ramp from `reference_in_force` (one DOF
-    /// reference per table). Returns the latched trip.
-    pub fn check(
-        &mut self,
-        input: &InterlockInput<'_>,
-        reference_in_force: &[DofVec],
-    ) -> Result<Option<Trip>, InterlockError> {
-        let trip = self.interlock.check(input)?;
-        if let Some(t) = trip
-            && !self.ramp.is_active()
-        {
-            self.ramp.start(t.time_s, reference_in_force)?;
+    fn check_len(&self, field: &'static str, got: usize) -> Result<(), InterlockError> {
+        if got == self.latest.len() {
+            Ok(())
+        } else {
+            Err(InterlockError::TableCount {
+                field,
+                got,
+                expected: self.latest.len(),
+            })
         }
+    }
+
+    /// True while the cross-coupled sync law should act: no table has been found to have lost
+    /// authority (see the type doc).
+    pub fn sync_enabled(&self) -> bool {
+        self.leader.is_none()
+    }
+
+    /// The table the others follow, once one has lost authority.
+    pub fn leader(&self) -> Option<usize> {
+        self.leader
+    }
+
+    /// Report that table `table` has lost authority (its controller no longer drives it). Takes
+    /// effect at the trip or at once if already ramping. Out-of-range indices are ignored.
+    pub fn mark_lost_authority(&mut self, table: usize) {
+        if let Some(l) = self.lost.get_mut(table) {
+            *l = true;
+        }
+        if self.ramp.is_active() {
+            self.choose_leader();
+        }
+    }
+
+    fn choose_leader(&mut self) {
+        if self.leader.is_some() {
+            return;
+        }
+        let mut lost = self.lost.iter().enumerate().filter(|(_, l)| **l);
+        if let (Some((j, _)), None) = (lost.next(), lost.next())
+            && self.lost.len() > 1
+        {
+            self.leader = Some(j);
+        }
+    }
+
+    /// Check this tick; on the first trip start the ramp from the tables' measured states
+    /// (`input.dof`): their mean, or the state of the one table that has lost authority. During
+    /// the ramp, watch the valves for lost authority. Returns the latched trip. Allocation-free.
+    pub fn check(&mut self, input: &InterlockInput<'_>) -> Result<Option<Trip>, InterlockError> {
+        self.check_len("dof", input.dof.len())?;
+        let trip = self.interlock.check(input)?;
+        self.latest.copy_from_slice(input.dof);
+        let Some(t) = trip else { return Ok(None) };
+        if self.ramp.is_active() {
+            for (j, c) in input.commands.iter().enumerate().take(self.lost.len()) {
+                let full = c.valve.iter().any(|u| u.abs() >= 1.0);
+                self.saturated_ticks[j] = if full { self.saturated_ticks[j] + 1 } else { 0 };
+                if self.saturated_ticks[j] >= AUTHORITY_SATURATION_TICKS {
+                    self.lost[j] = true;
+                }
+            }
+            self.choose_leader();
+            return Ok(trip);
+        }
+        use TripCause::*;
+        if let (Some(j), ChamberPressureLow | ChamberPressureHigh | BalancePressureLow | BalancePressureHigh) =
+            (t.table, t.cause)
+            && j < self.lost.len()
+        {
+            self.lost[j] = true;
+        }
+        self.choose_leader();
+        let start = match self.leader {
+            Some(l) => self.latest[l],
+            None => mean_state(&self.latest),
+        };
+        self.ramp.start(t.time_s, &start);
         Ok(trip)
     }
 
@@ -89,4 +238,23 @@ impl SafetySupervisor {
     pub fn ramp(&self) -> &RampDown {
         &self.ramp
     }
+}
+
+/// Mean of the finite components of the tables' states (a table whose estimate is not finite
+/// is left out of that component).
+fn mean_state(states: &[DofState]) -> DofState {
+    let mean = |f: &dyn Fn(&DofState) -> &DofVec| {
+        let mut sum = DofVec::zeros();
+        let mut n = DofVec::zeros();
+        for s in states {
+            for (j, v) in f(s).iter().enumerate() {
+                if v.is_finite() {
+                    sum[j] += v;
+                    n[j] += 1.0;
+                }
+            }
+        }
+        sum.zip_map(&n, |s, n| if n > 0.0 { s / n } else { 0.0 })
+    };
+    DofState::new(mean(&|s| &s.pos), mean(&|s| &s.vel), mean(&|s| &s.acc))
 }

@@ -297,76 +297,183 @@ fn non_finite_command_trips() {
 }
 
 #[test]
-fn ramp_down_follows_the_cosine_and_keeps_tables_together() {
+fn ramp_down_from_rest_is_the_cosine_and_the_same_for_every_table() {
     let mut ramp = RampDown::new(2.0, 2).unwrap();
-    let q0 = [
-        DofVec::from_column_slice(&[0.1, 0.0, -0.05, 0.0, 0.0, 0.01]),
-        DofVec::from_column_slice(&[0.1015, 0.0, -0.05, 0.0, 0.0, 0.01]),
-    ];
+    let p0 = DofVec::from_column_slice(&[0.1, 0.0, -0.05, 0.0, 0.0, 0.01]);
     let mut out = [DofVec::repeat(7.0); 2];
     ramp.reference(0.5, &mut out).unwrap();
     assert_eq!(out[0][0], 7.0, "before start: untouched");
-    ramp.start(1.0, &q0).unwrap();
-    // Closed form: halfway through, s = (1 + cos(pi/2))/2 = 0.5.
+    assert!(ramp.state(0.5).is_none());
+    ramp.start(1.0, &DofState::at_rest(p0));
+    assert_eq!(ramp.brake_s(), 0.0, "at rest: no braking");
+    // Closed form: halfway through, (1 + cos(pi/2))/2 = 0.5; both tables get the same value.
     ramp.reference(2.0, &mut out).unwrap();
     assert!((out[0][0] - 0.05).abs() < 1e-15);
     assert!((out[1][2] + 0.025).abs() < 1e-15);
-    // A quarter in: s = (1 + cos(pi/4))/2.
+    assert_eq!(out[0], out[1]);
+    // A quarter in: (1 + cos(pi/4))/2, and the velocity -p0 pi/(2 T_r) sin(pi/4).
     let s = 0.5 * (1.0 + std::f64::consts::FRAC_PI_4.cos());
     assert!((ramp.shape(1.5) - s).abs() < 1e-15);
-    // Sync error of the references never exceeds the initial one, and reaches 0.
-    let initial = (q0[1][0] - q0[0][0]).abs();
-    let mut t = 1.0;
-    while t <= 3.5 {
-        ramp.reference(t, &mut out).unwrap();
-        assert!((out[1][0] - out[0][0]).abs() <= initial + 1e-15);
-        t += 1e-3;
-    }
+    let v = ramp.state(1.5).unwrap().vel[0];
+    let expected = -0.1 * std::f64::consts::PI / 4.0 * std::f64::consts::FRAC_PI_4.sin();
+    assert!((v - expected).abs() < 1e-15, "{v} vs {expected}");
+    ramp.reference(3.0, &mut out).unwrap();
     assert!(ramp.is_done(3.0));
     assert_eq!(out[0], DofVec::zeros());
     // Restarting while active is ignored.
-    ramp.start(3.0, &[DofVec::repeat(1.0); 2]).unwrap();
+    ramp.start(3.0, &DofState::at_rest(DofVec::repeat(1.0)));
     assert_eq!(ramp.shape(2.0), 0.5);
+}
+
+#[test]
+fn a_moving_start_brakes_within_the_acceleration_then_returns_to_rest() {
+    // 0.5 m/s on z at 10 mm, braking at 5 m/s^2: T_b = pi 0.5 / (2 5) = 0.157 s, stop at
+    // 10 mm + 0.5 T_b / 2 = 49.3 mm (inside the 0.11 m limit), then the cosine to 0.
+    let brake = DofVec::repeat(5.0);
+    let mut ramp = RampDown::with_braking(2.0, 2, brake, DofVec::repeat(0.11)).unwrap();
+    let mut v0 = DofVec::zeros();
+    v0[2] = 0.5;
+    let mut p0 = DofVec::zeros();
+    p0[2] = 0.01;
+    ramp.start(0.0, &DofState::new(p0, v0, DofVec::zeros()));
+    let tb = std::f64::consts::PI * 0.5 / 10.0;
+    assert!((ramp.brake_s() - tb).abs() < 1e-15);
+    assert!((ramp.stop()[2] - (0.01 + 0.5 * tb / 2.0)).abs() < 1e-15);
+    // Starts with the measured position and velocity (no velocity step at the hand-over).
+    let s0 = ramp.state(0.0).unwrap();
+    assert_eq!((s0.pos[2], s0.vel[2]), (0.01, 0.5));
+    // Velocity continuous, |a| within the braking acceleration (numerical derivative of the
+    // position, independent of the closed-form velocity and acceleration), rest at T_r.
+    let dt = 1e-4;
+    let mut t = 0.0;
+    let mut prev = ramp.state(0.0).unwrap();
+    while t < 2.1 {
+        t += dt;
+        let s = ramp.state(t).unwrap();
+        let v_num = (s.pos[2] - prev.pos[2]) / dt;
+        assert!((v_num - 0.5 * (s.vel[2] + prev.vel[2])).abs() < 1e-3, "t = {t}");
+        assert!(((s.vel[2] - prev.vel[2]) / dt).abs() <= 5.0 + 1e-6, "t = {t}");
+        assert!(s.pos[2].abs() <= 0.11);
+        prev = s;
+    }
+    assert_eq!(prev, DofState::default());
+}
+
+#[test]
+fn braking_is_shortened_to_stop_inside_the_position_limit() {
+    // 0.5 m/s outwards at 90 mm with a 100 mm limit: T_b = 2 (0.1 - 0.09) / 0.5 = 40 ms, stop
+    // exactly at the limit.
+    let mut ramp = RampDown::with_braking(2.0, 1, DofVec::repeat(5.0), DofVec::repeat(0.1)).unwrap();
+    let mut q = DofState::default();
+    q.pos[2] = 0.09;
+    q.vel[2] = 0.5;
+    ramp.start(0.0, &q);
+    assert!((ramp.brake_s() - 0.04).abs() < 1e-12);
+    assert!((ramp.stop()[2] - 0.1).abs() < 1e-12);
 }
 
 #[test]
 fn ramp_rejects_bad_duration_and_table_count() {
     assert!(RampDown::new(0.0, 2).is_err());
     assert!(RampDown::new(f64::INFINITY, 2).is_err());
-    let mut ramp = RampDown::new(1.0, 2).unwrap();
-    assert!(ramp.start(0.0, &[DofVec::zeros()]).is_err());
+    assert!(RampDown::with_braking(1.0, 2, DofVec::zeros(), DofVec::repeat(1.0)).is_err());
+    let ramp = RampDown::new(1.0, 2).unwrap();
+    assert!(ramp.reference(0.0, &mut [DofVec::zeros()]).is_err());
 }
+
+fn supervisor_input<'a>(
+    m: &'a [TableMeasurement],
+    c: &'a [TableCommand],
+    d: &'a [DofState],
+    time_s: f64,
+) -> InterlockInput<'a> {
+    InterlockInput {
+        time_s,
+        measurements: m,
+        commands: c,
+        dof: d,
+        link: LinkFlags::default(),
+        timing: TimingFlags::default(),
+    }
+}
+
 #[test]
-fn the_supervisor_starts_the_ramp_from_the_reference_in_force_at_the_trip() {
+fn the_supervisor_starts_one_ramp_from_the_mean_measured_state() {
+    let mut sup = SafetySupervisor::new(InterlockParams::paper_defaults(T), 0.1, 2).unwrap();
+    let m = [healthy(); 2];
+    let c = [TableCommand::default(); 2];
+    let mut d = [DofState::default(); 2];
+    d[0].pos[2] = 1e-3;
+    d[1].pos[2] = 3.5e-3; // 2.5 mm apart: over the 2 mm sync limit
+    let mut reference = [DofVec::repeat(0.01); 2];
+    assert_eq!(sup.reference(0.0, &mut reference), Ok(SupervisorMode::Running));
+    assert_eq!(reference[0][0], 0.01, "running: untouched");
+    let trip = sup.check(&supervisor_input(&m, &c, &d, 0.05)).unwrap().unwrap();
+    assert_eq!(trip.cause, TripCause::SyncError);
+    assert!(sup.sync_enabled());
+    assert_eq!(sup.leader(), None);
+    // At the trip both references are the mean, 2.25 mm: zero reference sync error.
+    let mut r = [DofState::default(); 2];
+    assert_eq!(
+        sup.reference_states(0.05, &mut r),
+        Ok(SupervisorMode::RampingDown)
+    );
+    assert_eq!(r[0], r[1]);
+    assert!((r[0].pos[2] - 2.25e-3).abs() < 1e-15);
+    // Half-way through the 0.1 s ramp (at rest, no braking): half of it.
+    assert_eq!(sup.reference_states(0.1, &mut r), Ok(SupervisorMode::RampingDown));
+    assert!((r[1].pos[2] - 1.125e-3).abs() < 1e-15);
+    assert_eq!(sup.reference(0.16, &mut reference), Ok(SupervisorMode::AtRest));
+    assert_eq!(reference[0], DofVec::zeros());
+}
+
+#[test]
+fn a_table_without_supply_leads_and_the_other_follows_its_measured_motion() {
     let mut sup = SafetySupervisor::new(InterlockParams::paper_defaults(T), 0.1, 2).unwrap();
     let mut m = [healthy(); 2];
     let c = [TableCommand::default(); 2];
-    let d = [DofState::default(); 2];
-    let mut reference = [DofVec::repeat(0.01); 2];
-    fn input<'a>(
-        m: &'a [TableMeasurement],
-        c: &'a [TableCommand],
-        d: &'a [DofState],
-        time_s: f64,
-    ) -> InterlockInput<'a> {
-        InterlockInput {
-            time_s,
-            measurements: m,
-            commands: c,
-            dof: d,
-            link: LinkFlags::default(),
-            timing: TimingFlags::default(),
-        }
-    }
-    assert_eq!(sup.reference(0.0, &mut reference), Ok(SupervisorMode::Running));
-    assert_eq!(sup.check(&input(&m, &c, &d, 0.0), &reference).unwrap(), None);
+    let mut d = [DofState::default(); 2];
+    d[0].pos[2] = 4e-3;
+    d[1].pos[2] = 4e-3;
     m[0].pressure_a[0] = 0.0;
-    let trip = sup.check(&input(&m, &c, &d, 0.05), &reference).unwrap().unwrap();
-    assert_eq!(trip.cause, TripCause::ChamberPressureLow);
-    let mut r = [DofVec::zeros(); 2];
-    // Half-way through the 0.1 s ramp the reference is half the one in force at the trip.
-    assert_eq!(sup.reference(0.1, &mut r), Ok(SupervisorMode::RampingDown));
-    assert!((r[1][3] - 0.005).abs() < 1e-15);
-    assert_eq!(sup.reference(0.16, &mut r), Ok(SupervisorMode::AtRest));
-    assert_eq!(r[0], DofVec::zeros());
+    let trip = sup.check(&supervisor_input(&m, &c, &d, 0.05)).unwrap().unwrap();
+    assert_eq!((trip.cause, trip.table), (TripCause::ChamberPressureLow, Some(0)));
+    assert_eq!(sup.leader(), Some(0));
+    assert!(!sup.sync_enabled(), "a follower tracks the leader directly");
+    // Table 0 sinks; table 1's reference is table 0's latest measured state.
+    d[0].pos[2] = 3e-3;
+    d[0].vel[2] = -0.01;
+    sup.check(&supervisor_input(&m, &c, &d, 0.051)).unwrap();
+    let mut r = [DofState::default(); 2];
+    sup.reference_states(0.052, &mut r).unwrap();
+    assert_eq!(r[1], d[0]);
+    // The leader keeps the ramp started from its own state at the trip (4 mm, at rest).
+    assert!((r[0].pos[2] - 4e-3 * sup.ramp().shape(0.052)).abs() < 1e-15);
+}
+
+#[test]
+fn a_table_whose_valves_stay_saturated_in_the_ramp_becomes_the_leader() {
+    let mut sup = SafetySupervisor::new(InterlockParams::paper_defaults(T), 1.0, 2).unwrap();
+    let m = [healthy(); 2];
+    let mut c = [TableCommand::default(); 2];
+    let mut d = [DofState::default(); 2];
+    d[1].pos[0] = 3e-3;
+    sup.check(&supervisor_input(&m, &c, &d, 0.0)).unwrap().unwrap();
+    assert_eq!(sup.leader(), None);
+    c[1].valve[4] = -1.0;
+    for k in 1..AUTHORITY_SATURATION_TICKS {
+        sup.check(&supervisor_input(&m, &c, &d, k as f64 * T)).unwrap();
+        assert_eq!(sup.leader(), None, "tick {k}");
+    }
+    sup.check(&supervisor_input(&m, &c, &d, 0.02)).unwrap();
+    assert_eq!(sup.leader(), Some(1));
+    // Both tables saturated: nobody to follow, the common ramp stays.
+    let mut both = SafetySupervisor::new(InterlockParams::paper_defaults(T), 1.0, 2).unwrap();
+    both.check(&supervisor_input(&m, &c, &d, 0.0)).unwrap().unwrap();
+    c[0].valve[0] = 1.0;
+    for k in 1..=AUTHORITY_SATURATION_TICKS {
+        both.check(&supervisor_input(&m, &c, &d, k as f64 * T)).unwrap();
+    }
+    assert_eq!(both.leader(), None);
+    assert!(both.sync_enabled());
 }
