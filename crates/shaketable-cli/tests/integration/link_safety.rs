@@ -349,3 +349,106 @@ fn a_killed_plant_server_trips_link_loss_and_the_report_is_still_written() {
     let csv = std::fs::read_to_string(out.join("asmc.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, doc["ticks"].as_u64().unwrap() + 1);
 }
+
+#[test]
+fn beyond_loopback_the_server_needs_the_key_and_every_interface_is_warned_about() {
+    // Without a key: refused before binding, naming the option to use.
+    let refused = Command::new(BIN)
+        .args(["plant-server", "--bind", "0.0.0.0:0"])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--link-key-file"), "{err}");
+    // With a key (from the environment): serves, after a warning.
+    let mut child = Command::new(BIN)
+        .args([
+            "plant-server",
+            "--bind",
+            "0.0.0.0:0",
+            "--link-key-env",
+            "STBL_TEST_KEY",
+        ])
+        .env("STBL_TEST_KEY", "a key of at least sixteen bytes")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(line.starts_with("listening on 0.0.0.0:"), "{line}");
+    child.kill().unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child.wait().unwrap();
+    assert!(
+        err.contains("warning: listening on every interface (0.0.0.0)"),
+        "{err}"
+    );
+    assert!(!err.contains("sixteen"), "the key is never printed: {err}");
+}
+
+#[test]
+fn a_keyed_link_runs_with_the_key_and_refuses_a_controller_without_it() {
+    let key_file = std::env::temp_dir().join(format!("shaketable-link-{}.key", std::process::id()));
+    std::fs::write(&key_file, "0123456789abcdef0123456789abcdef\n").unwrap();
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&key_file, std::fs::Permissions::from_mode(0o600)).unwrap();
+    }
+    let mut child = Command::new(BIN)
+        .args([
+            "plant-server",
+            "--bind",
+            "127.0.0.1:0",
+            "--idle-timeout",
+            "20",
+            "--format",
+            "json",
+        ])
+        .arg("--link-key-file")
+        .arg(&key_file)
+        .arg(scenario())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    let addr = serde_json::from_str::<Value>(&line).unwrap()["listening"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    // No key: the server never answers (2 s handshake timeout), and the error says why.
+    let bare = control(&addr, &out_dir("nokey"), &["--duration", "0.8"])
+        .output()
+        .unwrap();
+    assert_eq!(bare.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&bare.stderr);
+    assert!(err.contains("requires a link key"), "{err}");
+    // The same key: the run completes.
+    let key_arg = key_file.to_str().unwrap();
+    let keyed = control(
+        &addr,
+        &out_dir("key"),
+        &["--duration", "0.8", "--link-key-file", key_arg],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        keyed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&keyed.stderr)
+    );
+    let doc = json_of(&keyed.stdout);
+    assert_eq!(doc["trip"], Value::Null);
+    assert_eq!(doc["link"]["frames_unauthenticated"], 0);
+    let summary = server_summary(child, stdout);
+    assert_eq!(summary["keyed"], true);
+    assert_eq!(summary["sessions"], 1);
+    assert!(summary["link"]["frames_unauthenticated"].as_u64().unwrap() >= 1);
+    let _ = std::fs::remove_file(&key_file);
+}
