@@ -91,6 +91,8 @@ enum Command {
     Drive(cmd::drive::Args),
     /// Serve the simulated plant behind the UDP I/O link (hardware in the loop).
     PlantServer(cmd::plant_server::Args),
+    /// Write the rig file of a plant: what the gain design reads of each table.
+    Describe(cmd::describe::Args),
     /// Run the controller in real time against a plant over the I/O link.
     Control(cmd::control::Args),
 }
@@ -119,6 +121,7 @@ fn main() -> std::process::ExitCode {
         Command::Spectrum(a) => cmd::spectrum::run(a),
         Command::Drive(a) => cmd::drive::run(a),
         Command::PlantServer(a) => cmd::plant_server::run(a),
+        Command::Describe(a) => cmd::describe::run(a),
         Command::Control(a) => cmd::control::run(a),
     };
     match result {

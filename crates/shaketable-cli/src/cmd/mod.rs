@@ -3,6 +3,7 @@
 pub mod commission;
 pub mod control;
 pub mod demo;
+pub mod describe;
 pub mod design;
 pub mod drive;
 pub mod frf;

@@ -40,6 +40,36 @@ const MAX_STDERR: usize = 2000;
 
 const CASES: &[Case] = &[
     Case {
+        name: "rig file with a negative mass",
+        args: &[
+            "run",
+            "{bad}/s_ok.toml",
+            "--plant",
+            "127.0.0.1:9",
+            "--rig",
+            "{bad}/rig_negative_mass.toml",
+        ],
+        code: 1,
+        words: &["rig_negative_mass.toml", "[[table]] 1", "dof_mass"],
+        env: None,
+    },
+    Case {
+        name: "rig file with no table",
+        args: &[
+            "commission",
+            "{bad}/s_ok.toml",
+            "--out",
+            "{tmp}/c",
+            "--plant",
+            "127.0.0.1:9",
+            "--rig",
+            "{bad}/rig_empty.toml",
+        ],
+        code: 1,
+        words: &["rig_empty.toml", "table"],
+        env: None,
+    },
+    Case {
         name: "spectrum periods count u64 max",
         args: &[
             "spectrum",

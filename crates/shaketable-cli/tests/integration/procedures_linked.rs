@@ -4,7 +4,8 @@
 //! of `commission` and `tune-sync`): the same code drives both, the server steps the same plant
 //! once per command frame, so the results are identical (the requirement is 1 %). Against the
 //! identical fresh rigs (`--identical-rigs`) the identified models agree within 1 % from 0.1 to
-//! 30 Hz (identification is the first test, from rest on both).
+//! 30 Hz (identification is the first test, from rest on both). A rig file written by
+//! `describe` gives the gain design what the simulated plant's own description gives.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
