@@ -183,27 +183,11 @@ pub fn from_text(
     })
 }
 
-/// The plant of a scenario: defaults, its `[plant]` table, then its seed (unless the table sets
-/// one and `seed_overridden` is false), validated.
+/// The plant of a scenario ([`ScenarioSpec::plant_params`], the one place it is resolved),
+/// errors prefixed with `source`.
 pub fn plant_of(spec: &ScenarioSpec, seed_overridden: bool, source: &str) -> anyhow::Result<PlantParams> {
-    let mut plant = match &spec.plant {
-        Some(table) => toml::Value::Table(table.clone())
-            .try_into::<PlantParams>()
-            .map_err(|e| {
-                anyhow::anyhow!(
-                    "{source}: invalid [plant] table: {}",
-                    shaketable::limits::clip_to(e.message().trim(), shaketable::limits::MESSAGE_CHARS)
-                )
-            })?,
-        None => PlantParams::default(),
-    };
-    if seed_overridden || spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
-        plant.seed = spec.seed;
-    }
-    plant
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
-    Ok(plant)
+    spec.plant_params(seed_overridden)
+        .map_err(|e| anyhow::anyhow!("{source}: {e}"))
 }
 
 /// Refuse `runs` recordings of `duration_s` on `plant` held at once above the memory limit

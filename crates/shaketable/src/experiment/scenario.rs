@@ -24,6 +24,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::control::interlock::InterlockParams;
+use crate::plant::PlantParams;
 use crate::types::{Dof, DofVec};
 
 /// Errors in a scenario, naming the field.
@@ -447,6 +448,28 @@ impl ScenarioSpec {
     /// Parse TOML text; `source` names the file in errors.
     pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
         toml::from_str(text)
+    }
+
+    /// The plant this scenario runs on — the one place a scenario's plant is resolved (`run`,
+    /// `commission`, `tune-sync`, `control`, `plant-server`, `describe`): the defaults, then the
+    /// `[plant]` table, then the seed. Seed precedence: a `--seed` flag (already written into
+    /// `self.seed`, `seed_overridden` true) over `[plant].seed` over the scenario's `seed`.
+    /// Validated; a bad field is named.
+    pub fn plant_params(&self, seed_overridden: bool) -> Result<PlantParams, ScenarioError> {
+        let mut plant: PlantParams = match &self.plant {
+            Some(table) => table.clone().try_into().map_err(|e: toml::de::Error| {
+                invalid(
+                    "[plant]",
+                    crate::limits::clip_to(e.message().trim(), crate::limits::MESSAGE_CHARS),
+                )
+            })?,
+            None => PlantParams::default(),
+        };
+        if seed_overridden || self.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
+            plant.seed = self.seed;
+        }
+        plant.validate().map_err(|e| invalid("[plant]", e.to_string()))?;
+        Ok(plant)
     }
 
     /// Check the values, naming the first bad field: `duration_s` in (0, [`MAX_DURATION_S`]] s,

@@ -112,24 +112,11 @@ pub enum SyncTuningError {
     Reference(#[from] ReferenceError),
 }
 
-/// Plant parameters of a scenario: the defaults with its `[plant]` overrides, and the scenario's
-/// `seed` as the plant's unless `[plant]` sets one (as `shaketable run` builds it, so tune-sync
-/// tunes on the plant `run` runs).
+/// Plant parameters of a scenario ([`ScenarioSpec::plant_params`], no seed flag): the plant
+/// `shaketable run` builds, so tune-sync tunes on the plant `run` runs.
 pub fn scenario_plant(spec: &ScenarioSpec) -> Result<PlantParams, SyncTuningError> {
-    let mut plant: PlantParams = match &spec.plant {
-        Some(table) => table
-            .clone()
-            .try_into()
-            .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?,
-        None => PlantParams::default(),
-    };
-    if spec.plant.as_ref().is_none_or(|t| !t.contains_key("seed")) {
-        plant.seed = spec.seed;
-    }
-    plant
-        .validate()
-        .map_err(|e| SyncTuningError::Scenario(format!("[plant]: {e}")))?;
-    Ok(plant)
+    spec.plant_params(false)
+        .map_err(|e| SyncTuningError::Scenario(e.to_string()))
 }
 
 /// The reference of a scenario, `n` samples at `dt` on `plant` (record and drive files are
