@@ -387,7 +387,10 @@ pub fn write_run_report(
                 "PSA [g]",
             )
             .log_x();
-            let acc_ref: Vec<f64> = scn.reference.iter().map(|s| s.acc[j]).collect();
+            let acc_ref: Vec<f64> = scn
+                .reference
+                .acc_column(j)
+                .map_or_else(|| vec![0.0; scn.reference.len()], <[f64]>::to_vec);
             let dt = scn.plant.period;
             let Ok(reference) = response_spectrum(&acc_ref, dt, &periods, damping) else {
                 continue;

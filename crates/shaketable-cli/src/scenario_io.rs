@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use shaketable::control::dof_state::DofState;
 use shaketable::experiment::drive_check::DriveLimits;
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::recording::decimation_for;
@@ -29,7 +28,7 @@ pub struct LoadedScenario {
     /// Tuned gains and identified models (empty when the scenario names no file).
     pub params: ControllerParamsFile,
     /// One reference sample per controller period, shared by every variant that plays it.
-    pub reference: std::sync::Arc<[DofState]>,
+    pub reference: shaketable::control::reference_samples::ReferenceSamples,
     /// DOFs with a reference.
     pub tracked: [bool; N_DOF],
     /// Record every n-th sample (1: all): by default the smallest n that keeps the recordings of
@@ -130,11 +129,12 @@ pub fn from_text(
     };
     let dt = plant.period;
     check_names(&spec, source)?;
-    // The reference: one DOF state a sample, built from per-DOF trajectories (position,
-    // velocity, acceleration of up to six DOFs). What a run records on top is checked by the
-    // command that runs it, with its decimation (`record_every`).
-    let reference_bytes =
-        std::mem::size_of::<DofState>() as f64 + (N_DOF * 3 * std::mem::size_of::<f64>()) as f64;
+    // The reference: per driven DOF a trajectory (position, velocity, acceleration), kept as
+    // the reference's columns (`ReferenceSamples`); twice that for the signal generation's
+    // working buffers. What a run records on top is checked by the command that runs it, with
+    // its decimation (`record_every`).
+    let driven = spec.references().len().max(1);
+    let reference_bytes = (2 * driven * 3 * std::mem::size_of::<f64>()) as f64;
     crate::limits::check_memory(
         &format!(
             "{source}: a reference of {} s at {} s per period",
@@ -169,7 +169,7 @@ pub fn from_text(
             SignalSource::Drive(_) => None,
         })
         .collect();
-    let reference: std::sync::Arc<[DofState]> = built.states.into();
+    let reference = built.reference;
     let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
         spec,

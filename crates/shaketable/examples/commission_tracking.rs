@@ -124,7 +124,7 @@ fn main() {
         let traj = signal_trajectory(Dof::Z, &spec, n, dt, 1, None).unwrap();
         let reference: Vec<DofState> = assemble(n, &[(Dof::Z, traj)]);
         let skip = (1.0 / dt) as usize;
-        let res = verify(&target, &models, tracked, observer, &reference, skip).unwrap();
+        let res = verify(&target, &models, tracked, observer, &reference.into(), skip).unwrap();
         eprintln!("{name}");
         for v in &res {
             eprintln!(

@@ -59,7 +59,7 @@ fn simulate(spec: &ScenarioSpec, dof: usize, injection: &[f64]) -> Result<Diff, 
     let plant_params = scenario_plant(spec)?;
     let dt = plant_params.period;
     let n = injection.len();
-    let reference = scenario_reference(spec, &plant_params, n, dt, &[])?;
+    let reference = scenario_reference(spec, &plant_params, n, dt, &[])?.to_states();
     let mut tracked = [false; N_DOF];
     for s in &reference {
         for (j, t) in tracked.iter_mut().enumerate() {

@@ -426,7 +426,7 @@ pub(crate) fn commission_loaded(
         sync,
         sync_source,
     };
-    let verification = (!args.no_verify).then_some((&reference[..], skip));
+    let verification = (!args.no_verify).then_some((&reference, skip));
     let (report, _) = commission(&target, &params, &mut file, verification).context("commissioning")?;
 
     Ok((report, file))

@@ -18,6 +18,7 @@ use crate::control::base::{BaseLoop, BaseLoopParams};
 use crate::control::dob::{DisturbanceObserver, DobParams};
 use crate::control::dof_state::{DofState, ReferenceGenerator, ReferenceGeneratorParams};
 use crate::control::param_error::ControlParamError;
+use crate::control::reference_samples::ReferenceSamples;
 use crate::control::sync::{SyncController, SyncParams};
 use crate::control::zpetc::{CausalInverse, GainCompensationParams, PreviewInverse, Zpetc, ZpetcError};
 use crate::dsp::filter::{BandType, Butterworth, sosfiltfilt};
@@ -175,7 +176,7 @@ pub struct ClosedLoopSetup {
 /// The controller of all tables (Fig. 9).
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    reference: std::sync::Arc<[DofState]>,
+    reference: ReferenceSamples,
     base: Vec<BaseLoop>,
     generators: Vec<ReferenceGenerator>,
     sync: Option<SyncController>,
@@ -232,13 +233,13 @@ struct ClosedLoopInitial {
 
 impl ClosedLoop {
     /// Build the controller for a reference known in advance (waveform replication). The
-    /// reference is shared, not copied, when given as an `Arc<[DofState]>` (several variants
-    /// of one long scenario play the same one).
+    /// reference is shared, not copied, when given as [`ReferenceSamples`] (several variants
+    /// of one long scenario play the same one); states are stored by driven DOF.
     pub fn try_new(
         setup: &ClosedLoopSetup,
-        reference: impl Into<std::sync::Arc<[DofState]>>,
+        reference: impl Into<ReferenceSamples>,
     ) -> Result<Self, ClosedLoopError> {
-        let reference: std::sync::Arc<[DofState]> = reference.into();
+        let reference: ReferenceSamples = reference.into();
         if reference.is_empty() {
             return Err(ClosedLoopError::EmptyReference);
         }
@@ -382,7 +383,7 @@ impl ClosedLoop {
     }
 
     /// The reference.
-    pub fn reference(&self) -> &[DofState] {
+    pub fn reference(&self) -> &ReferenceSamples {
         &self.reference
     }
 
@@ -391,7 +392,7 @@ impl ClosedLoop {
     pub fn tick(&mut self, k: usize, measurements: &[TableMeasurement], commands: &mut [TableCommand]) {
         let n = self.base.len();
         let last = self.reference.len() - 1;
-        let r = self.reference[k.min(last)];
+        let r = self.reference.state(k.min(last));
         // Every table's state from this period's measurement first, so the sync law and the
         // tracking chain read the current sample (no tick of delay in their loops).
         for (i, meas) in measurements.iter().enumerate().take(n) {
@@ -540,7 +541,7 @@ impl ClosedLoop {
 fn build_tracking(
     setup: &TrackingSetup,
     n: usize,
-    reference: &[DofState],
+    reference: &ReferenceSamples,
     ts: f64,
 ) -> Result<Vec<[Option<TrackingChannel>; N_DOF]>, ClosedLoopError> {
     let band_limit = match setup.band_limit_hz {
@@ -557,7 +558,10 @@ fn build_tracking(
             if !setup.tracked[j] || (setup.feedforward == FeedForward::None && setup.observer.is_none()) {
                 continue;
             }
-            let mut drive: Vec<f64> = reference.iter().map(|s| s.pos[j]).collect();
+            let mut drive: Vec<f64> = match reference.pos_column(j) {
+                Some(column) => column.to_vec(),
+                None => vec![0.0; reference.len()],
+            };
             if let Some(lp) = &band_limit {
                 drive = sosfiltfilt(&lp.sections, &drive)
                     .map_err(|e| ClosedLoopError::BandLimit(e.to_string()))?;

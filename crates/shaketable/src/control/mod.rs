@@ -13,6 +13,7 @@ pub mod gbc;
 pub mod ifs;
 pub mod interlock;
 pub mod param_error;
+pub mod reference_samples;
 pub mod sync;
 pub mod tvc;
 pub mod zpetc;

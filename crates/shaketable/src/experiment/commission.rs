@@ -54,7 +54,7 @@ use super::scenario::FeedForward;
 use crate::control::closed_loop::{
     ClosedLoopError, ClosedLoopSetup, OBSERVER_MEASUREMENT_LAG, ObserverModel, TrackingSetup,
 };
-use std::sync::Arc;
+use crate::control::reference_samples::ReferenceSamples;
 
 /// Errors of the commissioning procedure, naming the field or the step.
 #[derive(Debug, thiserror::Error)]
@@ -640,7 +640,7 @@ pub fn identify(
 pub fn play(
     rig: &dyn TestRig,
     setup: &ClosedLoopSetup,
-    reference: impl Into<Arc<[DofState]>>,
+    reference: impl Into<ReferenceSamples>,
     skip: usize,
 ) -> Result<(Recording, RunMetrics), CommissionError> {
     let reference = reference.into();
@@ -736,7 +736,7 @@ pub fn verify(
     models: &[[Option<DiscreteTf>; N_DOF]],
     tracked: [bool; N_DOF],
     observer: DobParams,
-    reference: &[DofState],
+    reference: &ReferenceSamples,
     skip: usize,
 ) -> Result<Vec<VariantResult>, CommissionError> {
     verify_with_observers(target, models, tracked, [Some(observer); 2], reference, skip)
@@ -750,7 +750,7 @@ pub fn verify_with_observers(
     models: &[[Option<DiscreteTf>; N_DOF]],
     tracked: [bool; N_DOF],
     observers: [Option<DobParams>; 2],
-    reference: &[DofState],
+    reference: &ReferenceSamples,
     skip: usize,
 ) -> Result<Vec<VariantResult>, CommissionError> {
     // The variants' runs are independent: all at once, the results (and the first error) in
@@ -775,7 +775,7 @@ fn play_variant(
     tracked: [bool; N_DOF],
     v: &TrackingVariant,
     observer: Option<DobParams>,
-    reference: &[DofState],
+    reference: &ReferenceSamples,
     skip: usize,
 ) -> Result<VariantResult, CommissionError> {
     let mut setup = variant_setup(
@@ -793,7 +793,7 @@ fn play_variant(
     if observer.is_none() {
         setup.tracking.observer = None;
     }
-    let (_, metrics) = play(target.rig, &setup, reference.to_vec(), skip)?;
+    let (_, metrics) = play(target.rig, &setup, reference, skip)?;
     Ok(VariantResult {
         name: v.name.to_string(),
         feedforward: v.feedforward,
@@ -845,7 +845,7 @@ fn signed_run(
         ts: dt,
     };
     // The common reference on DOF `dof`, played with each table's sign.
-    let reference: Arc<[DofState]> = traj
+    let reference: ReferenceSamples = traj
         .pos
         .iter()
         .take(n)
@@ -1304,7 +1304,7 @@ pub fn commission(
     target: &CommissionTarget,
     params: &CommissionParams,
     file: &mut ControllerParamsFile,
-    verification: Option<(&[DofState], usize)>,
+    verification: Option<(&ReferenceSamples, usize)>,
 ) -> Result<(CommissionReport, Vec<IdentificationRecord>), CommissionError> {
     let dt = target.rig.period();
     params.validate(dt)?;

@@ -2,6 +2,7 @@
 //! specifications. Units are converted here: mm and mrad in, m and rad out.
 
 use crate::control::dof_state::DofState;
+use crate::control::reference_samples::{ReferenceSamples, ReferenceSamplesError};
 use crate::dsp::resample::resample_band_limited;
 use crate::signals::chirp::Chirp;
 use crate::signals::drive::{Axis, DriveParams, Scaling, TableLimits, generate_drive};
@@ -20,6 +21,8 @@ use super::scenario::{Resample, ScenarioSpec, SignalSpec};
 pub enum ReferenceError {
     #[error("reference.{dof}: {reason}")]
     Signal { dof: &'static str, reason: String },
+    #[error("reference: {0}")]
+    Samples(#[from] ReferenceSamplesError),
     /// A drive over a table limit, refused before anything moves.
     #[error("{fields}: {error}: {hint}")]
     Limit {
@@ -336,8 +339,8 @@ fn record_scale(record: &Record, spec: &SignalSpec) -> f64 {
 /// A scenario's reference, checked against the table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuiltReference {
-    /// One DOF state a controller period.
-    pub states: Vec<DofState>,
+    /// One DOF state a controller period, stored by driven DOF.
+    pub reference: ReferenceSamples,
     /// The scale `fit = true` applied to each fitted record (1 when it fitted as it was), by DOF.
     pub fit_scales: Vec<(Dof, f64)>,
     /// What was done to fit, for the user (one line each).
@@ -452,8 +455,15 @@ pub fn build_reference(
             });
         }
     }
+    // The trajectories are the driven DOFs' columns: moved in, never assembled into states.
+    let reference = ReferenceSamples::from_columns(
+        n,
+        trajectories
+            .into_iter()
+            .map(|(dof, t)| (dof.index(), t.pos, t.vel, t.acc)),
+    )?;
     Ok(BuiltReference {
-        states: assemble(n, &trajectories),
+        reference,
         fit_scales,
         notes,
     })
@@ -684,7 +694,11 @@ mod tests {
             "[reference.z]\nsignal = \"record\"\nfile = \"elcentro.dat\"\nfit = true\nfit_fraction = 0.85\n",
         );
         let b = build_reference(&part, 42_000, 1e-3, &sources, &limits).unwrap();
-        let peak85 = b.states.iter().fold(0.0f64, |m, s| m.max(s.pos[2].abs()));
+        let peak85 = b
+            .reference
+            .to_states()
+            .iter()
+            .fold(0.0f64, |m, s| m.max(s.pos[2].abs()));
         assert!((peak85 / 0.085 - 1.0).abs() < 1e-12, "{peak85}");
         assert!((b.fit_scales[0].1 / built.fit_scales[0].1 - 0.85).abs() < 1e-12);
         // Linear resampling too (the fitted drive lands on the limit to rounding, and passes).
@@ -697,9 +711,13 @@ mod tests {
         assert!(k < 1.0 && k > 0.1, "{k}");
         assert!(built.notes[0].contains("stroke limit"), "{:?}", built.notes);
         // Exactly at the binding limit: the peak displacement is the 0.1 m stroke.
-        let peak = built.states.iter().fold(0.0f64, |m, s| m.max(s.pos[2].abs()));
+        let peak = built
+            .reference
+            .to_states()
+            .iter()
+            .fold(0.0f64, |m, s| m.max(s.pos[2].abs()));
         assert!((peak / 0.1 - 1.0).abs() < 1e-12, "{peak}");
-        let t: Vec<f64> = built.states.iter().map(|s| s.vel[2]).collect();
+        let t: Vec<f64> = built.reference.to_states().iter().map(|s| s.vel[2]).collect();
         assert!(t.iter().all(|v| v.abs() <= 0.5));
     }
 

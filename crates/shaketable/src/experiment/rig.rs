@@ -30,12 +30,13 @@
 //! that trips ramps down and reports the trip (a real rig cannot run without it).
 
 use std::ops::ControlFlow;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use crate::control::base_design::TableDescription;
 use crate::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use crate::control::dof_state::DofState;
 use crate::control::interlock::{InterlockParams, TimingFlags};
+use crate::control::reference_samples::ReferenceSamples;
 use crate::io::{SupervisedPlant, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry};
 use crate::plant::{MultiTablePlant, PlantError, PlantParams};
@@ -51,7 +52,7 @@ pub struct RigTest<'a> {
     /// The controller (base loops, sync law, tracking chain).
     pub setup: &'a ClosedLoopSetup,
     /// One state per controller period.
-    pub reference: &'a Arc<[DofState]>,
+    pub reference: &'a ReferenceSamples,
     /// Samples left out of the metrics at the start.
     pub skip: usize,
     /// Sign of the reference per table (anti-phase runs); None: every table plays it as is.
@@ -64,7 +65,7 @@ pub struct RigTest<'a> {
 
 impl<'a> RigTest<'a> {
     /// `reference` played by `setup`, every sample recorded, `skip` left out of the metrics.
-    pub fn new(setup: &'a ClosedLoopSetup, reference: &'a Arc<[DofState]>, skip: usize) -> Self {
+    pub fn new(setup: &'a ClosedLoopSetup, reference: &'a ReferenceSamples, skip: usize) -> Self {
         Self {
             setup,
             reference,
@@ -193,7 +194,7 @@ fn run_error<E: std::error::Error + Send + Sync + 'static>(e: SupervisedError<E>
 
 /// The controller of `test` (its set-up over its reference, with its table signs).
 fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
-    let mut controller = ClosedLoop::try_new(test.setup, Arc::clone(test.reference))
+    let mut controller = ClosedLoop::try_new(test.setup, test.reference)
         .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
     if let Some(signs) = test.table_signs {
         controller
@@ -472,7 +473,7 @@ where
 
     /// The rest reference from `from`: `r(t) = from (1 + cos(pi t / T_r)) / 2` for `t < T_r`,
     /// then 0 for the hold; one common reference, so the tables' reference difference is zero.
-    fn rest_reference(&self, from: &DofVec, dt: f64) -> Arc<[DofState]> {
+    fn rest_reference(&self, from: &DofVec, dt: f64) -> ReferenceSamples {
         let ramp = (self.rest.ramp_s / dt).round().max(1.0) as usize;
         let hold = (self.rest.hold_s / dt).round().max(1.0) as usize;
         (0..ramp + hold)
@@ -484,7 +485,8 @@ where
                 };
                 DofState::at_rest(from * s)
             })
-            .collect()
+            .collect::<Vec<_>>()
+            .into()
     }
 }
 

@@ -420,7 +420,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     fn record<P: GroundTruth>(&mut self, plant: &P, k: usize, t: f64) {
         let controller = self.controller.borrow();
         let reference = controller.reference();
-        let r = reference[k.min(reference.len() - 1)].pos;
+        let r = reference.pos(k.min(reference.len() - 1));
         let h = &self.setup.dof;
         let scored = self.trip.is_none() && k >= self.setup.skip;
         // Keep sample k when the recording is due and has room (its capacity covers the

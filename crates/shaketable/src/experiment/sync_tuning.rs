@@ -51,6 +51,7 @@
 
 use super::rig::{RigTest, SimulatedRig, TestRig, join_tests, map_tests};
 use crate::control::dof_state::DofState;
+use crate::control::reference_samples::ReferenceSamples;
 use crate::control::sync::{DEFAULT_PERIOD, PAPER_ASMC, PAPER_SMC, Switching, SyncParams};
 use crate::dsp::nelder_mead::minimize_batched;
 use crate::plant::PlantParams;
@@ -128,9 +129,9 @@ pub fn scenario_reference(
     n: usize,
     dt: f64,
     sources: &[(Dof, SignalSource)],
-) -> Result<Vec<DofState>, SyncTuningError> {
+) -> Result<ReferenceSamples, SyncTuningError> {
     let limits = DriveLimits::new(plant, &spec.interlock.params(dt));
-    Ok(build_reference(spec, n, dt, sources, &limits)?.states)
+    Ok(build_reference(spec, n, dt, sources, &limits)?.reference)
 }
 
 /// The broadband robustness probe: random +-[`PROBE_PEAK`] over [`PROBE_BAND_HZ`] on each DOF
@@ -162,14 +163,14 @@ fn scored(tracked: &[bool; N_DOF]) -> Vec<usize> {
 #[derive(Clone)]
 pub struct SyncExperiment {
     rig: Arc<dyn TestRig + Send>,
-    reference: Arc<[DofState]>,
+    reference: ReferenceSamples,
     base: BaseSpec,
     tracking: TrackingSpec,
     params: ControllerParamsFile,
     tracked: [bool; N_DOF],
     skip: usize,
     /// The broadband robustness probe (see the module doc), same DOFs as the reference.
-    probe: Arc<[DofState]>,
+    probe: ReferenceSamples,
     /// Samples of the probe left out of its metric.
     probe_skip: usize,
 }
@@ -216,7 +217,7 @@ impl SyncExperiment {
     /// else the variant needs (identified models when `tracking` uses feed-forward).
     pub fn new(
         rig: Arc<dyn TestRig + Send>,
-        reference: Vec<DofState>,
+        reference: impl Into<ReferenceSamples>,
         base: BaseSpec,
         tracking: TrackingSpec,
         params: ControllerParamsFile,
@@ -225,20 +226,21 @@ impl SyncExperiment {
         if rig.num_tables() < 2 {
             return Err(SyncTuningError::TooFewTables(rig.num_tables()));
         }
+        let reference: ReferenceSamples = reference.into();
         if reference.is_empty() {
             return Err(ClosedLoopError::EmptyReference.into());
         }
         let mut tracked = [false; N_DOF];
-        for s in &reference {
-            for (j, t) in tracked.iter_mut().enumerate() {
-                *t |= s.pos[j] != 0.0;
-            }
+        for (j, t) in tracked.iter_mut().enumerate() {
+            *t = reference
+                .pos_column(j)
+                .is_some_and(|c| c.iter().any(|&x| x != 0.0));
         }
         let dt = rig.period();
         let probe = broadband_probe(&tracked, dt)?.into();
         Ok(Self {
             rig,
-            reference: reference.into(),
+            reference,
             base,
             tracking,
             params,
@@ -347,7 +349,7 @@ impl SyncExperiment {
         &self,
         variant: &VariantSpec,
         params: &ControllerParamsFile,
-        reference: &Arc<[DofState]>,
+        reference: &ReferenceSamples,
         skip: usize,
     ) -> Result<(Recording, RunMetrics), SyncTuningError> {
         let mut file = self.params.clone();

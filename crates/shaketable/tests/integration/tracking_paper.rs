@@ -161,7 +161,7 @@ fn tracking_results_on(
         &models,
         tracked,
         [pick(false), pick(true)],
-        &reference,
+        &reference.into(),
         skip,
     )
     .unwrap()
