@@ -163,9 +163,9 @@ pub fn metrics_text(doc: &RunReport) -> String {
             let recovery = r
                 .sync_recovery_time_s
                 .map_or("never".to_string(), |d| format!("{:.1} ms", d * 1e3));
-            let leader = r
-                .leader
-                .map_or("none (common trajectory)".to_string(), |l| format!("table {l}"));
+            let leader = r.leader.map_or("none (common trajectory)".to_string(), |l| {
+                format!("table {}", l + 1)
+            });
             let _ = writeln!(
                 s,
                 "  ramp-down: back within the sync limit after {recovery}; followed a table that lost authority: {leader}"

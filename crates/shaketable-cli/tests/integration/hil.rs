@@ -378,8 +378,8 @@ fn check(out: &Outcome, causes: &[TripCause], fault_sample: usize) -> usize {
     let observable = first_observable(out, &p);
     let k = out.trip.sample;
     eprintln!(
-        "trip {} at sample {k}; fault at {fault_sample}, observable at {observable}; ramp sync max {:?}",
-        out.trip.trip, out.trip.ramp_sync_error_max
+        "trip {} at sample {k}; fault at {fault_sample}, observable at {observable}; ramp sync max {:?}, at the trip {:?}, leader {:?}",
+        out.trip.trip, out.trip.ramp_sync_error_max, out.trip.trip_sync_error, out.trip.leader
     );
     assert!(
         causes.contains(&out.trip.trip.cause),
@@ -478,6 +478,8 @@ fn valve_stuck_open_trips_within_10_ms() {
         ],
         AT_SAMPLE,
     );
+    // The other table follows the one that lost control: together within the specimen limit.
+    assert_ramp_in_sync(&out);
 }
 
 #[test]
@@ -497,6 +499,8 @@ fn supply_loss_trips_on_chamber_pressure() {
         &[TripCause::ChamberPressureLow, TripCause::BalancePressureLow],
         AT_SAMPLE,
     );
+    // The table without supply leads; the other follows its measured motion.
+    assert_ramp_in_sync(&out);
 }
 
 #[test]
@@ -527,9 +531,8 @@ fn over_limit_drive_trips_on_a_motion_limit() {
         ],
         0,
     );
-    // With the Fig. 17 table differences (plant::spreads) the 60 mm 2 Hz drive itself holds the
-    // two tables apart: measured 2.39 mm of z sync error over the ramp (below 2 mm with
-    // matched tables). The bound is the 2 mm specimen limit plus that mismatch's margin, 3 mm:
-    // a ramp that tore the tables apart would exceed it.
-    assert_ramp_in_sync_within(&out, 3e-3);
+    // One shutdown trajectory from the tables' mean measured state: within the 2 mm specimen
+    // limit although the Fig. 17 table differences (plant::spreads) hold the tables apart
+    // under the drive.
+    assert_ramp_in_sync(&out);
 }

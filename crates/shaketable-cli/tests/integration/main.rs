@@ -7,5 +7,6 @@ mod hil;
 mod parallel_jobs;
 mod run_interlocks;
 mod run_observer_choice;
+mod shutdown;
 mod sweep;
 mod tune_valves;

@@ -199,6 +199,17 @@ fn assert_at_rest(history: &[Vec<ActVec>], tables: &[usize]) {
     }
 }
 
+/// The tables end still (they may rest away from zero, side by side with a table that lost
+/// control): under 1 mm/s over the last 20 steps.
+fn assert_still(history: &[Vec<ActVec>], tables: &[usize]) {
+    let h = DofMatrices::default();
+    let (a, b) = (&history[history.len() - 21], &history[history.len() - 1]);
+    for &j in tables {
+        let v = (h.to_dof(&b[j]) - h.to_dof(&a[j])).abs().max() / (20.0 * T);
+        assert!(v < 1e-3, "table {j} still moving at {v} m/s");
+    }
+}
+
 fn offline(faults: PlantFaults, drive_gain: impl Fn(usize) -> f64) -> (Outcome, LagPlant) {
     let mut plant = LagPlant::dual();
     plant.faults = faults;
@@ -277,14 +288,17 @@ fn a_valve_stuck_open_trips_on_stroke_or_velocity_offline_and_over_the_link() {
         TripCause::ActuatorStroke,
         TripCause::ActuatorAcceleration,
     ];
-    let (out, plant) = offline(fault, NORMAL);
+    let (out, _plant) = offline(fault, NORMAL);
     let observable = first_observable(&out.recording, &crate::common::params()).unwrap();
     assert!(observable >= FAULT_STEP);
     check_trip(&out, &causes, observable);
     assert_eq!((out.trip.table, out.trip.channel), (Some(1), Some(4)));
-    // Table 0 still comes to rest; table 1's Z1 cannot (its valve is stuck): the ramp-down cannot
-    // bound the sync error when a table has lost control, so it is not asserted here.
-    assert_at_rest(&plant.history, &[0]);
+    // Table 1's Z1 cannot come to rest (its valve is stuck): table 1 leads and table 0 follows
+    // its measured motion (so table 0 no longer returns to zero on its own). The sync error is not bounded on this fixture: its
+    // stuck valve drives the piston along a 10.5 ms lag to 0.1 m, 9.5 m/s at first, 17 times
+    // the real valve's rated 0.55 m/s, which no loop can follow. The real plant's stuck valve
+    // is held within the specimen limit in shaketable-cli's tests/integration/hil.rs.
+    assert_eq!(out.trip.table, Some(1));
 
     let (net_out, _, _) = over_link(
         fault,
@@ -332,8 +346,11 @@ fn a_supply_pressure_loss_on_one_table_trips_on_low_chamber_pressure() {
     assert_eq!(observable, FAULT_STEP);
     check_trip(&out, &[TripCause::ChamberPressureLow], observable);
     assert_eq!(out.trip.table, Some(1));
-    // Table 1 is frozen without pressure; table 0 ramps to rest. (Sync not bounded: see above.)
-    assert_at_rest(&plant.history, &[0]);
+    // Table 1 is frozen without pressure; it leads and table 0 follows its measured motion.
+    let p = crate::common::params();
+    let sync = ramp_sync_error(&plant.history, &out);
+    assert!(sync < p.sync_error.min(), "sync error {sync} m during the ramp");
+    assert_still(&plant.history, &[0, 1]);
 
     let (net_out, _, _) = over_link(
         fault,

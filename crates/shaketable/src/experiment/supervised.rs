@@ -128,8 +128,8 @@ pub struct TripReport {
     /// Time from the trip until every DOF's sync error is within the limit, s (0 when it is
     /// at the trip; None if it never is before the end).
     pub sync_recovery_time_s: Option<f64>,
-    /// The table the others followed in the ramp-down because it had lost authority (1-based
-    /// like `table`'s display; None: every table followed the common trajectory).
+    /// The table the others followed in the ramp-down because it had lost authority (index
+    /// from 0, like `trip.table`; None: every table followed the common trajectory).
     pub leader: Option<usize>,
 }
 
@@ -443,7 +443,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         if report.sync_recovery_time_s.is_none() && self.sync_recovered.iter().all(|r| *r) {
             report.sync_recovery_time_s = Some((t - report.trip.time_s).max(0.0));
         }
-        report.leader = leader.map(|l| l + 1);
+        report.leader = leader;
     }
 
     /// Controller periods ticked so far.

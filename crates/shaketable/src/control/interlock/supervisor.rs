@@ -20,10 +20,12 @@ pub enum SupervisorMode {
 }
 
 /// Consecutive ticks with a valve held at full opening after which a table counts as having
-/// lost authority during the ramp-down: 20 ms, several times the ~10 ms time constant of a
-/// 15 Hz displacement loop, so a healthy table braking hard for a moment is not taken for one
-/// whose valve or supply has failed.
-pub const AUTHORITY_SATURATION_TICKS: u32 = 20;
+/// lost authority during the ramp-down: 5 ms, half the ~10 ms time constant of a 15 Hz
+/// displacement loop. A valve stuck open drives its actuator at the full rated velocity
+/// (0.55 m/s vertical), 1.55 mm of stroke per 2.8 ms, i.e. 2 mrad of tilt over the 0.775 m
+/// arm: the follower must start within a few ticks. (A healthy table that saturates while
+/// braking is followed by the other for the rest of the ramp, which keeps them together too.)
+pub const AUTHORITY_SATURATION_TICKS: u32 = 5;
 
 /// The interlock and the ramp-down wired together, for any loop (offline or real time):
 ///
@@ -45,7 +47,9 @@ pub const AUTHORITY_SATURATION_TICKS: u32 = 20;
 /// **A table that has lost authority** cannot follow any reference: its supply pressure is gone
 /// (a chamber or balance pressure trip names it), its controller has stopped driving it (the
 /// loop reports it with [`SafetySupervisor::mark_lost_authority`], e.g. a base loop that sends
-/// zero commands after a non-finite measurement), or its valves stay at full opening for
+/// zero commands after a non-finite measurement), an actuator motion limit is crossed by it alone
+/// (the same actuator of every other table under half the limit: its own motion, e.g. a valve
+/// stuck open, not the drive's), or its valves stay at full opening for
 /// [`AUTHORITY_SATURATION_TICKS`] ticks during the ramp (a valve stuck open, a table that
 /// cannot brake as hard as the other). The specimen is protected only if the tables move
 /// together, so when exactly one table `l` has lost authority it becomes the leader: the ramp
@@ -62,6 +66,8 @@ pub struct SafetySupervisor {
     ramp: RampDown,
     /// Latest DOF estimates seen by `check`.
     latest: Vec<DofState>,
+    /// LVDTs of the previous `check`, per table (for the actuator velocities).
+    previous_lvdt: Vec<crate::types::ActVec>,
     /// Tables reported or found to have lost authority.
     lost: Vec<bool>,
     /// Consecutive ramp ticks with a saturated valve, per table.
@@ -88,6 +94,7 @@ impl SafetySupervisor {
             interlock: Interlock::new(params, num_tables)?,
             ramp,
             latest: vec![DofState::default(); num_tables],
+            previous_lvdt: vec![crate::types::ActVec::zeros(); num_tables],
             lost: vec![false; num_tables],
             saturated_ticks: vec![0; num_tables],
             leader: None,
@@ -196,7 +203,10 @@ impl SafetySupervisor {
         self.check_len("dof", input.dof.len())?;
         let trip = self.interlock.check(input)?;
         self.latest.copy_from_slice(input.dof);
-        let Some(t) = trip else { return Ok(None) };
+        let Some(t) = trip else {
+            self.remember_lvdt(input);
+            return Ok(None);
+        };
         if self.ramp.is_active() {
             for (j, c) in input.commands.iter().enumerate().take(self.lost.len()) {
                 let full = c.valve.iter().any(|u| u.abs() >= 1.0);
@@ -206,6 +216,7 @@ impl SafetySupervisor {
                 }
             }
             self.choose_leader();
+            self.remember_lvdt(input);
             return Ok(trip);
         }
         use TripCause::*;
@@ -215,13 +226,47 @@ impl SafetySupervisor {
         {
             self.lost[j] = true;
         }
+        if let (Some(j), Some(ch), ActuatorAcceleration | ActuatorVelocity | ActuatorStroke) =
+            (t.table, t.channel, t.cause)
+            && self.is_own_motion(input, j, ch, &t)
+        {
+            self.lost[j] = true;
+        }
         self.choose_leader();
         let start = match self.leader {
             Some(l) => self.latest[l],
-            None => mean_state(&self.latest),
+            None => mean_state(&self.latest, input.measurements),
         };
         self.ramp.start(t.time_s, &start);
+        self.remember_lvdt(input);
         Ok(trip)
+    }
+
+    /// True when actuator `ch` of table `j` crossed its limit while the same actuator of every
+    /// other table is under half of it: the motion is that table's own (a valve stuck open, a
+    /// cylinder running away), not the drive's, which moves every table alike.
+    fn is_own_motion(&self, input: &InterlockInput<'_>, j: usize, ch: usize, t: &Trip) -> bool {
+        if self.lost.len() < 2 || ch >= crate::types::N_ACT {
+            return false;
+        }
+        let half = 0.5 * t.limit.abs();
+        let period = self.interlock.params().period_s;
+        input.measurements.iter().enumerate().all(|(i, m)| {
+            let value = match t.cause {
+                TripCause::ActuatorAcceleration => m.accel[ch],
+                TripCause::ActuatorVelocity => (m.lvdt[ch] - self.previous_lvdt[i][ch]) / period,
+                _ => m.lvdt[ch],
+            };
+            i == j || value.abs() < half
+        })
+    }
+
+    fn remember_lvdt(&mut self, input: &InterlockInput<'_>) {
+        for (p, m) in self.previous_lvdt.iter_mut().zip(input.measurements) {
+            if m.lvdt.iter().all(|x| x.is_finite()) {
+                *p = m.lvdt;
+            }
+        }
     }
 
     /// The latched trip.
@@ -240,13 +285,15 @@ impl SafetySupervisor {
     }
 }
 
-/// Mean of the finite components of the tables' states (a table whose estimate is not finite
-/// is left out of that component).
-fn mean_state(states: &[DofState]) -> DofState {
+/// Mean of the tables' states, leaving out the tables whose measurement is not finite (their
+/// estimate is built on a dead sensor) unless every table's is, and any non-finite component.
+fn mean_state(states: &[DofState], measurements: &[crate::io::TableMeasurement]) -> DofState {
+    let any_sound = measurements.iter().any(|m| m.is_finite());
+    let sound = |i: usize| !any_sound || measurements.get(i).is_none_or(|m| m.is_finite());
     let mean = |f: &dyn Fn(&DofState) -> &DofVec| {
         let mut sum = DofVec::zeros();
         let mut n = DofVec::zeros();
-        for s in states {
+        for (_, s) in states.iter().enumerate().filter(|(i, _)| sound(*i)) {
             for (j, v) in f(s).iter().enumerate() {
                 if v.is_finite() {
                     sum[j] += v;

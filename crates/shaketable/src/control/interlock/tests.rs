@@ -477,3 +477,27 @@ fn a_table_whose_valves_stay_saturated_in_the_ramp_becomes_the_leader() {
     assert_eq!(both.leader(), None);
     assert!(both.sync_enabled());
 }
+
+#[test]
+fn a_motion_limit_crossed_by_one_table_alone_makes_it_the_leader() {
+    // Independent of the drive: the Z1 accelerometer of table 1 reads 3 g against the 2.2 g
+    // limit while table 0's reads 0.1 g (under half the limit): table 1's own motion.
+    let p = InterlockParams::paper_defaults(T);
+    let mut m = [healthy(); 2];
+    let c = [TableCommand::default(); 2];
+    let d = [DofState::default(); 2];
+    m[1].accel[4] = 3.0 * crate::units::G;
+    m[0].accel[4] = 0.1 * crate::units::G;
+    let mut sup = SafetySupervisor::new(p, 1.0, 2).unwrap();
+    let trip = sup.check(&supervisor_input(&m, &c, &d, 0.0)).unwrap().unwrap();
+    assert_eq!(
+        (trip.cause, trip.table),
+        (TripCause::ActuatorAcceleration, Some(1))
+    );
+    assert_eq!(sup.leader(), Some(1));
+    // Both tables near the limit (the drive moves them alike): nobody leads.
+    m[0].accel[4] = 2.0 * crate::units::G;
+    let mut sup = SafetySupervisor::new(p, 1.0, 2).unwrap();
+    sup.check(&supervisor_input(&m, &c, &d, 0.0)).unwrap().unwrap();
+    assert_eq!(sup.leader(), None);
+}
