@@ -10,5 +10,6 @@ mod parallel_jobs;
 mod procedures_linked;
 mod run_interlocks;
 mod run_observer_choice;
+mod shutdown;
 mod sweep;
 mod tune_valves;
