@@ -222,7 +222,7 @@ mod tests {
             assert_eq!(r.pos(k), expected.pos);
         }
         assert_eq!(r.bytes(), 3 * 50 * 24);
-        assert_eq!(r.pos_column(2).unwrap()[3], (0.3f64).sin());
+        assert_eq!(r.pos_column(2).unwrap()[3], (3.0f64 * 0.1).sin());
         assert!(r.pos_column(1).is_none());
     }
 
