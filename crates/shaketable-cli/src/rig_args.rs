@@ -104,6 +104,10 @@ impl RigArgs {
             interlock,
             ramp_s: RIG_RAMP_S,
         };
+        // SIGINT/SIGTERM: the running tests trip `operator_stop` and ramp down, no test starts
+        // after; a second signal ends the process at once.
+        crate::stop_signal::install()?;
+        let stop = crate::stop_signal::requested;
         if let Some(addr) = &self.plant {
             let tables = self.tables(plant)?;
             let timeout = if self.lockstep {
@@ -135,16 +139,19 @@ impl RigArgs {
             })
             .context("loop configuration")?;
             let rig = SequentialRig::new(net, pacer, tables, supervision)
-                .with_context(|| format!("the plant at {addr}"))?;
+                .with_context(|| format!("the plant at {addr}"))?
+                .with_stop(stop);
             return Ok(Arc::new(rig));
         }
         if self.is_sequential(sequential_by_default) {
             let sim = MultiTablePlant::try_new(plant.clone()).context("invalid plant parameters")?;
             let tables = describe_tables(plant).context("invalid plant parameters")?;
-            let rig = SequentialRig::new(sim, Unpaced, tables, supervision)?;
+            let rig = SequentialRig::new(sim, Unpaced, tables, supervision)?.with_stop(stop);
             return Ok(Arc::new(rig));
         }
-        let rig = SimulatedRig::new(plant.clone()).context("invalid plant parameters")?;
+        let rig = SimulatedRig::new(plant.clone())
+            .context("invalid plant parameters")?
+            .with_stop(stop);
         Ok(Arc::new(if supervise_simulation {
             rig.supervised(supervision)
         } else {

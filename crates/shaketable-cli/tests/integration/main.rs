@@ -6,6 +6,7 @@ mod drive_scenarios;
 mod examples_golden;
 mod hil;
 mod link_safety;
+mod offline_stop;
 mod parallel_jobs;
 mod procedures_linked;
 mod run_interlocks;

@@ -218,16 +218,25 @@ where
     P::Error: std::error::Error + Send + Sync + 'static,
 {
     let mut controller = controller_of(&test)?;
-    play_controller(plant, pacer, dof, supervision, &mut controller, &test, None).map(|(run, _)| run)
+    play_controller(plant, pacer, dof, supervision, None, &mut controller, &test, None).map(|(run, _)| run)
 }
+
+/// The operator's stop: a function that turns true once the operator asked to stop (e.g. on
+/// SIGINT). A running test then trips `OperatorStop` and ramps down (as any trip). On a
+/// [`SequentialRig`] a test asked for afterwards is refused with [`RunError::Stopped`] before
+/// anything moves; a [`SimulatedRig`] plays it and it trips at its first tick (a simulated rig
+/// at rest holds still through the ramp), so every variant of a run is reported.
+pub type StopRequest = fn() -> bool;
 
 /// Play `test` with `controller`; `resume` is the plant's last measurement when it is already
 /// running (no start step). Returns the run and the plant's last measurement.
+#[allow(clippy::too_many_arguments)]
 fn play_controller<P>(
     plant: &mut P,
     pacer: &mut dyn Pacer,
     dof: &DofMatrices,
     supervision: Option<&RigSupervision>,
+    stop: Option<StopRequest>,
     controller: &mut ClosedLoop,
     test: &RigTest<'_>,
     resume: Option<&[TableMeasurement]>,
@@ -264,19 +273,24 @@ where
     .map_err(run_error)?;
     let mut failure = None;
     pacer
-        .pace(&mut |timing| match sup.tick(plant, timing) {
-            Ok(TickStatus::Continue) => {
-                if let Some(progress) = test.progress
-                    && sup.ticks() % 1000 == 0
-                {
-                    progress(sup.ticks());
-                }
-                ControlFlow::Continue(())
+        .pace(&mut |timing| {
+            if stop.is_some_and(|requested| requested()) {
+                sup.request_stop();
             }
-            Ok(TickStatus::Done) => ControlFlow::Break(()),
-            Err(e) => {
-                failure = Some(e);
-                ControlFlow::Break(())
+            match sup.tick(plant, timing) {
+                Ok(TickStatus::Continue) => {
+                    if let Some(progress) = test.progress
+                        && sup.ticks() % 1000 == 0
+                    {
+                        progress(sup.ticks());
+                    }
+                    ControlFlow::Continue(())
+                }
+                Ok(TickStatus::Done) => ControlFlow::Break(()),
+                Err(e) => {
+                    failure = Some(e);
+                    ControlFlow::Break(())
+                }
             }
         })
         .map_err(RunError::Loop)?;
@@ -303,6 +317,7 @@ pub struct SimulatedRig {
     tables: Vec<TableDescription>,
     dof: DofMatrices,
     supervision: Option<RigSupervision>,
+    stop: Option<StopRequest>,
 }
 
 impl SimulatedRig {
@@ -317,7 +332,14 @@ impl SimulatedRig {
             params,
             tables,
             supervision: None,
+            stop: None,
         })
+    }
+
+    /// Stop the tests when `stop` turns true ([`StopRequest`]; supervised tests only).
+    pub fn with_stop(mut self, stop: StopRequest) -> Self {
+        self.stop = Some(stop);
+        self
     }
 
     /// Every test under the interlock `supervision`.
@@ -347,13 +369,19 @@ impl TestRig for SimulatedRig {
 
     fn play(&self, test: RigTest<'_>) -> Result<RigRun, RunError> {
         let mut plant = MultiTablePlant::try_new(self.params.clone())?;
-        play_on(
+        let mut controller = controller_of(&test)?;
+        let stop = self.supervision.and(self.stop);
+        play_controller(
             &mut plant,
             &mut Unpaced,
             &self.dof,
             self.supervision.as_ref(),
-            test,
+            stop,
+            &mut controller,
+            &test,
+            None,
         )
+        .map(|(run, _)| run)
     }
 }
 
@@ -406,6 +434,7 @@ pub struct SequentialRig<P, L> {
     dof: DofMatrices,
     supervision: RigSupervision,
     rest: RestSettings,
+    stop: Option<StopRequest>,
 }
 
 impl<P, L> SequentialRig<P, L>
@@ -448,7 +477,14 @@ where
             tables,
             supervision,
             rest: RestSettings::default(),
+            stop: None,
         })
+    }
+
+    /// Stop the tests when `stop` turns true ([`StopRequest`]).
+    pub fn with_stop(mut self, stop: StopRequest) -> Self {
+        self.stop = Some(stop);
+        self
     }
 
     /// Bring the tables to rest with `rest` between tests.
@@ -509,6 +545,10 @@ where
     }
 
     fn play(&self, test: RigTest<'_>) -> Result<RigRun, RunError> {
+        // After the operator's stop no test starts on a rig.
+        if self.stop.is_some_and(|requested| requested()) {
+            return Err(RunError::Stopped);
+        }
         let mut guard = self
             .state
             .lock()
@@ -540,6 +580,7 @@ where
                 &mut state.pacer,
                 &self.dof,
                 Some(&self.supervision),
+                self.stop,
                 &mut controller,
                 &rest,
                 Some(&holding.measurements),
@@ -575,6 +616,7 @@ where
             &mut state.pacer,
             &self.dof,
             Some(&self.supervision),
+            self.stop,
             &mut controller,
             &test,
             resume.as_deref(),

@@ -23,6 +23,9 @@ pub enum RunError {
     /// The interlock stopped the test (it then ramped down): the run has no result.
     #[error("the interlock tripped: {}", .0.trip)]
     Tripped(Box<super::supervised::TripReport>),
+    /// The operator asked to stop before the test started: nothing moved.
+    #[error("stopped by the operator")]
+    Stopped,
 }
 
 /// Metrics of one run (the JSON contract of `shaketable run`, per variant).
