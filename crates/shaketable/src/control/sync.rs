@@ -494,16 +494,13 @@ impl SyncController {
     }
 }
 
-/// One sample of a second-order section, transposed direct form II. A non-finite input
-/// leaves the state untouched and returns NaN (the caller then gives no correction).
+/// One sample of the surface filter ([`Sos::step`], transposed direct form II). A non-finite
+/// input leaves the state untouched and returns NaN (the caller then gives no correction).
 fn filter_step(sos: &Sos, state: &mut [f64; 2], x: f64) -> f64 {
     if !x.is_finite() {
         return f64::NAN;
     }
-    let y = sos.b[0] * x + state[0];
-    state[0] = sos.b[1] * x - sos.a[0] * y + state[1];
-    state[1] = sos.b[2] * x - sos.a[1] * y;
-    y
+    sos.step(state, x)
 }
 
 fn add(a: &DofState, b: &DofState) -> DofState {
