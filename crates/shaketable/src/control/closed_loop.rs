@@ -190,6 +190,10 @@ pub struct ClosedLoop {
     /// Sign of the reference per table (+1 in phase, -1 anti-phase): the loop-matrix runs of
     /// commissioning drive the tables apart. +1 unless [`ClosedLoop::set_table_signs`].
     table_sign: Vec<f64>,
+    /// Per-table additive drive (one DOF position per controller period per table), added to
+    /// the tracked reference: `r_i(k) = s_i chain(r)(k) + o_i(k)` (drive iteration's differential
+    /// part). None unless [`ClosedLoop::set_table_offsets`].
+    table_offset: Option<Vec<std::sync::Arc<[DofVec]>>>,
     /// Bumpless transfer from the controller that held the tables before this one
     /// ([`ClosedLoop::continue_from`]); None on a fresh start.
     handover: Option<Handover>,
@@ -274,6 +278,7 @@ impl ClosedLoop {
             override_reference: vec![DofVec::zeros(); n],
             overridden: false,
             table_sign: vec![1.0; n],
+            table_offset: None,
             handover: None,
             ts: setup.ts,
             override_state: vec![DofState::default(); n],
@@ -303,6 +308,28 @@ impl ClosedLoop {
             ));
         }
         self.table_sign.copy_from_slice(signs);
+        Ok(())
+    }
+
+    /// Add the drive `offsets[i]` to table `i`'s reference after the tracking chain and the
+    /// table sign: `r_i(k) = s_i chain(r)(k) + o_i(k)`, the last offset held past its end. With
+    /// a common reference `c` and offsets `o_i = d_i - c` every table plays its own drive `d_i`
+    /// (drive iteration in common and differential coordinates); one non-empty offset per table.
+    pub fn set_table_offsets(
+        &mut self,
+        offsets: Vec<std::sync::Arc<[DofVec]>>,
+    ) -> Result<(), ClosedLoopError> {
+        if offsets.len() != self.table_sign.len() {
+            return Err(ClosedLoopError::TableCount {
+                what: "table offsets",
+                expected: self.table_sign.len(),
+                got: offsets.len(),
+            });
+        }
+        if offsets.iter().any(|o| o.is_empty()) {
+            return Err(ClosedLoopError::EmptyReference);
+        }
+        self.table_offset = Some(offsets);
         Ok(())
     }
 
@@ -449,6 +476,10 @@ impl ClosedLoop {
             }
             if self.table_sign[i] != 1.0 {
                 pos *= self.table_sign[i];
+            }
+            if let Some(offsets) = &self.table_offset {
+                let o = &offsets[i];
+                pos += o[k.min(o.len() - 1)];
             }
             self.tracked_reference[i] = pos;
             let loop_reference = self.generators[i].step(&pos);

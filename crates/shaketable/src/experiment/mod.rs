@@ -2,6 +2,7 @@
 
 pub mod commission;
 pub mod drive_check;
+pub mod iteration;
 pub mod metrics;
 pub mod params_file;
 pub mod recording;

@@ -56,6 +56,9 @@ pub struct RigTest<'a> {
     pub skip: usize,
     /// Sign of the reference per table (anti-phase runs); None: every table plays it as is.
     pub table_signs: Option<&'a [f64]>,
+    /// Per-table drive added to the reference after the tracking chain
+    /// ([`ClosedLoop::set_table_offsets`]); None: every table plays the reference alone.
+    pub table_offsets: Option<&'a [Arc<[DofVec]>]>,
     /// Record every n-th sample (1: all; the metrics cover every sample).
     pub record_every: usize,
     /// Called with the tick count every 1000 ticks.
@@ -70,6 +73,7 @@ impl<'a> RigTest<'a> {
             reference,
             skip,
             table_signs: None,
+            table_offsets: None,
             record_every: 1,
             progress: None,
         }
@@ -198,6 +202,11 @@ fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
     if let Some(signs) = test.table_signs {
         controller
             .set_table_signs(signs)
+            .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
+    }
+    if let Some(offsets) = test.table_offsets {
+        controller
+            .set_table_offsets(offsets.to_vec())
             .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
     }
     Ok(controller)
