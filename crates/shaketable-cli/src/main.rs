@@ -83,6 +83,10 @@ enum Command {
     Inverse(cmd::inverse::Args),
     /// The five-step commissioning procedure of section 3.
     Commission(cmd::commission::Args),
+    /// Iterate the drive offline until the tables reproduce the scenario's reference (TRS vs
+    /// RRS, time-history and sync errors): FRF by periodic multisine, regularised inverse
+    /// update in common and differential coordinates, at reduced level then full.
+    Iterate(cmd::iterate::Args),
     /// Welch H1 frequency response with coherence from a CSV.
     Frf(cmd::frf::Args),
     /// Response spectra of an acceleration record.
@@ -115,6 +119,7 @@ fn main() -> std::process::ExitCode {
         Command::Identify(a) => cmd::identify::run(a),
         Command::Inverse(a) => cmd::inverse::run(a),
         Command::Commission(a) => cmd::commission::run(a),
+        Command::Iterate(a) => cmd::iterate::run(a),
         Command::Frf(a) => cmd::frf::run(a),
         Command::Spectrum(a) => cmd::spectrum::run(a),
         Command::Drive(a) => cmd::drive::run(a),

@@ -38,6 +38,9 @@ pub struct LoadedScenario {
     pub record_every: usize,
     /// Records loaded for `signal = "record"` references, by DOF index.
     pub records: Vec<(usize, Record)>,
+    /// Each table's own drive as an offset from the common reference (a `signal = "drive"`
+    /// reference with `tables`: an iterated drive); None: every table plays the reference.
+    pub table_offsets: Option<Vec<std::sync::Arc<[shaketable::types::DofVec]>>>,
 }
 
 /// The command-line flags that override a scenario file (`run`, `control`).
@@ -169,6 +172,7 @@ pub fn from_text(
             SignalSource::Drive(_) => None,
         })
         .collect();
+    let table_offsets = table_offsets(&spec, dir, dt, n, &plant, &limits, &built.states, source)?;
     let reference: std::sync::Arc<[DofState]> = built.states.into();
     let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
@@ -180,7 +184,81 @@ pub fn from_text(
         tracked,
         records,
         record_every,
+        table_offsets,
     })
+}
+
+/// The per-table drives of the scenario's `signal = "drive"` references with `tables` (one
+/// file per table, relative to `dir`), each checked against the table's `limits`, as offsets
+/// from the common `reference`: `o_i(k) = d_i(k) - r(k)` on those axes, 0 elsewhere.
+#[allow(clippy::too_many_arguments)]
+fn table_offsets(
+    spec: &ScenarioSpec,
+    dir: &Path,
+    dt: f64,
+    n: usize,
+    plant: &PlantParams,
+    limits: &DriveLimits,
+    reference: &[DofState],
+    source: &str,
+) -> anyhow::Result<Option<Vec<std::sync::Arc<[shaketable::types::DofVec]>>>> {
+    let per_table: Vec<(Dof, Vec<String>, shaketable::experiment::scenario::Resample)> = spec
+        .references()
+        .into_iter()
+        .filter_map(|(dof, s)| match s {
+            SignalSpec::Drive { tables, resample, .. } if !tables.is_empty() => Some((dof, tables, resample)),
+            _ => None,
+        })
+        .collect();
+    if per_table.is_empty() {
+        return Ok(None);
+    }
+    let mut offsets = vec![vec![shaketable::types::DofVec::zeros(); n]; plant.num_tables];
+    let mut trajectories: Vec<Vec<(usize, shaketable::signals::trajectory::Trajectory)>> =
+        vec![Vec::new(); plant.num_tables];
+    for (dof, files, how) in per_table {
+        let field = format!("{source}: reference.{}.tables", dof.name());
+        if files.len() != plant.num_tables {
+            bail!(
+                "{field}: {} drive files for {} tables (one per table)",
+                files.len(),
+                plant.num_tables
+            );
+        }
+        for (t, file) in files.iter().enumerate() {
+            let path = dir.join(file);
+            let text = read_text(&path).with_context(|| field.clone())?;
+            let drive = parse_drive_csv(&text, &path.display().to_string()).with_context(|| field.clone())?;
+            let seconds = (drive.len() - 1) as f64 * drive.dt;
+            check_drive_memory(&path, seconds, seconds / dt + 1.0, dt)?;
+            let one = SignalSpec::Drive {
+                file: file.clone(),
+                resample: how,
+                tables: Vec::new(),
+            };
+            let tr = shaketable::experiment::reference::signal_trajectory(
+                dof,
+                &one,
+                n,
+                dt,
+                spec.seed,
+                Some(&SignalSource::Drive(drive)),
+            )
+            .with_context(|| field.clone())?;
+            let j = dof.index();
+            for (o, (d, r)) in offsets[t].iter_mut().zip(tr.pos.iter().zip(reference)) {
+                o[j] = d - r.pos[j];
+            }
+            trajectories[t].push((j, tr));
+        }
+    }
+    for (t, axes) in trajectories.iter().enumerate() {
+        let axes: Vec<(usize, &shaketable::signals::trajectory::Trajectory)> =
+            axes.iter().map(|(j, tr)| (*j, tr)).collect();
+        shaketable::experiment::drive_check::check(&axes, limits)
+            .with_context(|| format!("{source}: the drive of table {}", t + 1))?;
+    }
+    Ok(Some(offsets.into_iter().map(Into::into).collect()))
 }
 
 /// The plant of a scenario: defaults, its `[plant]` table, then its seed (unless the table sets

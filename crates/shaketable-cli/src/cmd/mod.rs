@@ -8,6 +8,7 @@ pub mod drive;
 pub mod frf;
 pub mod identify;
 pub mod inverse;
+pub mod iterate;
 pub mod plant_server;
 pub mod run;
 pub mod spectrum;

@@ -193,6 +193,7 @@ fn run_variant(
         .play(RigTest {
             record_every: scn.record_every,
             progress: Some(progress),
+            table_offsets: scn.table_offsets.as_deref(),
             ..RigTest::new(&setup, &scn.reference, skip)
         })
         .with_context(|| format!("variant `{}`", spec.name))?;

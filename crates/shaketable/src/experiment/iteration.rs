@@ -773,11 +773,14 @@ pub struct Acceptance {
     pub rms_error_pct: f64,
     /// Which time history the RMS criterion reads.
     pub target: TargetKind,
+    /// Largest sync RMS per unit level accepted as a fraction of iteration 0's (None: no
+    /// sync criterion; with one table there is none).
+    pub sync_reduction: Option<f64>,
 }
 
 impl Default for Acceptance {
     /// 5 %, 0.05-2 s (40 periods), -10 % / +30 %, PSA max 10 %, PSA RMS 5 %, RMS 15 %, on the
-    /// acceleration.
+    /// acceleration; sync RMS per unit level at most 0.2 of iteration 0's.
     fn default() -> Self {
         Self {
             damping: 0.05,
@@ -788,6 +791,7 @@ impl Default for Acceptance {
             psa_error_rms_pct: 5.0,
             rms_error_pct: 15.0,
             target: TargetKind::Acceleration,
+            sync_reduction: Some(0.2),
         }
     }
 }
@@ -839,7 +843,11 @@ pub struct IterationMetrics {
     pub sync: SyncMetrics,
     /// Sync error per iterated axis.
     pub sync_axes: Vec<(String, SyncMetrics)>,
-    /// Every table and axis passed.
+    /// Sync RMS per unit level over iteration 0's (1 at iteration 0).
+    pub sync_ratio: f64,
+    /// The sync criterion met (true without one).
+    pub sync_passed: bool,
+    /// Every table and axis passed, and the sync criterion.
     pub accepted: bool,
 }
 
@@ -957,6 +965,8 @@ pub fn assess(
             tables,
             sync,
             sync_axes,
+            sync_ratio: 1.0,
+            sync_passed: true,
             accepted,
         },
         spectra,
@@ -1006,6 +1016,10 @@ pub struct IterationOutcome {
     pub last: PlayedDrive,
     /// The last played drive passed at the last level.
     pub accepted: bool,
+    /// Why the iteration ended before the last level's budget or acceptance (a drive that
+    /// would exceed the table's limits is not played: the iteration ends with the last one
+    /// that fitted).
+    pub stopped: Option<String>,
 }
 
 /// Iterate the drive of `dofs` on `rig` with `setup` until the tables reproduce `target`
@@ -1041,6 +1055,7 @@ pub fn iterate(
     let mut played: Vec<IterationMetrics> = Vec::new();
     let mut first: Option<PlayedDrive> = None;
     let mut last: Option<PlayedDrive> = None;
+    let mut stopped = None;
     let mut play = |drives: TableDrives,
                     level: f64,
                     played: &mut Vec<IterationMetrics>|
@@ -1049,7 +1064,17 @@ pub fn iterate(
         let what = format!("iteration {k} at level {level}");
         drives.check(dofs, limits, &what)?;
         let run = play_drives(rig, setup, &drives, p.skip, &what)?;
-        let (metrics, spectra) = assess(&run.recording, target, dofs, level, p.skip, &p.acceptance, k)?;
+        let (mut metrics, spectra) = assess(&run.recording, target, dofs, level, p.skip, &p.acceptance, k)?;
+        if let Some(zero) = played.first() {
+            let per_level = |m: &IterationMetrics| m.sync.rms_m / m.level;
+            metrics.sync_ratio = per_level(&metrics) / per_level(zero);
+        }
+        if let Some(limit) = p.acceptance.sync_reduction
+            && rig.num_tables() > 1
+        {
+            metrics.sync_passed = metrics.sync_ratio <= limit;
+            metrics.accepted &= metrics.sync_passed;
+        }
         on_iteration(&metrics);
         played.push(metrics.clone());
         Ok(PlayedDrive {
@@ -1060,11 +1085,18 @@ pub fn iterate(
         })
     };
     let mut previous_level = p.levels[0];
-    for (li, &level) in p.levels.iter().enumerate() {
+    'levels: for (li, &level) in p.levels.iter().enumerate() {
         let drives = match &last {
             None => TableDrives::common(&pos, n_tables, level, dt),
             Some(l) => l.drives.scaled(level / previous_level),
         };
+        let fits = |d: &TableDrives, what: &str| d.check(dofs, limits, what);
+        if last.is_some()
+            && let Err(e) = fits(&drives, &format!("the drive scaled to level {level}"))
+        {
+            stopped = Some(e.to_string());
+            break 'levels;
+        }
         previous_level = level;
         let mut now = play(drives, level, &mut played)?;
         if first.is_none() {
@@ -1095,6 +1127,11 @@ pub fn iterate(
                     }
                 }
             }
+            if let Err(e) = fits(&next, &format!("the update at level {level}")) {
+                stopped = Some(e.to_string());
+                last = Some(now);
+                break 'levels;
+            }
             now = play(next, level, &mut played)?;
         }
         let done = li + 1 == p.levels.len();
@@ -1108,7 +1145,8 @@ pub fn iterate(
     };
     Ok(IterationOutcome {
         frf,
-        accepted: last.metrics.accepted,
+        accepted: last.metrics.accepted && stopped.is_none(),
+        stopped,
         iterations: played,
         first,
         last,

@@ -133,6 +133,12 @@ pub enum SignalSpec {
         /// How the drive's step is brought to the controller period.
         #[serde(default)]
         resample: Resample,
+        /// One drive CSV per table (an iterated drive, `shaketable iterate`): table i plays
+        /// `tables[i]`; `file` is then the common part every table's tracking chain sees (the
+        /// tables' mean), and each table's difference from it is added after the chain
+        /// (`ClosedLoop::set_table_offsets`). Empty: every table plays `file`.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        tables: Vec<String>,
     },
 }
 
@@ -658,9 +664,15 @@ fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
             }
             Ok(())
         }
-        SignalSpec::Drive { file, .. } => {
+        SignalSpec::Drive { file, tables, .. } => {
             if file.trim().is_empty() {
                 return Err(invalid(format!("{field}.file"), "must name a drive CSV file"));
+            }
+            if let Some(t) = tables.iter().position(|f| f.trim().is_empty()) {
+                return Err(invalid(
+                    format!("{field}.tables[{t}]"),
+                    "must name a drive CSV file",
+                ));
             }
             Ok(())
         }
