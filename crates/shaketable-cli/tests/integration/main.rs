@@ -5,6 +5,7 @@ mod bad_inputs;
 mod drive_scenarios;
 mod examples_golden;
 mod hil;
+mod iterate;
 mod link_safety;
 mod parallel_jobs;
 mod procedures_linked;
