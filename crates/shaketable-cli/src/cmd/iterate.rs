@@ -533,7 +533,7 @@ fn report(
     let _ = writeln!(s, "# Drive iteration of `{}` with `{variant}`\n", scn.spec.name);
     let _ = writeln!(
         s,
-        "Acceptance per table and axis: TRS vs RRS at {} % damping over {}-{} s ({} periods) within {:+.0} % / {:+.0} %, PSA error max <= {} % and RMS <= {} %, {} RMS error <= {} % of the reference's. **{}** after {} played drives.\n",
+        "Acceptance per table and axis: TRS vs RRS at {} % damping over {}-{} s ({} periods) within {:+.0} % / {:+.0} %, PSA error max <= {} % and RMS <= {} %, {} RMS error <= {} % of the reference's{}. **{}** after {} played drives.\n",
         100.0 * acc.damping,
         acc.period_band_s[0],
         acc.period_band_s[1],
@@ -547,6 +547,9 @@ fn report(
             TargetKind::Displacement => "displacement",
         },
         acc.rms_error_pct,
+        acc.sync_reduction.map_or_else(String::new, |r| format!(
+            "; sync RMS per unit level at most {r} of iteration 0's"
+        )),
         if o.accepted { "Accepted" } else { "Not accepted" },
         o.iterations.len()
     );
