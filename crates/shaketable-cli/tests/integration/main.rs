@@ -5,6 +5,7 @@ mod bad_inputs;
 mod drive_scenarios;
 mod examples_golden;
 mod hil;
+mod iterate;
 mod link_safety;
 mod offline_stop;
 mod parallel_jobs;

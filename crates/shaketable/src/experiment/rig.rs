@@ -30,7 +30,7 @@
 //! that trips ramps down and reports the trip (a real rig cannot run without it).
 
 use std::ops::ControlFlow;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::control::base_design::TableDescription;
 use crate::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
@@ -57,6 +57,9 @@ pub struct RigTest<'a> {
     pub skip: usize,
     /// Sign of the reference per table (anti-phase runs); None: every table plays it as is.
     pub table_signs: Option<&'a [f64]>,
+    /// Per-table drive added to the reference after the tracking chain
+    /// ([`ClosedLoop::set_table_offsets`]); None: every table plays the reference alone.
+    pub table_offsets: Option<&'a [Arc<[DofVec]>]>,
     /// Record every n-th sample (1: all; the metrics cover every sample).
     pub record_every: usize,
     /// Called with the tick count every 1000 ticks.
@@ -71,6 +74,7 @@ impl<'a> RigTest<'a> {
             reference,
             skip,
             table_signs: None,
+            table_offsets: None,
             record_every: 1,
             progress: None,
         }
@@ -199,6 +203,11 @@ fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
     if let Some(signs) = test.table_signs {
         controller
             .set_table_signs(signs)
+            .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
+    }
+    if let Some(offsets) = test.table_offsets {
+        controller
+            .set_table_offsets(offsets.to_vec())
             .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
     }
     Ok(controller)
