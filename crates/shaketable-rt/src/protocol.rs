@@ -71,7 +71,7 @@ pub enum FrameKind {
     Command = 1,
     /// Plant -> controller: 36 sensor channels per table.
     Measurement = 2,
-    /// Controller -> plant: ask for a session; session 0, sequence = the client's nonce; no
+    /// Controller -> plant: ask for a session; session id 0, sequence = the client's nonce; no
     /// payload.
     Hello = 3,
     /// Plant -> controller: answer to `Hello`, carrying the new session id and the Hello's
