@@ -7,12 +7,12 @@
 //! requested frequencies only. (The project's Welch H1 with coherence lives in the `analysis`
 //! module; this small estimator keeps `identify` self-contained.)
 
-use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use nalgebra::Complex;
 use serde::Serialize;
+use shaketable::analysis::frf::welch_h1_at;
 use shaketable::ident::{
     ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms,
 };
@@ -135,26 +135,11 @@ fn model_report(m: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> anyhow::Result<M
     })
 }
 
-/// Segment-averaged H1 estimate of y/u at `f_hz` (Hann window, 50 % overlap, direct DFT).
-pub fn h1_at(u: &[f64], y: &[f64], dt: f64, f_hz: f64, segment: usize) -> Complex<f64> {
+/// Segment-averaged H1 estimate of y/u at `f_hz` ([`welch_h1_at`]: Hann window, 50 % overlap,
+/// single-bin DFT); a segment longer than the data is cut to it.
+pub fn h1_at(u: &[f64], y: &[f64], dt: f64, f_hz: f64, segment: usize) -> anyhow::Result<Complex<f64>> {
     let seg = segment.min(u.len()).max(2);
-    let hop = (seg / 2).max(1);
-    let w = 2.0 * PI * f_hz * dt;
-    let (mut syu, mut suu) = (Complex::new(0.0, 0.0), 0.0);
-    let mut start = 0;
-    while start + seg <= u.len() {
-        let (mut uf, mut yf) = (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
-        for k in 0..seg {
-            let win = 0.5 - 0.5 * (2.0 * PI * k as f64 / seg as f64).cos();
-            let e = Complex::from_polar(win, -w * k as f64);
-            uf += e * u[start + k];
-            yf += e * y[start + k];
-        }
-        syu += yf * uf.conj();
-        suu += uf.norm_sqr();
-        start += hop;
-    }
-    syu / suu
+    Ok(welch_h1_at(u, y, 1.0 / dt, f_hz, seg)?)
 }
 
 fn run_identification(args: &Args) -> anyhow::Result<Report> {
@@ -216,7 +201,7 @@ fn run_identification(args: &Args) -> anyhow::Result<Report> {
         if !(f.is_finite() && f > 0.0 && f < nyquist) {
             bail!("--freqs: {f} Hz is outside (0, {nyquist}) Hz");
         }
-        let h = h1_at(u, y, dt, f, args.segment);
+        let h = h1_at(u, y, dt, f, args.segment)?;
         let (gr, gb) = (rls_tf.freq_response(f), batch_tf.freq_response(f));
         freq_response.push(FreqRow {
             f_hz: f,
@@ -327,6 +312,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn h1_of_a_pure_gain_and_delay_is_exact() {
@@ -341,7 +327,7 @@ mod tests {
         let y: Vec<f64> = (0..u.len())
             .map(|k| if k >= 3 { 2.0 * u[k - 3] } else { 0.0 })
             .collect();
-        let h = h1_at(&u, &y, dt, 10.0, 1000);
+        let h = h1_at(&u, &y, dt, 10.0, 1000).unwrap();
         let want = Complex::from_polar(2.0, -2.0 * PI * 10.0 * 3.0 * dt);
         assert!((h - want).norm() < 1e-3, "{h} vs {want}");
     }

@@ -75,9 +75,7 @@ impl WelchFrf {
             return Err(invalid("fs", format!("{fs} Hz is not a positive sample rate")));
         }
         let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nperseg);
-        let window = (0..nperseg)
-            .map(|n| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * n as f64 / nperseg as f64).cos())
-            .collect();
+        let window = hann(nperseg);
         Ok(Self {
             nperseg,
             fs,
@@ -168,6 +166,60 @@ pub fn welch_h1(
     WelchFrf::new(nperseg, fs)?.estimate(input, output)
 }
 
+/// The periodic Hann window of `n` samples, `w_k = 0.5 - 0.5 cos(2 pi k / n)`.
+fn hann(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / n as f64).cos())
+        .collect()
+}
+
+/// H1 at one frequency `f_hz` (any frequency, not only an FFT bin) by the Welch average of
+/// [`welch_h1`]: segments of `nperseg` samples overlapping by 50 %, mean removed, Hann window,
+/// each transformed by a single-bin DFT `X = sum_k w_k x_k e^(-j 2 pi f k / fs)`;
+/// `H1 = <conj(X) Y> / <|X|^2>`. For a handful of frequencies this is cheaper than the FFT.
+pub fn welch_h1_at(
+    input: &[f64],
+    output: &[f64],
+    fs: f64,
+    f_hz: f64,
+    nperseg: usize,
+) -> Result<Complex64, AnalysisError> {
+    check_same_len("input", input, "output", output)?;
+    if nperseg < 2 {
+        return Err(invalid("nperseg", format!("{nperseg} is below 2")));
+    }
+    check_signal("input", input, nperseg)?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(invalid("fs", format!("{fs} Hz is not a positive sample rate")));
+    }
+    if !(f_hz.is_finite() && f_hz >= 0.0 && f_hz <= fs / 2.0) {
+        return Err(invalid("f_hz", format!("{f_hz} Hz is outside [0, fs/2]")));
+    }
+    let window = hann(nperseg);
+    let w = 2.0 * std::f64::consts::PI * f_hz / fs;
+    let step = (nperseg / 2).max(1);
+    let (mut pxy, mut pxx) = (Complex64::new(0.0, 0.0), 0.0);
+    let mut start = 0;
+    while start + nperseg <= input.len() {
+        let (x, y) = (&input[start..start + nperseg], &output[start..start + nperseg]);
+        let (mx, my) = (mean(x), mean(y));
+        let (mut xf, mut yf) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        for (k, ((xk, yk), wk)) in x.iter().zip(y).zip(&window).enumerate() {
+            let e = Complex64::from_polar(*wk, -w * k as f64);
+            xf += e * (xk - mx);
+            yf += e * (yk - my);
+        }
+        pxy += xf.conj() * yf;
+        pxx += xf.norm_sqr();
+        start += step;
+    }
+    Ok(pxy / pxx)
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len().max(1) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +265,34 @@ mod tests {
         }
         assert!(checked > 400, "only {checked} bins had coherence > 0.99");
         assert_eq!(est.segments, (n - 1024) / 512 + 1);
+    }
+
+    #[test]
+    fn h1_at_one_frequency_equals_the_welch_bin_there() {
+        // Independent source: welch_h1's FFT bin at the same frequency (same segments, window
+        // and mean removal); a delay of 3 samples and gain 2 is the closed form off the bins.
+        let n = 8192;
+        let x: Vec<f64> = (0..n)
+            .map(|k| {
+                (0.013 * k as f64).sin()
+                    + 0.5 * (0.31 * k as f64 + 1.0).sin()
+                    + 0.2 * ((k * 7919) % 13) as f64
+            })
+            .collect();
+        let y: Vec<f64> = (0..n)
+            .map(|k| if k >= 3 { 2.0 * x[k - 3] } else { 0.0 })
+            .collect();
+        let est = welch_h1(&x, &y, 1000.0, 1024).unwrap();
+        let k = 51;
+        let at = welch_h1_at(&x, &y, 1000.0, est.freq_hz[k], 1024).unwrap();
+        assert!(
+            (at - est.h[k]).norm() < 1e-9 * est.h[k].norm(),
+            "{at} vs {}",
+            est.h[k]
+        );
+        let f = 49.3;
+        let want = Complex64::from_polar(2.0, -2.0 * std::f64::consts::PI * f * 3e-3);
+        assert!((welch_h1_at(&x, &y, 1000.0, f, 1024).unwrap() - want).norm() < 1e-2);
     }
 
     #[test]
