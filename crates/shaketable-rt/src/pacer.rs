@@ -1,10 +1,9 @@
-//! The real-time pace of a procedure's tests on a rig: [`shaketable::experiment::rig::Pacer`]
+//! The real-time pace of a procedure's tests on a rig: [`shaketable::io::Pacer`]
 //! over the [`FixedRateLoop`], one loop per test.
 
 use std::ops::ControlFlow;
 
-use shaketable::experiment::rig::Pacer;
-use shaketable::io::TimingFlags;
+use shaketable::io::{Pacer, TimingFlags};
 
 use crate::fixed_rate::{FixedRateLoop, LoopConfig};
 use crate::timing::TimingSummary;

@@ -35,7 +35,7 @@ use std::sync::{Arc, Mutex};
 use crate::control::base_design::TableDescription;
 use crate::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
 use crate::control::dof_state::DofState;
-use crate::control::interlock::{InterlockParams, TimingFlags};
+use crate::control::interlock::InterlockParams;
 use crate::control::reference_samples::ReferenceSamples;
 use crate::io::{SupervisedPlant, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry};
@@ -153,22 +153,7 @@ where
     }
 }
 
-/// Calls `tick` once per controller period, with the loop's timing health, until it breaks.
-pub trait Pacer: Send {
-    /// Run the loop. An error is the pacer's own (e.g. the real-time loop could not start).
-    fn pace(&mut self, tick: &mut dyn FnMut(TimingFlags) -> ControlFlow<()>) -> Result<(), String>;
-}
-
-/// No pace: each period starts when the plant answered the previous one.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Unpaced;
-
-impl Pacer for Unpaced {
-    fn pace(&mut self, tick: &mut dyn FnMut(TimingFlags) -> ControlFlow<()>) -> Result<(), String> {
-        while tick(TimingFlags::default()).is_continue() {}
-        Ok(())
-    }
-}
+pub use crate::io::{Pacer, Unpaced};
 
 /// The DOF matrices of a rig's tables (their common layout: table 1's).
 pub fn dof_matrices_of(tables: &[TableDescription]) -> DofMatrices {

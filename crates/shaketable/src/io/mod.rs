@@ -1,6 +1,7 @@
 //! The I/O contract between a controller and a table: what crosses the boundary each period
 //! (commands out, measurements in, their channel layout on the wire), the [`Plant`] trait every
-//! procedure drives, and what a plant may offer besides (ground truth, link health).
+//! procedure drives, what a plant may offer besides (ground truth, link health), and the
+//! [`Pacer`] that calls the controller's periods.
 //!
 //! `control`, `plant` and `shaketable-rt` import the contract from here: the controller knows
 //! nothing of the simulator, and the simulator and the network plant implement the same trait.
@@ -8,9 +9,11 @@
 pub mod capabilities;
 pub mod channels;
 pub mod health;
+pub mod pace;
 pub mod plant;
 
 pub use capabilities::{GroundTruth, LinkHealth, SupervisedPlant, TrueState};
 pub use channels::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS, TableCommand, TableMeasurement};
 pub use health::{LinkFlags, TimingFlags};
+pub use pace::{Pacer, Unpaced};
 pub use plant::Plant;
