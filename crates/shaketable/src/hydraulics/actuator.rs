@@ -266,6 +266,14 @@ impl ActuatorKernel {
         bulk_modulus * (qa / va).max(qb / vb)
     }
 
+    /// The valve part of [`Self::rates`] alone: d/dt of `[x_p, x_m, c_f]`
+    /// ([`ValveKernel::derivatives`], the same operations, so bitwise the same values). Only
+    /// `ẋ_p` and `ċ_f` depend on the command.
+    #[inline(always)]
+    pub fn valve_derivatives(&self, valve_state: &[f64; VALVE_STATES], command: f64) -> [f64; VALVE_STATES] {
+        self.valve.derivatives(valve_state, command)
+    }
+
     /// Cheap test that [`Self::chamber_pole`] is at most `limit` (1/s), with no square root or
     /// division: the land slope `(|Δp|/2 + p_t)/(|Δp| + p_t)^{3/2}` is largest, `1/sqrt(p_t)`, at
     /// `Δp = 0`, so `λ <= β (max(K_a, K_b) |x_v|/sqrt(p_t) + C) / min(V_a, V_b)` (C the linear

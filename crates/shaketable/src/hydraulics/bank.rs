@@ -74,6 +74,28 @@ impl<const N: usize> ActuatorBank<N> {
         self.stuck_opening[i] = opening.map_or(0.0, |o| o.clamp(-1.0, 1.0));
     }
 
+    /// The command-dependent rates of every lane, `ẋ_p` and `ċ_f` (`d_state[0]` and
+    /// `d_state[2]` of [`Self::rates`], bitwise: [`ActuatorKernel::valve_derivatives`] is the
+    /// valve part of [`ActuatorKernel::rates`]). The other rates of [`Self::rates`] do not depend
+    /// on the command, so a caller that has them for the same state under an older command
+    /// completes them with this.
+    #[inline(always)]
+    pub fn command_rates(
+        &self,
+        state: [&[f64; N]; ACTUATOR_STATES],
+        command: &[f64; N],
+        d_pilot: &mut [f64; N],
+        d_filter: &mut [f64; N],
+    ) {
+        for i in 0..N {
+            let d = self
+                .kernel(i)
+                .valve_derivatives(&[state[0][i], state[1][i], state[2][i]], command[i]);
+            d_pilot[i] = d[0];
+            d_filter[i] = d[2];
+        }
+    }
+
     /// [`ActuatorKernel::rates`] of every lane: `state[s][i]` is state `s` of actuator `i`,
     /// `motion = [x, v]` the piston positions from mid stroke and velocities.
     #[inline(always)]
@@ -176,5 +198,44 @@ mod tests {
                 assert_eq!(out.output_force[i].to_bits(), r.output_force.to_bits());
             }
         }
+    }
+
+    #[test]
+    fn command_rates_complete_the_rates_of_an_older_command_bitwise() {
+        // Independent source: `rates` under the new command. The plant keeps the rates it
+        // evaluated at the end of a period under the old command and recomputes only these.
+        let supply = SupplyParams::default();
+        let beta = 1.4e9;
+        let mut params = [ActuatorParams::horizontal(); 4];
+        params[2] = ActuatorParams::vertical();
+        params[3] = ActuatorParams::vertical();
+        params[0].valve.tuning.feedforward_gain = 0.3;
+        let kernels = params.map(|p| ActuatorKernel::new(&p));
+        let mut bank = ActuatorBank::new(&kernels);
+        bank.set_stuck(1, Some(0.4));
+        let ps = supply.supply_pressure;
+        let states: [[f64; 4]; 5] = [
+            [0.1, -0.9, 1.0, 0.0],
+            [0.2, -0.3, 1.0, -1.0],
+            [0.05, 0.0, -0.2, 0.7],
+            [0.6 * ps, 0.3 * ps, 0.5 * ps, 0.45 * ps],
+            [0.4 * ps, 0.7 * ps, 0.5 * ps, 0.55 * ps],
+        ];
+        let (xs, vs) = ([0.01, -0.02, 0.0, 0.1], [0.2, -0.1, 0.0, 0.05]);
+        let (old, new) = ([0.3, -0.5, 0.0, 1.4], [-0.2, 0.9, 0.01, -3.0]);
+        let (mut before, mut after) = (BankRates::default(), BankRates::default());
+        bank.rates(states.each_ref(), &old, [&xs, &vs], &supply, beta, &mut before);
+        bank.rates(states.each_ref(), &new, [&xs, &vs], &supply, beta, &mut after);
+        let (mut d_pilot, mut d_filter) = ([0.0; 4], [0.0; 4]);
+        bank.command_rates(states.each_ref(), &new, &mut d_pilot, &mut d_filter);
+        let bits = |v: &[f64; 4]| v.map(f64::to_bits);
+        assert_eq!(bits(&d_pilot), bits(&after.d_state[0]));
+        assert_eq!(bits(&d_filter), bits(&after.d_state[2]));
+        for s in [1, 3, 4] {
+            assert_eq!(bits(&before.d_state[s]), bits(&after.d_state[s]), "state {s}");
+        }
+        assert_eq!(bits(&before.pressure_force), bits(&after.pressure_force));
+        assert_eq!(bits(&before.output_force), bits(&after.output_force));
+        assert_ne!(bits(&before.d_state[0]), bits(&after.d_state[0]));
     }
 }

@@ -10,7 +10,10 @@ impl MultiTablePlant {
     /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
     #[inline(always)]
     pub(super) fn substep(&mut self, h: f64) {
-        self.freeze_geometry();
+        // After `refresh_outputs` the geometry is already frozen at this state.
+        if !self.k1_current {
+            self.freeze_geometry();
+        }
         let m = if self.one_step_is_stable(h) {
             1
         } else {
@@ -174,17 +177,24 @@ impl MultiTablePlant {
 
     #[inline(always)]
     pub(super) fn rk4_step(&mut self, h: f64) {
+        // Stage 1 at the state `refresh_outputs` evaluated: only the command rates are new.
+        let k1_current = std::mem::replace(&mut self.k1_current, false);
+        if k1_current {
+            self.update_command_rates();
+        }
         let [k1, k2, k3, k4] = &mut self.k;
         let y = &self.state;
         let stage = &mut self.stage;
-        eval(
-            &self.model,
-            &self.frozen,
-            y,
-            k1,
-            &mut self.outputs,
-            &mut self.link_wrench,
-        );
+        if !k1_current {
+            eval(
+                &self.model,
+                &self.frozen,
+                y,
+                k1,
+                &mut self.outputs,
+                &mut self.link_wrench,
+            );
+        }
         axpy(stage, y, 0.5 * h, k1);
         eval(
             &self.model,

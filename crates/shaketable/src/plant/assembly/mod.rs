@@ -223,6 +223,12 @@ pub struct MultiTablePlant {
     noise: ChaCha8Rng,
     time: f64,
     refinements: usize,
+    /// `k[0]` holds the right-hand side at `state` with the geometry frozen there (`frozen`),
+    /// evaluated by [`Self::refresh_outputs`] under the commands of that time. The next
+    /// sub-step's first RK4 stage is the right-hand side at that same state: it keeps `k[0]`
+    /// and recomputes only the command-dependent rates ([`Self::update_command_rates`]).
+    /// Cleared whenever the state or the model changes.
+    k1_current: bool,
 }
 
 impl MultiTablePlant {
@@ -365,6 +371,7 @@ impl MultiTablePlant {
             noise: ChaCha8Rng::seed_from_u64(params.seed ^ 0x5eed_5eed),
             time: 0.0,
             refinements: 0,
+            k1_current: false,
             params,
         };
         plant.build_initial_state();
@@ -438,6 +445,7 @@ impl MultiTablePlant {
         table.kernels[i] = ActuatorKernel::new(&table.actuators[i]);
         table.bank.set_kernel(i, &table.kernels[i]);
         self.model.fixed_pole = fixed_pole(&self.model.tables, &self.model.balance);
+        self.k1_current = false;
         Ok(())
     }
     fn actuator_mut(&mut self, t: usize, i: usize) -> Result<&mut ActuatorParams, PlantError> {
@@ -455,6 +463,7 @@ impl MultiTablePlant {
         self.actuator_mut(t, i)?;
         self.model.stuck[t][i] = opening;
         self.model.tables[t].bank.set_stuck(i, opening);
+        self.k1_current = false;
         Ok(())
     }
     /// Fault: change the supply pressure of table `t`, Pa.
@@ -468,6 +477,7 @@ impl MultiTablePlant {
         s.relief_pressure = s.relief_pressure.max(pressure);
         s.validate().map_err(|e| e.within("supply"))?;
         table.supply = s;
+        self.k1_current = false;
         Ok(())
     }
     /// Pose of specimen `k` (position of its centre of mass from rest, rotation vector).
@@ -540,6 +550,41 @@ impl MultiTablePlant {
             }
             tr.accumulator_pressure = s[ACC];
             let _ = table;
+        }
+        self.k1_current = true;
+    }
+
+    /// Complete `k[0]` (the right-hand side at `state`, [`Self::k1_current`]) for the current
+    /// commands: the only rates that depend on them are each valve's `ẋ_p` and `ċ_f`
+    /// ([`ActuatorBank::command_rates`]) and each balance valve's `ẋ_b = (sat(c_b) - x_b)/τ_b`,
+    /// recomputed here with the operations of [`eval`], so `k[0]` is bitwise what [`eval`] would
+    /// give at this state.
+    #[inline(always)]
+    fn update_command_rates(&mut self) {
+        let k1 = &mut self.k[0];
+        for (t, table) in self.model.tables.iter().enumerate() {
+            let base = t * TABLE_STATES;
+            let cmd = &self.model.commands[t];
+            let ys: &[f64; TABLE_STATES] = self.state[base..base + TABLE_STATES]
+                .try_into()
+                .expect("TABLE_STATES-long slice");
+            let state: [&[f64; N_ACT]; ACTUATOR_STATES] = std::array::from_fn(|s| {
+                ys[act(s, 0)..act(s, 0) + N_ACT]
+                    .try_into()
+                    .expect("N_ACT-long slice")
+            });
+            let command: [f64; N_ACT] = std::array::from_fn(|i| cmd.valve[i]);
+            let (mut d_pilot, mut d_filter) = ([0.0; N_ACT], [0.0; N_ACT]);
+            table
+                .bank
+                .command_rates(state, &command, &mut d_pilot, &mut d_filter);
+            let dys = &mut k1[base..base + TABLE_STATES];
+            dys[act(0, 0)..act(0, 0) + N_ACT].copy_from_slice(&d_pilot);
+            dys[act(2, 0)..act(2, 0) + N_ACT].copy_from_slice(&d_filter);
+            for b in 0..N_BALANCE {
+                dys[BAL_X + b] = (cmd.balance_valve[b].clamp(-1.0, 1.0) - ys[BAL_X + b])
+                    * self.model.inv_balance_valve_time_constant;
+            }
         }
     }
 
@@ -710,6 +755,44 @@ mod tests {
             plant.step(&cmds, &mut meas).unwrap();
         }
         (0..2).map(|t| *plant.truth(t)).collect()
+    }
+
+    #[test]
+    fn reusing_the_end_of_period_rates_is_bitwise_a_full_first_stage() {
+        // Independent source: the same run with the first RK4 stage always evaluated in full
+        // (`k1_current` cleared before every period). Balance valves driven, a valve stuck and
+        // the supply changed mid-run (both must drop the kept rates).
+        let run = |reuse: bool| {
+            let mut plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
+            let mut cmds = vec![TableCommand::default(); 2];
+            let mut meas = vec![TableMeasurement::default(); 2];
+            let mut bits = Vec::new();
+            for k in 0..300 {
+                if k == 100 {
+                    plant.set_valve_stuck(1, 2, Some(0.05)).unwrap();
+                }
+                if k == 200 {
+                    plant.set_supply_pressure(0, 18e6).unwrap();
+                }
+                let r = 0.002 * (2.0 * std::f64::consts::PI * 7.0 * k as f64 * 1e-3).sin();
+                for (c, m) in cmds.iter_mut().zip(meas.iter()) {
+                    for i in 0..N_ACT {
+                        c.valve[i] = 10.0 * (r - m.lvdt[i]);
+                    }
+                    c.balance_valve = BalanceVec::from_element(0.3 * r / 0.002);
+                }
+                if !reuse {
+                    plant.k1_current = false;
+                }
+                plant.step(&cmds, &mut meas).unwrap();
+                bits.extend(plant.state.iter().map(|v| v.to_bits()));
+                for m in &meas {
+                    bits.extend(m.lvdt.iter().chain(m.accel.iter()).map(|v| v.to_bits()));
+                }
+            }
+            bits
+        };
+        assert!(run(true) == run(false));
     }
 
     #[test]
