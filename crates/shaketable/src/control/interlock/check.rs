@@ -101,7 +101,11 @@ impl Interlock {
             }
         }
         // Memory is updated on every tick, even after a trip, so the stuck counters stay honest.
-        let fresh = self.evaluate(input);
+        let fresh = if self.all_clear(input) {
+            None
+        } else {
+            self.evaluate(input)
+        };
         self.update_memory(input);
         if self.trip.is_none() {
             self.trip = fresh;
@@ -109,7 +113,76 @@ impl Interlock {
         Ok(self.trip)
     }
 
-    fn evaluate(&self, input: &InterlockInput<'_>) -> Option<Trip> {
+    /// `true` only if [`Self::evaluate`] finds no violation: every condition of `evaluate`,
+    /// with the same expressions on the same values, or-ed without early exit (selects, not
+    /// branches, so the per-channel checks vectorise). A `false` may be conservative (a stuck
+    /// counter at `u32::MAX`); the caller then runs `evaluate`, which finds the first violated
+    /// check in its fixed order and builds the trip.
+    #[inline]
+    pub(super) fn all_clear(&self, input: &InterlockInput<'_>) -> bool {
+        let p = &self.params;
+        let r = &p.sensor_ranges;
+        let stale = input.link.consecutive_stale > 0;
+        let mut violated = false;
+        for (j, (m, c)) in input.measurements.iter().zip(input.commands).enumerate() {
+            for &v in c.valve.iter().chain(c.balance_valve.iter()) {
+                violated |= !v.is_finite();
+            }
+            let memory = &self.memory[j];
+            let elapsed = p.period_s * f64::from(memory.elapsed_ticks);
+            let motion_memory = memory.has_previous & !stale;
+            let stuck_check = (p.stuck_samples > 0) & !stale;
+            for i in 0..N_ACT {
+                let commanded = c.valve[i].abs() > p.stuck_command_min;
+                let (x, a) = (m.lvdt[i], m.accel[i]);
+                let (pa, pb) = (m.pressure_a[i], m.pressure_b[i]);
+                // Sensor faults: not finite, out of the transducer range, stuck while driven.
+                for (k, v, lo, hi) in [
+                    (i, x, -r.lvdt_m, r.lvdt_m),
+                    (8 + i, a, -r.accel_ms2, r.accel_ms2),
+                    (16 + i, pa, r.pressure_min_pa, r.pressure_max_pa),
+                    (24 + i, pb, r.pressure_min_pa, r.pressure_max_pa),
+                ] {
+                    let unchanged = memory.has_previous & (v.to_bits() == memory.previous[k].to_bits());
+                    let stuck =
+                        unchanged & commanded & (memory.unchanged[k].saturating_add(1) >= p.stuck_samples);
+                    violated |= !v.is_finite() | (v < lo) | (v > hi) | (stuck_check & stuck);
+                }
+                // Chamber pressures, actuator stroke, velocity and acceleration.
+                for pressure in [pa, pb] {
+                    violated |=
+                        (pressure < p.chamber_pressure_min_pa) | (pressure > p.chamber_pressure_max_pa);
+                }
+                let v = (x - memory.previous[i]) / elapsed;
+                violated |= (x.abs() > p.actuator_stroke_m[i])
+                    | (motion_memory & (v.abs() > p.actuator_velocity_ms[i]))
+                    | (a.abs() > p.actuator_acceleration_ms2[i]);
+            }
+            for &pressure in m.balance_pressure.iter() {
+                violated |= !pressure.is_finite()
+                    | (pressure < r.pressure_min_pa)
+                    | (pressure > r.pressure_max_pa)
+                    | (pressure < p.balance_pressure_min_pa)
+                    | (pressure > p.balance_pressure_max_pa);
+            }
+            let d = &input.dof[j];
+            let reference = &input.dof[0].pos;
+            for k in 0..N_DOF {
+                violated |= exceeds(d.pos[k], p.dof_position[k])
+                    | exceeds(d.vel[k], p.dof_velocity[k])
+                    | exceeds(d.acc[k], p.dof_acceleration[k])
+                    | ((j > 0) & exceeds(d.pos[k] - reference[k], p.sync_error[k]));
+            }
+        }
+        let link = input.link;
+        let overruns = input.timing.consecutive_overruns;
+        violated |= (p.max_consecutive_stale > 0) & (link.consecutive_stale >= p.max_consecutive_stale);
+        violated |= link.late_frames > p.max_late_frames;
+        violated |= (p.max_consecutive_overruns > 0) & (overruns >= p.max_consecutive_overruns);
+        !violated
+    }
+
+    pub(super) fn evaluate(&self, input: &InterlockInput<'_>) -> Option<Trip> {
         let p = &self.params;
         let t = input.time_s;
         let trip = |cause, table: Option<usize>, channel: Option<usize>, value, limit| {

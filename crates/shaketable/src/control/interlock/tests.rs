@@ -477,3 +477,86 @@ fn a_table_whose_valves_stay_saturated_in_the_ramp_becomes_the_leader() {
     assert_eq!(both.leader(), None);
     assert!(both.sync_enabled());
 }
+
+#[test]
+fn the_all_clear_fast_path_agrees_with_the_full_evaluation() {
+    // Independent source: `evaluate`, the ordered checks that build the trip. `check` skips it
+    // when `all_clear` says nothing is violated, so `all_clear` must never pass a tick that
+    // `evaluate` trips on. Random ticks around every limit (one to three channels pushed to
+    // 0.9-1.1 of a limit, NaN/infinity, repeated samples while commanded, stale/late/overrun
+    // counts near theirs).
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    let mut rig = Rig::new();
+    let p = *rig.interlock.params();
+    let (mut clear, mut tripped) = (0, 0);
+    for k in 0..20_000 {
+        // A fresh healthy sample, or (sometimes) the previous one again.
+        if rng.random_bool(0.9) {
+            rig.k = k;
+            rig.m = [healthy(); 2];
+            rig.wiggle();
+        }
+        for c in &mut rig.c {
+            c.valve = ActVec::repeat(if rng.random_bool(0.5) { 0.5 } else { 0.0 });
+            c.balance_valve = crate::types::BalanceVec::zeros();
+        }
+        rig.d = [DofState::default(); 2];
+        rig.link = LinkFlags::default();
+        rig.timing = TimingFlags::default();
+        for _ in 0..rng.random_range(0..4) {
+            let f = rng.random_range(0.9..1.1) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let (j, i, k6) = (
+                rng.random_range(0..2),
+                rng.random_range(0..N_ACT),
+                rng.random_range(0..6),
+            );
+            let (m, d) = (&mut rig.m[j], &mut rig.d[j]);
+            match rng.random_range(0..16) {
+                0 => m.lvdt[i] = f * p.actuator_stroke_m[i],
+                1 => m.lvdt[i] += f * p.actuator_velocity_ms[i] * T,
+                2 => m.accel[i] = f * p.actuator_acceleration_ms2[i],
+                3 => m.pressure_a[i] = f.abs() * p.chamber_pressure_min_pa,
+                4 => m.pressure_b[i] = f.abs() * p.chamber_pressure_max_pa,
+                5 => m.balance_pressure[i % 4] = f.abs() * p.balance_pressure_min_pa,
+                6 => m.balance_pressure[i % 4] = f.abs() * p.balance_pressure_max_pa,
+                7 => m.accel[i] = f * p.sensor_ranges.accel_ms2,
+                8 => m.pressure_a[i] = [f64::NAN, f64::INFINITY, -1e9][i % 3],
+                9 => rig.c[j].balance_valve[i % 4] = [f64::NAN, f64::INFINITY, 0.2][i % 3],
+                10 => d.pos[k6] = f * p.dof_position[k6],
+                11 => d.vel[k6] = if i == 0 { f64::NAN } else { f * p.dof_velocity[k6] },
+                12 => d.acc[k6] = f * p.dof_acceleration[k6],
+                13 => d.pos[k6] = f * p.sync_error[k6],
+                14 => rig.link.consecutive_stale = rng.random_range(0..=p.max_consecutive_stale + 1),
+                _ => {
+                    rig.link.late_frames = rng.random_range(0..=p.max_late_frames + 1);
+                    rig.timing.consecutive_overruns = rng.random_range(0..=p.max_consecutive_overruns + 1);
+                }
+            }
+        }
+        let input = InterlockInput {
+            time_s: k as f64 * T,
+            measurements: &rig.m,
+            commands: &rig.c,
+            dof: &rig.d,
+            link: rig.link,
+            timing: rig.timing,
+        };
+        let full = rig.interlock.evaluate(&input);
+        assert_eq!(
+            rig.interlock.all_clear(&input),
+            full.is_none(),
+            "tick {k}: {full:?}"
+        );
+        if full.is_some() {
+            tripped += 1;
+        } else {
+            clear += 1;
+        }
+        rig.interlock.check(&input).unwrap();
+    }
+    assert!(
+        clear > 2000 && tripped > 2000,
+        "{clear} clear, {tripped} tripped ticks"
+    );
+}
