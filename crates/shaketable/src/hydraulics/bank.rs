@@ -96,6 +96,32 @@ impl<const N: usize> ActuatorBank<N> {
         }
     }
 
+    /// [`ActuatorKernel::chamber_pole_within`] of every lane (with its stuck valve), and-ed
+    /// without early exit so the lanes vectorise: `true` iff every lane's test holds.
+    /// `x` are the piston positions from mid stroke.
+    #[inline(always)]
+    pub fn chamber_poles_within(
+        &self,
+        state: [&[f64; N]; ACTUATOR_STATES],
+        x: &[f64; N],
+        bulk_modulus: f64,
+        limit: f64,
+    ) -> bool {
+        let mut within = true;
+        for i in 0..N {
+            let st = [state[0][i], state[1][i], state[2][i], state[3][i], state[4][i]];
+            let stuck = if self.stuck[i] {
+                Some(self.stuck_opening[i])
+            } else {
+                None
+            };
+            within &= self
+                .kernel(i)
+                .chamber_pole_within(&st, x[i], bulk_modulus, stuck, limit);
+        }
+        within
+    }
+
     /// [`ActuatorKernel::rates`] of every lane: `state[s][i]` is state `s` of actuator `i`,
     /// `motion = [x, v]` the piston positions from mid stroke and velocities.
     #[inline(always)]
@@ -198,6 +224,44 @@ mod tests {
                 assert_eq!(out.output_force[i].to_bits(), r.output_force.to_bits());
             }
         }
+    }
+
+    #[test]
+    fn the_bank_stability_test_is_the_and_of_the_lane_tests() {
+        // Independent source: ActuatorKernel::chamber_pole_within on each actuator alone, over
+        // limits from where no lane passes to where every lane does.
+        let beta = 1.4e9;
+        let mut params = [ActuatorParams::horizontal(); 4];
+        params[2] = ActuatorParams::vertical();
+        params[3] = ActuatorParams::vertical();
+        let kernels = params.map(|p| ActuatorKernel::new(&p));
+        let mut bank = ActuatorBank::new(&kernels);
+        let stuck = [None, Some(0.9), None, None];
+        bank.set_stuck(1, stuck[1]);
+        let states: [[f64; 4]; 5] = [
+            [0.0; 4],
+            [0.05, -0.3, 0.6, 1.0],
+            [0.0; 4],
+            [10e6, 12e6, 14e6, 16e6],
+            [10e6, 8e6, 6e6, 4e6],
+        ];
+        let x = [0.0, -0.1, 0.12, 0.05];
+        let (mut seen_true, mut seen_false) = (false, false);
+        for e in 0..60 {
+            let limit = 10f64.powf(2.0 + 0.1 * e as f64);
+            let lanes = (0..4).all(|i| {
+                let st = std::array::from_fn(|s| states[s][i]);
+                kernels[i].chamber_pole_within(&st, x[i], beta, stuck[i], limit)
+            });
+            assert_eq!(
+                bank.chamber_poles_within(states.each_ref(), &x, beta, limit),
+                lanes,
+                "{limit}"
+            );
+            seen_true |= lanes;
+            seen_false |= !lanes;
+        }
+        assert!(seen_true && seen_false);
     }
 
     #[test]

@@ -94,13 +94,15 @@ impl MultiTablePlant {
             let base = t * TABLE_STATES;
             let ys = &self.state[base..base + TABLE_STATES];
             let f = &self.frozen[t];
-            for i in 0..N_ACT {
-                let st = actuator_state(ys, i);
-                if !table.kernels[i].chamber_pole_within(&st, f.ext0[i], beta, self.model.stuck[t][i], limit)
-                {
-                    return false;
-                }
+            let state: [&[f64; N_ACT]; ACTUATOR_STATES] = std::array::from_fn(|s| {
+                ys[act(s, 0)..act(s, 0) + N_ACT]
+                    .try_into()
+                    .expect("N_ACT-long slice")
+            });
+            if !table.bank.chamber_poles_within(state, &f.ext0, beta, limit) {
+                return false;
             }
+            let mut balance_within = true;
             for j in 0..N_BALANCE {
                 let xb = ys[BAL_X + j];
                 let s = table.actuators[4 + j].cylinder.half_stroke;
@@ -108,10 +110,10 @@ impl MultiTablePlant {
                 let dq = self.model.balance_line_conductance
                     + table.balance_valve_gain * xb.abs() * balance_peak_slope
                     + bal.external_leakage;
-                let within = beta * dq * (1.0 + 1e-9) <= limit * vol;
-                if !within {
-                    return false;
-                }
+                balance_within &= beta * dq * (1.0 + 1e-9) <= limit * vol;
+            }
+            if !balance_within {
+                return false;
             }
         }
         true

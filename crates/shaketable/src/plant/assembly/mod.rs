@@ -714,10 +714,11 @@ impl MultiTablePlant {
         self.time += self.params.period;
         for t in 0..n {
             let base = t * TABLE_STATES;
-            if self.state[base..base + TABLE_STATES]
+            // Without early exit (vectorises); the same answer as `any(!is_finite)`.
+            let finite = self.state[base..base + TABLE_STATES]
                 .iter()
-                .any(|v| !v.is_finite())
-            {
+                .fold(true, |all, v| all & v.is_finite());
+            if !finite {
                 return Err(PlantError::Diverged {
                     table: t,
                     time: self.time,
