@@ -10,7 +10,10 @@ impl MultiTablePlant {
     /// 2.615 from the origin over the whole left half plane). In normal operation `m = 1`.
     #[inline(always)]
     pub(super) fn substep(&mut self, h: f64) {
-        self.freeze_geometry();
+        // After `refresh_outputs` the geometry is already frozen at this state.
+        if !self.k1_current {
+            self.freeze_geometry();
+        }
         let m = if self.one_step_is_stable(h) {
             1
         } else {
@@ -91,13 +94,15 @@ impl MultiTablePlant {
             let base = t * TABLE_STATES;
             let ys = &self.state[base..base + TABLE_STATES];
             let f = &self.frozen[t];
-            for i in 0..N_ACT {
-                let st = actuator_state(ys, i);
-                if !table.kernels[i].chamber_pole_within(&st, f.ext0[i], beta, self.model.stuck[t][i], limit)
-                {
-                    return false;
-                }
+            let state: [&[f64; N_ACT]; ACTUATOR_STATES] = std::array::from_fn(|s| {
+                ys[act(s, 0)..act(s, 0) + N_ACT]
+                    .try_into()
+                    .expect("N_ACT-long slice")
+            });
+            if !table.bank.chamber_poles_within(state, &f.ext0, beta, limit) {
+                return false;
             }
+            let mut balance_within = true;
             for j in 0..N_BALANCE {
                 let xb = ys[BAL_X + j];
                 let s = table.actuators[4 + j].cylinder.half_stroke;
@@ -105,10 +110,10 @@ impl MultiTablePlant {
                 let dq = self.model.balance_line_conductance
                     + table.balance_valve_gain * xb.abs() * balance_peak_slope
                     + bal.external_leakage;
-                let within = beta * dq * (1.0 + 1e-9) <= limit * vol;
-                if !within {
-                    return false;
-                }
+                balance_within &= beta * dq * (1.0 + 1e-9) <= limit * vol;
+            }
+            if !balance_within {
+                return false;
             }
         }
         true
@@ -174,17 +179,24 @@ impl MultiTablePlant {
 
     #[inline(always)]
     pub(super) fn rk4_step(&mut self, h: f64) {
+        // Stage 1 at the state `refresh_outputs` evaluated: only the command rates are new.
+        let k1_current = std::mem::replace(&mut self.k1_current, false);
+        if k1_current {
+            self.update_command_rates();
+        }
         let [k1, k2, k3, k4] = &mut self.k;
         let y = &self.state;
         let stage = &mut self.stage;
-        eval(
-            &self.model,
-            &self.frozen,
-            y,
-            k1,
-            &mut self.outputs,
-            &mut self.link_wrench,
-        );
+        if !k1_current {
+            eval(
+                &self.model,
+                &self.frozen,
+                y,
+                k1,
+                &mut self.outputs,
+                &mut self.link_wrench,
+            );
+        }
         axpy(stage, y, 0.5 * h, k1);
         eval(
             &self.model,
