@@ -198,23 +198,6 @@ fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
     Ok(controller)
 }
 
-/// Play `test` on `plant` at the pace of `pacer`, supervised when `supervision` is given, from
-/// a plant at rest (its first step is made here with zero commands).
-pub fn play_on<P>(
-    plant: &mut P,
-    pacer: &mut dyn Pacer,
-    dof: &DofMatrices,
-    supervision: Option<&RigSupervision>,
-    test: RigTest<'_>,
-) -> Result<RigRun, RunError>
-where
-    P: SupervisedPlant,
-    P::Error: std::error::Error + Send + Sync + 'static,
-{
-    let mut controller = controller_of(&test)?;
-    play_controller(plant, pacer, dof, supervision, None, &mut controller, &test, None).map(|(run, _)| run)
-}
-
 /// The operator's stop: a function that turns true once the operator asked to stop (e.g. on
 /// SIGINT). A running test then trips `OperatorStop` and ramps down (as any trip). On a
 /// [`SequentialRig`] a test asked for afterwards is refused with [`RunError::Stopped`] before
@@ -479,26 +462,6 @@ where
     pub fn with_stop(mut self, stop: StopRequest) -> Self {
         self.stop = Some(stop);
         self
-    }
-
-    /// Bring the tables to rest with `rest` between tests.
-    pub fn with_rest(mut self, rest: RestSettings) -> Self {
-        self.rest = rest;
-        self
-    }
-
-    /// Tests played so far (bring-to-rest runs not counted).
-    pub fn tests_played(&self) -> usize {
-        self.state.lock().map_or(0, |s| s.tests)
-    }
-
-    /// The plant and the pacer back.
-    pub fn into_parts(self) -> (P, L) {
-        let state = self
-            .state
-            .into_inner()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        (state.plant, state.pacer)
     }
 
     /// The rest reference from `from`: `r(t) = from (1 + cos(pi t / T_r)) / 2` for `t < T_r`,
