@@ -25,7 +25,23 @@
 //! `sw` is `sign` (eq 17 as printed) or, to suppress chattering, the boundary layer
 //! `sat(σ / phi)`; **the defaults use the boundary layer** with phi = 0.1 (0.1 mm).
 //! The output is limited per DOF (default 2 mm / 2 mrad) and added to the reference position of
-//! table i's base loop (Fig. 9). Because the law is odd in σ and q_2se = -q_1se, two tables get
+//! table i's base loop (Fig. 9).
+//!
+//! ## Integral action (ours)
+//! The reaching law is static in σ, and a tuned surface whose double zero lambda sits below
+//! 1 Hz weights the sync error's derivatives: its proportional action on a slow sync error is
+//! small, so a slow differential drift of the two base loops (different valve gains make their
+//! velocity lags differ) survives it. [`SyncParams::integral_hz`] adds
+//!
+//! ```text
+//!   u_i += -k_I ∫ q_ise dt,   k_I = 2 pi f_I (N - 1) / N
+//! ```
+//!
+//! on the measured sync position error. With the base loops following their references at low
+//! frequency, the differential mode of N tables coupled to the mean of the others obeys
+//! `e' = -k_I N/(N - 1) e`: the integral loop crosses over at f_I (two tables: k_I = pi f_I,
+//! both tables move). The integral is clamped so that `k_I |∫ q_ise|` never exceeds the output
+//! limit (anti-windup), and it is not integrated further while the correction is at the limit. Because the law is odd in σ and q_2se = -q_1se, two tables get
 //! exactly `u_2 = -u_1`.
 //!
 //! ## Units of Table 4
@@ -251,6 +267,9 @@ pub struct SyncParams {
     pub active: [bool; N_DOF],
     /// Controller period, s (for the filter).
     pub period: f64,
+    /// Crossover of the integral action on the sync position error per DOF, Hz (0: none; module
+    /// doc, "Integral action").
+    pub integral_hz: DofVec,
 }
 
 impl SyncParams {
@@ -272,6 +291,7 @@ impl SyncParams {
             filter: Some(SurfaceFilter::default()),
             active: [true, true, true, false, false, false],
             period: DEFAULT_PERIOD,
+            integral_hz: DofVec::zeros(),
         }
     }
 
@@ -310,6 +330,17 @@ impl SyncParams {
         check_non_negative_all("k", self.k.as_slice())?;
         check_non_negative_all("beta", self.beta.as_slice())?;
         check_non_negative_all("eps", self.eps.as_slice())?;
+        check_non_negative_all("integral_hz", self.integral_hz.as_slice())?;
+        for j in 0..N_DOF {
+            if self.integral_hz[j] >= 0.5 / self.period {
+                return Err(ControlParamError {
+                    field: "integral_hz",
+                    index: Some(j),
+                    value: self.integral_hz[j],
+                    reason: "must lie below the Nyquist frequency",
+                });
+            }
+        }
         for j in 0..N_DOF {
             let tau = self.tau[j];
             if self.eps[j] > 0.0 && !(tau > 0.0 && tau < 1.0) {
@@ -357,13 +388,16 @@ pub struct SyncTableStatus {
     pub exponential: DofVec,
     /// -output_unit * switching term, m (rad).
     pub switching: DofVec,
+    /// -k_I times the integral of the sync position error, m (rad).
+    pub integral: DofVec,
     /// Correction after the output limit, m (rad).
     pub correction: DofVec,
     /// DOFs whose correction hit the limit.
     pub limited: [bool; N_DOF],
 }
 
-/// Cross-coupled SMC/ASMC for N >= 2 tables. `step` is a static map (no state), allocation-free.
+/// Cross-coupled SMC/ASMC for N >= 2 tables. `step` is allocation-free; its state is the surface
+/// filter's and the integral action's.
 #[derive(Debug, Clone)]
 pub struct SyncController {
     params: SyncParams,
@@ -372,6 +406,10 @@ pub struct SyncController {
     section: Option<Sos>,
     /// Transposed-direct-form-II state of the filter, per table and DOF.
     filter_state: Vec<[[f64; 2]; N_DOF]>,
+    /// k_I per DOF, 1/s (from `integral_hz` and the number of tables).
+    integral_gain: DofVec,
+    /// Integral of the sync position error, per table and DOF, m s (rad s).
+    integral_state: Vec<DofVec>,
 }
 
 impl SyncController {
@@ -385,11 +423,14 @@ impl SyncController {
                 "synchronization needs at least two tables",
             ));
         }
+        let share = (n_tables - 1) as f64 / n_tables as f64;
         Ok(Self {
             section: params.filter.map(|f| f.section(params.period)),
+            integral_gain: params.integral_hz.map(|f| std::f64::consts::TAU * f * share),
             params,
             status: vec![SyncTableStatus::default(); n_tables],
             filter_state: vec![[[0.0; 2]; N_DOF]; n_tables],
+            integral_state: vec![DofVec::zeros(); n_tables],
         })
     }
 
@@ -472,8 +513,22 @@ impl SyncController {
                 let terms = reaching_terms(&p.gains(j), p.switching, sigma);
                 st.exponential[j] = -p.output_unit[j] * terms.exponential;
                 st.switching[j] = -p.output_unit[j] * terms.switching;
-                let raw = st.exponential[j] + st.switching[j];
                 let limit = p.output_limit[j];
+                let k_i = self.integral_gain[j];
+                if k_i > 0.0 && sync_error.pos[j].is_finite() {
+                    // Integrate unless the correction already sits at the limit in the direction
+                    // the integral would push it (conditional integration), then clamp.
+                    let state = &mut self.integral_state[i][j];
+                    let previous = self.status[i].correction[j];
+                    let pushing_out = previous.abs() >= limit && previous * sync_error.pos[j] < 0.0;
+                    if !pushing_out {
+                        *state += sync_error.pos[j] * p.period;
+                    }
+                    let bound = limit / k_i;
+                    *state = state.clamp(-bound, bound);
+                    st.integral[j] = -k_i * *state;
+                }
+                let raw = st.exponential[j] + st.switching[j] + st.integral[j];
                 st.limited[j] = raw.abs() > limit;
                 // A NaN state gives no correction rather than a NaN reference.
                 st.correction[j] = if raw.is_nan() {
@@ -531,6 +586,70 @@ mod tests {
 
     fn pos_state(v: f64) -> DofState {
         DofState::at_rest(DofVec::repeat(v))
+    }
+
+    /// The integral action alone (k = beta = 0) on two tables whose x differs by `e`.
+    fn integral_only(integral_hz: f64, tables: usize) -> SyncController {
+        let mut p = sign_law(SyncParams::from_gains(ReachingGains {
+            k: 0.0,
+            beta: 0.0,
+            eps: 0.0,
+            tau: 0.0,
+        }));
+        p.integral_hz = DofVec::repeat(integral_hz);
+        SyncController::try_new(p, tables).unwrap()
+    }
+
+    #[test]
+    fn integral_action_is_the_running_sum_of_the_sync_error_with_the_crossover_gain() {
+        // Closed form: a constant sync error e held for n periods T gives table 2 (q_2se = e)
+        // u_2 = -k_I e n T with k_I = 2 pi f_I (N - 1)/N = pi f_I for two tables, u_1 = -u_2.
+        let (f_i, e, n) = (2.0, 1e-5, 250);
+        let mut law = integral_only(f_i, 2);
+        let states = [pos_state(0.0), pos_state(e)];
+        let mut out = [DofVec::zeros(); 2];
+        for _ in 0..n {
+            law.step(&states, &mut out).unwrap();
+        }
+        let expected = -std::f64::consts::PI * f_i * e * n as f64 * DEFAULT_PERIOD;
+        assert_relative_eq!(out[1][0], expected, max_relative = 1e-12);
+        assert_relative_eq!(out[0][0], -expected, max_relative = 1e-12);
+        assert_relative_eq!(law.status()[1].integral[0], expected, max_relative = 1e-12);
+        // Three tables coupled to the mean of the others: k_I = 2 pi f_I 2/3. Table 3 is e
+        // above the other two, q_3se = e.
+        let mut law = integral_only(f_i, 3);
+        let states = [pos_state(0.0), pos_state(0.0), pos_state(e)];
+        let mut out = [DofVec::zeros(); 3];
+        for _ in 0..n {
+            law.step(&states, &mut out).unwrap();
+        }
+        let expected = -std::f64::consts::TAU * f_i * 2.0 / 3.0 * e * n as f64 * DEFAULT_PERIOD;
+        assert_relative_eq!(out[2][0], expected, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn integral_action_stops_at_the_output_limit_and_leaves_it_at_once() {
+        // Anti-windup: a 1 mm sync error held for 10 s would integrate to 31 mm of correction;
+        // the correction stays at the 2 mm limit and, when the error changes sign, moves off
+        // the limit on the very next period instead of unwinding a 29 mm surplus.
+        let mut law = integral_only(1.0, 2);
+        let mut out = [DofVec::zeros(); 2];
+        for _ in 0..10_000 {
+            law.step(&[pos_state(0.0), pos_state(1e-3)], &mut out).unwrap();
+        }
+        assert_relative_eq!(out[1][0], -DEFAULT_OUTPUT_LIMIT, max_relative = 1e-12);
+        law.step(&[pos_state(0.0), pos_state(-1e-3)], &mut out).unwrap();
+        let step = std::f64::consts::PI * 1e-3 * DEFAULT_PERIOD;
+        assert_relative_eq!(out[1][0], -DEFAULT_OUTPUT_LIMIT + step, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn a_negative_or_super_nyquist_integral_is_refused() {
+        let mut p = SyncParams::paper_smc();
+        p.integral_hz[2] = -1.0;
+        assert_eq!(p.validate().unwrap_err().field, "integral_hz");
+        p.integral_hz[2] = 600.0;
+        assert_eq!(p.validate().unwrap_err().field, "integral_hz");
     }
 
     #[test]

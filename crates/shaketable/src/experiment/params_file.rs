@@ -35,7 +35,7 @@ use crate::types::{Dof, N_DOF};
 /// `control::sync`): `k` is 0.1 mm of correction per mm of surface (Table 4's 8.6 = 0.86 mm/mm;
 /// tuned values on this plant are ~0.04), `beta` the switching amplitude in 0.1 mm, `eps`
 /// dimensionless (0 = classical SMC), `tau` dimensionless in (0, 1), `lambda` rad/s,
-/// `boundary_layer` in mm of surface, `filter_hz` Hz. k, beta (and eps, tau for ASMC) have no
+/// `boundary_layer` in mm of surface, `filter_hz` and `integral_hz` Hz. k, beta (and eps, tau for ASMC) have no
 /// default: they come from `tune-sync` or the scenario. lambda, boundary_layer and filter_hz
 /// default to the library's values (`DEFAULT_LAMBDA`, `DEFAULT_BOUNDARY_LAYER`,
 /// `DEFAULT_FILTER_CORNER_HZ`).
@@ -50,6 +50,9 @@ pub struct SyncGains {
     pub boundary_layer: Option<f64>,
     /// Corner of the surface low-pass, Hz (`control::sync::SurfaceFilter`).
     pub filter_hz: Option<f64>,
+    /// Crossover of the integral action on the sync position error, Hz (`control::sync`,
+    /// "Integral action"; absent or 0: none).
+    pub integral_hz: Option<f64>,
 }
 
 impl SyncGains {
@@ -63,6 +66,7 @@ impl SyncGains {
             lambda: self.lambda.or(fallback.lambda),
             boundary_layer: self.boundary_layer.or(fallback.boundary_layer),
             filter_hz: self.filter_hz.or(fallback.filter_hz),
+            integral_hz: self.integral_hz.or(fallback.integral_hz),
         }
     }
 

@@ -209,6 +209,8 @@ struct SyncTable {
     boundary_layer: Option<f64>,
     /// Corner of the surface low-pass, Hz.
     filter_hz: Option<f64>,
+    /// Crossover of the integral action, Hz.
+    integral_hz: Option<f64>,
 }
 
 impl From<SyncTable> for SyncSpec {
@@ -223,6 +225,7 @@ impl From<SyncTable> for SyncSpec {
                 lambda: t.lambda,
                 boundary_layer: t.boundary_layer,
                 filter_hz: t.filter_hz,
+                integral_hz: t.integral_hz,
             },
         }
     }
@@ -240,6 +243,7 @@ impl From<SyncSpec> for SyncTable {
             lambda: g.lambda,
             boundary_layer: g.boundary_layer,
             filter_hz: g.filter_hz,
+            integral_hz: g.integral_hz,
         }
     }
 }

@@ -544,6 +544,7 @@ pub fn resolved_gains(law: SyncLaw, gains: &SyncGains) -> Result<SyncGains, Sync
             Switching::Sign => None,
         },
         filter_hz: p.filter.map(|f| f.corner_hz),
+        integral_hz: (p.integral_hz[0] > 0.0).then_some(p.integral_hz[0]),
     })
 }
 
@@ -652,6 +653,7 @@ pub fn tune_manual(
         lambda: Some(first_value(Knob::Lambda)),
         boundary_layer: None,
         filter_hz: Some(first_value(Knob::FilterHz)),
+        integral_hz: None,
     };
     let mut evaluations = 0;
     let mut eval = |g: &SyncGains, n: &mut usize| -> Result<SyncEvaluation, SyncTuningError> {
@@ -896,6 +898,7 @@ mod tests {
             lambda: Some(0.67),
             boundary_layer: Some(0.1),
             filter_hz: Some(5.4),
+            integral_hz: None,
         };
         let a = asmc_start_from_smc(&smc, 100.0, 0.9).unwrap();
         let gains = |g: &SyncGains| ReachingGains {
@@ -932,6 +935,7 @@ mod tests {
             lambda: Some(125.0),
             boundary_layer: Some(0.1),
             filter_hz: Some(7.0),
+            integral_hz: None,
         };
         let back = from_coords(SyncLaw::Asmc, &g, &to_coords(SyncLaw::Asmc, &g));
         for knob in knobs(SyncLaw::Asmc) {

@@ -100,6 +100,7 @@ pub fn resolve_sync(
             None => defaults.filter,
         },
         period,
+        integral_hz: g.integral_hz.map_or(defaults.integral_hz, DofVec::repeat),
         active: if tracked.iter().any(|&t| t) {
             tracked
         } else {

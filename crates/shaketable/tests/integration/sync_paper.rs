@@ -167,3 +167,61 @@ fn tuned_gains_round_trip_through_the_parameter_file_into_the_controller() {
     let (_, m) = exp.run_variant(&variant, &back).unwrap();
     assert_eq!(m.sync.rms.z, tuned.tuned.sync.rms.z);
 }
+
+#[test]
+fn integral_action_removes_the_mean_sync_offset_the_reaching_law_leaves() {
+    // The tuned ASMC (examples/sync-params.toml) holds the tables at rest for 4 s with an x
+    // reference of zero: the surface's double zero lambda = 4.1 rad/s leaves almost no
+    // proportional action, so the measured sync offset of x stays where the installation and the
+    // sensor noise put it (measured: 4.5 um mean over the last 2 s). The integral action at 4 Hz
+    // (control::sync, "Integral action") must drive the measured offset of the last 2 s to a
+    // small part of it (measured: 0.08 um). Reference value: the same run without the integral.
+    use shaketable::control::dof_state::DofState;
+    use shaketable::control::reference_samples::ReferenceSamples;
+    use shaketable::experiment::rig::{RigTest, SimulatedRig, TestRig};
+    use shaketable::experiment::scenario::{SyncSpec, VariantSpec};
+    use shaketable::experiment::variant::setup_for;
+    use shaketable::types::DofVec;
+
+    let file: ControllerParamsFile =
+        toml::from_str(include_str!("../../../../examples/sync-params.toml")).unwrap();
+    let mut plant = shaketable::plant::PlantParams {
+        seed: 3,
+        ..Default::default()
+    };
+    plant.balance.initial_charge = shaketable::plant::balance::InitialBalanceCharge::StaticLoad;
+    let rig = SimulatedRig::new(plant).unwrap();
+    let reference = ReferenceSamples::from(&vec![DofState::at_rest(DofVec::zeros()); 4000][..]);
+    let mut tracked = [false; 6];
+    tracked[0] = true;
+    let mean_offset = |integral_hz: Option<f64>| {
+        let spec = VariantSpec {
+            name: "ASMC".into(),
+            base: Default::default(),
+            sync: SyncSpec {
+                law: SyncLaw::Asmc,
+                gains: shaketable::experiment::params_file::SyncGains {
+                    integral_hz,
+                    ..Default::default()
+                },
+            },
+            tracking: Default::default(),
+        };
+        let setup = setup_for(&spec, &file, rig.tables(), tracked).unwrap();
+        let run = rig.play(RigTest::new(&setup, &reference, 0)).unwrap();
+        let (t1, t2) = (
+            &run.recording.tables[0].measured,
+            &run.recording.tables[1].measured,
+        );
+        let last = 2000..t1.len();
+        last.clone().map(|k| t2[k][0] - t1[k][0]).sum::<f64>() / last.len() as f64
+    };
+    let without = mean_offset(None);
+    let with = mean_offset(Some(4.0));
+    eprintln!("measured x sync offset: {without:e} m without, {with:e} m with the integral");
+    assert!(
+        without.abs() > 3e-7,
+        "the case needs an offset to remove: {without:e}"
+    );
+    assert!(with.abs() < 0.2 * without.abs(), "{with:e} vs {without:e}");
+}
