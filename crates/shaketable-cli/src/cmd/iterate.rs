@@ -17,8 +17,8 @@ use anyhow::{Context, bail};
 use shaketable::analysis::trs::ToleranceBand;
 use shaketable::experiment::drive_check::DriveLimits;
 use shaketable::experiment::iteration::{
-    Acceptance, AxisFrf, IterateParams, IterationMetrics, IterationOutcome, MultisineParams, TargetKind,
-    UpdateParams, iterate,
+    Acceptance, AxisFrf, IterateParams, IterationMetrics, IterationOutcome, MultisineParams, SyncFloor,
+    TargetKind, UpdateParams, iterate,
 };
 use shaketable::experiment::scenario::{Resample, SignalSpec};
 use shaketable::experiment::variant::setup_for;
@@ -106,6 +106,8 @@ struct IterateJson<'a> {
     frf: Vec<FrfSummary>,
     scenario_file: String,
     rig: String,
+    /// The sync error with the tables at rest (null with one table).
+    sync_floor: Option<&'a SyncFloor>,
 }
 
 #[derive(Debug, serde::Serialize)]
@@ -260,6 +262,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         frf: files.frf,
         scenario_file: files.scenario.clone(),
         rig: args.rig.describe(true),
+        sync_floor: outcome.sync_floor.as_ref(),
     };
     match args.format {
         Format::Json => print_json(&json)?,
@@ -338,6 +341,24 @@ fn summary(j: &IterateJson<'_>) -> String {
         j.last.sync.rms_m * 1e3 / j.last.level,
         (j.last.sync.rms_m / j.last.level) / (first.sync.rms_m / first.level)
     );
+    if let Some(floor) = j.sync_floor {
+        let _ = writeln!(
+            s,
+            "sync at rest (same controller, no motion): RMS {:.4} mm, max {:.4} mm; about its mean (what no drive removes) {:.4} mm RMS = {:.3} of iteration 0's per unit level, the smallest ratio reachable at level 1",
+            floor.at_rest.rms_m * 1e3,
+            floor.at_rest.max_m * 1e3,
+            floor.random_rms_m * 1e3,
+            floor.ratio_at_full_level
+        );
+        if let Some(target) = j.acceptance.sync_reduction
+            && target < floor.ratio_at_full_level
+        {
+            let _ = writeln!(
+                s,
+                "note: the sync criterion ({target} of iteration 0's) is below the floor at rest: it cannot be met at level 1 with this controller"
+            );
+        }
+    }
     if let Some(why) = &j.stopped {
         let _ = writeln!(s, "stopped: {why}");
     }
@@ -594,6 +615,7 @@ fn report(
         frf: Vec::new(),
         scenario_file: "iterated.toml".into(),
         rig: String::new(),
+        sync_floor: o.sync_floor.as_ref(),
     });
     let table: String = rows
         .lines()

@@ -114,6 +114,18 @@ fn iterate_json_holds_the_contract_keys_and_run_plays_the_saved_drive() {
     let per_level = |it: &Value| it["sync"]["rms_m"].as_f64().unwrap() / it["level"].as_f64().unwrap();
     let (first, last) = (per_level(&iterations[0]), per_level(&j["final"]));
     assert!(last < 0.3 * first, "sync per unit level {first} -> {last}");
+    // The sync floor: the test at rest, its RMS about the mean (at most its RMS) over iteration
+    // 0's per unit level; the final drive cannot beat it (measured on z: floor 0.008 of
+    // iteration 0's, final 0.026 after 2 + 2 updates).
+    let floor = &j["sync_floor"];
+    let random = floor["random_rms_m"].as_f64().unwrap();
+    assert!(
+        random > 0.0 && random <= floor["at_rest"]["rms_m"].as_f64().unwrap(),
+        "{floor}"
+    );
+    let ratio = floor["ratio_at_full_level"].as_f64().unwrap();
+    assert!((ratio - random / first).abs() < 1e-12 * ratio, "{floor}");
+    assert!(ratio < last / first, "floor {ratio} vs final {}", last / first);
     // `run` plays the saved per-table drive (on a fresh rig: the same drive from rest, not
     // after the FRF tests): its sync error is the iterated one, not iteration 0's.
     let run = json(&[

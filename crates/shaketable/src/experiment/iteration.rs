@@ -831,6 +831,39 @@ pub struct SyncMetrics {
     pub max_m: f64,
 }
 
+/// Sync error `q_2 - q_1` of the true poses per iterated axis, samples `skip..n` (none with one
+/// table).
+fn sync_axes_of(rec: &Recording, dofs: &[usize], skip: usize, n: usize) -> Vec<(String, SyncMetrics)> {
+    if rec.tables.len() >= 2 {
+        dofs.iter()
+            .map(|&j| {
+                let e: Vec<f64> = rec.tables[1].pose[skip..n]
+                    .iter()
+                    .zip(&rec.tables[0].pose[skip..n])
+                    .map(|(q2, q1)| q2[j] - q1[j])
+                    .collect();
+                (
+                    Dof::ALL[j].name().to_string(),
+                    SyncMetrics {
+                        rms_m: rms(&e),
+                        max_m: peak_abs(&e),
+                    },
+                )
+            })
+            .collect()
+    } else {
+        Vec::new()
+    }
+}
+
+/// The worst axis of [`sync_axes_of`].
+fn worst_sync(axes: &[(String, SyncMetrics)]) -> SyncMetrics {
+    SyncMetrics {
+        rms_m: axes.iter().map(|(_, s)| s.rms_m).fold(0.0, f64::max),
+        max_m: axes.iter().map(|(_, s)| s.max_m).fold(0.0, f64::max),
+    }
+}
+
 /// One played drive and how well it did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IterationMetrics {
@@ -934,30 +967,8 @@ pub fn assess(
             });
         }
     }
-    let sync_axes: Vec<(String, SyncMetrics)> = if rec.tables.len() >= 2 {
-        dofs.iter()
-            .map(|&j| {
-                let e: Vec<f64> = rec.tables[1].pose[skip..n]
-                    .iter()
-                    .zip(&rec.tables[0].pose[skip..n])
-                    .map(|(q2, q1)| q2[j] - q1[j])
-                    .collect();
-                (
-                    Dof::ALL[j].name().to_string(),
-                    SyncMetrics {
-                        rms_m: rms(&e),
-                        max_m: peak_abs(&e),
-                    },
-                )
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let sync = SyncMetrics {
-        rms_m: sync_axes.iter().map(|(_, s)| s.rms_m).fold(0.0, f64::max),
-        max_m: sync_axes.iter().map(|(_, s)| s.max_m).fold(0.0, f64::max),
-    };
+    let sync_axes = sync_axes_of(rec, dofs, skip, n);
+    let sync = worst_sync(&sync_axes);
     let accepted = tables.iter().all(|m| m.passed);
     Ok((
         IterationMetrics {
@@ -1021,6 +1032,41 @@ pub struct IterationOutcome {
     /// would exceed the table's limits is not played: the iteration ends with the last one
     /// that fitted).
     pub stopped: Option<String>,
+    /// The sync error with the tables held at rest by the same controller for the test's
+    /// duration (two or more tables): the part of the sync error that no drive removes
+    /// (sensor noise through the controllers, installation offsets). See [`SyncFloor`].
+    pub sync_floor: Option<SyncFloor>,
+}
+
+/// The sync error at rest, against iteration 0.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SyncFloor {
+    /// Sync RMS and maximum at rest, worst iterated axis, m (rad).
+    pub at_rest: SyncMetrics,
+    /// RMS about the mean at rest, worst iterated axis, m (rad): the part that does not repeat
+    /// from test to test (sensor noise through the controllers). A drive can take out the mean
+    /// (an offset repeats), not this.
+    pub random_rms_m: f64,
+    /// `random_rms_m / (iteration 0's sync RMS / its level)`: the smallest sync ratio a drive
+    /// can reach at level 1 (the floor does not scale with the level; a smaller
+    /// `sync_reduction` target cannot be met at full level).
+    pub ratio_at_full_level: f64,
+}
+
+/// RMS about the mean of the sync error `q_2 - q_1`, worst of `dofs`, samples `skip..n`.
+fn sync_random_rms(rec: &Recording, dofs: &[usize], skip: usize, n: usize) -> f64 {
+    dofs.iter()
+        .map(|&j| {
+            let e: Vec<f64> = rec.tables[1].pose[skip..n]
+                .iter()
+                .zip(&rec.tables[0].pose[skip..n])
+                .map(|(q2, q1)| q2[j] - q1[j])
+                .collect();
+            let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
+            let centred: Vec<f64> = e.iter().map(|v| v - mean).collect();
+            rms(&centred)
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Iterate the drive of `dofs` on `rig` with `setup` until the tables reproduce `target`
@@ -1053,6 +1099,17 @@ pub fn iterate(
     let dt = rig.period();
     let n_tables = rig.num_tables();
     let pos: Vec<DofVec> = target.iter().map(|s| s.pos).collect();
+    let at_rest = if n_tables >= 2 {
+        let rest = TableDrives::common(&pos, n_tables, 0.0, dt);
+        let run = play_drives(rig, setup, &rest, p.skip, "the tables at rest (sync floor)")?;
+        let n = run.recording.len().min(target.len());
+        Some((
+            worst_sync(&sync_axes_of(&run.recording, dofs, p.skip, n)),
+            sync_random_rms(&run.recording, dofs, p.skip, n),
+        ))
+    } else {
+        None
+    };
     let mut played: Vec<IterationMetrics> = Vec::new();
     let mut first: Option<PlayedDrive> = None;
     let mut last: Option<PlayedDrive> = None;
@@ -1144,7 +1201,13 @@ pub fn iterate(
     let (Some(first), Some(last)) = (first, last) else {
         return Err(invalid("internal: no drive played"));
     };
+    let sync_floor = at_rest.map(|(at_rest, random_rms_m)| SyncFloor {
+        ratio_at_full_level: random_rms_m / (first.metrics.sync.rms_m / first.metrics.level),
+        at_rest,
+        random_rms_m,
+    });
     Ok(IterationOutcome {
+        sync_floor,
         frf,
         accepted: last.metrics.accepted && stopped.is_none(),
         stopped,
