@@ -180,6 +180,33 @@ pub fn metrics_text(doc: &RunReport) -> String {
             f.vertical_output_max_n,
             f.vertical_inner_max_n
         );
+        if let (Some(a), Some(c)) = (&v.acceptance, &doc.acceptance_criteria) {
+            let _ = writeln!(
+                s,
+                "  acceptance ({:.0} % damping, {}-{} s; PSA max <= {} %, RMS <= {} %, acc RMS <= {} %): {}",
+                c.damping * 100.0,
+                c.period_band_s[0],
+                c.period_band_s[1],
+                c.psa_error_max_pct,
+                c.psa_error_rms_pct,
+                c.rms_error_pct,
+                if a.accepted { "accepted" } else { "not accepted" }
+            );
+            for t in &a.tables {
+                let _ = writeln!(
+                    s,
+                    "    t{} {}: PSA max {:.1} % RMS {:.1} %, acc RMS {:.1} %, acc peak {:+.1} %, disp RMS {:.4} mm: {}",
+                    t.table,
+                    t.axis,
+                    t.psa_error_max_pct,
+                    t.psa_error_rms_pct,
+                    t.acc_rms_error_pct,
+                    t.acc_peak_error_pct,
+                    t.disp_rms_error_m * 1e3,
+                    if t.passed { "pass" } else { "fail" }
+                );
+            }
+        }
     }
     s
 }
@@ -372,11 +399,11 @@ pub fn write_run_report(
         let name = DOF_NAMES[j];
         let _ = writeln!(
             md,
-            "### Response spectra, {name} (table 1 achieved vs reference)\n"
+            "### Response spectra, {name} (each table achieved vs reference)\n"
         );
         let _ = writeln!(
             md,
-            "| variant | damping | periods | max abs. PSA error | RMS PSA error |\n|---|---|---|---:|---:|"
+            "| variant | table | damping | periods | max abs. PSA error | RMS PSA error |\n|---|---:|---|---|---:|---:|"
         );
         let mut panels = Vec::new();
         for (damping, t0, t1) in [(0.02, 0.03, 0.3), (0.05, 0.03, 3.0)] {
@@ -402,9 +429,12 @@ pub fn write_run_report(
             ));
             for r in runs {
                 let rec = &r.recording;
-                let pos: Vec<f64> = rec.tables[0].pose.iter().map(|v| v[j]).collect();
-                let acc = shaketable::signals::trajectory::Trajectory::from_position(pos, rec.dt).acc;
-                if let Ok(rs) = response_spectrum(&acc, rec.dt, &periods, damping) {
+                for (t, table) in rec.tables.iter().enumerate() {
+                    let pos: Vec<f64> = table.pose.iter().map(|v| v[j]).collect();
+                    let acc = shaketable::signals::trajectory::Trajectory::from_position(pos, rec.dt).acc;
+                    let Ok(rs) = response_spectrum(&acc, rec.dt, &periods, damping) else {
+                        continue;
+                    };
                     let rel: Vec<f64> = rs
                         .psa()
                         .iter()
@@ -415,14 +445,15 @@ pub fn write_run_report(
                     let rms = (rel.iter().map(|v| v * v).sum::<f64>() / rel.len() as f64).sqrt();
                     let _ = writeln!(
                         md,
-                        "| {} | {:.0} % | {t0}-{t1} s | {:.1} % | {:.1} % |",
+                        "| {} | {} | {:.0} % | {t0}-{t1} s | {:.1} % | {:.1} % |",
                         r.name,
+                        t + 1,
                         damping * 100.0,
                         max * 100.0,
                         rms * 100.0
                     );
                     p = p.with(Series::new(
-                        format!("{} t1", r.name),
+                        format!("{} t{}", r.name, t + 1),
                         &rs.periods(),
                         &rs.psa().iter().map(|a| a / 9.8).collect::<Vec<_>>(),
                     ));
@@ -435,6 +466,50 @@ pub fn write_run_report(
             md,
             "\n![response spectrum {name}](response-spectrum-{name}.png)\n"
         );
+    }
+    if let Some(c) = &doc.acceptance_criteria {
+        let _ = writeln!(
+            md,
+            "## Acceptance of the records\n\nEach table against the record's motion, scored as `shaketable iterate` scores a drive: TRS vs RRS at {:.0} % damping over {}-{} s (band {:+.0} % / {:+.0} %), PSA max <= {} %, PSA RMS <= {} %, acceleration RMS error <= {} % of the record's.\n",
+            c.damping * 100.0,
+            c.period_band_s[0],
+            c.period_band_s[1],
+            c.band.lower * 100.0,
+            c.band.upper * 100.0,
+            c.psa_error_max_pct,
+            c.psa_error_rms_pct,
+            c.rms_error_pct
+        );
+        let _ = writeln!(
+            md,
+            "| variant | table | axis | PSA max (%) | PSA RMS (%) | acc RMS (%) | acc peak (%) | disp RMS (mm) | result |\n|---|---:|---|---:|---:|---:|---:|---:|---|"
+        );
+        for v in &doc.variants {
+            let Some(a) = &v.acceptance else {
+                let _ = writeln!(
+                    md,
+                    "| {} | | | | | | | | not scored (tripped or decimated) |",
+                    v.name
+                );
+                continue;
+            };
+            for t in &a.tables {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:+.1} | {:.4} | {} |",
+                    v.name,
+                    t.table,
+                    t.axis,
+                    t.psa_error_max_pct,
+                    t.psa_error_rms_pct,
+                    t.acc_rms_error_pct,
+                    t.acc_peak_error_pct,
+                    t.disp_rms_error_m * 1e3,
+                    if t.passed { "pass" } else { "fail" }
+                );
+            }
+        }
+        let _ = writeln!(md);
     }
     let _ = writeln!(
         md,

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
+use shaketable::experiment::iteration::{Acceptance, AxisMetrics, SyncMetrics, assess_against};
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::rig::{RigTest, TestRig, map_tests};
@@ -55,6 +56,8 @@ pub struct Args {
 #[derive(Debug, Serialize)]
 pub struct RunReport {
     pub scenario: String,
+    /// The criteria of every variant's `acceptance` (null without a record reference).
+    pub acceptance_criteria: Option<Acceptance>,
     pub simulated_time_s: f64,
     pub wall_time_s: f64,
     pub variants: Vec<VariantReport>,
@@ -71,6 +74,47 @@ pub struct VariantReport {
     pub trip: Option<TripJson>,
     /// The disturbance observer of a DOB variant (null for variants without one).
     pub observer: Option<ObserverJson>,
+    /// Acceptance of the record axes on every table, as `iterate` scores a drive (null without
+    /// a record reference, for a tripped variant, or with a decimated recording).
+    pub acceptance: Option<RunAcceptance>,
+}
+
+/// How well a variant reproduced the scenario's records, per table and record axis.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunAcceptance {
+    /// Per table and axis: PSA errors, time-history errors, pass/fail.
+    pub tables: Vec<AxisMetrics>,
+    /// Sync error `q_2 - q_1` over the record axes (worst axis).
+    pub sync: SyncMetrics,
+    /// Every table and axis passed.
+    pub accepted: bool,
+}
+
+/// The acceptance of `run` against the scenario's record references (None: no record, a trip,
+/// or a decimated recording, whose spectra would not be those of the run).
+fn acceptance_of(scn: &LoadedScenario, run: &VariantRun, criteria: &Acceptance) -> Option<RunAcceptance> {
+    if scn.records.is_empty() || run.trip.is_some() || scn.record_every != 1 {
+        return None;
+    }
+    let dofs: Vec<usize> = scn.records.iter().map(|(j, _)| *j).collect();
+    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
+    let target = |k: usize, j: usize| scn.reference.pos_column(j).map_or(0.0, |c| c[k]);
+    let (m, _) = assess_against(
+        &run.recording,
+        scn.reference.len(),
+        &target,
+        &dofs,
+        1.0,
+        skip,
+        criteria,
+        0,
+    )
+    .ok()?;
+    Some(RunAcceptance {
+        accepted: m.tables.iter().all(|t| t.passed),
+        tables: m.tables,
+        sync: m.sync,
+    })
 }
 
 /// What a DOB variant's observer ran at.
@@ -208,8 +252,10 @@ fn run_variant(
 
 /// Build the JSON report of a set of runs.
 pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunReport {
+    let criteria = Acceptance::default();
     RunReport {
         scenario: scn.spec.name.clone(),
+        acceptance_criteria: (!scn.records.is_empty()).then(|| criteria.clone()),
         simulated_time_s: scn.reference.len() as f64 * scn.plant.period,
         wall_time_s: wall,
         variants: runs
@@ -221,6 +267,7 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
                 wall_time_s: r.wall_time_s,
                 trip: r.trip.map(TripJson::from),
                 observer: observer_choice(spec, &scn.params).map(ObserverJson::from),
+                acceptance: acceptance_of(scn, r, &criteria),
             })
             .collect(),
     }

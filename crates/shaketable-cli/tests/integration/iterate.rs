@@ -179,3 +179,73 @@ fn iteration_over_the_link_equals_the_offline_iteration() {
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
 }
+
+#[test]
+fn run_scores_every_variant_on_both_tables_as_iterate_scores_iteration_0() {
+    // `run` of a record scenario gives each variant the acceptance `iterate` gives a drive. The
+    // reference value: `iterate --levels 1 --iterations 0 --identical-rigs` plays the same
+    // un-iterated drive from the same rest state (a fresh rig per test) and scores it with its
+    // own target and skip; the two must agree to rounding.
+    let scenario = example("record-fit-elcentro.toml");
+    let dir = tmp("run-acceptance");
+    let run = json(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--no-csv",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let criteria = &run["acceptance_criteria"];
+    let variants = run["variants"].as_array().unwrap();
+    for v in variants {
+        let a = &v["acceptance"];
+        let tables = a["tables"]
+            .as_array()
+            .unwrap_or_else(|| panic!("no acceptance: {v}"));
+        assert_eq!(tables.len(), 2, "both tables: {a}");
+        for t in tables {
+            let passed = t["psa_error_max_pct"].as_f64().unwrap()
+                <= criteria["psa_error_max_pct"].as_f64().unwrap()
+                && t["psa_error_rms_pct"].as_f64().unwrap()
+                    <= criteria["psa_error_rms_pct"].as_f64().unwrap()
+                && t["acc_rms_error_pct"].as_f64().unwrap() <= criteria["rms_error_pct"].as_f64().unwrap()
+                && t["trs_outside_fraction"].as_f64().unwrap() == 0.0;
+            assert_eq!(t["passed"].as_bool().unwrap(), passed, "{t}");
+        }
+    }
+    let name = variants[0]["name"].as_str().unwrap();
+    let it = json(&[
+        "iterate",
+        scenario.to_str().unwrap(),
+        "--variant",
+        name,
+        "--levels",
+        "1",
+        "--iterations",
+        "0",
+        "--identical-rigs",
+        "--out",
+        dir.join("iterate").to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let ours = variants[0]["acceptance"]["tables"].as_array().unwrap();
+    let theirs = it["iterations"][0]["tables"].as_array().unwrap();
+    for (a, b) in ours.iter().zip(theirs) {
+        for key in [
+            "psa_error_max_pct",
+            "psa_error_rms_pct",
+            "acc_rms_error_pct",
+            "disp_rms_error_m",
+        ] {
+            let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs().max(1e-12),
+                "{key}: run {x} vs iterate {y}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -914,8 +914,26 @@ pub fn assess(
     acc: &Acceptance,
     iteration: usize,
 ) -> Result<(IterationMetrics, Vec<AxisSpectra>), IterationError> {
+    let target_pos = |k: usize, j: usize| target[k].pos[j];
+    assess_against(rec, target.len(), &target_pos, dofs, level, skip, acc, iteration)
+}
+
+/// [`assess`] against a target given sample by sample: `target_pos(k, j)` is the target's
+/// displacement of DOF `j` at sample `k < target_len` (full level). `run` scores its record
+/// references with it.
+#[allow(clippy::too_many_arguments)]
+pub fn assess_against(
+    rec: &Recording,
+    target_len: usize,
+    target_pos: &dyn Fn(usize, usize) -> f64,
+    dofs: &[usize],
+    level: f64,
+    skip: usize,
+    acc: &Acceptance,
+    iteration: usize,
+) -> Result<(IterationMetrics, Vec<AxisSpectra>), IterationError> {
     let dt = rec.dt;
-    let n = rec.len().min(target.len());
+    let n = rec.len().min(target_len);
     if n <= skip + 2 {
         return Err(invalid("the recording is shorter than the samples left out"));
     }
@@ -923,7 +941,7 @@ pub fn assess(
     let mut tables = Vec::new();
     let mut spectra = Vec::new();
     for &j in dofs {
-        let xt: Vec<f64> = target[..n].iter().map(|s| s.pos[j] * level).collect();
+        let xt: Vec<f64> = (0..n).map(|k| target_pos(k, j) * level).collect();
         let at = acceleration_of(&xt, dt);
         let rrs = response_spectrum(&at[skip..], dt, &periods, acc.damping)?;
         for (t, table) in rec.tables.iter().enumerate() {
