@@ -2,8 +2,11 @@
 //! that all valves of a table share the same step response, and measure each valve's -3 dB
 //! bandwidth before and after (paper Fig. 14: below 60 Hz before, above 100 Hz after).
 //!
-//! The procedure follows the paper's order, on each valve alone (a valve test bench: the valve
-//! model [`ThreeStageValve`] with its realised parameters, spreads and null biases included):
+//! The procedure follows the paper's order, on each valve alone, on a valve bench
+//! ([`ValveBench`]: the amplifier's test function, one test from rest on one valve; the
+//! simulated valves of [`SimulatedValveBench`], or a plant behind the I/O link). Every reading
+//! below is one bench test: the rest reading after [`SETTLE_S`] at zero command, a step, or a
+//! sine.
 //!
 //! 1. **Offsets** under a constant zero command: the pilot offset nulls the spool-loop error
 //!    (`pilot_offset -= K_d (x_m - main_offset)`: in steady state the pilot integrator forces
@@ -23,10 +26,13 @@
 //! refined by bisection.
 
 use crate::control::param_error::{ControlParamError, check_positive};
-use crate::hydraulics::{ParamError, ThreeStageValve, ValveParams, ValveTuning};
+use crate::hydraulics::{BENCH_SUBSTEP_S, ParamError, SimulatedValveBench, ValveParams, ValveTuning};
+use crate::io::valve_bench::{BenchError, BenchRecord, BenchTest, BenchWaveform, ValveBench, ValveId};
 
 /// Frequency at which the reference gain for the -3 dB point is taken, Hz.
 pub const REFERENCE_FREQUENCY_HZ: f64 = 2.0;
+/// Zero command from rest before the rest reading and the step response, s.
+pub const SETTLE_S: f64 = 0.1;
 
 /// Settings of the tuning procedure.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,7 +48,8 @@ pub struct ValveTuningSettings {
     pub step_duration: f64,
     /// Sampling period of the bench recordings, s.
     pub sample_period: f64,
-    /// RK4 step of the valve simulation, s.
+    /// RK4 step of the simulated valve bench, s (offline; a bench behind the link integrates
+    /// with its own).
     pub substep: f64,
     /// Amplitude of the stepped sines used for the bandwidth, normalised.
     pub sine_amplitude: f64,
@@ -58,7 +65,7 @@ impl Default for ValveTuningSettings {
             step_amplitude: 0.1,
             step_duration: 0.03,
             sample_period: 1e-4,
-            substep: 2.5e-5,
+            substep: BENCH_SUBSTEP_S,
             sine_amplitude: 0.05,
             max_evaluations: 300,
         }
@@ -102,6 +109,18 @@ pub enum ValveTuningError {
     /// The settings are invalid.
     #[error(transparent)]
     Settings(#[from] ControlParamError),
+    /// The bench gave no result.
+    #[error(transparent)]
+    Bench(BenchError),
+}
+
+impl From<BenchError> for ValveTuningError {
+    fn from(e: BenchError) -> Self {
+        match e {
+            BenchError::Tuning(p) => Self::Valve(p),
+            other => Self::Bench(other),
+        }
+    }
 }
 
 /// What the bench measures on one valve.
@@ -158,67 +177,116 @@ pub fn target_step_response(settings: &ValveTuningSettings, n: usize) -> Vec<f64
         .collect()
 }
 
-fn bench(params: &ValveParams, tuning: ValveTuning, substep: f64) -> Result<ThreeStageValve, ParamError> {
-    let mut p = *params;
-    p.tuning = tuning;
-    ThreeStageValve::try_new(p, substep)
+/// Step samples of `settings`.
+fn step_samples(settings: &ValveTuningSettings) -> usize {
+    (settings.step_duration / settings.sample_period).round() as usize
+}
+
+/// One bench test of `valve` with `tuning`, settled for [`SETTLE_S`].
+fn settled_test<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+    waveform: BenchWaveform,
+    samples: usize,
+) -> Result<BenchRecord, BenchError> {
+    bench.run_test(&BenchTest {
+        valve,
+        tuning,
+        sample_period: settings.sample_period,
+        settle_s: SETTLE_S,
+        waveform,
+        samples,
+    })
 }
 
 /// Static opening under zero command and the spool-loop error `x_m - main_offset`.
-fn static_readings(valve: &mut ThreeStageValve) -> (f64, f64) {
-    valve.reset();
-    for _ in 0..200 {
-        valve.step(0.0, 5e-4);
-    }
-    let t = valve.params().tuning;
-    (valve.opening(), valve.spool() - t.main_offset)
+fn static_readings<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+) -> Result<(f64, f64), BenchError> {
+    let r = settled_test(bench, valve, tuning, settings, BenchWaveform::Zero, 0)?;
+    Ok((r.rest_opening, r.rest_loop_error))
 }
 
 /// Step response of the opening (relative to its rest value), `n` samples.
-fn step_response(valve: &mut ThreeStageValve, settings: &ValveTuningSettings, n: usize) -> Vec<f64> {
-    let (rest, _) = static_readings(valve);
-    (0..n)
-        .map(|_| {
-            valve.step(settings.step_amplitude, settings.sample_period);
-            valve.opening() - rest
-        })
-        .collect()
+fn step_response<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+    n: usize,
+) -> Result<Vec<f64>, BenchError> {
+    let waveform = BenchWaveform::Step {
+        amplitude: settings.step_amplitude,
+    };
+    let r = settled_test(bench, valve, tuning, settings, waveform, n)?;
+    Ok(r.openings.iter().map(|o| o - r.rest_opening).collect())
 }
 
-/// Gain of the opening for a sine of `freq_hz` (single-bin DFT over whole periods).
-fn sine_gain(valve: &mut ThreeStageValve, settings: &ValveTuningSettings, freq_hz: f64) -> f64 {
-    valve.reset();
+/// Gain of the opening for a sine of `freq_hz` (single-bin DFT over whole periods, from rest:
+/// 3 periods to settle, 4 measured).
+fn sine_gain<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+    freq_hz: f64,
+) -> Result<f64, BenchError> {
     let ts = settings.sample_period.min(1.0 / (40.0 * freq_hz));
     let per_period = (1.0 / (freq_hz * ts)).round().max(8.0) as usize;
     let ts = 1.0 / (freq_hz * per_period as f64);
     let settle = 3 * per_period;
     let measure = 4 * per_period;
+    let record = bench.run_test(&BenchTest {
+        valve,
+        tuning,
+        sample_period: ts,
+        settle_s: 0.0,
+        waveform: BenchWaveform::Sine {
+            amplitude: settings.sine_amplitude,
+            frequency_hz: freq_hz,
+        },
+        samples: settle + measure,
+    })?;
+    if record.openings.len() != settle + measure {
+        return Err(BenchError::Link(format!(
+            "a sine test of {} samples came back with {}",
+            settle + measure,
+            record.openings.len()
+        )));
+    }
     let w = std::f64::consts::TAU * freq_hz;
     let (mut re, mut im) = (0.0, 0.0);
-    for k in 0..settle + measure {
-        // The command is held over each sample; evaluate it at the middle of the sample so the
-        // zero-order hold adds no half-sample lag to the phase (the gain is what we use).
-        let t_mid = (k as f64 + 0.5) * ts;
-        valve.step(settings.sine_amplitude * (w * t_mid).sin(), ts);
-        if k >= settle {
-            let t = (k + 1) as f64 * ts;
-            let o = valve.opening();
-            re += o * (w * t).cos();
-            im += o * (w * t).sin();
-        }
+    for (k, o) in record.openings.iter().enumerate().skip(settle) {
+        // Sample k is the opening at the end of the sample period, t = (k + 1) ts (the command
+        // is held over each period at its mid-period value: no half-sample lag).
+        let t = (k + 1) as f64 * ts;
+        re += o * (w * t).cos();
+        im += o * (w * t).sin();
     }
-    2.0 * (re * re + im * im).sqrt() / measure as f64 / settings.sine_amplitude
+    Ok(2.0 * (re * re + im * im).sqrt() / measure as f64 / settings.sine_amplitude)
 }
 
-/// First -3 dB frequency of the opening, Hz (measured with stepped sines).
-pub fn measure_bandwidth(valve: &mut ThreeStageValve, settings: &ValveTuningSettings) -> f64 {
-    let g0 = sine_gain(valve, settings, REFERENCE_FREQUENCY_HZ);
+/// First -3 dB frequency of the opening of `valve` with `tuning`, Hz (measured with stepped
+/// sines on the bench).
+pub fn measure_bandwidth<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+) -> Result<f64, ValveTuningError> {
+    let mut gain = |f: f64| sine_gain(bench, valve, tuning, settings, f);
+    let g0 = gain(REFERENCE_FREQUENCY_HZ)?;
     let limit = g0 * std::f64::consts::FRAC_1_SQRT_2;
     let mut lo = 10.0;
     let mut hi = lo;
     while hi < 2000.0 {
         let next = hi * 1.05;
-        if sine_gain(valve, settings, next) < limit {
+        if gain(next)? < limit {
             lo = hi;
             hi = next;
             break;
@@ -226,17 +294,17 @@ pub fn measure_bandwidth(valve: &mut ThreeStageValve, settings: &ValveTuningSett
         hi = next;
     }
     if hi >= 2000.0 {
-        return hi;
+        return Ok(hi);
     }
     for _ in 0..12 {
         let mid = 0.5 * (lo + hi);
-        if sine_gain(valve, settings, mid) < limit {
+        if gain(mid)? < limit {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    0.5 * (lo + hi)
+    Ok(0.5 * (lo + hi))
 }
 
 fn rise_and_overshoot(y: &[f64], amplitude: f64, ts: f64) -> (f64, f64) {
@@ -258,52 +326,57 @@ fn rms_difference(y: &[f64], target: &[f64], amplitude: f64) -> f64 {
     (s / y.len() as f64).sqrt() / amplitude
 }
 
-/// Bench measurement of one valve with the given tuning.
-pub fn measure_valve(
-    params: &ValveParams,
+/// Bench measurement of `valve` with `tuning`.
+pub fn measure_valve_on<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
     tuning: ValveTuning,
     settings: &ValveTuningSettings,
 ) -> Result<ValveMeasurement, ValveTuningError> {
     settings.validate()?;
-    let mut valve = bench(params, tuning, settings.substep)?;
-    let (static_offset, _) = static_readings(&mut valve);
-    let n = (settings.step_duration / settings.sample_period).round() as usize;
-    let y = step_response(&mut valve, settings, n);
+    let (static_offset, _) = static_readings(bench, valve, tuning, settings)?;
+    let n = step_samples(settings);
+    let y = step_response(bench, valve, tuning, settings, n)?;
     let target = target_step_response(settings, n);
     let (rise_time, overshoot) = rise_and_overshoot(&y, settings.step_amplitude, settings.sample_period);
     Ok(ValveMeasurement {
         static_offset,
-        bandwidth_hz: measure_bandwidth(&mut valve, settings),
+        bandwidth_hz: measure_bandwidth(bench, valve, tuning, settings)?,
         rise_time,
         overshoot,
         step_error: rms_difference(&y, &target, settings.step_amplitude),
     })
 }
 
-/// The bench's step response (opening minus its rest value) of a valve with `tuning`, sampled at
-/// `settings.sample_period` over `settings.step_duration` (for plots and reports).
-pub fn recorded_step_response(
-    params: &ValveParams,
+/// The bench's step response (opening minus its rest value) of `valve` with `tuning`, sampled
+/// at `settings.sample_period` over `settings.step_duration` (for plots and reports).
+pub fn recorded_step_response_on<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
     tuning: ValveTuning,
     settings: &ValveTuningSettings,
 ) -> Result<Vec<f64>, ValveTuningError> {
     settings.validate()?;
-    let mut valve = bench(params, tuning, settings.substep)?;
-    let n = (settings.step_duration / settings.sample_period).round() as usize;
-    Ok(step_response(&mut valve, settings, n))
+    Ok(step_response(
+        bench,
+        valve,
+        tuning,
+        settings,
+        step_samples(settings),
+    )?)
 }
 
-/// Step 1 and 3 of the procedure: null the offsets of `tuning` on this valve.
-pub fn null_offsets(
-    params: &ValveParams,
+/// Step 1 and 3 of the procedure: null the offsets of `tuning` on `valve`.
+pub fn null_offsets_on<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
     mut tuning: ValveTuning,
-    substep: f64,
+    settings: &ValveTuningSettings,
 ) -> Result<ValveTuning, ValveTuningError> {
-    let mut valve = bench(params, tuning, substep)?;
-    let (_, loop_error) = static_readings(&mut valve);
+    let (_, loop_error) = static_readings(bench, valve, tuning, settings)?;
     tuning.pilot_offset -= tuning.displacement_gain * loop_error;
-    valve.set_tuning(tuning)?;
-    let (opening, _) = static_readings(&mut valve);
+    tuning.validate().map_err(|e| e.within("tuning"))?;
+    let (opening, _) = static_readings(bench, valve, tuning, settings)?;
     tuning.main_offset -= opening;
     tuning.validate()?;
     Ok(tuning)
@@ -321,29 +394,40 @@ fn with_gains(tuning: ValveTuning, x: &[f64; 3]) -> ValveTuning {
     }
 }
 
-/// Tune one valve (all three steps) from its current tuning `params.tuning`.
-pub fn tune_valve(
-    params: &ValveParams,
+/// Tune `valve` on `bench` (all three steps) from the tuning `initial`.
+pub fn tune_valve_on<B: ValveBench + ?Sized>(
+    bench: &mut B,
+    valve: ValveId,
+    initial: ValveTuning,
     settings: &ValveTuningSettings,
 ) -> Result<ValveTuningReport, ValveTuningError> {
     settings.validate()?;
-    params.validate()?;
-    let initial = params.tuning;
-    let before = measure_valve(params, initial, settings)?;
-    let offsets = null_offsets(params, initial, settings.substep)?;
+    initial.validate().map_err(|e| e.within("tuning"))?;
+    bench.check_valve(valve)?;
+    let before = measure_valve_on(bench, valve, initial, settings)?;
+    let offsets = null_offsets_on(bench, valve, initial, settings)?;
 
-    let n = (settings.step_duration / settings.sample_period).round() as usize;
+    let n = step_samples(settings);
     let target = target_step_response(settings, n);
-    let mut valve = bench(params, offsets, settings.substep)?;
+    // A candidate the valve rejects costs infinity; a bench that fails ends the search (the
+    // remaining evaluations cost nothing) and the tuning with its error.
+    let mut failure: Option<BenchError> = None;
     let mut cost = |x: &[f64; 3]| -> f64 {
-        if x.iter().any(|v| !v.is_finite()) || x[0] <= 1e-3 {
+        if failure.is_some() || x.iter().any(|v| !v.is_finite()) || x[0] <= 1e-3 {
             return f64::INFINITY;
         }
-        if valve.set_tuning(with_gains(offsets, x)).is_err() {
+        let candidate = with_gains(offsets, x);
+        if candidate.validate().is_err() {
             return f64::INFINITY;
         }
-        let y = step_response(&mut valve, settings, n);
-        rms_difference(&y, &target, settings.step_amplitude)
+        match step_response(bench, valve, candidate, settings, n) {
+            Ok(y) => rms_difference(&y, &target, settings.step_amplitude),
+            Err(BenchError::Tuning(_)) => f64::INFINITY,
+            Err(e) => {
+                failure = Some(e);
+                f64::INFINITY
+            }
+        }
     };
     let x0 = [
         initial.displacement_gain / GAIN_SCALE[0],
@@ -358,9 +442,12 @@ pub fn tune_valve(
         settings.max_evaluations,
         1e-9,
     );
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
     let best = [best[0], best[1], best[2]];
-    let tuned = null_offsets(params, with_gains(offsets, &best), settings.substep)?;
-    let after = measure_valve(params, tuned, settings)?;
+    let tuned = null_offsets_on(bench, valve, with_gains(offsets, &best), settings)?;
+    let after = measure_valve_on(bench, valve, tuned, settings)?;
     Ok(ValveTuningReport {
         before,
         after,
@@ -368,6 +455,64 @@ pub fn tune_valve(
         tuned,
         evaluations,
     })
+}
+
+/// The valve `params` alone on a simulated bench (table 0, actuator 0).
+fn one_valve_bench(params: &ValveParams, substep: f64) -> Result<(SimulatedValveBench, ValveId), ParamError> {
+    params.validate()?;
+    let bench = SimulatedValveBench::single(*params, substep)?;
+    Ok((
+        bench,
+        ValveId {
+            table: 0,
+            actuator: 0,
+        },
+    ))
+}
+
+/// Bench measurement of the simulated valve `params` with the given tuning.
+pub fn measure_valve(
+    params: &ValveParams,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+) -> Result<ValveMeasurement, ValveTuningError> {
+    let (mut bench, valve) = one_valve_bench(params, settings.substep)?;
+    measure_valve_on(&mut bench, valve, tuning, settings)
+}
+
+/// [`recorded_step_response_on`] on the simulated valve `params`.
+pub fn recorded_step_response(
+    params: &ValveParams,
+    tuning: ValveTuning,
+    settings: &ValveTuningSettings,
+) -> Result<Vec<f64>, ValveTuningError> {
+    let (mut bench, valve) = one_valve_bench(params, settings.substep)?;
+    recorded_step_response_on(&mut bench, valve, tuning, settings)
+}
+
+/// [`null_offsets_on`] on the simulated valve `params` (RK4 step `substep`, the default
+/// settings' sample period).
+pub fn null_offsets(
+    params: &ValveParams,
+    tuning: ValveTuning,
+    substep: f64,
+) -> Result<ValveTuning, ValveTuningError> {
+    let settings = ValveTuningSettings {
+        substep,
+        ..ValveTuningSettings::default()
+    };
+    let (mut bench, valve) = one_valve_bench(params, substep)?;
+    null_offsets_on(&mut bench, valve, tuning, &settings)
+}
+
+/// Tune the simulated valve `params` (all three steps) from its current tuning `params.tuning`.
+pub fn tune_valve(
+    params: &ValveParams,
+    settings: &ValveTuningSettings,
+) -> Result<ValveTuningReport, ValveTuningError> {
+    settings.validate()?;
+    let (mut bench, valve) = one_valve_bench(params, settings.substep)?;
+    tune_valve_on(&mut bench, valve, params.tuning, settings)
 }
 
 #[cfg(test)]
@@ -385,8 +530,8 @@ mod tests {
         for tuning in [ValveTuning::untuned(), ValveTuning::tuned()] {
             let mut p = ValveParams::vertical();
             p.tuning = tuning;
-            let mut v = ThreeStageValve::try_new(p, 2.5e-5).unwrap();
-            let measured = measure_bandwidth(&mut v, &settings());
+            let (mut bench, valve) = one_valve_bench(&p, 2.5e-5).unwrap();
+            let measured = measure_bandwidth(&mut bench, valve, p.tuning, &settings()).unwrap();
             let analytic = p.bandwidth_hz();
             assert!(
                 (measured - analytic).abs() < 0.02 * analytic,

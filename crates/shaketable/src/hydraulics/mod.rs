@@ -12,11 +12,13 @@
 //!
 //! Every model here is a continuous-time right-hand side (`derivatives`) that the plant
 //! integrates with fixed-step RK4; [`ThreeStageValve`] and [`ActuatorOnMass`] also step
-//! themselves for standalone use (valve tuning, validation).
+//! themselves for standalone use (valve tuning, validation); [`SimulatedValveBench`] is the
+//! valve bench of the valve tuning on simulated valves.
 
 pub mod accumulator;
 pub mod actuator;
 pub mod bank;
+pub mod bench;
 pub mod cylinder;
 pub mod error;
 pub mod oil;
@@ -27,6 +29,7 @@ pub mod valve;
 pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage};
 pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
 pub use bank::{ActuatorBank, BankRates};
+pub use bench::{BENCH_SUBSTEP_S, SimulatedValveBench};
 pub use cylinder::CylinderParams;
 pub use error::ParamError;
 pub use oil::{OilParams, SupplyParams};

@@ -34,7 +34,7 @@ use crate::hydraulics::cylinder::clamp_select;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
     ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, ParamError,
-    SupplyParams, ValveTuning,
+    SimulatedValveBench, SupplyParams, ValveTuning,
 };
 use crate::io::{TableCommand, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
@@ -432,6 +432,17 @@ impl MultiTablePlant {
     /// Realised actuator parameters (spreads applied) of table `t`, actuator `i`.
     pub fn actuator(&self, t: usize, i: usize) -> Option<&ActuatorParams> {
         self.model.tables.get(t).and_then(|tb| tb.actuators.get(i))
+    }
+    /// A valve bench of the realised valves (spreads and null biases applied, tunings as
+    /// installed), integrated with RK4 steps of at most `substep` s.
+    pub fn valve_bench(&self, substep: f64) -> Result<SimulatedValveBench, ParamError> {
+        let valves = self
+            .model
+            .tables
+            .iter()
+            .map(|tb| tb.actuators.iter().map(|a| a.valve).collect())
+            .collect();
+        SimulatedValveBench::try_new(valves, substep)
     }
     /// Valve tuning of table `t`, actuator `i`.
     pub fn valve_tuning(&self, t: usize, i: usize) -> Option<ValveTuning> {
