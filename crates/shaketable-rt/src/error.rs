@@ -47,6 +47,9 @@ pub enum RtError {
     /// The link key could not be used.
     #[error("link key: {0}")]
     Key(#[from] crate::auth::KeyError),
+    /// A valve-bench request got no reply.
+    #[error("no answer to valve-bench request {request} after {attempts} attempts")]
+    BenchLost { request: u64, attempts: u32 },
     /// The remote plant reported an error on this step (status bit PLANT_ERROR).
     #[error("remote plant failed on step {sequence}")]
     RemotePlant { sequence: u64 },

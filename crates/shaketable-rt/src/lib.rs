@@ -65,6 +65,7 @@
 //! | [`fixed_rate`] | the loop, OS real-time settings, per-tick timing |
 //! | [`timing`], [`histogram`] | jitter/compute histograms, JSON summary |
 //! | [`protocol`] | frame layout, encoder, decoder with typed errors |
+//! | [`bench_frames`] | the valve-bench frames' payloads (requests, chunked records, refusals) |
 //! | [`link_stats`] | sequence window, loss/duplicate/reorder/late counters |
 //! | [`server`] | `PlantServer<P>` |
 //! | [`network_plant`] | `NetworkPlant`, a `shaketable::Plant` over the link |
@@ -73,6 +74,7 @@
 //! | [`plant_faults`] | plant faults (valve stuck, supply loss, LVDT dropout) from a given step |
 
 pub mod auth;
+pub mod bench_frames;
 pub mod clock;
 pub mod error;
 pub mod fault;

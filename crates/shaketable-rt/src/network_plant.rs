@@ -13,6 +13,12 @@
 //! in), repeats as duplicates, undecodable datagrams as malformed, frames of another session or
 //! with a bad tag as rejected; none of them stop the loop. The socket is connected to the
 //! server, so the kernel drops datagrams from any other address.
+//!
+//! The network plant is also the plant's [`ValveBench`]: a bench test is one request id, its
+//! record fetched chunk by chunk (`bench_frames`), each request sent again when its reply does
+//! not come within `bench_timeout` (plus the test's own duration for the first chunk), up to
+//! `bench_attempts` times. Bench tests are for between control runs: the server refuses them
+//! while commands are coming.
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Duration;
@@ -24,8 +30,13 @@ use shaketable::io::{GroundTruth, LinkHealth, TrueState};
 use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, DofVec};
 
+use shaketable::hydraulics::ValveTuning;
+use shaketable::io::valve_bench::{BenchError, BenchRecord, BenchTest, ValveBench, ValveId};
+use shaketable::types::N_ACT;
+
 use crate::RtError;
 use crate::auth::{LinkKey, TAG_LEN};
+use crate::bench_frames::{self, BenchChunk, BenchRequest, Refusal};
 use crate::clock::monotonic_ns;
 use crate::fault::{FaultAction, FaultPlan, corrupt};
 use crate::link_stats::{Arrival, LinkStats, Rejection, SequenceWindow};
@@ -52,6 +63,11 @@ pub struct NetworkPlantConfig {
     /// Shared key of the link (the server's must be the same): every frame carries its
     /// HMAC-SHA256 tag, and answers without a valid one are dropped.
     pub key: Option<LinkKey>,
+    /// How long a valve-bench request waits for its reply before it is sent again (the first
+    /// chunk of a test waits the test's duration on top).
+    pub bench_timeout: Duration,
+    /// Sends of one valve-bench request before the bench is given up as unreachable.
+    pub bench_attempts: u32,
 }
 
 impl Default for NetworkPlantConfig {
@@ -64,6 +80,8 @@ impl Default for NetworkPlantConfig {
             faults: FaultPlan::default(),
             want_truth: false,
             key: None,
+            bench_timeout: Duration::from_millis(100),
+            bench_attempts: 10,
         }
     }
 }
@@ -99,6 +117,9 @@ pub struct NetworkPlant {
     truth_seq: Option<u64>,
     /// The session id the server gave in its HelloAck.
     session: u64,
+    /// Id of the next valve-bench request.
+    next_bench_id: u64,
+    bench_payload: Vec<f64>,
 }
 
 impl NetworkPlant {
@@ -108,6 +129,12 @@ impl NetworkPlant {
             return Err(RtError::Config {
                 field: "num_tables",
                 reason: format!("must be 1..={MAX_TABLES}, got {}", config.num_tables),
+            });
+        }
+        if config.bench_timeout.is_zero() || config.bench_attempts == 0 {
+            return Err(RtError::Config {
+                field: "bench_timeout",
+                reason: "the bench timeout and attempts must be > 0".into(),
             });
         }
         if config.reply_timeout.is_zero() {
@@ -152,6 +179,8 @@ impl NetworkPlant {
             truth: vec![TrueState::default(); n],
             truth_seq: None,
             session: 0,
+            next_bench_id: 1,
+            bench_payload: vec![0.0; bench_frames::DATA_VALUES],
             config,
         };
         plant.handshake(server)?;
@@ -434,6 +463,10 @@ impl Plant for NetworkPlant {
                 self.stats.reject(Rejection::WrongSession);
                 continue;
             }
+            if header.kind.is_bench() {
+                // A late valve-bench answer: nothing to do with this step.
+                continue;
+            }
             if header.kind == FrameKind::Truth {
                 if protocol::decode_into_keyed(frame, key, n, &mut self.truth_in).is_ok()
                     && header.sequence == sequence
@@ -514,5 +547,197 @@ impl Plant for NetworkPlant {
             });
         }
         Ok(())
+    }
+}
+
+/// What a valve-bench request got back.
+enum BenchReply {
+    Chunk(Box<BenchChunk>),
+    Tuning(ValveId, ValveTuning),
+    Refused(Refusal),
+}
+
+impl NetworkPlant {
+    /// Send bench request `id` and wait for its reply (for a test, the chunk it asks for);
+    /// sent again after `wait` without one, `bench_attempts` times in all.
+    fn bench_exchange(
+        &mut self,
+        id: u64,
+        request: &BenchRequest,
+        wait: Duration,
+    ) -> Result<BenchReply, RtError> {
+        let header = FrameHeader {
+            kind: FrameKind::BenchRequest,
+            num_tables: self.config.num_tables as u8,
+            session: self.session,
+            sequence: id,
+            timestamp_ns: monotonic_ns(),
+            status: 0,
+        };
+        let want_chunk = match request {
+            BenchRequest::Test { chunk, .. } => Some(*chunk),
+            BenchRequest::InstalledTuning { .. } => None,
+        };
+        let payload = request.to_payload();
+        let wait_ns = u64::try_from(wait.as_nanos()).unwrap_or(u64::MAX);
+        for _ in 0..self.config.bench_attempts {
+            protocol::encode_keyed(&header, &payload, self.config.key.as_ref(), &mut self.tx)?;
+            self.send_tx()?;
+            let deadline = monotonic_ns().saturating_add(wait_ns);
+            while let Some(len) = self.recv_until(deadline)? {
+                if let Some(reply) = self.bench_reply(len, id, want_chunk) {
+                    return Ok(reply);
+                }
+            }
+        }
+        Err(RtError::BenchLost {
+            request: id,
+            attempts: self.config.bench_attempts,
+        })
+    }
+
+    /// The datagram of `len` bytes as the reply to bench request `id` (None: something else,
+    /// counted as the step loop counts it).
+    fn bench_reply(&mut self, len: usize, id: u64, want_chunk: Option<usize>) -> Option<BenchReply> {
+        let frame = &self.rx[..len];
+        let key = self.config.key.as_ref();
+        let header = match protocol::decode_header_keyed(frame, key) {
+            Ok(h) => h,
+            Err(e) => {
+                count_bad(&mut self.stats, &e);
+                return None;
+            }
+        };
+        if header.session != self.session {
+            self.stats.reject(Rejection::WrongSession);
+            return None;
+        }
+        if !header.kind.is_bench() || header.sequence != id {
+            // A measurement or truth frame of an earlier step, or the answer to an earlier
+            // request (a reply that came after its request was sent again).
+            self.stats.frames_late = self.stats.frames_late.saturating_add(1);
+            return None;
+        }
+        let values = header.kind.payload_values(usize::from(header.num_tables));
+        let slot = &mut self.bench_payload[..values];
+        if protocol::payload(frame, slot).is_err() {
+            self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+            return None;
+        }
+        let reply = match (header.kind, want_chunk) {
+            (FrameKind::BenchData, Some(k)) => BenchChunk::from_payload(slot)
+                .filter(|c| c.index == k)
+                .map(|c| BenchReply::Chunk(Box::new(c))),
+            (FrameKind::BenchTuning, None) => {
+                bench_frames::tuning_from_payload(slot).map(|(v, t)| BenchReply::Tuning(v, t))
+            }
+            (FrameKind::BenchRefused, _) => Refusal::from_payload(slot).map(BenchReply::Refused),
+            _ => None,
+        };
+        match reply {
+            Some(r) => {
+                self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+                Some(r)
+            }
+            None => {
+                // The same chunk twice (a request sent again) or an undecodable payload.
+                self.stats.frames_duplicated = self.stats.frames_duplicated.saturating_add(1);
+                None
+            }
+        }
+    }
+
+    fn take_bench_id(&mut self) -> u64 {
+        let id = self.next_bench_id;
+        self.next_bench_id = self.next_bench_id.saturating_add(1);
+        id
+    }
+}
+
+fn link_error(e: RtError) -> BenchError {
+    BenchError::Link(e.to_string())
+}
+
+fn refused(r: Refusal, valve: ValveId, tables: usize) -> BenchError {
+    match r {
+        Refusal::NoValve => BenchError::NoValve {
+            valve,
+            tables,
+            valves: N_ACT,
+        },
+        other => BenchError::Refused(other.describe()),
+    }
+}
+
+/// The plant's valve bench over the link: the server runs each test on the valve's amplifier
+/// (a simulated plant-server: on its realised valves), never on the running table.
+impl ValveBench for NetworkPlant {
+    fn num_tables(&self) -> usize {
+        self.config.num_tables
+    }
+
+    fn valves_per_table(&self) -> usize {
+        N_ACT
+    }
+
+    fn installed_tuning(&mut self, valve: ValveId) -> Result<ValveTuning, BenchError> {
+        self.check_valve(valve)?;
+        let id = self.take_bench_id();
+        let wait = self.config.bench_timeout;
+        match self
+            .bench_exchange(id, &BenchRequest::InstalledTuning { valve }, wait)
+            .map_err(link_error)?
+        {
+            BenchReply::Tuning(v, t) if v == valve => Ok(t),
+            BenchReply::Refused(r) => Err(refused(r, valve, self.config.num_tables)),
+            _ => Err(BenchError::Link(format!(
+                "the plant answered the tuning of table {} valve {} for another valve",
+                valve.table, valve.actuator
+            ))),
+        }
+    }
+
+    fn run_test(&mut self, test: &BenchTest) -> Result<BenchRecord, BenchError> {
+        test.validate()?;
+        self.check_valve(test.valve)?;
+        let id = self.take_bench_id();
+        let tables = self.config.num_tables;
+        let mut record = BenchRecord {
+            openings: Vec::with_capacity(test.samples),
+            ..BenchRecord::default()
+        };
+        let chunks = bench_frames::chunk_count(test.samples);
+        for chunk in 0..chunks {
+            // The first chunk comes once the test has run: wait its duration on top.
+            let wait = if chunk == 0 {
+                self.config.bench_timeout + Duration::from_secs_f64(test.duration_s())
+            } else {
+                self.config.bench_timeout
+            };
+            let c = match self
+                .bench_exchange(id, &BenchRequest::Test { test: *test, chunk }, wait)
+                .map_err(link_error)?
+            {
+                BenchReply::Chunk(c) => c,
+                BenchReply::Refused(r) => return Err(refused(r, test.valve, tables)),
+                BenchReply::Tuning(..) => {
+                    return Err(BenchError::Link("the plant answered a test with a tuning".into()));
+                }
+            };
+            if c.total != test.samples
+                || (chunk > 0
+                    && (c.rest_opening.to_bits() != record.rest_opening.to_bits()
+                        || c.rest_loop_error.to_bits() != record.rest_loop_error.to_bits()))
+            {
+                return Err(BenchError::Link(format!(
+                    "bench test {id}: chunk {chunk} does not belong to the test ({} samples, {} asked)",
+                    c.total, test.samples
+                )));
+            }
+            record.rest_opening = c.rest_opening;
+            record.rest_loop_error = c.rest_loop_error;
+            record.openings.extend_from_slice(&c.samples[..c.len]);
+        }
+        Ok(record)
     }
 }

@@ -16,6 +16,10 @@
 //!  44+8k  32   tag          keyed links only: HMAC-SHA256(key, bytes [0, 44+8k))
 //! ```
 //!
+//! The valve-bench kinds (7-10) carry a fixed number of values whatever the table count; a test's
+//! record goes back in chunks of [`crate::bench_frames::CHUNK_SAMPLES`] samples
+//! ([`crate::bench_frames`]).
+//!
 //! The payload is f64, not f32: a 24-bit mantissa cannot carry a 16-bit-plus DAQ reading next to a
 //! 25 MPa offset without rounding (f32 resolves 25 MPa to about 2 Pa but an LVDT at 0.1 m only to
 //! 7 nm, and the rounding differs between the two ends), and with f64 the simulated plant behind the
@@ -83,6 +87,15 @@ pub enum FrameKind {
     /// Plant -> controller (simulated plants, on request): the ground truth after step n, sent
     /// just before Measurement n with the same sequence number; [`TRUTH_VALUES`] per table.
     Truth = 6,
+    /// Controller -> plant: a valve-bench request (a test, or one chunk of its result; or a
+    /// valve's installed tuning), sequence = the request id; [`crate::bench_frames`].
+    BenchRequest = 7,
+    /// Plant -> controller: one chunk of a bench test's record, sequence = the request id.
+    BenchData = 8,
+    /// Plant -> controller: a valve's installed tuning, sequence = the request id.
+    BenchTuning = 9,
+    /// Plant -> controller: the bench request was refused (reason code, detail).
+    BenchRefused = 10,
 }
 
 impl FrameKind {
@@ -95,6 +108,10 @@ impl FrameKind {
             4 => Self::HelloAck,
             5 => Self::Shutdown,
             6 => Self::Truth,
+            7 => Self::BenchRequest,
+            8 => Self::BenchData,
+            9 => Self::BenchTuning,
+            10 => Self::BenchRefused,
             _ => return None,
         })
     }
@@ -107,7 +124,19 @@ impl FrameKind {
             Self::Truth => TRUTH_VALUES * num_tables,
             Self::HelloAck => 1,
             Self::Hello | Self::Shutdown => 0,
+            Self::BenchRequest => crate::bench_frames::REQUEST_VALUES,
+            Self::BenchData => crate::bench_frames::DATA_VALUES,
+            Self::BenchTuning => crate::bench_frames::TUNING_VALUES,
+            Self::BenchRefused => crate::bench_frames::REFUSED_VALUES,
         }
+    }
+
+    /// True for the valve-bench kinds (their payload does not depend on the table count).
+    pub fn is_bench(self) -> bool {
+        matches!(
+            self,
+            Self::BenchRequest | Self::BenchData | Self::BenchTuning | Self::BenchRefused
+        )
     }
 }
 

@@ -4,6 +4,7 @@
 //!  controller ── Command n ──► PlantServer ── plant.step(one period) ──► Measurement n ──► controller
 //!             ── Hello ──────►             ── HelloAck [period_s] ─────────────────────►
 //!             ── Shutdown ───►  stop (also after `idle_timeout` without any frame)
+//!             ── BenchRequest n ─► valve bench (never the plant) ── BenchData n (chunk k) ──►
 //! ```
 //!
 //! Each accepted command frame advances the plant by exactly one controller period, so plant time
@@ -18,6 +19,14 @@
 //! counted in [`LinkStats`] (`frames_rejected` and its parts) and dropped: never answered,
 //! never stepped, never a reason to stop. A new Hello from another address is refused while the
 //! session is live (a frame from its controller within `session_takeover`).
+//!
+//! **Valve bench.** A server given a [`ValveBench`] ([`PlantServer::with_valve_bench`]) runs the
+//! session's bench tests on it (`bench_frames`): the first request of an id runs the test and
+//! keeps its record, every request of that id (a later chunk, or the same chunk again after a
+//! lost reply) is answered from the kept record. Bench requests follow the session's rules (its
+//! address, id and key; ids in a window of their own); they never step the plant, and are
+//! refused (`BenchRefused`, counted in `bench_refused`) within `bench_quiet` of the session's
+//! last command: bench tests run only between control runs.
 
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Duration;
@@ -28,8 +37,12 @@ use shaketable::io::GroundTruth;
 use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::io::{TableCommand, TableMeasurement};
 
+use shaketable::hydraulics::ValveTuning;
+use shaketable::io::valve_bench::{BenchRecord, ValveBench, ValveId};
+
 use crate::RtError;
 use crate::auth::{LinkKey, random_session_id};
+use crate::bench_frames::{self, BenchChunk, BenchRequest, Refusal};
 use crate::clock::monotonic_ns;
 use crate::fault::{FaultAction, FaultPlan, corrupt};
 use crate::link_stats::{Arrival, LinkStats, MAX_AHEAD, Rejection, SequenceWindow};
@@ -48,6 +61,8 @@ pub struct ServerConfig {
     /// A Hello from another address may replace the session only after its controller has
     /// been silent this long.
     pub session_takeover: Duration,
+    /// Bench requests are refused until this long after the session's last command.
+    pub bench_quiet: Duration,
 }
 
 impl Default for ServerConfig {
@@ -57,6 +72,7 @@ impl Default for ServerConfig {
             faults: FaultPlan::default(),
             key: None,
             session_takeover: Duration::from_secs(1),
+            bench_quiet: Duration::from_secs(1),
         }
     }
 }
@@ -98,6 +114,18 @@ pub struct ServeSummary {
     pub link: LinkStats,
     /// Whether frames had to carry the shared key's tag.
     pub keyed: bool,
+    /// Valve-bench tests run (each once, whatever number of chunk requests it took).
+    pub bench_tests: u64,
+    /// Valve-bench requests refused (no bench, under control, out of range).
+    pub bench_refused: u64,
+}
+
+/// The answer to the last bench request id, kept for the requests that repeat it.
+#[derive(Debug, Clone, PartialEq)]
+enum BenchOutcome {
+    Record(BenchRecord),
+    Tuning(ValveId, ValveTuning),
+    Refused(Refusal),
 }
 
 /// A plant served over UDP. All buffers are allocated in [`PlantServer::new`].
@@ -130,6 +158,14 @@ where
     session: Option<Session>,
     truth_out: Vec<f64>,
     truth_tx: Vec<u8>,
+    bench: Option<Box<dyn ValveBench + Send>>,
+    bench_window: SequenceWindow,
+    /// The last bench request id and its answer.
+    bench_cache: Option<(u64, BenchOutcome)>,
+    /// Last accepted command of the session, CLOCK_MONOTONIC ns.
+    last_command_ns: Option<u64>,
+    bench_tests: u64,
+    bench_refused: u64,
 }
 
 impl<P> PlantServer<P>
@@ -196,7 +232,20 @@ where
             session: None,
             truth_out: vec![0.0; protocol::TRUTH_VALUES * num_tables],
             truth_tx: Vec::with_capacity(protocol::frame_len(FrameKind::Truth, num_tables)),
+            bench: None,
+            bench_window: SequenceWindow::with_max_ahead(MAX_AHEAD),
+            bench_cache: None,
+            last_command_ns: None,
+            bench_tests: 0,
+            bench_refused: 0,
         })
+    }
+
+    /// Answer the session's valve-bench requests on `bench` (the plant's own valves: for a
+    /// simulated plant, `MultiTablePlant::valve_bench`). Without one they are refused.
+    pub fn with_valve_bench(mut self, bench: Box<dyn ValveBench + Send>) -> Self {
+        self.bench = Some(bench);
+        self
     }
 
     /// The bound address (with the actual port when bound to port 0).
@@ -259,6 +308,8 @@ where
             stop_reason,
             link: self.stats,
             keyed: self.config.key.is_some(),
+            bench_tests: self.bench_tests,
+            bench_refused: self.bench_refused,
         }
     }
 
@@ -272,7 +323,7 @@ where
             Ok(h)
                 if matches!(
                     h.kind,
-                    FrameKind::Command | FrameKind::Measurement | FrameKind::Truth
+                    FrameKind::Command | FrameKind::Measurement | FrameKind::Truth | FrameKind::BenchRequest
                 ) && usize::from(h.num_tables) != self.num_tables =>
             {
                 self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
@@ -325,6 +376,7 @@ where
                     return Ok(Handled::Dropped);
                 }
                 session.last_seen_ns = now;
+                self.last_command_ns = Some(now);
                 self.stats.frames_received = self.stats.frames_received.saturating_add(1);
                 match arrival {
                     Arrival::InOrder => self.step_and_reply(header.sequence, 0, from)?,
@@ -345,8 +397,30 @@ where
                 }
                 Ok(Handled::Accepted)
             }
+            FrameKind::BenchRequest => {
+                let mut p = [0.0; bench_frames::REQUEST_VALUES];
+                if protocol::payload(frame, &mut p).is_err() {
+                    self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
+                    return Ok(Handled::Dropped);
+                }
+                let arrival = self.bench_window.record(header.sequence);
+                if arrival == Arrival::TooFarAhead {
+                    self.stats.reject(Rejection::TooFarAhead);
+                    return Ok(Handled::Dropped);
+                }
+                session.last_seen_ns = now;
+                self.stats.frames_received = self.stats.frames_received.saturating_add(1);
+                self.bench_request(header.sequence, arrival, &p, now, from)?;
+                Ok(Handled::Accepted)
+            }
             // Frames a server should never receive.
-            FrameKind::Measurement | FrameKind::HelloAck | FrameKind::Truth | FrameKind::Hello => {
+            FrameKind::Measurement
+            | FrameKind::HelloAck
+            | FrameKind::Truth
+            | FrameKind::Hello
+            | FrameKind::BenchData
+            | FrameKind::BenchTuning
+            | FrameKind::BenchRefused => {
                 self.stats.frames_malformed = self.stats.frames_malformed.saturating_add(1);
                 Ok(Handled::Dropped)
             }
@@ -368,6 +442,9 @@ where
                 let id = random_session_id().map_err(|e| RtError::Random(e.to_string()))?;
                 self.window.reset();
                 self.last_reply_seq = None;
+                self.bench_window.reset();
+                self.bench_cache = None;
+                self.last_command_ns = None;
                 self.sessions = self.sessions.saturating_add(1);
                 self.want_truth =
                     header.status & status::WANT_TRUTH != 0 && self.plant.ground_truth(0).is_some();
@@ -397,6 +474,96 @@ where
         )?;
         self.send_tx(from)?;
         Ok(Handled::Accepted)
+    }
+
+    /// A bench request of the session: a new id is run (or refused) and its answer kept; a
+    /// repeat of the kept id is answered from it (chunk as asked); anything older is dropped.
+    fn bench_request(
+        &mut self,
+        id: u64,
+        arrival: Arrival,
+        payload: &[f64],
+        now: u64,
+        from: SocketAddr,
+    ) -> Result<(), RtError> {
+        let request = BenchRequest::from_payload(payload);
+        match arrival {
+            Arrival::InOrder | Arrival::Gap { .. } => {
+                let outcome = self.bench_outcome(request, now);
+                if matches!(outcome, BenchOutcome::Refused(_)) {
+                    self.bench_refused = self.bench_refused.saturating_add(1);
+                }
+                self.bench_cache = Some((id, outcome));
+            }
+            Arrival::Duplicate if self.bench_cache.as_ref().is_some_and(|(k, _)| *k == id) => {}
+            _ => {
+                self.stats.frames_reordered = self.stats.frames_reordered.saturating_add(1);
+                return Ok(());
+            }
+        }
+        let chunk = match request {
+            Ok(BenchRequest::Test { chunk, .. }) => chunk,
+            _ => 0,
+        };
+        let Some((_, outcome)) = &self.bench_cache else {
+            return Ok(());
+        };
+        let reply: (FrameKind, Vec<f64>) = match outcome {
+            BenchOutcome::Record(record) => match BenchChunk::of(record, chunk) {
+                Some(c) => (FrameKind::BenchData, c.to_payload().to_vec()),
+                None => (
+                    FrameKind::BenchRefused,
+                    Refusal::InvalidRequest(1).to_payload().to_vec(),
+                ),
+            },
+            BenchOutcome::Tuning(valve, tuning) => (
+                FrameKind::BenchTuning,
+                bench_frames::tuning_payload(*valve, tuning).to_vec(),
+            ),
+            BenchOutcome::Refused(r) => (FrameKind::BenchRefused, r.to_payload().to_vec()),
+        };
+        let header = FrameHeader {
+            kind: reply.0,
+            num_tables: self.num_tables as u8,
+            session: self.session_id(),
+            sequence: id,
+            timestamp_ns: monotonic_ns(),
+            status: 0,
+        };
+        protocol::encode_keyed(&header, &reply.1, self.config.key.as_ref(), &mut self.tx)?;
+        self.send_tx(from)
+    }
+
+    /// Run a new bench request (never on the plant: on the valve bench).
+    fn bench_outcome(
+        &mut self,
+        request: Result<BenchRequest, bench_frames::BadRequestField>,
+        now: u64,
+    ) -> BenchOutcome {
+        let quiet_ns = self.config.bench_quiet.as_nanos().min(u128::from(u64::MAX)) as u64;
+        let Some(bench) = self.bench.as_mut() else {
+            return BenchOutcome::Refused(Refusal::NoBench);
+        };
+        if self
+            .last_command_ns
+            .is_some_and(|t| now.saturating_sub(t) < quiet_ns)
+        {
+            return BenchOutcome::Refused(Refusal::UnderControl);
+        }
+        match request {
+            Err(bench_frames::BadRequestField(i)) => BenchOutcome::Refused(Refusal::InvalidRequest(i)),
+            Ok(BenchRequest::InstalledTuning { valve }) => match bench.installed_tuning(valve) {
+                Ok(t) => BenchOutcome::Tuning(valve, t),
+                Err(e) => BenchOutcome::Refused(Refusal::of(&e)),
+            },
+            Ok(BenchRequest::Test { test, .. }) => match bench.run_test(&test) {
+                Ok(record) => {
+                    self.bench_tests = self.bench_tests.saturating_add(1);
+                    BenchOutcome::Record(record)
+                }
+                Err(e) => BenchOutcome::Refused(Refusal::of(&e)),
+            },
+        }
     }
 
     fn session_id(&self) -> u64 {

@@ -8,3 +8,4 @@ mod decoder_props;
 mod faults;
 mod loopback;
 mod session;
+mod valve_bench;
