@@ -132,7 +132,7 @@ fn lossy_relay(server: SocketAddr, nth: usize) -> (SocketAddr, Arc<AtomicBool>) 
                     continue;
                 };
                 count += 1;
-                if count % nth == 0 {
+                if count.is_multiple_of(nth) {
                     continue;
                 }
                 if to_server {
