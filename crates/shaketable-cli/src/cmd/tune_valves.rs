@@ -61,7 +61,8 @@ struct PlantFile {
 }
 
 /// The plant of a plant file (`[plant]` only) or of a scenario file (every key checked as a
-/// scenario's); any other top-level key is refused, naming it.
+/// scenario's, the plant resolved by `ScenarioSpec::plant_params`: its `[plant]` table and its
+/// seed); any other top-level key is refused, naming it.
 fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
     let table: toml::Table =
         crate::scenario_io::parse_toml(text).with_context(|| format!("invalid plant file {source}"))?;
@@ -83,6 +84,10 @@ fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
             crate::scenario_io::parse_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
         spec.validate()
             .with_context(|| format!("{source}: invalid scenario"))?;
+        // As every command resolves a scenario's plant: its [plant] table and its seed.
+        return spec
+            .plant_params(false)
+            .with_context(|| format!("{source}: invalid scenario"));
     } else if let Some(key) = table.keys().find(|k| k.as_str() != "plant") {
         anyhow::bail!(
             "{source}: unknown key `{}`: a plant file holds a [plant] table (the plant parameters) or is a scenario (design specs go to `shaketable design`)",
