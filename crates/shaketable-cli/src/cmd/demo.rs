@@ -434,6 +434,9 @@ fn commission_step(
 fn valve_step(args: &Args) -> anyhow::Result<TableOut> {
     let valves = crate::cmd::tune_valves::tune_and_write(&crate::cmd::tune_valves::Args {
         plant: None,
+        plant_addr: None,
+        lockstep: false,
+        link: crate::link_args::LinkArgs::default(),
         format: Format::Text,
         out: Some(args.out.join("valves")),
         from_current: false,

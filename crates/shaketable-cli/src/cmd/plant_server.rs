@@ -1,7 +1,9 @@
 //! `shaketable plant-server`: the simulated plant behind the UDP I/O link (hardware in the loop).
 //!
 //! One controller period per command frame (docs/protocol.md); it sends the plant's ground truth
-//! too when the controller asks for it (`Truth` frames), so `control` can score true poses.
+//! too when the controller asks for it (`Truth` frames), so `control` can score true poses; and
+//! between control runs it answers valve-bench tests (`tune-valves --plant`) on the plant's
+//! realised valves.
 //!
 //! Only the controller that opened the session drives the plant; every other frame is counted
 //! and dropped (the summary says how many, and why). Beyond loopback the link key is required;
@@ -12,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::Context;
+use shaketable::hydraulics::BENCH_SUBSTEP_S;
 use shaketable::plant::{MultiTablePlant, PlantParams};
 use shaketable_rt::{PlantServer, ServerConfig};
 
@@ -93,6 +96,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let params = plant_params(args.config.as_deref(), args.seed)?;
     let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
+    let bench = plant
+        .valve_bench(BENCH_SUBSTEP_S)
+        .context("invalid plant parameters")?;
     let key = args.link.key()?;
     let addrs: Vec<std::net::SocketAddr> = std::net::ToSocketAddrs::to_socket_addrs(args.bind.as_str())
         .with_context(|| format!("--bind {}: not an address", args.bind))?
@@ -125,7 +131,8 @@ frames; only those tagged with the link key are accepted",
         ..ServerConfig::default()
     };
     let mut server = PlantServer::new(plant, args.bind.as_str(), config)
-        .with_context(|| format!("cannot serve on {}", args.bind))?;
+        .with_context(|| format!("cannot serve on {}", args.bind))?
+        .with_valve_bench(Box::new(bench));
     let addr = server.local_addr()?;
     match args.format {
         Format::Json => println!("{}", serde_json::json!({ "listening": addr.to_string() })),
@@ -138,13 +145,15 @@ frames; only those tagged with the link key are accepted",
         _ => {
             let l = &summary.link;
             println!(
-                "stopped ({:?}): {} steps, {} plant errors, {} sessions, {} malformed frames, {} frames dropped",
+                "stopped ({:?}): {} steps, {} plant errors, {} sessions, {} malformed frames, {} frames dropped, {} valve-bench tests ({} refused)",
                 summary.stop_reason,
                 summary.steps,
                 summary.plant_errors,
                 summary.sessions,
                 l.frames_malformed,
-                l.frames_rejected
+                l.frames_rejected,
+                summary.bench_tests,
+                summary.bench_refused
             );
             if l.frames_rejected > 0 {
                 println!(

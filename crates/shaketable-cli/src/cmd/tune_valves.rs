@@ -1,21 +1,27 @@
-//! `shaketable tune-valves`: the servo-valve tuning of paper section 4.1 on the simulated plant's
-//! realised valves (spreads and null biases included), with each valve's -3 dB bandwidth before
-//! and after.
+//! `shaketable tune-valves`: the servo-valve tuning of paper section 4.1, with each valve's
+//! -3 dB bandwidth before and after, on a valve bench: the simulated plant's realised valves
+//! (spreads and null biases included), or with `--plant HOST:PORT` the valve amplifiers of the
+//! plant behind the I/O link (a `plant-server` answers with its plant's valves). The same
+//! procedure (`experiment::valve_tuning`) runs on both.
 
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::Context;
 use rayon::prelude::*;
 use serde::Serialize;
 use shaketable::experiment::valve_tuning::{
-    ValveMeasurement, ValveTuningReport, ValveTuningSettings, recorded_step_response, target_step_response,
-    tune_valve,
+    ValveMeasurement, ValveTuningReport, ValveTuningSettings, recorded_step_response_on,
+    target_step_response, tune_valve_on,
 };
-use shaketable::hydraulics::{ValveParams, ValveTuning};
+use shaketable::hydraulics::{SimulatedValveBench, ValveTuning};
+use shaketable::io::valve_bench::{ValveBench, ValveId};
 use shaketable::plant::{MultiTablePlant, PlantParams};
-use shaketable::types::{ACT_NAMES, N_ACT};
+use shaketable::types::ACT_NAMES;
+use shaketable_rt::{NetworkPlant, NetworkPlantConfig};
 
 use crate::jobs::JobsArg;
+use crate::link_args::LinkArgs;
 use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
 use crate::plot::{self, Panel, Series};
 use crate::progress;
@@ -25,8 +31,20 @@ use crate::progress;
 pub struct Args {
     /// Plant parameters: a TOML file with a `[plant]` table, or a scenario file (checked as a
     /// scenario; its `[plant]` table is used). Anything else (another kind of file, a misspelled
-    /// key) is refused. Default: the paper's dual table with its default spreads.
+    /// key) is refused. Default: the paper's dual table with its default spreads. With --plant
+    /// only its table count is used.
     pub plant: Option<PathBuf>,
+    /// Tune the valves of the plant at HOST:PORT over the I/O link, through its valve
+    /// amplifiers' test function (`shaketable plant-server` answers with its plant's valves),
+    /// one test after the other, between control runs.
+    #[arg(long = "plant", id = "plant_addr", value_name = "HOST:PORT")]
+    pub plant_addr: Option<String>,
+    /// With --plant: a simulated plant-server (tests, CI): each bench reply is awaited up to 1 s
+    /// instead of 100 ms (beyond the test's own duration).
+    #[arg(long, requires = "plant_addr")]
+    pub lockstep: bool,
+    #[command(flatten)]
+    pub link: LinkArgs,
     /// Output format of the report on stdout.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -129,6 +147,8 @@ pub(crate) struct TableSummary {
 
 #[derive(Debug, Serialize)]
 pub(crate) struct Report {
+    /// Where the valves were tested: "simulation", or the plant's HOST:PORT.
+    pub(crate) plant: String,
     pub(crate) target_natural_frequency_hz: f64,
     pub(crate) target_damping: f64,
     pub(crate) tables: Vec<TableSummary>,
@@ -153,8 +173,16 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         }
         None => PlantFile::default().plant,
     };
-    let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
-    let num_tables = plant.params().num_tables;
+    let settings = ValveTuningSettings {
+        target_natural_frequency_hz: args.target_hz,
+        target_damping: args.target_damping,
+        ..ValveTuningSettings::default()
+    };
+    settings
+        .validate()
+        .context("invalid target (--target-hz / --target-damping)")?;
+    let mut bench = Bench::open(args, &params, settings.substep)?;
+    let num_tables = bench.as_dyn().num_tables();
     let tables: Vec<usize> = match args.table {
         Some(t) if t >= num_tables => {
             anyhow::bail!(
@@ -165,44 +193,36 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         Some(t) => vec![t],
         None => (0..num_tables).collect(),
     };
-    let settings = ValveTuningSettings {
-        target_natural_frequency_hz: args.target_hz,
-        target_damping: args.target_damping,
-        ..ValveTuningSettings::default()
-    };
-    settings
-        .validate()
-        .context("invalid target (--target-hz / --target-damping)")?;
 
-    let mut realised: Vec<(usize, usize, ValveParams)> = Vec::new();
-    for &t in &tables {
-        for i in 0..N_ACT {
-            let mut valve = plant
-                .actuator(t, i)
-                .with_context(|| format!("table {t} has no actuator {i}"))?
-                .valve;
-            if !args.from_current {
-                valve.tuning = ValveTuning::untuned();
-            }
-            realised.push((t, i, valve));
+    let per_table = bench.as_dyn().valves_per_table();
+    let mut start: Vec<(ValveId, ValveTuning)> = Vec::new();
+    for &table in &tables {
+        for actuator in 0..per_table {
+            let valve = ValveId { table, actuator };
+            let tuning = if args.from_current {
+                bench
+                    .as_dyn()
+                    .installed_tuning(valve)
+                    .with_context(|| format!("the tuning of table {table} valve {}", valve_name(actuator)))?
+            } else {
+                ValveTuning::untuned()
+            };
+            start.push((valve, tuning));
         }
     }
-    let bar = progress::bar(realised.len() as u64, "tuning valves", args.quiet);
-    let tuned: Vec<_> = realised
-        .par_iter()
-        .map(|(_, _, valve)| {
-            let r = tune_valve(valve, &settings);
-            bar.inc(1);
-            r
-        })
-        .collect();
+    let bar = progress::bar(start.len() as u64, "tuning valves", args.quiet);
+    let tuned = bench.map(&start, |b, &(valve, initial)| {
+        let r = tune_valve_on(b, valve, initial, &settings);
+        bar.inc(1);
+        r
+    });
     bar.finish_and_clear();
     let mut valves = Vec::new();
-    for (&(t, i, _), r) in realised.iter().zip(tuned) {
-        let name = ACT_NAMES[i];
-        let r: ValveTuningReport = r.with_context(|| format!("tuning table {t} valve {name}"))?;
+    for (&(valve, _), r) in start.iter().zip(tuned) {
+        let name = valve_name(valve.actuator);
+        let r: ValveTuningReport = r.with_context(|| format!("tuning table {} valve {name}", valve.table))?;
         valves.push(ValveRow {
-            table: t,
+            table: valve.table,
             actuator: name,
             before: r.before,
             after: r.after,
@@ -228,6 +248,7 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         })
         .collect();
     let report = Report {
+        plant: args.plant_addr.clone().unwrap_or_else(|| "simulation".into()),
         target_natural_frequency_hz: settings.target_natural_frequency_hz,
         target_damping: settings.target_damping,
         tables: summaries,
@@ -237,17 +258,80 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     if let Some(dir) = &args.out {
         ensure_dir(dir)?;
         write_text(&dir.join("valve-tuning.toml"), &tuning_toml(&report))?;
-        // One plot per table, independent: all at once, the first error in table order.
-        let written: Vec<anyhow::Result<()>> = tables
-            .par_iter()
-            .map(|&t| {
-                let panels = step_panels(t, &realised, &report, &settings)?;
-                plot::save(&panels, &dir.join(format!("valve-steps-table{t}"))).map(|_| ())
-            })
-            .collect();
+        // One plot per table, independent: all at once offline, the first error in table order.
+        let written: Vec<anyhow::Result<()>> = bench.map(&tables, |b, &t| {
+            let panels = step_panels(b, t, &report, &settings)?;
+            plot::save(&panels, &dir.join(format!("valve-steps-table{t}"))).map(|_| ())
+        });
         written.into_iter().collect::<anyhow::Result<()>>()?;
     }
     Ok(report)
+}
+
+/// The name of actuator `i` (its index past the named ones).
+fn valve_name(i: usize) -> &'static str {
+    ACT_NAMES.get(i).copied().unwrap_or("?")
+}
+
+/// Reply wait of the bench over the link beyond a test's duration: real time, lockstep.
+const BENCH_TIMEOUT: [Duration; 2] = [Duration::from_millis(100), Duration::from_secs(1)];
+
+/// Where the valves are tested.
+enum Bench {
+    /// The simulated plant's realised valves: every valve on its own copy, all at once.
+    Simulated(SimulatedValveBench),
+    /// The plant behind the link: one test after the other.
+    Linked(Box<NetworkPlant>),
+}
+
+impl Bench {
+    /// The bench of `args`: the plant at `--plant`, else the simulated plant of `params`
+    /// (RK4 step `substep`).
+    fn open(args: &Args, params: &PlantParams, substep: f64) -> anyhow::Result<Self> {
+        let Some(addr) = &args.plant_addr else {
+            if args.link.link_key_file.is_some() || args.link.link_key_env.is_some() {
+                anyhow::bail!("--link-key-file / --link-key-env: the link key is for --plant HOST:PORT");
+            }
+            let plant = MultiTablePlant::try_new(params.clone()).context("invalid plant parameters")?;
+            return Ok(Self::Simulated(
+                plant.valve_bench(substep).context("invalid plant parameters")?,
+            ));
+        };
+        let net = args.link.open(
+            addr,
+            NetworkPlantConfig {
+                num_tables: params.num_tables,
+                bench_timeout: BENCH_TIMEOUT[usize::from(args.lockstep)],
+                ..NetworkPlantConfig::default()
+            },
+        )?;
+        Ok(Self::Linked(Box::new(net)))
+    }
+
+    fn as_dyn(&mut self) -> &mut dyn ValveBench {
+        match self {
+            Self::Simulated(b) => b,
+            Self::Linked(n) => n.as_mut(),
+        }
+    }
+
+    /// `f` over `items` with the bench: offline at once on the current rayon pool (each item on
+    /// its own copy of the simulated valves), over the link in order; the results in the order
+    /// of `items` either way.
+    fn map<T, R, F>(&mut self, items: &[T], f: F) -> Vec<R>
+    where
+        T: Sync,
+        R: Send,
+        F: Fn(&mut dyn ValveBench, &T) -> R + Sync + Send,
+    {
+        match self {
+            Self::Simulated(b) => {
+                let b = &*b;
+                items.par_iter().map(|item| f(&mut b.clone(), item)).collect()
+            }
+            Self::Linked(n) => items.iter().map(|item| f(n.as_mut(), item)).collect(),
+        }
+    }
 }
 
 fn tuning_toml(report: &Report) -> String {
@@ -271,8 +355,8 @@ fn tuning_toml(report: &Report) -> String {
 }
 
 fn step_panels(
+    bench: &mut dyn ValveBench,
     table: usize,
-    realised: &[(usize, usize, ValveParams)],
     report: &Report,
     settings: &ValveTuningSettings,
 ) -> anyhow::Result<Vec<Panel>> {
@@ -288,18 +372,18 @@ fn step_panels(
         "time (ms)",
         "opening / step",
     );
-    for (row, (_, i, params)) in report
-        .valves
-        .iter()
-        .zip(realised)
-        .filter(|(r, _)| r.table == table)
-    {
+    for row in report.valves.iter().filter(|r| r.table == table) {
+        let actuator = ACT_NAMES
+            .iter()
+            .position(|n| *n == row.actuator)
+            .unwrap_or_default();
+        let valve = ValveId { table, actuator };
         for (panel, tuning) in [(&mut before, row.initial), (&mut after, row.tuned)] {
-            let y: Vec<f64> = recorded_step_response(params, tuning, settings)?
+            let y: Vec<f64> = recorded_step_response_on(bench, valve, tuning, settings)?
                 .iter()
                 .map(|v| v / settings.step_amplitude)
                 .collect();
-            *panel = std::mem::take(panel).with(Series::new(ACT_NAMES[*i], &t_ms, &y));
+            *panel = std::mem::take(panel).with(Series::new(row.actuator, &t_ms, &y));
         }
     }
     let target: Vec<f64> = target_step_response(settings, n)

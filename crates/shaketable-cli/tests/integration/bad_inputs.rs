@@ -2229,6 +2229,20 @@ const CASES: &[Case] = &[
         env: None,
     },
     Case {
+        name: "tune-valves lockstep without a plant",
+        args: &["tune-valves", "--lockstep"],
+        code: 2,
+        words: &["--plant"],
+        env: None,
+    },
+    Case {
+        name: "tune-valves link key without a plant",
+        args: &["tune-valves", "--link-key-env", "SHAKETABLE_NO_SUCH_KEY"],
+        code: 1,
+        words: &["--plant HOST:PORT"],
+        env: None,
+    },
+    Case {
         name: "tune-valves scenario bad plant",
         args: &["tune-valves", "{bad}/s_num_tables_huge.toml"],
         code: 1,

@@ -1,4 +1,4 @@
-//! The procedures over the I/O link: `run`, `commission` and `tune-sync` with
+//! The procedures over the I/O link: `run`, `commission`, `tune-sync` and `tune-valves` with
 //! `--plant HOST:PORT --lockstep` against `shaketable plant-server` give what the same
 //! procedure gives offline on one simulated plant played as a rig (`--sequential`, the default
 //! of `commission` and `tune-sync`): the same code drives both, the server steps the same plant
@@ -6,6 +6,8 @@
 //! identical fresh rigs (`--identical-rigs`) the identified models agree within 1 % from 0.1 to
 //! 30 Hz (identification is the first test, from rest on both). A rig file written by
 //! `describe` gives the gain design what the simulated plant's own description gives.
+//! `tune-valves` runs its bench tests on the server's valve bench (the same plant's valves): the
+//! gains and bandwidths agree with the offline tuning (requirement 1 %; they are identical).
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -188,4 +190,92 @@ fn a_run_over_the_link_equals_the_run_on_one_simulated_plant() {
     };
     assert_eq!(metrics(&linked).len(), 3);
     assert_eq!(metrics(&linked), metrics(&offline));
+}
+
+#[test]
+fn valve_tuning_over_the_link_equals_the_offline_tuning() {
+    // The server's valve bench runs the valves of the scenario's plant (its seed's spreads and
+    // null biases); the offline bench the same valves in-process.
+    let scenario = example("paper-sync-random.toml");
+    let s = scenario.to_str().unwrap();
+    let (mut server, addr) = serve(&scenario);
+    let (a, b) = (tmp("valves-linked"), tmp("valves-offline"));
+    let common = ["--format", "json", "--quiet"];
+    let linked: Value = serde_json::from_slice(&shaketable(
+        &[
+            "tune-valves",
+            s,
+            "--plant",
+            &addr,
+            "--lockstep",
+            "--out",
+            a.to_str().unwrap(),
+        ],
+        &common,
+    ))
+    .unwrap();
+    // The installed tuning comes over the link too.
+    let current: Value = serde_json::from_slice(&shaketable(
+        &[
+            "tune-valves",
+            s,
+            "--plant",
+            &addr,
+            "--from-current",
+            "--table",
+            "1",
+        ],
+        &common,
+    ))
+    .unwrap();
+    server.kill().ok();
+    let offline: Value = serde_json::from_slice(&shaketable(
+        &["tune-valves", s, "--out", b.to_str().unwrap()],
+        &common,
+    ))
+    .unwrap();
+    assert_eq!(linked["plant"], addr.as_str());
+    assert_eq!(offline["plant"], "simulation");
+    let (lv, ov) = (
+        linked["valves"].as_array().unwrap(),
+        offline["valves"].as_array().unwrap(),
+    );
+    assert_eq!(lv.len(), 16);
+    let close = |x: &Value, y: &Value, what: &str| {
+        let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+        assert!(
+            (x - y).abs() <= 0.01 * y.abs(),
+            "{what}: {x} over the link, {y} offline"
+        );
+    };
+    for (l, o) in lv.iter().zip(ov) {
+        let name = format!("table {} valve {}", o["table"], o["actuator"]);
+        for gain in ["displacement_gain", "velocity_gain", "feedforward_gain"] {
+            close(&l["tuned"][gain], &o["tuned"][gain], &format!("{name} {gain}"));
+        }
+        for when in ["before", "after"] {
+            close(
+                &l[when]["bandwidth_hz"],
+                &o[when]["bandwidth_hz"],
+                &format!("{name} bandwidth {when}"),
+            );
+        }
+    }
+    // The same code on the same valves: the same numbers, the same files.
+    assert_eq!(linked["valves"], offline["valves"]);
+    assert_eq!(linked["tables"], offline["tables"]);
+    for file in [
+        "valve-tuning.toml",
+        "valve-steps-table0.svg",
+        "valve-steps-table1.svg",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    let start = &current["valves"][0]["initial"];
+    assert_eq!(start["displacement_gain"].as_f64(), Some(1.0), "{start}");
+    assert_eq!(current["valves"].as_array().map(Vec::len), Some(8));
 }
