@@ -422,8 +422,13 @@ fn print_report(report: &Report, format: Format) -> anyhow::Result<()> {
         }
         Format::Text | Format::Md => {
             let md = format == Format::Md;
+            let place = if report.plant == "simulation" {
+                String::new()
+            } else {
+                format!(" on the plant at {}", report.plant)
+            };
             println!(
-                "Valve tuning (paper 4.1), target step: {} Hz, zeta {}",
+                "Valve tuning (paper 4.1){place}, target step: {} Hz, zeta {}",
                 report.target_natural_frequency_hz, report.target_damping
             );
             if md {
