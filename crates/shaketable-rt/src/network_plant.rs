@@ -612,10 +612,17 @@ impl NetworkPlant {
             self.stats.reject(Rejection::WrongSession);
             return None;
         }
-        if !header.kind.is_bench() || header.sequence != id {
-            // A measurement or truth frame of an earlier step, or the answer to an earlier
-            // request (a reply that came after its request was sent again).
-            self.stats.frames_late = self.stats.frames_late.saturating_add(1);
+        if !header.kind.is_bench() {
+            // The answer of an earlier step that came after its deadline (a truth frame with it
+            // is not counted).
+            if header.kind == FrameKind::Measurement {
+                self.stats.frames_late = self.stats.frames_late.saturating_add(1);
+            }
+            return None;
+        }
+        if header.sequence != id {
+            // The answer to an earlier request, which came after the request was sent again.
+            self.stats.frames_duplicated = self.stats.frames_duplicated.saturating_add(1);
             return None;
         }
         let values = header.kind.payload_values(usize::from(header.num_tables));
