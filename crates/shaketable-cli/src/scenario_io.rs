@@ -262,6 +262,54 @@ fn table_offsets(
     Ok(Some(offsets.into_iter().map(Into::into).collect()))
 }
 
+/// A plant file: only a `[plant]` table, the same table a scenario holds.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlantFile {
+    #[serde(default)]
+    plant: PlantParams,
+}
+
+/// The plant of a plant file or a scenario file, the one rule every command that takes either
+/// (`plant-server`, `describe`, `tune-valves`) uses: a file whose only top-level key is `plant`
+/// is a plant file (its `[plant]` table, over the defaults); any other file is read as a
+/// scenario, every key checked, and its plant resolved as `run` resolves it
+/// ([`ScenarioSpec::plant_params`]: `[plant]`, then the seed). `seed` overrides the seed either
+/// way. No file: the paper's dual-table plant.
+pub fn plant_source(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<PlantParams> {
+    let Some(path) = path else {
+        let mut p = PlantParams::default();
+        if let Some(s) = seed {
+            p.seed = s;
+        }
+        return Ok(p);
+    };
+    let source = path.display().to_string();
+    let text = read_text(path)?;
+    let table: toml::Table = parse_toml(&text).with_context(|| format!("{source}: invalid TOML"))?;
+    if table.keys().all(|k| k == "plant") {
+        let mut plant = parse_toml::<PlantFile>(&text)
+            .with_context(|| format!("{source}: invalid plant file"))?
+            .plant;
+        if let Some(s) = seed {
+            plant.seed = s;
+        }
+        plant
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
+        return Ok(plant);
+    }
+    let hint = "a plant file holds only a [plant] table; any other file is read as a scenario";
+    let mut spec: ScenarioSpec =
+        parse_toml(&text).with_context(|| format!("{source}: invalid scenario ({hint})"))?;
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    spec.validate()
+        .with_context(|| format!("{source}: invalid scenario ({hint})"))?;
+    plant_of(&spec, seed.is_some(), &source)
+}
+
 /// The plant of a scenario ([`ScenarioSpec::plant_params`], the one place it is resolved),
 /// errors prefixed with `source`.
 pub fn plant_of(spec: &ScenarioSpec, seed_overridden: bool, source: &str) -> anyhow::Result<PlantParams> {

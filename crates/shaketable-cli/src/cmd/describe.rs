@@ -33,7 +33,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         anyhow::bail!("--format: describe prints text (TOML) or json");
     }
-    let params = crate::cmd::plant_server::plant_params(args.config.as_deref(), args.seed)?;
+    let params = crate::scenario_io::plant_source(args.config.as_deref(), args.seed)?;
     let file = RigFile {
         table: describe_tables(&params).context("invalid plant parameters")?,
     };

@@ -10,17 +10,16 @@
 //! listening on every interface (0.0.0.0, [::]) prints a warning.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
 use shaketable::hydraulics::BENCH_SUBSTEP_S;
-use shaketable::plant::{MultiTablePlant, PlantParams};
+use shaketable::plant::MultiTablePlant;
 use shaketable_rt::{PlantServer, ServerConfig};
 
 use crate::link_args::LinkArgs;
-use crate::output::{Format, print_json, read_text};
-use crate::scenario_io::{Overrides, from_text};
+use crate::output::{Format, print_json};
 
 /// Arguments of `shaketable plant-server`.
 #[derive(Debug, clap::Args)]
@@ -31,8 +30,8 @@ pub struct Args {
     pub bind: String,
     #[command(flatten)]
     pub link: LinkArgs,
-    /// Plant parameters (TOML, the `PlantParams` fields) or a scenario file (its `[plant]` table
-    /// and seed are used). Default: the paper's dual-table plant.
+    /// A plant file (only a `[plant]` table, as in a scenario) or a scenario file (its `[plant]`
+    /// table and seed). Default: the paper's dual-table plant.
     pub config: Option<PathBuf>,
     /// Override the seed of the plant (spreads, sensor noise).
     #[arg(long)]
@@ -46,46 +45,6 @@ pub struct Args {
     pub format: Format,
 }
 
-/// Plant parameters from a plant file or a scenario file (told apart by its keys).
-pub fn plant_params(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<PlantParams> {
-    let Some(path) = path else {
-        let mut p = PlantParams::default();
-        if let Some(s) = seed {
-            p.seed = s;
-        }
-        return Ok(p);
-    };
-    let text = read_text(path)?;
-    let value: toml::Table =
-        crate::scenario_io::parse_toml(&text).with_context(|| format!("{}: invalid TOML", path.display()))?;
-    let is_scenario = ["variant", "reference", "duration_s"]
-        .iter()
-        .any(|k| value.contains_key(*k));
-    let mut params = if is_scenario {
-        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let overrides = Overrides {
-            seed,
-            ..Overrides::default()
-        };
-        from_text(&text, &path.display().to_string(), &dir, &overrides)?.plant
-    } else {
-        toml::Value::Table(value).try_into::<PlantParams>().map_err(|e| {
-            anyhow::anyhow!(
-                "{}: invalid plant parameters: {}",
-                path.display(),
-                shaketable::limits::clip_to(e.message().trim(), shaketable::limits::MESSAGE_CHARS)
-            )
-        })?
-    };
-    if let (Some(s), false) = (seed, is_scenario) {
-        params.seed = s;
-    }
-    params
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    Ok(params)
-}
-
 /// Run `shaketable plant-server`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
@@ -94,7 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
         anyhow::bail!("--idle-timeout must be > 0 s, got {}", args.idle_timeout);
     }
-    let params = plant_params(args.config.as_deref(), args.seed)?;
+    let params = crate::scenario_io::plant_source(args.config.as_deref(), args.seed)?;
     let plant = MultiTablePlant::try_new(params).context("invalid plant parameters")?;
     let bench = plant
         .valve_bench(BENCH_SUBSTEP_S)

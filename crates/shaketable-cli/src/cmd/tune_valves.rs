@@ -22,7 +22,7 @@ use shaketable_rt::{NetworkPlant, NetworkPlantConfig};
 
 use crate::jobs::JobsArg;
 use crate::link_args::LinkArgs;
-use crate::output::{Format, ensure_dir, print_json, read_text, write_text};
+use crate::output::{Format, ensure_dir, print_json, write_text};
 use crate::plot::{self, Panel, Series};
 use crate::progress;
 
@@ -72,55 +72,6 @@ pub struct Args {
     pub jobs: JobsArg,
 }
 
-#[derive(Debug, Default, serde::Deserialize)]
-struct PlantFile {
-    #[serde(default)]
-    plant: PlantParams,
-}
-
-/// The plant of a plant file (`[plant]` only) or of a scenario file (every key checked as a
-/// scenario's, the plant resolved by `ScenarioSpec::plant_params`: its `[plant]` table and its
-/// seed); any other top-level key is refused, naming it.
-fn read_plant_file(text: &str, source: &str) -> anyhow::Result<PlantParams> {
-    let table: toml::Table =
-        crate::scenario_io::parse_toml(text).with_context(|| format!("invalid plant file {source}"))?;
-    let scenario_keys = [
-        "name",
-        "description",
-        "duration_s",
-        "seed",
-        "settle_s",
-        "plot_window_s",
-        "reference",
-        "params",
-        "interlock",
-        "variant",
-    ];
-    let is_scenario = table.keys().any(|k| scenario_keys.contains(&k.as_str()));
-    if is_scenario {
-        let spec: shaketable::experiment::scenario::ScenarioSpec =
-            crate::scenario_io::parse_toml(text).with_context(|| format!("{source}: invalid scenario"))?;
-        spec.validate()
-            .with_context(|| format!("{source}: invalid scenario"))?;
-        // As every command resolves a scenario's plant: its [plant] table and its seed.
-        return spec
-            .plant_params(false)
-            .with_context(|| format!("{source}: invalid scenario"));
-    } else if let Some(key) = table.keys().find(|k| k.as_str() != "plant") {
-        anyhow::bail!(
-            "{source}: unknown key `{}`: a plant file holds a [plant] table (the plant parameters) or is a scenario (design specs go to `shaketable design`)",
-            shaketable::limits::clip(key)
-        );
-    }
-    let plant = crate::scenario_io::parse_toml::<PlantFile>(text)
-        .with_context(|| format!("invalid plant file {source}"))?
-        .plant;
-    plant
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{source}: [plant]: {e}"))?;
-    Ok(plant)
-}
-
 #[derive(Debug, Serialize)]
 pub(crate) struct ValveRow {
     pub(crate) table: usize,
@@ -166,13 +117,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// The valves are tuned independently, all at once on the current rayon pool (results in
 /// table and actuator order, the same for any thread count).
 pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
-    let params = match &args.plant {
-        Some(path) => {
-            let text = read_text(path)?;
-            read_plant_file(&text, &path.display().to_string())?
-        }
-        None => PlantFile::default().plant,
-    };
+    let params = crate::scenario_io::plant_source(args.plant.as_deref(), None)?;
     let settings = ValveTuningSettings {
         target_natural_frequency_hz: args.target_hz,
         target_damping: args.target_damping,

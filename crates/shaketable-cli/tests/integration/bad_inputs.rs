@@ -521,7 +521,7 @@ const CASES: &[Case] = &[
         name: "tune-valves design spec",
         args: &["tune-valves", "{ex}/design-paper.toml"],
         code: 1,
-        words: &["design-paper.toml", "unknown key `cylinders`"],
+        words: &["design-paper.toml", "unknown field `cylinders`"],
         env: None,
     },
     Case {
@@ -535,7 +535,7 @@ const CASES: &[Case] = &[
         name: "tune-valves misspelled table",
         args: &["tune-valves", "{bad}/pl_top_misspelled.toml"],
         code: 1,
-        words: &["pl_top_misspelled.toml", "unknown key `plnt`"],
+        words: &["pl_top_misspelled.toml", "unknown field `plnt`"],
         env: None,
     },
     Case {
