@@ -90,6 +90,9 @@ pub struct RigRun {
     pub metrics: RunMetrics,
     /// The interlock trip (the test then ended with the synchronized ramp-down).
     pub trip: Option<TripReport>,
+    /// Largest predicted sync error per DOF until the trip or the end
+    /// ([`Supervised::sync_predicted_max`]): the margin to the sync limit. None unsupervised.
+    pub sync_predicted_max: Option<super::metrics::DofValues>,
 }
 
 /// The interlock every test of a rig runs under.
@@ -275,12 +278,14 @@ where
         return Err(run_error(e));
     }
     let last = sup.measurements().to_vec();
+    let sync_predicted_max = sup.sync_predicted_max();
     let (recording, metrics, trip) = sup.finish();
     Ok((
         RigRun {
             recording,
             metrics,
             trip,
+            sync_predicted_max,
         },
         last,
     ))

@@ -363,6 +363,10 @@ pub struct InterlockSpec {
     pub velocity_ms: Option<f64>,
     /// Largest admissible synchronization error between the tables, mm (mrad). Default 2.
     pub sync_error_mm: Option<f64>,
+    /// Response time of the tables to a trip for the predictive sync check, s (0 to 1; 0: the
+    /// measured sync error only). Default
+    /// [`crate::control::interlock::DEFAULT_SYNC_RESPONSE_TIME_S`].
+    pub sync_response_time_s: Option<f64>,
     /// Lowest admissible gravity-balance pressure, MPa. Default: the eq-8 gas pre-charge.
     pub balance_pressure_min_mpa: Option<f64>,
 }
@@ -384,6 +388,9 @@ impl InterlockSpec {
         }
         if let Some(e) = self.sync_error_mm {
             p.sync_error = DofVec::repeat(e * 1e-3);
+        }
+        if let Some(t) = self.sync_response_time_s {
+            p.sync_response_time_s = t;
         }
         if let Some(b) = self.balance_pressure_min_mpa {
             p.balance_pressure_min_pa = b * 1e6;
@@ -407,6 +414,14 @@ impl InterlockSpec {
             {
                 return Err(invalid(name, "must be a positive number"));
             }
+        }
+        if let Some(t) = self.sync_response_time_s
+            && !(t.is_finite() && (0.0..=crate::control::interlock::MAX_SYNC_RESPONSE_TIME_S).contains(&t))
+        {
+            return Err(invalid(
+                "interlock.sync_response_time_s",
+                "must be a number of seconds from 0 to 1",
+            ));
         }
         Ok(())
     }
@@ -724,7 +739,7 @@ tracking = { feedforward = "preview", dob = true }
     #[test]
     fn interlock_table_sets_the_tests_limits_in_si() {
         let text = format!(
-            "{SINE}[interlock]\nacceleration_g = 3.0\nsync_error_mm = 1.5\nbalance_pressure_min_mpa = 0.8\n"
+            "{SINE}[interlock]\nacceleration_g = 3.0\nsync_error_mm = 1.5\nsync_response_time_s = 0.004\nbalance_pressure_min_mpa = 0.8\n"
         );
         let spec = ScenarioSpec::from_toml(&text).unwrap();
         spec.validate().unwrap();
@@ -735,6 +750,7 @@ tracking = { feedforward = "preview", dob = true }
         // Rotational DOF limits scale with the translational ones: 3 g / 2.2 g.
         assert!((p.dof_acceleration[3] / d.dof_acceleration[3] - 3.0 / 2.2).abs() < 1e-12);
         assert_eq!(p.sync_error[2], 1.5e-3);
+        assert_eq!(p.sync_response_time_s, 0.004);
         assert_eq!(p.balance_pressure_min_pa, 0.8e6);
         // Unset fields keep the defaults.
         assert_eq!(p.actuator_velocity_ms, d.actuator_velocity_ms);
@@ -748,6 +764,17 @@ tracking = { feedforward = "preview", dob = true }
         let text = format!("{SINE}[interlock]\nvelocity_ms = 0.0\n");
         let err = ScenarioSpec::from_toml(&text).unwrap().validate().unwrap_err();
         assert!(err.to_string().contains("interlock.velocity_ms"), "{err}");
+        // The response time may be 0 (prediction off), not negative nor over 1 s.
+        let off = format!("{SINE}[interlock]\nsync_response_time_s = 0.0\n");
+        ScenarioSpec::from_toml(&off).unwrap().validate().unwrap();
+        for bad in ["-0.001", "1.5", "nan"] {
+            let text = format!("{SINE}[interlock]\nsync_response_time_s = {bad}\n");
+            let err = ScenarioSpec::from_toml(&text).unwrap().validate().unwrap_err();
+            assert!(
+                err.to_string().contains("interlock.sync_response_time_s"),
+                "{bad}: {err}"
+            );
+        }
     }
 
     #[test]

@@ -370,6 +370,8 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                     value: 0.0,
                     limit: 0.0,
                     time_s: t,
+                    sync_error_measured: None,
+                    sync_error_rate: None,
                 };
                 tripped = Some(supervisor.trip_external(stop)?);
             }
@@ -515,6 +517,15 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     /// The recording so far (flush it to disk even when the run fails).
     pub fn recording(&self) -> &Recording {
         &self.recording
+    }
+
+    /// Largest predicted sync error per DOF up to the trip
+    /// ([`crate::control::interlock::Interlock::sync_predicted_peak`]); None without the
+    /// interlock.
+    pub fn sync_predicted_max(&self) -> Option<DofValues> {
+        self.supervisor
+            .as_ref()
+            .map(|s| DofValues::from(*s.interlock().sync_predicted_peak()))
     }
 
     /// The trip, once latched.

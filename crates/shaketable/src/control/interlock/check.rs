@@ -1,7 +1,7 @@
 //! The per-tick check of every limit, with the per-table memory and the latched trip.
 
 use crate::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
-use crate::types::{N_ACT, N_DOF};
+use crate::types::{DofVec, N_ACT, N_DOF};
 
 use super::*;
 
@@ -32,6 +32,9 @@ pub struct Interlock {
     params: InterlockParams,
     memory: Vec<TableMemory>,
     trip: Option<Trip>,
+    /// Largest predicted sync error |e + de/dt t_response| per DOF over the tables and the ticks
+    /// checked up to the trip (the margin a run kept to the sync limit).
+    sync_predicted_peak: DofVec,
 }
 
 impl Interlock {
@@ -48,6 +51,7 @@ impl Interlock {
             params,
             memory: vec![TableMemory::default(); num_tables],
             trip: None,
+            sync_predicted_peak: DofVec::zeros(),
         })
     }
 
@@ -77,10 +81,20 @@ impl Interlock {
         *self.trip.get_or_insert(trip)
     }
 
-    /// Clear the latch and the per-table memory (operator acknowledgement).
+    /// Clear the latch, the per-table memory and the predicted sync peak (operator
+    /// acknowledgement).
     pub fn reset(&mut self) {
         self.trip = None;
         self.memory.fill(TableMemory::default());
+        self.sync_predicted_peak = DofVec::zeros();
+    }
+
+    /// Largest predicted sync error `|e + de/dt t_response|` per DOF (m, rad) over every table
+    /// against table 0 and every tick checked until the trip (the tripping tick included): how
+    /// close a run came to the sync limit, prediction included (with `sync_response_time_s` 0,
+    /// the measured sync error's maximum). Non-finite estimates are left out.
+    pub fn sync_predicted_peak(&self) -> &DofVec {
+        &self.sync_predicted_peak
     }
 
     /// Run every check on this tick's values. Returns the latched trip (the first one ever seen),
@@ -100,6 +114,9 @@ impl Interlock {
                 });
             }
         }
+        if self.trip.is_none() {
+            self.track_sync_prediction(input);
+        }
         // Memory is updated on every tick, even after a trip, so the stuck counters stay honest.
         let fresh = if self.all_clear(input) {
             None
@@ -111,6 +128,23 @@ impl Interlock {
             self.trip = fresh;
         }
         Ok(self.trip)
+    }
+
+    fn track_sync_prediction(&mut self, input: &InterlockInput<'_>) {
+        let tau = self.params.sync_response_time_s;
+        let Some((reference, others)) = input.dof.split_first() else {
+            return;
+        };
+        for d in others {
+            for k in 0..N_DOF {
+                let predicted = (d.pos[k] - reference.pos[k]) + (d.vel[k] - reference.vel[k]) * tau;
+                // A non-finite estimate trips on its own (sensor or DOF checks); it is no margin.
+                if predicted.is_finite() {
+                    let peak = &mut self.sync_predicted_peak[k];
+                    *peak = peak.max(predicted.abs());
+                }
+            }
+        }
     }
 
     /// `true` only if [`Self::evaluate`] finds no violation: every condition of `evaluate`,
@@ -166,12 +200,15 @@ impl Interlock {
                     | (pressure > p.balance_pressure_max_pa);
             }
             let d = &input.dof[j];
-            let reference = &input.dof[0].pos;
+            let reference = &input.dof[0];
+            let tau = p.sync_response_time_s;
             for k in 0..N_DOF {
+                let e = d.pos[k] - reference.pos[k];
+                let predicted = e + (d.vel[k] - reference.vel[k]) * tau;
                 violated |= exceeds(d.pos[k], p.dof_position[k])
                     | exceeds(d.vel[k], p.dof_velocity[k])
                     | exceeds(d.acc[k], p.dof_acceleration[k])
-                    | ((j > 0) & exceeds(d.pos[k] - reference[k], p.sync_error[k]));
+                    | ((j > 0) & (exceeds(e, p.sync_error[k]) | exceeds(predicted, p.sync_error[k])));
             }
         }
         let link = input.link;
@@ -193,6 +230,8 @@ impl Interlock {
                 value,
                 limit,
                 time_s: t,
+                sync_error_measured: None,
+                sync_error_rate: None,
             })
         };
         for (j, (m, c)) in input.measurements.iter().zip(input.commands).enumerate() {
@@ -327,11 +366,28 @@ impl Interlock {
                 }
             }
             if j > 0 {
-                let reference = &input.dof[0].pos;
+                let reference = &input.dof[0];
+                let sync = |cause, k: usize, value, e, rate| {
+                    trip(cause, Some(j), Some(k), value, p.sync_error[k]).map(|t| Trip {
+                        sync_error_measured: Some(e),
+                        sync_error_rate: Some(rate),
+                        ..t
+                    })
+                };
+                // The measured error first: a trip beyond the limit is reported as such.
                 for k in 0..N_DOF {
-                    let e = d.pos[k] - reference[k];
+                    let e = d.pos[k] - reference.pos[k];
                     if exceeds(e, p.sync_error[k]) {
-                        return trip(TripCause::SyncError, Some(j), Some(k), e, p.sync_error[k]);
+                        let rate = d.vel[k] - reference.vel[k];
+                        return sync(TripCause::SyncError, k, e, e, rate);
+                    }
+                }
+                for k in 0..N_DOF {
+                    let e = d.pos[k] - reference.pos[k];
+                    let rate = d.vel[k] - reference.vel[k];
+                    let predicted = e + rate * p.sync_response_time_s;
+                    if exceeds(predicted, p.sync_error[k]) {
+                        return sync(TripCause::SyncErrorPredicted, k, predicted, e, rate);
                     }
                 }
             }

@@ -38,7 +38,7 @@ pub use crate::io::{LinkFlags, TimingFlags};
 use crate::io::{TableCommand, TableMeasurement};
 
 pub use check::Interlock;
-pub use params::{InterlockParams, SensorRanges};
+pub use params::{DEFAULT_SYNC_RESPONSE_TIME_S, InterlockParams, MAX_SYNC_RESPONSE_TIME_S, SensorRanges};
 pub use ramp::RampDown;
 pub use supervisor::{AUTHORITY_SATURATION_TICKS, SafetySupervisor, SupervisorMode};
 pub use trip::{Trip, TripCause, command_channel_name, measurement_channel_name};

@@ -6,6 +6,22 @@ use crate::types::{ActVec, DofVec};
 
 use super::*;
 
+/// Default [`InterlockParams::sync_response_time_s`], s: 1.5 x the 4.7 ms measured on the Loma
+/// Prieta z case (`crates/shaketable-cli/tests/data/loma-prieta-z.toml`, preview + DOB): the
+/// separation the tables built up after a trip, (peak true sync error in the ramp - measured
+/// sync error at the trip) / sync error rate at the trip = (1.9797 - 1.8084) mm / 0.0364 m/s.
+/// That is the 4 ms from the trip to the peak separation plus the 1 ms by which the
+/// LVDT-derived pose lags the true one (docs/realtime.md, "Predictive sync trip").
+pub const DEFAULT_SYNC_RESPONSE_TIME_S: f64 = 7e-3;
+
+/// Largest admissible [`InterlockParams::sync_response_time_s`], s (a response slower than a
+/// second is not a servo-hydraulic table's).
+pub const MAX_SYNC_RESPONSE_TIME_S: f64 = 1.0;
+
+fn default_sync_response_time_s() -> f64 {
+    DEFAULT_SYNC_RESPONSE_TIME_S
+}
+
 /// Full-scale ranges of the transducers: a reading outside them is a sensor fault, not motion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensorRanges {
@@ -41,6 +57,14 @@ pub struct InterlockParams {
     /// protection; the attitude sync error of eq. (15), q_ise = (-1)^i (q_2 - q_1), for two tables),
     /// m and rad.
     pub sync_error: DofVec,
+    /// Response time of the tables to a trip, s: the time over which the sync error can keep
+    /// growing at its present rate before the shutdown turns it (valve and loop response plus
+    /// the measurement's lag). The sync check trips on the predicted error
+    /// `|e + de/dt * t_response|` as well as on the measured `|e|` (`TripCause::SyncErrorPredicted`),
+    /// so that the separation built up after the trip stays within `sync_error`. 0 disables the
+    /// prediction (the plain threshold only). Default [`DEFAULT_SYNC_RESPONSE_TIME_S`].
+    #[serde(default = "default_sync_response_time_s")]
+    pub sync_response_time_s: f64,
     /// Lowest admissible chamber pressure (A and B), Pa: below it the supply is lost or the
     /// chamber cavitates.
     pub chamber_pressure_min_pa: f64,
@@ -111,6 +135,7 @@ impl InterlockParams {
                 rot(2.0 * G, horizontal_arm) * MARGIN,
             ]),
             sync_error: DofVec::from_column_slice(&[2e-3, 2e-3, 2e-3, 2e-3, 2e-3, 2e-3]),
+            sync_response_time_s: DEFAULT_SYNC_RESPONSE_TIME_S,
             chamber_pressure_min_pa: 0.2e6,
             chamber_pressure_max_pa: 25e6 * MARGIN,
             // Below the first-stage accumulator's gas pre-charge (eq 8: P10 = 0.85 P1min with
@@ -156,6 +181,11 @@ impl InterlockParams {
             if values.iter().any(|v| v.is_nan() || *v <= 0.0) {
                 return bad(field, "every element must be > 0 (use inf to disable)");
             }
+        }
+        if !(self.sync_response_time_s.is_finite()
+            && (0.0..=MAX_SYNC_RESPONSE_TIME_S).contains(&self.sync_response_time_s))
+        {
+            return bad("sync_response_time_s", "must be within 0..=1 s");
         }
         let ordered = |lo: f64, hi: f64| !lo.is_nan() && !hi.is_nan() && lo < hi;
         if !ordered(self.chamber_pressure_min_pa, self.chamber_pressure_max_pa) {

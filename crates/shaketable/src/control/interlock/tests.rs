@@ -214,6 +214,101 @@ fn sync_error_between_tables_trips() {
 }
 
 #[test]
+fn a_sync_error_growing_towards_the_limit_trips_one_response_time_ahead() {
+    let tau = InterlockParams::paper_defaults(T).sync_response_time_s;
+    // 1.8 mm apart and separating at 0.04 m/s: in tau the tables are 1.8 mm + 0.04 tau apart,
+    // over 2 mm once tau > 5 ms (the default is 7 ms: 2.08 mm predicted).
+    let mut rig = Rig::new();
+    rig.d[1].pos[2] = 1.8e-3;
+    rig.d[1].vel[2] = 0.04;
+    let trip = rig.tick().unwrap();
+    assert_eq!(trip.cause, TripCause::SyncErrorPredicted);
+    assert_eq!((trip.table, trip.channel_name()), (Some(1), "dof.z".to_string()));
+    assert!((trip.value - (1.8e-3 + 0.04 * tau)).abs() < 1e-15);
+    assert_eq!(trip.limit, 2e-3);
+    assert_eq!(trip.sync_error_measured, Some(1.8e-3));
+    assert_eq!(trip.sync_error_rate, Some(0.04));
+    // The same separation closing (the tables coming together) does not trip.
+    let mut rig = Rig::new();
+    rig.d[1].pos[2] = 1.8e-3;
+    rig.d[1].vel[2] = -0.04;
+    assert_eq!(rig.tick(), None);
+    // The rate is the difference of the tables' velocities: moving together at 0.4 m/s is none.
+    let mut rig = Rig::new();
+    rig.d[0].vel[2] = 0.4;
+    rig.d[1].pos[2] = 1.8e-3;
+    rig.d[1].vel[2] = 0.4;
+    assert_eq!(rig.tick(), None);
+    // Crossing over: 0.5 mm one way, closing at 0.4 m/s, is 0.5 - 0.4 tau = -2.3 mm the other way.
+    let mut rig = Rig::new();
+    rig.d[1].pos[0] = 0.5e-3;
+    rig.d[1].vel[0] = -0.4;
+    let trip = rig.tick().unwrap();
+    assert_eq!(
+        (trip.cause, trip.channel_name()),
+        (TripCause::SyncErrorPredicted, "dof.x".to_string())
+    );
+    // A measured error over the limit is reported as such, with its rate.
+    let mut rig = Rig::new();
+    rig.d[1].pos[2] = 2.1e-3;
+    rig.d[1].vel[2] = 0.04;
+    let trip = rig.tick().unwrap();
+    assert_eq!(trip.cause, TripCause::SyncError);
+    assert_eq!((trip.value, trip.sync_error_rate), (2.1e-3, Some(0.04)));
+    // With the prediction off (0 s) only the measured error trips.
+    let mut p = InterlockParams::paper_defaults(T);
+    p.sync_response_time_s = 0.0;
+    let mut rig = Rig {
+        interlock: Interlock::new(p, 2).unwrap(),
+        ..Rig::new()
+    };
+    rig.d[1].pos[2] = 1.8e-3;
+    rig.d[1].vel[2] = 0.04;
+    assert_eq!(rig.tick(), None);
+    assert!((rig.interlock.sync_predicted_peak()[2] - 1.8e-3).abs() < 1e-15);
+}
+
+#[test]
+fn the_predicted_sync_peak_is_kept_until_the_trip() {
+    let tau = InterlockParams::paper_defaults(T).sync_response_time_s;
+    let mut rig = Rig::new();
+    rig.d[1].pos[1] = -1.0e-3;
+    rig.d[1].vel[1] = -0.01;
+    assert_eq!(rig.tick(), None);
+    rig.d[1].pos[1] = 0.5e-3;
+    rig.d[1].vel[1] = 0.0;
+    assert_eq!(rig.tick(), None);
+    // The largest |e + de/dt tau| so far: the first tick's, 1 mm + 0.01 m/s x tau.
+    assert!((rig.interlock.sync_predicted_peak()[1] - (1.0e-3 + 0.01 * tau)).abs() < 1e-15);
+    rig.d[1].pos[1] = 2.5e-3;
+    let trip = rig.tick().unwrap();
+    assert_eq!(trip.cause, TripCause::SyncError);
+    assert_eq!(rig.interlock.sync_predicted_peak()[1], 2.5e-3);
+    // After the trip (the ramp-down) the peak no longer moves.
+    rig.d[1].pos[1] = 5e-3;
+    rig.tick();
+    assert_eq!(rig.interlock.sync_predicted_peak()[1], 2.5e-3);
+    rig.interlock.reset();
+    assert_eq!(rig.interlock.sync_predicted_peak()[1], 0.0);
+}
+
+#[test]
+fn the_sync_response_time_is_validated() {
+    for bad in [-1e-3, f64::NAN, f64::INFINITY, 1.5] {
+        let mut p = InterlockParams::paper_defaults(T);
+        p.sync_response_time_s = bad;
+        assert_eq!(
+            p.validate(),
+            Err(InterlockError::InvalidParam {
+                field: "sync_response_time_s",
+                reason: "must be within 0..=1 s",
+            }),
+            "{bad}"
+        );
+    }
+}
+
+#[test]
 fn pressure_limits_trip_low_and_high() {
     let mut rig = Rig::new();
     rig.m[1].pressure_b[6] = 0.1e6; // supply lost: below 0.2 MPa
@@ -507,8 +602,8 @@ fn the_all_clear_fast_path_agrees_with_the_full_evaluation() {
     // Independent source: `evaluate`, the ordered checks that build the trip. `check` skips it
     // when `all_clear` says nothing is violated, so `all_clear` must never pass a tick that
     // `evaluate` trips on. Random ticks around every limit (one to three channels pushed to
-    // 0.9-1.1 of a limit, NaN/infinity, repeated samples while commanded, stale/late/overrun
-    // counts near theirs).
+    // 0.9-1.1 of a limit, the predicted sync error included, NaN/infinity, repeated samples
+    // while commanded, stale/late/overrun counts near theirs).
     use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
     let mut rig = Rig::new();
@@ -536,7 +631,7 @@ fn the_all_clear_fast_path_agrees_with_the_full_evaluation() {
                 rng.random_range(0..6),
             );
             let (m, d) = (&mut rig.m[j], &mut rig.d[j]);
-            match rng.random_range(0..16) {
+            match rng.random_range(0..17) {
                 0 => m.lvdt[i] = f * p.actuator_stroke_m[i],
                 1 => m.lvdt[i] += f * p.actuator_velocity_ms[i] * T,
                 2 => m.accel[i] = f * p.actuator_acceleration_ms2[i],
@@ -551,6 +646,11 @@ fn the_all_clear_fast_path_agrees_with_the_full_evaluation() {
                 11 => d.vel[k6] = if i == 0 { f64::NAN } else { f * p.dof_velocity[k6] },
                 12 => d.acc[k6] = f * p.dof_acceleration[k6],
                 13 => d.pos[k6] = f * p.sync_error[k6],
+                // Predicted sync error 0.8 f L + 0.2 f L = f L: around the limit.
+                15 => {
+                    d.pos[k6] = 0.8 * f * p.sync_error[k6];
+                    d.vel[k6] = 0.2 * f * p.sync_error[k6] / p.sync_response_time_s;
+                }
                 14 => rig.link.consecutive_stale = rng.random_range(0..=p.max_consecutive_stale + 1),
                 _ => {
                     rig.link.late_frames = rng.random_range(0..=p.max_late_frames + 1);

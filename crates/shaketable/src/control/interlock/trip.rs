@@ -28,6 +28,12 @@ pub enum TripCause {
     DofAcceleration,
     /// |q_table - q_0| above the sync limit (`channel` = DOF index).
     SyncError,
+    /// The sync error predicted one response time ahead, |e + de/dt t_response|
+    /// (`InterlockParams::sync_response_time_s`), above the sync limit while the measured one is
+    /// still within it (`channel` = DOF index; `value` = the prediction, `sync_error_measured` and
+    /// `sync_error_rate` what it came from): the tables would pass the limit before the shutdown
+    /// can turn them.
+    SyncErrorPredicted,
     /// A chamber pressure below its minimum (`channel` = actuator index, +8 for chamber B).
     ChamberPressureLow,
     /// A chamber pressure above its maximum (`channel` as for `ChamberPressureLow`).
@@ -64,6 +70,12 @@ pub struct Trip {
     pub limit: f64,
     /// Time of the tick that tripped, s.
     pub time_s: f64,
+    /// For a sync trip (`SyncError`, `SyncErrorPredicted`): the measured sync error e of the
+    /// tripping DOF, m or rad (None for other causes).
+    pub sync_error_measured: Option<f64>,
+    /// For a sync trip: the rate de/dt of that sync error (difference of the tables' DOF velocity
+    /// estimates), m/s or rad/s (None for other causes).
+    pub sync_error_rate: Option<f64>,
 }
 
 impl Trip {
@@ -78,7 +90,7 @@ impl Trip {
             ActuatorStroke | ActuatorVelocity | ActuatorAcceleration => {
                 ACT_NAMES.get(ch).unwrap_or(&"?").to_string()
             }
-            DofPosition | DofVelocity | DofAcceleration | SyncError => {
+            DofPosition | DofVelocity | DofAcceleration | SyncError | SyncErrorPredicted => {
                 format!("dof.{}", DOF_NAMES.get(ch).unwrap_or(&"?"))
             }
             ChamberPressureLow | ChamberPressureHigh => {
@@ -104,7 +116,11 @@ impl std::fmt::Display for Trip {
             self.channel_name(),
             self.value,
             self.limit
-        )
+        )?;
+        if let (Some(e), Some(rate)) = (self.sync_error_measured, self.sync_error_rate) {
+            write!(f, " (measured {e:.6e}, rate {rate:.6e} /s)")?;
+        }
+        Ok(())
     }
 }
 
