@@ -124,6 +124,9 @@ pub fn metrics_text(doc: &RunReport) -> String {
         }
         s += &row("sync RMS".into(), arr(&v.metrics.sync.rms));
         s += &row("sync max".into(), arr(&v.metrics.sync.max));
+        if let Some(p) = &v.sync_predicted_max {
+            s += &row("sync predicted max".into(), arr(p));
+        }
         match &v.observer {
             Some(ObserverJson {
                 f_q_hz: Some(f),
@@ -153,6 +156,13 @@ pub fn metrics_text(doc: &RunReport) -> String {
                 t.report.trip.value,
                 t.report.trip.limit
             );
+            if let (Some(e), Some(rate)) = (t.report.trip.sync_error_measured, t.report.trip.sync_error_rate)
+            {
+                let _ = writeln!(
+                    s,
+                    "  sync error at the trip: measured {e:.4e}, rate {rate:.4e} /s (predicted = measured + rate x the interlock's sync response time)"
+                );
+            }
             let r = &t.report;
             s += &row("ramp sync max".into(), arr(&r.ramp_sync_error_max));
             s += &row("sync at trip".into(), arr(&r.trip_sync_error));

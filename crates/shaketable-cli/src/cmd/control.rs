@@ -256,6 +256,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let timing = loop_report.timing.with_link(&link);
     let ticks = sup.ticks();
     let pose_source = sup.pose_source();
+    let sync_predicted_max = sup.sync_predicted_max();
     let (recording, metrics, trip) = sup.finish();
     if !args.no_csv {
         report::write_recording_csv(&csv, &recording)?;
@@ -266,6 +267,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         metrics,
         wall_time_s: wall,
         trip,
+        sync_predicted_max,
     }];
     let doc = ControlReport {
         run: report_of(&scn, &runs, wall),

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
+use shaketable::experiment::metrics::DofValues;
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::rig::{RigTest, TestRig, map_tests};
@@ -71,6 +72,10 @@ pub struct VariantReport {
     pub trip: Option<TripJson>,
     /// The disturbance observer of a DOB variant (null for variants without one).
     pub observer: Option<ObserverJson>,
+    /// Largest predicted sync error |e + de/dt t_response| per DOF until the trip or the end,
+    /// m and rad (the interlock's `sync_predicted_peak`: the margin kept to the sync limit;
+    /// null without the interlocks).
+    pub sync_predicted_max: Option<DofValues>,
 }
 
 /// What a DOB variant's observer ran at.
@@ -128,6 +133,8 @@ pub struct VariantRun {
     pub wall_time_s: f64,
     /// The interlock trip, if any.
     pub trip: Option<TripReport>,
+    /// Largest predicted sync error per DOF (None without the interlocks).
+    pub sync_predicted_max: Option<DofValues>,
 }
 
 /// Run every variant of a loaded scenario on the simulated plant, all at once on the current
@@ -203,6 +210,7 @@ fn run_variant(
         metrics: run.metrics,
         wall_time_s: start.elapsed().as_secs_f64(),
         trip: run.trip,
+        sync_predicted_max: run.sync_predicted_max,
     })
 }
 
@@ -221,6 +229,7 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunRep
                 wall_time_s: r.wall_time_s,
                 trip: r.trip.map(TripJson::from),
                 observer: observer_choice(spec, &scn.params).map(ObserverJson::from),
+                sync_predicted_max: r.sync_predicted_max,
             })
             .collect(),
     }

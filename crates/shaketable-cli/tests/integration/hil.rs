@@ -476,6 +476,7 @@ fn valve_stuck_open_trips_within_10_ms() {
             TripCause::DofVelocity,
             TripCause::DofAcceleration,
             TripCause::SyncError,
+            TripCause::SyncErrorPredicted,
         ],
         AT_SAMPLE,
     );
