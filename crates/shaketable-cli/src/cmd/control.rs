@@ -28,7 +28,9 @@ use shaketable::experiment::supervised::{
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
-use shaketable_rt::{FixedRateLoop, LinkStats, LoopConfig, NetworkPlantConfig, RtError, TimingSummary};
+use shaketable_rt::{
+    FixedRateLoop, Freshness, LinkStats, LoopConfig, NetworkPlantConfig, RtError, TimingSummary,
+};
 
 use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
 use crate::link_args::LinkArgs;
@@ -79,8 +81,10 @@ pub struct Args {
     /// the same scenario and seed the metrics equal the real-time and offline runs'.
     #[arg(long)]
     pub lockstep: bool,
-    /// Disable the link and timing trips (link loss, late frames, overruns): for timing
-    /// measurements on a loaded host. Every other interlock stays on.
+    /// Disable the timing trips (late frames, overruns) and let the link-loss trip wait for
+    /// 1000 consecutive stale measurements (1 s at 1 kHz) instead of the interlock's 5: for
+    /// timing measurements on a loaded host. A plant that stops answering still trips
+    /// `link_loss` (ramp-down commanded, full report, exit 3); every other interlock stays on.
     #[arg(long)]
     pub no_timing_trips: bool,
     /// Do not write the CSV file.
@@ -90,6 +94,11 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
+
+/// Consecutive stale measurements after which `--no-timing-trips` trips `link_loss`: the network
+/// plant's own give-up count (`NetworkPlantConfig::default().fail_after_consecutive_stale`), 1 s
+/// without an answer at 1 kHz.
+const LOST_LINK_STALE_STEPS: u32 = 1_000;
 
 /// Default reply timeout in real time, µs: inside one 1 ms tick.
 const REALTIME_REPLY_TIMEOUT_US: u64 = 800;
@@ -114,6 +123,18 @@ pub struct ControlReport {
     pub warnings: Vec<String>,
     /// Controller periods run.
     pub ticks: usize,
+    /// After a trip, whether the ramp-down reached the plant (null without a trip).
+    pub ramp_link: Option<RampLink>,
+}
+
+/// The ramp-down's commands after a trip and the plant's answers to them.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct RampLink {
+    /// Controller periods after the trip tick: ramp commands sent.
+    pub ticks_commanded: usize,
+    /// Those answered by a fresh measurement: 0 when the plant never received the ramp (a dead
+    /// server or link), all of them on a healthy link.
+    pub ticks_answered: usize,
 }
 
 fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usize> {
@@ -150,7 +171,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .clone();
     let mut interlock = scn.spec.interlock.params(dt);
     if args.no_timing_trips {
-        interlock.max_consecutive_stale = u32::MAX;
+        // Stale ticks, late frames and overruns of a loaded host do not trip; a link silent for
+        // LOST_LINK_STALE_STEPS ticks is a lost plant, not a timing glitch, and trips.
+        interlock.max_consecutive_stale = LOST_LINK_STALE_STEPS;
         interlock.max_late_frames = u64::MAX;
         interlock.max_consecutive_overruns = u32::MAX;
     }
@@ -165,10 +188,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut sup = Supervised::new(controller, supervised_setup, dt).context("interlock parameters")?;
     // From here on SIGINT/SIGTERM is an operator's stop, not an abrupt end.
     crate::stop_signal::install()?;
-    // With the interlock's link-loss trip on, a dead link is the interlock's to handle: the
-    // network plant holds the last measurement and the ramp runs to its end (bounded by the
-    // ramp duration). Without it (--no-timing-trips) the plant gives up after 1000 stale steps.
-    let link_trip_on = (1..u32::MAX).contains(&interlock.max_consecutive_stale);
+    // A dead link is the interlock's to handle (after its stale count, 5 or, with
+    // --no-timing-trips, LOST_LINK_STALE_STEPS): the network plant holds the last measurement
+    // and the ramp runs to its end (bounded by the ramp duration). Only with the link-loss trip
+    // switched off in the scenario's limits (0) does the plant give up on its own.
+    let link_trip_on = interlock.max_consecutive_stale > 0;
     let mut net = args.link.open(
         args.plant.as_str(),
         NetworkPlantConfig {
@@ -211,6 +235,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         lockstep: args.lockstep,
     })
     .context("loop configuration")?;
+    let mut ramp_link = RampLink::default();
     let loop_report = if failure.is_some() {
         None
     } else {
@@ -221,7 +246,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if crate::stop_signal::requested() {
                 sup.request_stop();
             }
-            match sup.tick(&mut net, timing) {
+            let ramping = sup.is_tripped();
+            let status = sup.tick(&mut net, timing);
+            if ramping {
+                ramp_link.ticks_commanded += 1;
+                if net.freshness() == Freshness::Fresh {
+                    ramp_link.ticks_answered += 1;
+                }
+            }
+            match status {
                 Ok(TickStatus::Continue) => {
                     if sup.is_tripped() {
                         net.set_command_status(status::TRIPPED);
@@ -277,6 +310,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         link,
         warnings: loop_report.warnings,
         ticks,
+        ramp_link: trip.is_some().then_some(ramp_link),
     };
     report::write_run_report(&out, &scn, &runs, &doc.run)?;
     match args.format {
@@ -299,6 +333,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             match &doc.trip {
                 Some(t) => println!("interlock TRIPPED: {} ({})", t.report.trip, t.channel_name),
                 None => println!("interlock: no trip"),
+            }
+            if let Some(r) = &doc.ramp_link {
+                let reached = if r.ticks_answered == 0 {
+                    ": the plant did not answer, the ramp did not reach it"
+                } else {
+                    ""
+                };
+                println!(
+                    "ramp-down: {} ticks commanded, {} answered by the plant{reached}",
+                    r.ticks_commanded, r.ticks_answered
+                );
             }
             for w in &doc.warnings {
                 println!("warning: {w}");

@@ -1,7 +1,7 @@
 //! The link under attack and under loss, end to end with real processes: a rogue local socket
 //! cannot disturb a `control` run; SIGINT on `control` is an operator stop (ramp-down through the
 //! interlock, Shutdown to the server, full report, exit 3); a `kill -9`ed plant server trips link
-//! loss and the report is still written (exit 3).
+//! loss and the report is still written (exit 3), with `--no-timing-trips` too.
 //!
 //! Where the expected numbers come from: the rogue run is compared with the same lockstep run
 //! without the rogue (lockstep runs are deterministic: `hil::control_in_lockstep_equals_the_offline_run_exactly`);
@@ -290,24 +290,19 @@ fn a_second_sigint_ends_control_at_once() {
     server.wait().unwrap();
 }
 
-#[test]
-fn a_killed_plant_server_trips_link_loss_and_the_report_is_still_written() {
+/// `control` against a plant server that is `kill -9`ed 300 ms into a 30 s run, with `extra`
+/// flags: the exit status must be 3 with a `link_loss` trip after `stale_limit` stale ticks, the
+/// ramp commanded to its end and recorded as unanswered, and the full report written.
+fn killed_plant_server_case(name: &str, extra: &[&str], stale_limit: u32) {
     let (mut server, _stdout, addr) = plant_server();
-    let out = out_dir("kill9");
-    // A short reply timeout so a stale tick costs at most 20 ms even if no ICMP error comes
-    // back; a 50 ms ramp to nobody.
+    let out = out_dir(name);
+    // A short reply timeout so a stale tick costs little even if no ICMP error comes back; a
+    // 50 ms ramp to nobody.
     let mut cmd = Command::new(BIN);
     cmd.args(["control", "--plant", &addr, "--lockstep", "--format", "json"])
-        .args([
-            "--duration",
-            "30",
-            "--ramp",
-            "0.05",
-            "--reply-timeout-us",
-            "20000",
-            "--out",
-        ])
+        .args(["--duration", "30", "--ramp", "0.05", "--out"])
         .arg(&out)
+        .args(extra)
         .arg(scenario())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
@@ -326,21 +321,26 @@ fn a_killed_plant_server_trips_link_loss_and_the_report_is_still_written() {
     let doc = json_of(&done.stdout);
     let trip = &doc["trip"];
     assert_eq!(trip["cause"], "link_loss", "{trip}");
-    let limit = InterlockParams::paper_defaults(1e-3).max_consecutive_stale;
     assert_eq!(
         trip["value"],
-        f64::from(limit),
+        f64::from(stale_limit),
         "tripped on the configured stale count"
     );
     assert!(
         trip["rest_time_s"].is_number(),
         "the ramp was commanded to its end"
     );
-    // Every tick from the loss on is stale: the trip's count, then the 50 ms ramp.
+    // Every tick from the loss on is stale: the trip's count, then the 50 ms ramp, in one run
+    // (a late answer before the kill, on a loaded host with a short timeout, adds to the total).
     let link = &doc["link"];
     let stale = link["stale_steps"].as_u64().unwrap();
-    assert_eq!(stale, link["max_consecutive_stale"].as_u64().unwrap());
-    assert!(stale >= u64::from(limit) + 50, "{link}");
+    let run = link["max_consecutive_stale"].as_u64().unwrap();
+    assert!(run >= u64::from(stale_limit) + 50, "{link}");
+    assert!(stale >= run, "{link}");
+    // The report says the ramp did not reach the plant: 50 ms = 50 ramp ticks, none answered.
+    let ramp = &doc["ramp_link"];
+    assert!(ramp["ticks_commanded"].as_u64().unwrap() >= 50, "{ramp}");
+    assert_eq!(ramp["ticks_answered"], 0, "{ramp}");
     assert!(
         !doc["variants"][0]["tracking"].as_array().unwrap().is_empty(),
         "metrics up to the loss"
@@ -348,6 +348,27 @@ fn a_killed_plant_server_trips_link_loss_and_the_report_is_still_written() {
     assert!(out.join("report.md").exists());
     let csv = std::fs::read_to_string(out.join("asmc.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, doc["ticks"].as_u64().unwrap() + 1);
+}
+
+#[test]
+fn a_killed_plant_server_trips_link_loss_and_the_report_is_still_written() {
+    killed_plant_server_case(
+        "kill9",
+        &["--reply-timeout-us", "20000"],
+        InterlockParams::paper_defaults(1e-3).max_consecutive_stale,
+    );
+}
+
+/// With `--no-timing-trips` the link-loss trip waits for 1000 stale ticks (`control`'s
+/// `LOST_LINK_STALE_STEPS`, the network plant's own give-up count) and then ends the run as any
+/// other loss of the plant. 2 ms per stale tick at most: the 1000 ticks take 2 s or less.
+#[test]
+fn a_killed_plant_server_trips_link_loss_without_timing_trips_too() {
+    killed_plant_server_case(
+        "kill9-no-timing",
+        &["--reply-timeout-us", "2000", "--no-timing-trips"],
+        1000,
+    );
 }
 
 #[test]
