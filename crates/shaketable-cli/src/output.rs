@@ -50,6 +50,8 @@ pub struct VariantsTripped {
     pub variants: usize,
     /// Their names, comma-separated.
     pub names: String,
+    /// Variants not run because the operator stopped the run before they started, by name.
+    pub not_run: Vec<String>,
 }
 
 impl std::fmt::Display for VariantsTripped {
@@ -58,7 +60,15 @@ impl std::fmt::Display for VariantsTripped {
             f,
             "{} of {} variant(s) tripped the safety interlocks (report complete): {}",
             self.tripped, self.variants, self.names
-        )
+        )?;
+        if !self.not_run.is_empty() {
+            write!(
+                f,
+                "; not run (stopped by the operator): {}",
+                self.not_run.join(", ")
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -67,7 +77,16 @@ impl std::error::Error for VariantsTripped {}
 impl VariantsTripped {
     /// `Err(VariantsTripped)` when any of `(name, tripped)` tripped, else `Ok(())`.
     pub fn check<'a>(runs: impl IntoIterator<Item = (&'a str, bool)>) -> anyhow::Result<()> {
-        let mut variants = 0;
+        Self::check_with_not_run(runs, &[])
+    }
+
+    /// As [`VariantsTripped::check`], with the variants an operator's stop kept from starting
+    /// (`not_run`, counted among the variants): any of them also makes it an `Err`.
+    pub fn check_with_not_run<'a>(
+        runs: impl IntoIterator<Item = (&'a str, bool)>,
+        not_run: &[String],
+    ) -> anyhow::Result<()> {
+        let mut variants = not_run.len();
         let mut names = Vec::new();
         for (name, tripped) in runs {
             variants += 1;
@@ -75,13 +94,14 @@ impl VariantsTripped {
                 names.push(name);
             }
         }
-        if names.is_empty() {
+        if names.is_empty() && not_run.is_empty() {
             return Ok(());
         }
         Err(VariantsTripped {
             tripped: names.len(),
             variants,
             names: names.join(", "),
+            not_run: not_run.to_vec(),
         }
         .into())
     }

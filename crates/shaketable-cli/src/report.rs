@@ -191,6 +191,13 @@ pub fn metrics_text(doc: &RunReport) -> String {
             f.vertical_inner_max_n
         );
     }
+    for n in &doc.not_run {
+        let _ = writeln!(
+            s,
+            "\n[{}]\n  NOT RUN: stopped by the operator before it started",
+            n.name
+        );
+    }
     s
 }
 

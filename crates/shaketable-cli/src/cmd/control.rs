@@ -303,7 +303,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sync_predicted_max,
     }];
     let doc = ControlReport {
-        run: report_of(&scn, &runs, wall),
+        run: report_of(&scn, &runs, &[], wall),
         timing,
         trip: trip.map(TripJson::from),
         pose_source,

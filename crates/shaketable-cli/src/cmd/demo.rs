@@ -496,9 +496,11 @@ fn experiment_step(
     )?;
     let t0 = Instant::now();
     // No bar per experiment: the experiments run at once.
-    let runs =
-        run_scenario(&scn, Supervision::Interlocks, true).with_context(|| format!("experiment {}", e.key))?;
-    let rd = report_of(&scn, &runs, t0.elapsed().as_secs_f64());
+    // On the demo's identical simulated rigs every variant runs (none is left out by a stop).
+    let runs = run_scenario(&scn, Supervision::Interlocks, true)
+        .with_context(|| format!("experiment {}", e.key))?
+        .runs;
+    let rd = report_of(&scn, &runs, &[], t0.elapsed().as_secs_f64());
     let dir = args.out.join(e.key);
     ensure_dir(&dir)?;
     report::write_run_report(&dir, &scn, &runs, &rd)?;

@@ -11,7 +11,7 @@ use shaketable::experiment::metrics::DofValues;
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::rig::{RigTest, TestRig, map_tests};
-use shaketable::experiment::runner::RunMetrics;
+use shaketable::experiment::runner::{RunError, RunMetrics};
 use shaketable::experiment::supervised::TripReport;
 use shaketable::experiment::variant::{observer_choice, setup_for};
 
@@ -59,6 +59,25 @@ pub struct RunReport {
     pub simulated_time_s: f64,
     pub wall_time_s: f64,
     pub variants: Vec<VariantReport>,
+    /// Variants that did not run (an operator's stop on a rig came before they started), in
+    /// the scenario's order; empty when every variant ran.
+    pub not_run: Vec<NotRunJson>,
+}
+
+/// A variant that did not run.
+#[derive(Debug, Clone, Serialize)]
+pub struct NotRunJson {
+    pub name: String,
+    /// Why: `stopped_by_operator`.
+    pub reason: &'static str,
+}
+
+/// The variants of a scenario's run: those that ran (in the scenario's order) and those an
+/// operator's stop on a rig kept from starting.
+pub struct ScenarioRuns {
+    pub runs: Vec<VariantRun>,
+    /// Names of the variants not run, in the scenario's order.
+    pub not_run: Vec<String>,
 }
 
 /// One variant's metrics.
@@ -144,7 +163,7 @@ pub fn run_scenario(
     scn: &LoadedScenario,
     supervision: Supervision,
     quiet: bool,
-) -> anyhow::Result<Vec<VariantRun>> {
+) -> anyhow::Result<ScenarioRuns> {
     let rig = RigArgs::default().open(
         &scn.plant,
         scn.spec.interlock.params(scn.plant.period),
@@ -157,18 +176,16 @@ pub fn run_scenario(
 /// Run every variant of a loaded scenario on `rig`; the results are in the scenario's order.
 /// On identical simulated rigs the variants run at once, each on its own plant built from the
 /// scenario's seed, so they do not depend on the thread count; on one rig one after the other.
-/// A variant that fails (or panics) fails the whole, naming the first such variant.
-pub fn run_scenario_on(
-    scn: &LoadedScenario,
-    rig: &dyn TestRig,
-    quiet: bool,
-) -> anyhow::Result<Vec<VariantRun>> {
+/// A variant that fails (or panics) fails the whole, naming the first such variant. After an
+/// operator's stop on a rig the variants completed and the one stopped (ramped down, with its
+/// `operator_stop` trip) are kept and those not started are listed as not run.
+pub fn run_scenario_on(scn: &LoadedScenario, rig: &dyn TestRig, quiet: bool) -> anyhow::Result<ScenarioRuns> {
     let n = scn.reference.len();
     let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
     let bar = progress::bar((n * scn.spec.variants.len()) as u64, &scn.spec.name, quiet);
     let tick = |_: usize| bar.inc(1000);
     let variants: Vec<usize> = (0..scn.spec.variants.len()).collect();
-    let runs: Vec<anyhow::Result<VariantRun>> = map_tests(rig, &variants, |&v| {
+    let runs: Vec<anyhow::Result<Option<VariantRun>>> = map_tests(rig, &variants, |&v| {
         catch_unwind(AssertUnwindSafe(|| run_variant(scn, rig, v, skip, &tick))).unwrap_or_else(|_| {
             Err(anyhow::anyhow!(
                 "variant `{}`: the simulation panicked",
@@ -177,7 +194,17 @@ pub fn run_scenario_on(
         })
     });
     bar.finish_and_clear();
-    runs.into_iter().collect()
+    let mut done = ScenarioRuns {
+        runs: Vec::new(),
+        not_run: Vec::new(),
+    };
+    for (run, spec) in runs.into_iter().zip(&scn.spec.variants) {
+        match run? {
+            Some(r) => done.runs.push(r),
+            None => done.not_run.push(spec.name.clone()),
+        }
+    }
+    Ok(done)
 }
 
 fn run_variant(
@@ -186,7 +213,7 @@ fn run_variant(
     v: usize,
     skip: usize,
     progress: &(dyn Fn(usize) + Sync),
-) -> anyhow::Result<VariantRun> {
+) -> anyhow::Result<Option<VariantRun>> {
     let spec = &scn.spec.variants[v];
     let start = Instant::now();
     if observer_choice(spec, &scn.params) == Some(ObserverChoice::LeftOut) {
@@ -196,40 +223,55 @@ fn run_variant(
         );
     }
     let setup = setup_for(spec, &scn.params, rig.tables(), scn.tracked)?;
-    let run = rig
-        .play(RigTest {
-            record_every: scn.record_every,
-            progress: Some(progress),
-            table_offsets: scn.table_offsets.as_deref(),
-            ..RigTest::new(&setup, &scn.reference, skip)
-        })
-        .with_context(|| format!("variant `{}`", spec.name))?;
-    Ok(VariantRun {
+    let played = rig.play(RigTest {
+        record_every: scn.record_every,
+        progress: Some(progress),
+        table_offsets: scn.table_offsets.as_deref(),
+        ..RigTest::new(&setup, &scn.reference, skip)
+    });
+    // The operator stopped the run before this variant started: nothing moved, no result.
+    if matches!(played, Err(RunError::Stopped)) {
+        return Ok(None);
+    }
+    let run = played.with_context(|| format!("variant `{}`", spec.name))?;
+    Ok(Some(VariantRun {
         name: spec.name.clone(),
         recording: run.recording,
         metrics: run.metrics,
         wall_time_s: start.elapsed().as_secs_f64(),
         trip: run.trip,
         sync_predicted_max: run.sync_predicted_max,
-    })
+    }))
 }
 
-/// Build the JSON report of a set of runs.
-pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], wall: f64) -> RunReport {
+/// Build the JSON report of a set of runs (`not_run`: names of the variants that did not run).
+pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], not_run: &[String], wall: f64) -> RunReport {
     RunReport {
         scenario: scn.spec.name.clone(),
         simulated_time_s: scn.reference.len() as f64 * scn.plant.period,
         wall_time_s: wall,
         variants: runs
             .iter()
-            .zip(&scn.spec.variants)
-            .map(|(r, spec)| VariantReport {
+            .map(|r| VariantReport {
                 name: r.name.clone(),
                 metrics: r.metrics.clone(),
                 wall_time_s: r.wall_time_s,
                 trip: r.trip.map(TripJson::from),
-                observer: observer_choice(spec, &scn.params).map(ObserverJson::from),
+                observer: scn
+                    .spec
+                    .variants
+                    .iter()
+                    .find(|spec| spec.name == r.name)
+                    .and_then(|spec| observer_choice(spec, &scn.params))
+                    .map(ObserverJson::from),
                 sync_predicted_max: r.sync_predicted_max,
+            })
+            .collect(),
+        not_run: not_run
+            .iter()
+            .map(|name| NotRunJson {
+                name: name.clone(),
+                reason: "stopped_by_operator",
             })
             .collect(),
     }
@@ -277,14 +319,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         !args.no_interlocks,
         false,
     )?;
-    let runs = pool.install(|| run_scenario_on(&scn, &*rig, args.quiet))?;
+    let ScenarioRuns { runs, not_run } = pool.install(|| run_scenario_on(&scn, &*rig, args.quiet))?;
     let wall = start.elapsed().as_secs_f64();
     if !args.no_csv {
         for r in &runs {
             report::write_recording_csv(&out.join(format!("{}.csv", report::slug(&r.name))), &r.recording)?;
         }
     }
-    let doc = report_of(&scn, &runs, wall);
+    let doc = report_of(&scn, &runs, &not_run, wall);
     report::write_run_report(&out, &scn, &runs, &doc)?;
     match args.format {
         Format::Json => print_json(&doc)?,
@@ -294,5 +336,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("wrote {}", out.display());
         }
     }
-    VariantsTripped::check(runs.iter().map(|r| (r.name.as_str(), r.trip.is_some())))
+    VariantsTripped::check_with_not_run(runs.iter().map(|r| (r.name.as_str(), r.trip.is_some())), &not_run)
 }

@@ -74,3 +74,121 @@ fn sigint_on_run_stops_every_variant_with_a_ramp_and_writes_the_report() {
     );
     assert!(out.join("report.md").exists());
 }
+
+/// `run --sequential --format json` of paper-sync-random (none, SMC, ASMC one after the other on
+/// one plant) for `duration` simulated seconds, started.
+fn sequential_run(duration: f64, out: &std::path::Path) -> std::process::Child {
+    let scenario =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/paper-sync-random.toml");
+    Command::new(BIN)
+        .args([
+            "run",
+            "--sequential",
+            "--no-csv",
+            "-q",
+            "--format",
+            "json",
+            "--duration",
+        ])
+        .arg(format!("{duration}"))
+        .arg("--out")
+        .arg(out)
+        .arg(&scenario)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Wall time of one variant per simulated second on this machine and build, now: the largest
+/// of the three `wall_time_s` of a 100 s sequential run.
+fn wall_per_simulated_second(out: &std::path::Path) -> f64 {
+    let calibration = sequential_run(100.0, out).wait_with_output().unwrap();
+    assert_eq!(calibration.status.code(), Some(0));
+    let doc: Value = serde_json::from_slice(&calibration.stdout).unwrap();
+    doc["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["wall_time_s"].as_f64().unwrap())
+        .fold(0.0, f64::max)
+        / 100.0
+}
+
+#[test]
+fn sigint_on_a_sequential_run_keeps_the_completed_variants_and_lists_those_not_run() {
+    let out = std::env::temp_dir().join(format!("shaketable-seq-stop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    // The signal is meant for the middle of the second variant; the load of the machine (other
+    // tests) may shift it into the first or the third, so a few attempts, each calibrated anew.
+    // Whatever the landing, the report holds the variants completed, then the one stopped, and
+    // lists the rest as not run.
+    for attempt in 0..4 {
+        let per_second = wall_per_simulated_second(&out);
+        // Variants of 2 s wall each; the signal at 3 s lands in the second one as long as a
+        // variant takes between 1.5 s and 3 s.
+        let duration = (2.0 / per_second).clamp(100.0, 20_000.0);
+        let variant_wall = duration * per_second;
+        let child = sequential_run(duration, &out);
+        std::thread::sleep(Duration::from_secs_f64(1.5 * variant_wall));
+        // SAFETY: plain kill(2) on our own child's pid.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+        let done = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        let doc: Value = serde_json::from_slice(&done.stdout).unwrap_or_else(|e| panic!("{e}: {stderr}"));
+        let variants = doc["variants"].as_array().unwrap();
+        let not_run = doc["not_run"].as_array().unwrap();
+        assert_eq!(variants.len() + not_run.len(), 3, "{doc}");
+        let stopped = variants
+            .iter()
+            .position(|v| v["trip"]["cause"] == "operator_stop");
+        // Completed variants (no trip) first, the stopped one last, nothing after a stop.
+        for (i, v) in variants.iter().enumerate() {
+            if Some(i) != stopped {
+                assert!(v["trip"].is_null(), "{}", v);
+            }
+        }
+        if let Some(i) = stopped {
+            assert_eq!(i, variants.len() - 1, "{doc}");
+        }
+        let ended_early = stopped.is_some() || !not_run.is_empty();
+        assert_eq!(
+            done.status.code(),
+            Some(if ended_early { 3 } else { 0 }),
+            "{stderr}"
+        );
+        let names: Vec<&str> = variants.iter().map(|v| v["name"].as_str().unwrap()).collect();
+        if names != ["none", "SMC"] || stopped != Some(1) {
+            eprintln!(
+                "attempt {attempt}: the signal at {:.2} s landed elsewhere: ran {names:?}, not run {not_run:?}",
+                1.5 * variant_wall
+            );
+            continue;
+        }
+        // Variant 1 completed: metrics over the whole run.
+        assert!(variants[0]["sync"]["rms"]["z"].as_f64().unwrap() > 0.0);
+        // Variant 2 stopped mid-run: operator_stop, ramped down to rest, metrics up to the stop.
+        let trip = &variants[1]["trip"];
+        let (t0, rest) = (
+            trip["time_s"].as_f64().unwrap(),
+            trip["rest_time_s"].as_f64().unwrap(),
+        );
+        assert!(
+            t0 > 0.0 && t0 < duration && rest > t0,
+            "stop at {t0} s, rest at {rest} s"
+        );
+        assert!(variants[1]["sync"]["rms"]["z"].as_f64().unwrap() > 0.0);
+        // Variant 3 never started.
+        assert_eq!(not_run.len(), 1, "{doc}");
+        assert_eq!(not_run[0]["name"], "ASMC", "{doc}");
+        assert_eq!(not_run[0]["reason"], "stopped_by_operator");
+        assert!(
+            stderr.contains("not run (stopped by the operator): ASMC"),
+            "{stderr}"
+        );
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(report.contains("NOT RUN: stopped by the operator"), "{report}");
+        return;
+    }
+    panic!("in 4 attempts the signal never landed in the second variant");
+}

@@ -553,10 +553,17 @@ where
                 measurements: last,
                 pose,
             };
+            let stopped = self.stop.is_some_and(|requested| requested());
             match run.trip {
                 None => {
                     state.holding = Some(holding);
                     break;
+                }
+                // The operator's stop came while coming to rest (that rest ramped down): the
+                // test does not start.
+                Some(_) if stopped => {
+                    state.holding = Some(holding);
+                    return Err(RunError::Stopped);
                 }
                 Some(trip) if attempt >= REST_ATTEMPTS => {
                     return Err(RunError::Loop(format!(
@@ -567,6 +574,10 @@ where
                 }
                 Some(_) => state.holding = Some(holding),
             }
+        }
+        // A stop during the last rest that let it finish: the test does not start either.
+        if self.stop.is_some_and(|requested| requested()) {
+            return Err(RunError::Stopped);
         }
         let mut controller = controller_of(&test)?;
         let resume = state.holding.take().map(|h| {
