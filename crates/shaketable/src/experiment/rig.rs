@@ -90,6 +90,9 @@ pub struct RigRun {
     pub metrics: RunMetrics,
     /// The interlock trip (the test then ended with the synchronized ramp-down).
     pub trip: Option<TripReport>,
+    /// Largest predicted sync error per DOF until the trip or the end
+    /// ([`Supervised::sync_predicted_max`]): the margin to the sync limit. None unsupervised.
+    pub sync_predicted_max: Option<super::metrics::DofValues>,
 }
 
 /// The interlock every test of a rig runs under.
@@ -275,12 +278,14 @@ where
         return Err(run_error(e));
     }
     let last = sup.measurements().to_vec();
+    let sync_predicted_max = sup.sync_predicted_max();
     let (recording, metrics, trip) = sup.finish();
     Ok((
         RigRun {
             recording,
             metrics,
             trip,
+            sync_predicted_max,
         },
         last,
     ))
@@ -548,10 +553,17 @@ where
                 measurements: last,
                 pose,
             };
+            let stopped = self.stop.is_some_and(|requested| requested());
             match run.trip {
                 None => {
                     state.holding = Some(holding);
                     break;
+                }
+                // The operator's stop came while coming to rest (that rest ramped down): the
+                // test does not start.
+                Some(_) if stopped => {
+                    state.holding = Some(holding);
+                    return Err(RunError::Stopped);
                 }
                 Some(trip) if attempt >= REST_ATTEMPTS => {
                     return Err(RunError::Loop(format!(
@@ -562,6 +574,10 @@ where
                 }
                 Some(_) => state.holding = Some(holding),
             }
+        }
+        // A stop during the last rest that let it finish: the test does not start either.
+        if self.stop.is_some_and(|requested| requested()) {
+            return Err(RunError::Stopped);
         }
         let mut controller = controller_of(&test)?;
         let resume = state.holding.take().map(|h| {
