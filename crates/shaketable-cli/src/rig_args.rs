@@ -50,6 +50,9 @@ pub struct RigArgs {
     /// gain design. Default: the scenario's simulated plant's own description.
     #[arg(long, value_name = "FILE", requires = "plant")]
     pub rig: Option<PathBuf>,
+    /// With --plant: the link's shared key (as `control` and `plant-server` take it).
+    #[command(flatten)]
+    pub link: crate::link_args::LinkArgs,
 }
 
 /// A rig file: one `[[table]]` per table.
@@ -108,6 +111,10 @@ impl RigArgs {
         // after; a second signal ends the process at once.
         crate::stop_signal::install()?;
         let stop = crate::stop_signal::requested;
+        let key = self.link.key()?;
+        if key.is_some() && self.plant.is_none() {
+            anyhow::bail!("--link-key-file / --link-key-env: a link key is for --plant HOST:PORT");
+        }
         if let Some(addr) = &self.plant {
             let tables = self.tables(plant)?;
             let timeout = if self.lockstep {
@@ -121,10 +128,15 @@ impl RigArgs {
                     num_tables: tables.len(),
                     reply_timeout: Duration::from_micros(timeout),
                     want_truth: true,
+                    key,
                     ..NetworkPlantConfig::default()
                 },
             )
-            .with_context(|| format!("cannot reach the plant at {addr}"))?;
+            .with_context(|| {
+                format!(
+                    "cannot reach the plant at {addr} (with a keyed server: the same link key at both ends)"
+                )
+            })?;
             let dt = tables[0].period_s;
             if (net.period() - dt).abs() > 1e-12 * dt {
                 anyhow::bail!(

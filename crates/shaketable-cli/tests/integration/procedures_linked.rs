@@ -193,6 +193,101 @@ fn a_run_over_the_link_equals_the_run_on_one_simulated_plant() {
 }
 
 #[test]
+fn a_procedure_reaches_a_keyed_plant_server_with_the_same_key_only() {
+    // A plant server with a link key answers only frames that carry its HMAC: `run --plant`
+    // with the same key (here from an environment variable, as a lab keeps it off the command
+    // line) gives the run of a loopback server without one (the previous test's reference, the
+    // offline sequential run); without the key or with another one it cannot reach the plant.
+    let scenario = example("paper-sync-random.toml");
+    let s = scenario.to_str().unwrap();
+    let key = "a-lab-link-key-of-32-characters!";
+    let mut server = Command::new(BIN)
+        .args([
+            "plant-server",
+            "--bind",
+            "127.0.0.1:0",
+            "--idle-timeout",
+            "5",
+            "--link-key-env",
+            "SHAKETABLE_TEST_KEY",
+        ])
+        .arg(&scenario)
+        .env("SHAKETABLE_TEST_KEY", key)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("address line")
+        .to_string();
+    let args = |out: &str| {
+        vec![
+            "run".to_string(),
+            s.to_string(),
+            "--plant".into(),
+            addr.clone(),
+            "--lockstep".into(),
+            "--link-key-env".into(),
+            "SHAKETABLE_TEST_KEY".into(),
+            "--duration".into(),
+            "2".into(),
+            "--no-csv".into(),
+            "-q".into(),
+            "--format".into(),
+            "json".into(),
+            "--out".into(),
+            tmp(out).to_str().unwrap().to_string(),
+        ]
+    };
+    let wrong = Command::new(BIN)
+        .args(args("run-keyed-wrong"))
+        .env("SHAKETABLE_TEST_KEY", "another-key-of-32-characters-!!!")
+        .output()
+        .unwrap();
+    assert_eq!(wrong.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("cannot reach the plant"));
+    let linked: Value = serde_json::from_slice(&ok(Command::new(BIN)
+        .args(args("run-keyed"))
+        .env("SHAKETABLE_TEST_KEY", key)
+        .output()
+        .unwrap()))
+    .unwrap();
+    server.kill().ok();
+    let out = tmp("run-keyed-offline");
+    let offline: Value = serde_json::from_slice(&shaketable(
+        &[
+            "run",
+            s,
+            "--sequential",
+            "--duration",
+            "2",
+            "--no-csv",
+            "-q",
+            "--format",
+            "json",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    ))
+    .unwrap();
+    for (a, b) in linked["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(offline["variants"].as_array().unwrap())
+    {
+        assert_eq!(a["sync"], b["sync"]);
+        assert_eq!(a["tracking"], b["tracking"]);
+    }
+}
+
+#[test]
 fn valve_tuning_over_the_link_equals_the_offline_tuning() {
     // The server's valve bench runs the valves of the scenario's plant (its seed's spreads and
     // null biases); the offline bench the same valves in-process.
