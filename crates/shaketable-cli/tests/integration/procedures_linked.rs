@@ -258,6 +258,7 @@ fn a_procedure_reaches_a_keyed_plant_server_with_the_same_key_only() {
         .unwrap()))
     .unwrap();
     server.kill().ok();
+    server.wait().ok();
     let out = tmp("run-keyed-offline");
     let offline: Value = serde_json::from_slice(&shaketable(
         &[
