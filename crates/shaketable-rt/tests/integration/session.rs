@@ -247,6 +247,51 @@ fn a_second_controller_is_refused_while_the_session_is_live_and_admitted_after()
 }
 
 #[test]
+fn frames_replayed_from_an_ended_session_are_dropped_and_never_step_the_plant() {
+    // A recording of a real session's Command frames (the right socket, the right sequence
+    // numbers, valid CRCs) replayed after the session was taken over by a new controller: the
+    // new session's id differs, so every replayed frame is foreign, dropped, unanswered, and
+    // the plant steps only for the live controller.
+    let (addr, server) = server_with(ServerConfig {
+        idle_timeout: Duration::from_secs(5),
+        session_takeover: Duration::from_millis(200),
+        ..Default::default()
+    });
+    let (sock, old) = raw_session(addr);
+    let recorded: Vec<Vec<u8>> = (1..=5).map(|seq| frame(FrameKind::Command, old, seq)).collect();
+    for f in &recorded {
+        sock.send(f).unwrap();
+        assert!(
+            recv(&sock, Duration::from_millis(200)).is_some(),
+            "the live session is answered"
+        );
+    }
+    std::thread::sleep(Duration::from_millis(250));
+    let mut live = NetworkPlant::connect(addr, NetworkPlantConfig::default()).unwrap();
+    assert_ne!(live.session_id(), old);
+    let mut m = [TableMeasurement::default(); 2];
+    for f in &recorded {
+        sock.send(f).unwrap();
+        assert_eq!(
+            recv(&sock, Duration::from_millis(100)),
+            None,
+            "a replayed frame is never answered"
+        );
+        live.step(&[TableCommand::default(); 2], &mut m).unwrap();
+    }
+    live.shutdown().unwrap();
+    let summary = server.join().unwrap();
+    assert_eq!(
+        summary.steps,
+        5 + 5,
+        "the old session's 5 live steps and the new one's 5"
+    );
+    // Counted as foreign: the old session's socket is no longer the session's peer.
+    assert_eq!(summary.link.frames_foreign, 5, "{:?}", summary.link);
+    assert_eq!(summary.link.frames_rejected, 5, "{:?}", summary.link);
+}
+
+#[test]
 fn a_keyed_link_runs_and_drops_frames_without_the_key_or_with_another() {
     let key = LinkKey::new(b"the shared key of this test link").unwrap();
     let (addr, server) = server_with(ServerConfig {
