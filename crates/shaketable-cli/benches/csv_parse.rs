@@ -1,6 +1,6 @@
 //! Benchmark: reading a 60 000-row, 3-column CSV (`t,u,y` at 1 kHz, every value in full
 //! round-trip precision, like the file `tools/golden/frf_speed.py` writes for `frf`).
-//! Run: `cargo bench -p shaketable-cli --bench csv_parse`.
+//! Run: `cargo bench -p shaketable-cli --features bench --bench csv_parse`.
 
 use std::hint::black_box;
 

@@ -2,7 +2,7 @@
 //! responses without synchronization control, and the synchronization errors they cause.
 //!
 //! ```text
-//! cargo run --release -p shaketable-cli --example fig17 -- [--out DIR] [--seed N] [--extra FILE.toml]
+//! cargo run --release -p shaketable-cli --features examples --example fig17 -- [--out DIR] [--seed N] [--extra FILE.toml]
 //! ```
 //! 1. Random ±1 mm 0.1-100 Hz on z, both tables, base loop only (TVC + IFS + GBC, gains from
 //!    `BaseLoopParams::designed` on `MultiTablePlant::describe_table`): Welch H1 (1024-sample Hann segments) of reference ->

@@ -1,5 +1,5 @@
 //! Benchmarks: frame encode/decode of a dual-table frame, one interlock check of two tables.
-//! Run: `cargo bench -p shaketable-rt --bench rt`.
+//! Run: `cargo bench -p shaketable-rt --features bench --bench rt`.
 
 use std::hint::black_box;
 

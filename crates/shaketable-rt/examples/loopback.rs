@@ -3,7 +3,7 @@
 //! summary as JSON (the contract keys of `TimingSummary`) plus link counters.
 //!
 //! ```text
-//! cargo run --release -p shaketable-rt --example loopback -- [SECONDS] [RATE_HZ] [--rt PRIO] [--cpu N]
+//! cargo run --release -p shaketable-rt --features examples --example loopback -- [SECONDS] [RATE_HZ] [--rt PRIO] [--cpu N]
 //! ```
 //!
 //! The plant is the lag fixture of the tests (`tests/common/mod.rs`): this measures the loop and

@@ -1,5 +1,5 @@
 //! Benchmarks: response spectrum of El Centro over 300 periods, and a Welch FRF of 60 s at 1 kHz.
-//! Run: `cargo bench -p shaketable --bench analysis`.
+//! Run: `cargo bench -p shaketable --features bench --bench analysis`.
 
 use std::hint::black_box;
 

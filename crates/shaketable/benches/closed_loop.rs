@@ -2,7 +2,7 @@
 //! variants on the simulated dual table with the tuned gains of `examples/sync-params.toml`
 //! (gain design from the plant's description, plant construction, controller build, 2 s at
 //! 1 kHz under the Fig. 9 controller, recording, metrics).
-//! `cargo bench -p shaketable --bench closed_loop`
+//! `cargo bench -p shaketable --features bench --bench closed_loop`
 //!
 //! Criterion's time per iteration over 2 simulated seconds gives the real-time factor of one core:
 //! `x real time = 2 s / time`.

@@ -1,5 +1,5 @@
 //! Simulated seconds per wall-clock second of the default dual-table plant with specimen.
-//! `cargo bench -p shaketable --bench plant`; one iteration = 1 simulated second (1000 periods).
+//! `cargo bench -p shaketable --features bench --bench plant`; one iteration = 1 simulated second (1000 periods).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::Plant;

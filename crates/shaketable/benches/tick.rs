@@ -2,7 +2,7 @@
 //! loop (TVC, H_f, IFS, GBC), the ASMC cross-coupled sync law, on z the preview ZPETC inverse of
 //! the paper's identified models (eq 43: G_d for table 1, G_d2 for table 2) behind the DOB
 //! (eq 37 Q filter, f_q = 48 Hz), then `SafetySupervisor::check` on every limit.
-//! `cargo bench -p shaketable --bench tick`
+//! `cargo bench -p shaketable --features bench --bench tick`
 //!
 //! Measurements come from the real plant: the plant is run under the same controller for 0.5 s
 //! first and every timed tick sees one of those recorded measurements (the plant itself is not

@@ -1,7 +1,7 @@
 //! Base-loop tuning bench on the default dual-table plant: step overshoot per DOF and the Z FRF
 //! (reference -> true pose, Welch H1) against the paper's G_d (eq 43).
 //!
-//! `cargo run --release -p shaketable --example base_tuning -- [pair_hz] [damping] [delta_p]`
+//! `cargo run --release -p shaketable --features examples --example base_tuning -- [pair_hz] [damping] [delta_p]`
 use shaketable::Plant;
 use shaketable::analysis::frf::welch_h1;
 use shaketable::control::base::BaseLoopParams;

@@ -1,5 +1,5 @@
 //! Commission the default dual table and play the paper's tracking comparisons (Table 6,
-//! Fig. 24): `cargo run --release -p shaketable --example commission_tracking [sine|random|both]`.
+//! Fig. 24): `cargo run --release -p shaketable --features examples --example commission_tracking [sine|random|both]`.
 
 use shaketable::control::base::BaseLoopParams;
 use shaketable::control::dof_state::DofState;

@@ -1,6 +1,6 @@
 //! Run the plant benchmark's scenario (dual table + specimen, per-actuator P loop on a 5 Hz
 //! sine, as `benches/plant.rs`) for N simulated seconds, for instruction counts:
-//! `cargo build --release -p shaketable --example plant_speed &&
+//! `cargo build --release -p shaketable --features examples --example plant_speed &&
 //!  valgrind --tool=cachegrind --cache-sim=no target/release/examples/plant_speed 15`
 //! (or `perf stat -e instructions`). Prints the wall-time speed and a checksum of the final state.
 

@@ -25,7 +25,7 @@
 //!    `S = 1 - e^{j φ_excess} z^-1 F` from measured data; scan w_q and n under a sensitivity
 //!    peak `max |S| <= 2` (6 dB, the margin of any lab loop).
 //!
-//! `cargo run --release -p shaketable --example sync_loop -- SCENARIO.toml [DOF=2] [--csv DIR]`
+//! `cargo run --release -p shaketable --features examples --example sync_loop -- SCENARIO.toml [DOF=2] [--csv DIR]`
 use std::f64::consts::{PI, TAU};
 
 use rand::SeedableRng;

@@ -1,7 +1,7 @@
 //! Table 5 / Fig. 18 on the simulated plant: every variant of a sync scenario, Table 4's gains
 //! (or a parameter file's), sync error rms / max in mm.
 //!
-//! `cargo run --release -p shaketable --example sync_results -- examples/paper-sync-random.toml [params.toml]`
+//! `cargo run --release -p shaketable --features examples --example sync_results -- examples/paper-sync-random.toml [params.toml]`
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::experiment::scenario::ScenarioSpec;
 use shaketable::experiment::sync_tuning::SyncExperiment;

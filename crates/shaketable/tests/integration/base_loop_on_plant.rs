@@ -227,7 +227,7 @@ fn tuned_loop_steps_every_dof_well_damped() {
 /// Fig. 17 / Fig. 18: without synchronization control the two default tables differ at 12 Hz.
 /// Independent source: the paper's 1.301 mm maximum sync error on a 2 mm 12 Hz sine
 /// (section 5.2), i.e. |T1 - T2| ≈ 1.301 / 2 = 0.65. We require at least 60 % of it (0.39):
-/// measured 0.46 with `cargo run --release -p shaketable-cli --example fig17` (docs/plant.md).
+/// measured 0.46 with `cargo run --release -p shaketable-cli --features examples --example fig17` (docs/plant.md).
 #[test]
 fn default_tables_differ_at_12_hz_like_the_papers_unsynchronised_pair() {
     use shaketable::plant::InitialBalanceCharge;
