@@ -122,6 +122,18 @@ pub fn metrics_text(doc: &RunReport) -> String {
             s += &row(format!("tracking t{} RMS", t.table), arr(&t.rms));
             s += &row(format!("tracking t{} max", t.table), arr(&t.max));
         }
+        if let Some(d) = &v.tracking_delay_compensated {
+            for t in &d.tracking {
+                let lags: Vec<String> = d.lag_samples[t.table - 1]
+                    .iter()
+                    .flatten()
+                    .map(|p| p.to_string())
+                    .collect();
+                let label = format!("t{} z^-p r - y, p {}", t.table, lags.join("/"));
+                s += &row(format!("{label} RMS"), arr(&t.rms));
+                s += &row(format!("{label} max"), arr(&t.max));
+            }
+        }
         s += &row("sync RMS".into(), arr(&v.metrics.sync.rms));
         s += &row("sync max".into(), arr(&v.metrics.sync.max));
         if let Some(p) = &v.sync_predicted_max {

@@ -294,7 +294,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.no_csv {
         report::write_recording_csv(&csv, &recording)?;
     }
+    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
+    let until = trip.as_ref().map_or(scn.reference.len(), |t| {
+        ((t.trip.time_s / scn.plant.period) as usize).min(scn.reference.len())
+    });
+    let delay_compensated = crate::cmd::run::delay_compensated(&scn, &setup, &recording, skip, until);
     let runs = [VariantRun {
+        delay_compensated,
         name: spec.name.clone(),
         recording,
         metrics,

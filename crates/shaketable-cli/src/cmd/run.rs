@@ -8,13 +8,14 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use shaketable::experiment::iteration::{Acceptance, AxisMetrics, SyncMetrics, assess_against};
-use shaketable::experiment::metrics::DofValues;
+use shaketable::experiment::metrics::{DofErrorAccumulator, DofValues, TableTracking};
 use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::rig::{RigTest, TestRig, map_tests};
 use shaketable::experiment::runner::{RunError, RunMetrics};
 use shaketable::experiment::supervised::TripReport;
 use shaketable::experiment::variant::{observer_choice, setup_for};
+use shaketable::types::DofVec;
 
 use crate::jobs::JobsArg;
 use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
@@ -101,6 +102,9 @@ pub struct VariantReport {
     /// Acceptance of the record axes on every table, as `iterate` scores a drive (null without
     /// a record reference, for a tripped variant, or with a decimated recording).
     pub acceptance: Option<RunAcceptance>,
+    /// Causal-inverse variants: the tracking error against the reference delayed by the
+    /// inverse's lag, `z^-p r - y` (null for the other variants).
+    pub tracking_delay_compensated: Option<DelayCompensated>,
 }
 
 /// How well a variant reproduced the scenario's records, per table and record axis.
@@ -198,6 +202,64 @@ pub struct VariantRun {
     pub trip: Option<TripReport>,
     /// Largest predicted sync error per DOF (None without the interlocks).
     pub sync_predicted_max: Option<DofValues>,
+    /// A causal-inverse variant's tracking error against the reference delayed by the
+    /// inverse's lag (None for the other variants).
+    pub delay_compensated: Option<DelayCompensated>,
+}
+
+/// The tracking error `z^-p r - y` of a variant with the causal inverse (eq 25 leaves a lag of
+/// p samples that no feedback removes and that response spectra do not see): per table, DOFs
+/// with an inverse, samples from `max(skip, p)` to the trip or the end.
+#[derive(Debug, Clone, Serialize)]
+pub struct DelayCompensated {
+    /// The lag p per table and DOF, samples (null where the DOF has no inverse).
+    pub lag_samples: Vec<[Option<usize>; 6]>,
+    /// RMS and maximum per table (m, rad; DOFs without an inverse 0).
+    pub tracking: Vec<TableTracking>,
+}
+
+/// [`DelayCompensated`] of a played variant (None when no DOF has a causal inverse, or the
+/// recording is decimated, or tables play their own drives).
+pub(crate) fn delay_compensated(
+    scn: &LoadedScenario,
+    setup: &shaketable::control::closed_loop::ClosedLoopSetup,
+    rec: &Recording,
+    skip: usize,
+    samples: usize,
+) -> Option<DelayCompensated> {
+    let lags = setup.tracking.causal_lags();
+    if lags.iter().all(|t| t.iter().all(Option::is_none))
+        || scn.record_every != 1
+        || scn.table_offsets.is_some()
+    {
+        return None;
+    }
+    let tracking = lags
+        .iter()
+        .zip(&rec.tables)
+        .enumerate()
+        .map(|(i, (lag, table))| {
+            let mut acc = DofErrorAccumulator::default();
+            let first = lag.iter().flatten().fold(skip, |m, p| m.max(*p));
+            for k in first..samples.min(table.pose.len()) {
+                let e = DofVec::from_fn(|j, _| match lag[j] {
+                    Some(p) => scn.reference.pos_column(j).map_or(0.0, |c| c[k - p]) - table.pose[k][j],
+                    None => 0.0,
+                });
+                acc.push(&e);
+            }
+            let stats = acc.stats();
+            TableTracking {
+                table: i + 1,
+                rms: stats.rms,
+                max: stats.max,
+            }
+        })
+        .collect();
+    Some(DelayCompensated {
+        lag_samples: lags,
+        tracking,
+    })
 }
 
 /// Run every variant of a loaded scenario on the simulated plant, all at once on the current
@@ -278,7 +340,12 @@ fn run_variant(
         return Ok(None);
     }
     let run = played.with_context(|| format!("variant `{}`", spec.name))?;
+    let until = run.trip.as_ref().map_or(scn.reference.len(), |t| {
+        ((t.trip.time_s / scn.plant.period) as usize).min(scn.reference.len())
+    });
+    let delay_compensated = delay_compensated(scn, &setup, &run.recording, skip, until);
     Ok(Some(VariantRun {
+        delay_compensated,
         name: spec.name.clone(),
         recording: run.recording,
         metrics: run.metrics,
@@ -312,6 +379,7 @@ pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], not_run: &[String], 
                     .map(ObserverJson::from),
                 sync_predicted_max: r.sync_predicted_max,
                 acceptance: acceptance_of(scn, r, &criteria),
+                tracking_delay_compensated: r.delay_compensated.clone(),
             })
             .collect(),
         not_run: not_run

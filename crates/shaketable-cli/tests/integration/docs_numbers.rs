@@ -296,6 +296,30 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         ],
     ),
     (
+        "README.md",
+        "gives FF + DOB random RMS 0.0599 /\n0.0706 mm delay-compensated",
+        &[
+            Src::Run(
+                "paper-tracking-random.toml",
+                "/variants/2/tracking_delay_compensated/tracking/0/rms/z",
+                1e3,
+            ),
+            Src::Run(
+                "paper-tracking-random.toml",
+                "/variants/2/tracking_delay_compensated/tracking/1/rms/z",
+                1e3,
+            ),
+        ],
+    ),
+    (
+        "README.md",
+        "against 0.0826 /\n0.1570 mm plain",
+        &[
+            Src::Run("paper-tracking-random.toml", "/variants/2/tracking/0/rms/z", 1e3),
+            Src::Run("paper-tracking-random.toml", "/variants/2/tracking/1/rms/z", 1e3),
+        ],
+    ),
+    (
         "docs/tracking-results.md",
         "| traditional | 0.3641 / 0.3708 | | 2.1167 / 2.1410 | |",
         &[

@@ -15,4 +15,5 @@ mod run_interlocks;
 mod run_observer_choice;
 mod shutdown;
 mod sweep;
+mod tracking_delay;
 mod tune_valves;

@@ -143,6 +143,26 @@ pub struct TrackingSetup {
     pub band_limit_hz: Option<f64>,
 }
 
+impl TrackingSetup {
+    /// The lag of the causal inverse (eq 25, `G G^-1 = z^-p`, p = [`Zpetc::preview_samples`])
+    /// of each table's tracked DOFs, samples; None for the other forms, for untracked DOFs and
+    /// where the model gives no inverse. The delay-compensated tracking error of a causal
+    /// variant is `r(k - p) - y(k)`.
+    pub fn causal_lags(&self) -> Vec<[Option<usize>; N_DOF]> {
+        self.models
+            .iter()
+            .map(|models| {
+                std::array::from_fn(|j| match (self.feedforward, &models[j]) {
+                    (FeedForward::Causal, Some(model)) if self.tracked[j] => {
+                        Zpetc::design(model).ok().map(|z| z.preview_samples())
+                    }
+                    _ => None,
+                })
+            })
+            .collect()
+    }
+}
+
 impl Default for TrackingSetup {
     /// No feed-forward, no observer; when feed-forward is asked for: the observer on the
     /// inverse's nominal loop, the preview form with the default gain compensation
