@@ -92,6 +92,23 @@ impl Panel {
         self.series.push(series);
         self
     }
+
+    /// A vertical line at `x` across the y range of the series so far, labelled (an event: a
+    /// trip). Nothing when no series has finite values.
+    pub fn with_marker(self, label: impl Into<String>, x: f64) -> Self {
+        let ys = self
+            .series
+            .iter()
+            .flat_map(|s| s.y.iter())
+            .filter(|v| v.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+        if !(lo.is_finite() && hi.is_finite() && x.is_finite()) {
+            return self;
+        }
+        self.with(Series::new(label, &[x, x], &[lo, hi]))
+    }
 }
 
 /// Write panels stacked vertically to `stem.svg` and `stem.png`; returns the two paths.
@@ -182,6 +199,8 @@ where
                 .x_desc(p.x_label.as_str())
                 .y_desc(p.y_label.as_str())
                 .label_style(("sans-serif", 14))
+                .x_label_formatter(&|v| tick_label(*v))
+                .y_label_formatter(&|v| tick_label(*v))
                 .draw()
                 .map_err(e)?;
             for (k, s) in p.series.iter().enumerate() {
@@ -242,6 +261,34 @@ where
     Ok(())
 }
 
+/// An axis tick label: four significant digits at most, trailing zeros dropped, and powers of
+/// ten for magnitudes below 1e-3 or from 1e5 on (so a log axis reads `1e-5`, not
+/// `9.999999e-6`).
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.3e}");
+        return match s.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim_zeros(m)),
+            None => s,
+        };
+    }
+    let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    trim_zeros(&format!("{v:.decimals$}")).to_string()
+}
+
+/// `s` without the trailing zeros of its fraction (and without a bare trailing point).
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
 /// Keep at most about `2 * buckets` points: the first point, then the minimum and maximum (in
 /// order) of each bucket.
 fn thin(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
@@ -277,6 +324,18 @@ fn thin(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_are_short_and_rounded() {
+        assert_eq!(tick_label(9.999_999_999e-6), "1e-5");
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(0.001), "0.001");
+        assert_eq!(tick_label(-2.5), "-2.5");
+        assert_eq!(tick_label(1234.56), "1235");
+        assert_eq!(tick_label(250_000.0), "2.5e5");
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(10.0), "10");
+    }
 
     #[test]
     fn thinning_keeps_the_extremes() {

@@ -240,17 +240,62 @@ pub fn metrics_text(doc: &RunReport) -> String {
     s
 }
 
-/// The samples of the plot window: the scenario's `plot_window_s`, else the last second.
-fn window(rec: &Recording, scn: &LoadedScenario) -> std::ops::Range<usize> {
-    let n = rec.len();
-    match scn.spec.plot_window_s {
-        Some([t0, t1]) => {
-            let a = ((t0 / rec.dt).max(0.0) as usize).min(n.saturating_sub(1));
-            let b = ((t1 / rec.dt) as usize).clamp(a + 1, n);
-            a..b
-        }
-        None => n - (1.0 / rec.dt).min(n as f64) as usize..n,
+/// The time window of the response plots, s: the scenario's `plot_window_s`; else, for record
+/// references, the records' strong-motion window (from the first to the last sample above 5 % of
+/// the peak acceleration, `analysis::metrics::strong_motion_window`) widened to show every trip
+/// with 1 s either side; else 1 s either side of the trips when a variant tripped; else the last
+/// second.
+fn plot_window_s(scn: &LoadedScenario, runs: &[VariantRun]) -> [f64; 2] {
+    let dt = scn.plant.period;
+    let end = scn.reference.len() as f64 * dt;
+    if let Some(w) = scn.spec.plot_window_s {
+        return w;
     }
+    let trips: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.trip.as_ref().map(|t| t.trip.time_s))
+        .collect();
+    let around_trips = |[a, b]: [f64; 2]| {
+        trips.iter().fold([a, b], |[a, b], &t| {
+            [a.min((t - 1.0).max(0.0)), b.max((t + 1.0).min(end))]
+        })
+    };
+    let windows: Vec<(usize, usize)> = scn
+        .records
+        .iter()
+        .filter_map(|(j, _)| scn.reference.acc_column(*j))
+        .map(shaketable::analysis::metrics::strong_motion_window)
+        .collect();
+    if let (Some(a), Some(b)) = (
+        windows.iter().map(|w| w.0).min(),
+        windows.iter().map(|w| w.1).max(),
+    ) {
+        return around_trips([a as f64 * dt, b as f64 * dt]);
+    }
+    if let Some(&first) = trips.first() {
+        return around_trips([first, first]);
+    }
+    [(end - 1.0).max(0.0), end]
+}
+
+/// The recorded samples of `rec` inside `[t0, t1]` s (at least one).
+fn window(rec: &Recording, [t0, t1]: [f64; 2]) -> std::ops::Range<usize> {
+    let n = rec.len();
+    let a = ((t0 / rec.dt).max(0.0) as usize).min(n.saturating_sub(1));
+    let b = ((t1 / rec.dt).ceil() as usize).clamp(a + 1, n);
+    a..b
+}
+
+/// `panel` with a marker at each tripped variant's trip time (those in `runs`), inside `[t0, t1]`.
+fn with_trips(mut panel: Panel, runs: &[&VariantRun], [t0, t1]: [f64; 2]) -> Panel {
+    for r in runs {
+        if let Some(t) = &r.trip
+            && (t0..=t1).contains(&t.trip.time_s)
+        {
+            panel = panel.with_marker(format!("trip {} ({:?})", r.name, t.trip.cause), t.trip.time_s);
+        }
+    }
+    panel
 }
 
 /// Write the comparison plots and `report.md` of a run.
@@ -286,11 +331,12 @@ pub fn write_run_report(
     for &j in &dofs {
         let name = DOF_NAMES[j];
         let (unit, k) = display_unit(j);
-        // References and responses, last 1 s, one panel per variant.
+        // References and responses over the plot window, one panel per variant.
+        let span = plot_window_s(scn, runs);
         let mut panels = Vec::new();
         for r in runs {
             let rec = &r.recording;
-            let w = window(rec, scn);
+            let w = window(rec, span);
             let t = &rec.time[w.clone()];
             let mut p = Panel::new(
                 &format!("{} — {name} response", r.name),
@@ -309,7 +355,7 @@ pub fn write_run_report(
                 let y: Vec<f64> = table.pose[w.clone()].iter().map(|v| v[j] * k).collect();
                 p = p.with(Series::new(format!("table {}", ti + 1), t, &y));
             }
-            panels.push(p);
+            panels.push(with_trips(p, &[r], span));
         }
         save(&panels, &out.join(format!("response-{name}")))?;
         let _ = writeln!(md, "![response {name}](response-{name}.png)\n");
@@ -332,7 +378,11 @@ pub fn write_run_report(
                     .collect();
                 p = p.with(Series::new(r.name.clone(), &rec.time, &e));
             }
-            panels.push(p);
+            panels.push(with_trips(
+                p,
+                &runs.iter().collect::<Vec<_>>(),
+                [0.0, f64::INFINITY],
+            ));
         }
         save(&panels, &out.join(format!("tracking-error-{name}")))?;
         let _ = writeln!(md, "![tracking error {name}](tracking-error-{name}.png)\n");
@@ -361,6 +411,7 @@ pub fn write_run_report(
                     ));
                 }
             }
+            let p = with_trips(p, &runs.iter().collect::<Vec<_>>(), [0.0, f64::INFINITY]);
             save(&[p, spectrum], &out.join(format!("sync-error-{name}")))?;
             let _ = writeln!(md, "![sync error {name}](sync-error-{name}.png)\n");
         }

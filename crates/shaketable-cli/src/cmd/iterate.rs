@@ -531,17 +531,6 @@ fn write_outputs(
     })
 }
 
-/// The strong-motion window of `a`: from the first to the last sample above 5 % of its peak.
-fn strong_motion(a: &[f64]) -> (usize, usize) {
-    let peak = shaketable::analysis::metrics::peak_abs(a);
-    let first = a.iter().position(|v| v.abs() >= 0.05 * peak).unwrap_or(0);
-    let last = a
-        .iter()
-        .rposition(|v| v.abs() >= 0.05 * peak)
-        .unwrap_or(a.len() - 1);
-    (first, last.max(first + 1).min(a.len() - 1))
-}
-
 fn report(
     scn: &crate::scenario_io::LoadedScenario,
     variant: &str,
@@ -718,7 +707,7 @@ fn report(
         let n = rec.len().min(scn.reference.len());
         let xt: Vec<f64> = (0..n).map(|k| scn.reference.pos(k)[j] * level).collect();
         let at = shaketable::experiment::iteration::acceleration_of(&xt, rec.dt);
-        let (a, b) = strong_motion(&at);
+        let (a, b) = shaketable::analysis::metrics::strong_motion_window(&at);
         let time: Vec<f64> = (a..=b).map(|k| k as f64 * rec.dt).collect();
         let mut pa = Panel::new(&format!("{axis} acceleration"), "time (s)", "m/s^2").with(Series::new(
             "target",

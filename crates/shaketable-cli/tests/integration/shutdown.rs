@@ -23,8 +23,8 @@ fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
 
-/// `run --format json` of `scenario`: the exit code and the document.
-fn run_json(scenario: &Path, tag: &str) -> (Option<i32>, Value) {
+/// `run --format json` of `scenario`: the exit code, the document and the z sync-error plot (SVG).
+fn run_json(scenario: &Path, tag: &str) -> (Option<i32>, Value, String) {
     let out_dir = std::env::temp_dir().join(format!("shaketable-shutdown-{}-{tag}", std::process::id()));
     let out = Command::new(BIN)
         .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
@@ -32,10 +32,11 @@ fn run_json(scenario: &Path, tag: &str) -> (Option<i32>, Value) {
         .arg(scenario)
         .output()
         .unwrap();
+    let sync_plot = std::fs::read_to_string(out_dir.join("sync-error-z.svg")).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&out_dir);
     let stderr = String::from_utf8_lossy(&out.stderr);
     let doc: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: stderr: {stderr}"));
-    (out.status.code(), doc)
+    (out.status.code(), doc, sync_plot)
 }
 
 fn preview(doc: &Value) -> &Value {
@@ -49,7 +50,7 @@ fn preview(doc: &Value) -> &Value {
 
 #[test]
 fn loma_prieta_z_trips_and_the_ramp_down_keeps_the_tables_within_the_sync_limit() {
-    let (code, doc) = run_json(&data_dir().join("loma-prieta-z.toml"), "default");
+    let (code, doc, sync_plot) = run_json(&data_dir().join("loma-prieta-z.toml"), "default");
     // Exit status 3: the run completed with its report, and a variant tripped.
     assert_eq!(code, Some(3), "{doc}");
     let limit = InterlockParams::paper_defaults(1e-3).sync_error;
@@ -62,6 +63,11 @@ fn loma_prieta_z_trips_and_the_ramp_down_keeps_the_tables_within_the_sync_limit(
             continue;
         }
         tripped += 1;
+        // The sync-error plot marks the trip with the variant's name (and the cause).
+        assert!(
+            sync_plot.contains(&format!("trip {name} (")),
+            "{name}: no trip marker in sync-error-z.svg"
+        );
         // Within the limit at the trip already, so back within it after 0 s.
         assert_eq!(trip["sync_recovery_time_s"], 0.0, "{name}: {trip}");
         for (j, dof) in DOFS.iter().enumerate() {
@@ -114,7 +120,7 @@ fn without_the_prediction_the_loma_prieta_ramp_down_passes_the_sync_limit() {
         format!("{text}\n[interlock]\nsync_response_time_s = 0.0\n"),
     )
     .unwrap();
-    let (code, doc) = run_json(&copy, "plain");
+    let (code, doc, _) = run_json(&copy, "plain");
     let _ = std::fs::remove_file(&copy);
     assert_eq!(code, Some(3), "{doc}");
     let trip = &preview(&doc)["trip"];

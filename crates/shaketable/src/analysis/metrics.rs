@@ -16,6 +16,23 @@ pub fn peak_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
+/// The strong-motion window of an acceleration history `a`: the first and the last sample whose
+/// magnitude reaches 5 % of the peak (a bracketed duration, Bolt's with a relative threshold),
+/// `last > first`; `(0, 0)` for fewer than two samples.
+pub fn strong_motion_window(a: &[f64]) -> (usize, usize) {
+    if a.len() < 2 {
+        return (0, 0);
+    }
+    let peak = peak_abs(a);
+    let first = a.iter().position(|v| v.abs() >= 0.05 * peak).unwrap_or(0);
+    let last = a
+        .iter()
+        .rposition(|v| v.abs() >= 0.05 * peak)
+        .unwrap_or(a.len() - 1);
+    let first = first.min(a.len() - 2);
+    (first, last.max(first + 1))
+}
+
 /// Arithmetic mean of `x` (0 for an empty slice).
 pub fn mean(x: &[f64]) -> f64 {
     if x.is_empty() {
@@ -170,6 +187,15 @@ pub fn compare_sines(
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_strong_motion_window_brackets_the_samples_above_5_percent_of_the_peak() {
+        // Hand-made record: quiet, a burst from sample 3 to 6 (peak 2, 0.1 is exactly 5 %), quiet.
+        let a = [0.01, -0.02, 0.0, 0.1, -2.0, 1.0, -0.3, 0.09, 0.0];
+        assert_eq!(strong_motion_window(&a), (3, 6));
+        assert_eq!(strong_motion_window(&[1.0]), (0, 0));
+        assert_eq!(strong_motion_window(&[0.0, 0.0, 0.0]), (0, 2));
+    }
     use super::*;
     use std::f64::consts::PI;
 
