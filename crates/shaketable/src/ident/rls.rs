@@ -11,10 +11,18 @@
 //! one of eq 21 (see the module notes). The first `orders.start()` samples only fill the
 //! regressor (as batch least squares skips them), so with `lambda = 1` and a large `alpha` the
 //! estimate converges to the batch one.
+//!
+//! A fixed DC gain ([`Rls::model_with_dc_gain`]) is a projection of the current estimate, not a
+//! change of the recursion: `theta_c = theta - P c (c^T theta - g) / (c^T P c)` with the constraint
+//! row `c` of [`super::batch::dc_gain_constraint`]. Since `P^-1` is the (forgetting-weighted)
+//! information matrix plus the prior `I / alpha`, this is the exact minimiser of the same cost
+//! subject to `B(1) / A(1) = g`; with `lambda = 1` and a large `alpha` it converges to the
+//! constrained batch estimate as the free one does to the free batch estimate.
 
 use nalgebra::{DMatrix, DVector};
 
 use super::arx::{ArxError, ArxModel, ArxOrders, check_record};
+use super::batch::{check_dc_gain, dc_gain_constraint};
 
 /// When to reset the covariance back to `alpha I`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -200,6 +208,19 @@ impl Rls {
             .expect("theta length equals the number of parameters")
     }
 
+    /// Current estimate projected onto `B(1) / A(1) = dc_gain` in the metric of `P^-1` (see the
+    /// module notes); the recursion itself stays free. Errors for a non-finite gain or one above
+    /// [`super::batch::MAX_DC_GAIN`] in magnitude.
+    pub fn model_with_dc_gain(&self, dc_gain: f64) -> Result<ArxModel, ArxError> {
+        check_dc_gain(dc_gain)?;
+        let c = dc_gain_constraint(&self.params.orders, dc_gain);
+        let pc = &self.p * &c;
+        let residual = c.dot(&self.theta) - dc_gain;
+        // c^T P c > 0: P is positive definite and c != 0.
+        let theta = &self.theta - pc * (residual / c.dot(&(&self.p * &c)));
+        ArxModel::from_theta(self.params.orders, theta.as_slice())
+    }
+
     /// State back to `theta = 0`, `P = alpha I`, empty history.
     pub fn reset(&mut self) {
         *self = Self::new(self.params);
@@ -213,6 +234,28 @@ impl Rls {
             rls.update(yk, uk);
         }
         Ok(rls.model())
+    }
+
+    /// [`Rls::fit`] with the DC gain fixed to `dc_gain` by [`Rls::model_with_dc_gain`] (None: the
+    /// free estimate).
+    pub fn fit_dc(
+        params: RlsParams,
+        u: &[f64],
+        y: &[f64],
+        dc_gain: Option<f64>,
+    ) -> Result<ArxModel, ArxError> {
+        if let Some(g) = dc_gain {
+            check_dc_gain(g)?;
+        }
+        check_record(&params.orders, u, y)?;
+        let mut rls = Self::new(params);
+        for (&yk, &uk) in y.iter().zip(u) {
+            rls.update(yk, uk);
+        }
+        match dc_gain {
+            None => Ok(rls.model()),
+            Some(g) => rls.model_with_dc_gain(g),
+        }
     }
 }
 
@@ -319,6 +362,30 @@ mod tests {
             r2.update(yk, uk);
         }
         assert_eq!(r2.resets(), r2.updates() / 500);
+    }
+
+    #[test]
+    fn projected_rls_has_the_fixed_gain_and_agrees_with_constrained_batch() {
+        use super::super::batch::batch_least_squares_dc;
+        let (u, y) = simulate_with_noise(5000, 0.05, 7);
+        let params = RlsParams::try_new(orders(), 1.0, 1e6, CovarianceReset::Never).unwrap();
+        for g in [1.0, 3.0, 5.0] {
+            let rls = Rls::fit_dc(params, &u, &y, Some(g)).unwrap();
+            let batch = batch_least_squares_dc(orders(), &u, &y, Some(g)).unwrap();
+            let gain = rls.b.iter().sum::<f64>() / (1.0 + rls.a.iter().sum::<f64>());
+            assert!((gain - g).abs() < 1e-12 * g, "g {g}: {gain}");
+            for (r, b) in rls.theta().iter().zip(batch.theta()) {
+                assert!(
+                    (r - b).abs() <= 1e-6 * b.abs().max(1.0),
+                    "g {g}: rls {r} vs batch {b}"
+                );
+            }
+        }
+        assert_eq!(
+            Rls::fit_dc(params, &u, &y, None).unwrap(),
+            Rls::fit(params, &u, &y).unwrap()
+        );
+        assert!(Rls::fit_dc(params, &u, &y, Some(f64::NAN)).is_err());
     }
 
     #[test]
