@@ -110,6 +110,29 @@ pub fn positive_up_to(
     }
 }
 
+/// The fixed DC gain of an ARX fit, or `free` (no constraint).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DcGainArg(pub Option<f64>);
+
+/// `--dc-gain G|free`: a finite gain at most [`shaketable::ident::MAX_DC_GAIN`] in magnitude,
+/// or `free`.
+pub fn dc_gain(text: &str) -> Result<DcGainArg, String> {
+    if text.trim().eq_ignore_ascii_case("free") {
+        return Ok(DcGainArg(None));
+    }
+    let v = parse_float(text).map_err(|_| format!("`{}` is neither a number nor `free`", clip(text)))?;
+    let max = shaketable::ident::MAX_DC_GAIN;
+    if v.abs() <= max {
+        Ok(DcGainArg(Some(v)))
+    } else {
+        Err(format!(
+            "must be `free` or a gain from -{} to {}",
+            num(max),
+            num(max)
+        ))
+    }
+}
+
 /// A whole-number flag in `[lo, hi]`.
 pub fn int_in(
     lo: usize,

@@ -60,6 +60,10 @@ pub struct Args {
     /// particular record.
     #[arg(long)]
     pub(crate) ident_seed: Option<u64>,
+    /// DC gain the ARX fits are held to, `B(1)/A(1) = G` (an exact equality-constrained least
+    /// squares), or `free`: the position loop settles where it is told, so 1 by default.
+    #[arg(long, value_name = "G|free", default_value = "1", value_parser = crate::limits::dc_gain)]
+    pub(crate) dc_gain: crate::limits::DcGainArg,
     /// Install the batch least-squares model instead of the RLS one.
     #[arg(long)]
     pub(crate) batch: bool,
@@ -217,6 +221,13 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
         r.forgetting,
         r.p0
     );
+    let _ = writeln!(
+        s,
+        "   DC gain B(1)/A(1) of the fits: {}",
+        r.dc_gain.map_or("free".to_string(), |g| format!(
+            "fixed at {g} (sum b_j - g sum a_i = g)"
+        ))
+    );
     let _ = writeln!(s, "3-4. ZPETC inverses designed and installed (params.toml)");
     match &r.observer_check {
         None => {
@@ -274,6 +285,13 @@ pub fn markdown(r: &CommissionReport, name: &str) -> String {
             m.rls.fit_percent, m.batch.fit_percent
         );
         let _ = writeln!(s, "| DC gain | {:.4} | {:.4} |", m.rls.dc_gain, m.batch.dc_gain);
+        if m.dc_gain_fixed.is_some() {
+            let _ = writeln!(
+                s,
+                "| DC gain of the free fit | {:.4} | {:.4} |",
+                m.rls.free_dc_gain, m.batch.free_dc_gain
+            );
+        }
         let _ = writeln!(
             s,
             "| residual RMS (mm) | {:.3e} | {:.3e} |",
@@ -411,6 +429,7 @@ pub(crate) fn commission_loaded(
     params.excitation.f2_hz = args.ident_f2;
     params.excitation.seed = args.ident_seed.unwrap_or(scn.spec.seed.wrapping_add(1000));
     params.f_q_hz = args.f_q;
+    params.dc_gain = args.dc_gain.0;
     if args.batch {
         params.install = shaketable::experiment::commission::ModelSource::Batch;
     }

@@ -399,6 +399,7 @@ fn commission_step(
         ident_duration: 8.0,
         ident_f2: 100.0,
         ident_seed: None,
+        dc_gain: crate::limits::DcGainArg(Some(1.0)),
         batch: false,
         f_q: 48.0,
         no_verify: true,

@@ -2,6 +2,11 @@
 //! and by batch least squares, with fit, poles, zeros and the model's frequency response against
 //! the data's.
 //!
+//! `--dc-gain G` holds both fits to the DC gain `B(1)/A(1) = G` (with `A(1) = 1 + sum a_i`,
+//! `B(1) = sum b_j` a linear constraint, `sum b_j - G sum a_i = G`, met exactly: batch least
+//! squares on the constraint plane, the RLS estimate projected onto it); `free` (the default)
+//! fits without it.
+//!
 //! The data's frequency response is a segment-averaged H1 estimate
 //! `sum_seg Y conj(U) / sum_seg |U|^2` (Hann window, 50 % overlap), evaluated by direct DFT at the
 //! requested frequencies only. (The project's Welch H1 with coherence lives in the `analysis`
@@ -14,7 +19,8 @@ use nalgebra::Complex;
 use serde::Serialize;
 use shaketable::analysis::frf::welch_h1_at;
 use shaketable::ident::{
-    ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms,
+    ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, batch_least_squares_dc,
+    fit_percent, rms,
 };
 
 use crate::csv_input::Table;
@@ -40,6 +46,10 @@ pub struct Args {
     /// Input delay d in samples (eq 20), 0 to 10000.
     #[arg(long, default_value_t = 0, value_parser = crate::limits::int_in(0, shaketable::ident::arx::MAX_DELAY))]
     delay: usize,
+    /// DC gain B(1)/A(1) both fits are held to (exact equality-constrained least squares), or
+    /// `free`; a closed position loop that settles where it is told has 1.
+    #[arg(long, value_name = "G|free", default_value = "free", value_parser = crate::limits::dc_gain)]
+    dc_gain: crate::limits::DcGainArg,
     /// RLS forgetting factor lambda in (0, 1]; 1 is eq 23 as printed.
     #[arg(long, default_value_t = 1.0, value_parser = crate::limits::positive_up_to(1.0, ""))]
     forgetting: f64,
@@ -79,6 +89,8 @@ struct ModelReport {
     poles: Vec<[f64; 2]>,
     zeros: Vec<[f64; 2]>,
     dc_gain: f64,
+    /// DC gain of the free (unconstrained) fit (= dc_gain without --dc-gain).
+    free_dc_gain: f64,
     /// Simulation fit, 100 (1 - |y - y_sim| / |y - mean y|), percent.
     fit_percent: f64,
     /// RMS of the one-step-ahead prediction residual.
@@ -105,13 +117,15 @@ struct Report {
     nb: usize,
     delay: usize,
     forgetting: f64,
+    /// The DC gain the fits were held to (null: free).
+    dc_gain_fixed: Option<f64>,
     rls: ModelReport,
     batch: ModelReport,
     rls_covariance_resets: usize,
     freq_response: Vec<FreqRow>,
 }
 
-fn model_report(m: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> anyhow::Result<ModelReport> {
+fn model_report(m: &ArxModel, free: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> anyhow::Result<ModelReport> {
     let tf = m.to_tf(dt)?;
     let sim = m.simulate(u);
     let pred = m.predict(u, y);
@@ -130,6 +144,7 @@ fn model_report(m: &ArxModel, u: &[f64], y: &[f64], dt: f64) -> anyhow::Result<M
         poles: pairs(tf.poles()),
         zeros: pairs(tf.zeros()),
         dc_gain: tf.dc_gain(),
+        free_dc_gain: free.to_tf(dt)?.dc_gain(),
         fit_percent: fit_percent(y, &sim),
         residual_rms: rms(&resid),
     })
@@ -191,8 +206,16 @@ fn run_identification(args: &Args) -> anyhow::Result<Report> {
     for (&yk, &uk) in y.iter().zip(u) {
         rls.update(yk, uk);
     }
-    let rls_model = rls.model();
-    let batch_model = batch_least_squares(orders, u, y)?;
+    let rls_free = rls.model();
+    let batch_free = batch_least_squares(orders, u, y)?;
+    let (rls_model, batch_model) = match args.dc_gain.0 {
+        None => (rls_free.clone(), batch_free.clone()),
+        Some(g) => (
+            rls.model_with_dc_gain(g).context("--dc-gain")?,
+            batch_least_squares_dc(orders, u, y, Some(g))
+                .with_context(|| format!("{source}: batch least squares with the DC gain fixed"))?,
+        ),
+    };
     let rls_tf = rls_model.to_tf(dt)?;
     let batch_tf = batch_model.to_tf(dt)?;
     let nyquist = 0.5 / dt;
@@ -221,8 +244,9 @@ fn run_identification(args: &Args) -> anyhow::Result<Report> {
         nb: args.nb,
         delay: args.delay,
         forgetting: args.forgetting,
-        rls: model_report(&rls_model, u, y, dt)?,
-        batch: model_report(&batch_model, u, y, dt)?,
+        dc_gain_fixed: args.dc_gain.0,
+        rls: model_report(&rls_model, &rls_free, u, y, dt)?,
+        batch: model_report(&batch_model, &batch_free, u, y, dt)?,
         rls_covariance_resets: rls.resets(),
         freq_response,
     })
@@ -252,6 +276,9 @@ fn print_text(r: &Report, markdown: bool) {
             "  DC gain {:.6}   fit {:.2} %   residual RMS {:.4e}",
             m.dc_gain, m.fit_percent, m.residual_rms
         );
+        if r.dc_gain_fixed.is_some() {
+            println!("  (DC gain fixed; the free fit's is {:.6})", m.free_dc_gain);
+        }
     }
     if r.forgetting < 1.0 || r.rls_covariance_resets > 0 {
         println!(
@@ -347,6 +374,7 @@ mod tests {
             na: 6,
             nb: 7,
             delay: 0,
+            dc_gain: crate::limits::DcGainArg(None),
             forgetting: 1.0,
             p0: 1e4,
             reset_every: None,
@@ -391,6 +419,7 @@ mod tests {
             na: 2,
             nb: 2,
             delay: 0,
+            dc_gain: crate::limits::DcGainArg(None),
             forgetting: 1.0,
             p0: 1e4,
             reset_every: None,

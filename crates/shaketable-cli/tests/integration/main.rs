@@ -2,6 +2,7 @@
 
 mod analysis_cli;
 mod bad_inputs;
+mod dc_gain;
 mod docs_numbers;
 mod drive_scenarios;
 mod examples_golden;

@@ -106,10 +106,16 @@ fn summarize(
         poles: roots(&poles),
         zeros: roots(&tf.zeros()),
         dc_gain: tf.dc_gain(),
+        free_dc_gain: tf.dc_gain(),
         fit_percent: fit_percent(y, &sim),
         residual_rms: rms(&resid),
     };
     Ok((summary, tf))
+}
+
+/// DC gain of the free (unconstrained) fit, for the report beside the installed one.
+fn free_dc_gain(model: &ArxModel, dt: f64) -> Result<f64, CommissionError> {
+    Ok(model.to_tf(dt).map_err(|e| step_err(2, e))?.dc_gain())
 }
 
 /// Compare a model with a Welch H1 estimate: the points up to `max_hz` and the largest relative
@@ -170,10 +176,25 @@ pub fn identify(
         CovarianceReset::Never,
     )
     .map_err(|e| param("rls", e))?;
-    let rls_model = Rls::fit(rls_params, u, y).map_err(|e| step_err(2, e))?;
-    let batch_model = batch_least_squares(params.orders, u, y).map_err(|e| step_err(2, e))?;
-    let (rls, rls_tf) = summarize(&rls_model, u, y, record.dt)?;
-    let (batch, batch_tf) = summarize(&batch_model, u, y, record.dt)?;
+    let mut rls_run = Rls::new(rls_params);
+    for (&yk, &uk) in y.iter().zip(u) {
+        rls_run.update(yk, uk);
+    }
+    let rls_free = rls_run.model();
+    let batch_free = batch_least_squares(params.orders, u, y).map_err(|e| step_err(2, e))?;
+    // The installed fits: with the DC gain fixed (the position loop settles where it is told),
+    // or the free ones.
+    let (rls_model, batch_model) = match params.dc_gain {
+        None => (rls_free.clone(), batch_free.clone()),
+        Some(g) => (
+            rls_run.model_with_dc_gain(g).map_err(|e| param("dc_gain", e))?,
+            batch_least_squares_dc(params.orders, u, y, Some(g)).map_err(|e| step_err(2, e))?,
+        ),
+    };
+    let (mut rls, rls_tf) = summarize(&rls_model, u, y, record.dt)?;
+    let (mut batch, batch_tf) = summarize(&batch_model, u, y, record.dt)?;
+    rls.free_dc_gain = free_dc_gain(&rls_free, record.dt)?;
+    batch.free_dc_gain = free_dc_gain(&batch_free, record.dt)?;
     let tf = match params.install {
         ModelSource::Rls => rls_tf,
         ModelSource::Batch => batch_tf,
@@ -191,6 +212,7 @@ pub fn identify(
         rls,
         batch,
         installed: params.install,
+        dc_gain_fixed: params.dc_gain,
         unstable_zeros: roots(z.unstable_zeros()),
         near_circle_zeros: near_circle_zeros(z.stable_zeros().iter().chain(z.unstable_zeros()), tf.dt),
         unstable_count: z.unstable_count(),

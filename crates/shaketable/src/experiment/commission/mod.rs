@@ -8,7 +8,9 @@
 //!    (others held at zero) is a band-limited random signal (+-1 mm, 0.1-100 Hz by default), and an
 //!    ARX model (eq 20) from `r` to the *measured* DOF pose (what the controller sees, `H_h` times
 //!    the LVDTs) is fitted by recursive least squares (eq 23) with batch least squares beside it.
-//!    Default orders as the paper's eq 43: `na = 6`, `nb = 7`, delay 0 (6 zeros, 6 poles).
+//!    Default orders as the paper's eq 43: `na = 6`, `nb = 7`, delay 0 (6 zeros, 6 poles). Both
+//!    fits are held to the DC gain `B(1)/A(1) = 1` by default ([`CommissionParams::dc_gain`]):
+//!    the position loop settles where it is told.
 //! 3. **Design the ZPETC inverses** (eqs 24-28) of the installed models.
 //! 4. **Install them** into the parameter file ([`ControllerParamsFile::set_model`]).
 //! 5. **Add the disturbance observer** (eq 37 with f_q = 48 Hz by default, Fig. 12).
@@ -47,7 +49,8 @@ use crate::control::zpetc::{GainCompensationParams, Zpetc};
 use crate::dsp::filter::{BandType, Butterworth, sosfilt};
 use crate::dsp::tf::DiscreteTf;
 use crate::ident::{
-    ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, fit_percent, rms,
+    ArxModel, ArxOrders, CovarianceReset, Rls, RlsParams, batch_least_squares, batch_least_squares_dc,
+    fit_percent, rms,
 };
 use crate::signals::random::BandLimitedRandom;
 use crate::types::{Dof, DofVec, N_DOF};
@@ -162,6 +165,13 @@ pub struct CommissionParams {
     /// filter leaves the relation `A y = B u` unchanged while removing the sensor noise above the
     /// band, which otherwise biases the equation-error (ARX) estimate.
     pub prefilter_hz: Option<f64>,
+    /// DC gain `B(1) / A(1)` the ARX fits are held to (both RLS and batch; None: free fits).
+    /// A position loop with integral action (or a feedback zero at DC) settles where it is told,
+    /// so its true DC gain is 1; the free equation-error fit puts the gain where the record's
+    /// low-frequency content and the noise leave it. With `A(1) = 1 + sum a_i`,
+    /// `B(1) = sum b_j` the constraint is linear, `sum b_j - g sum a_i = g`, and is met exactly
+    /// ([`batch_least_squares_dc`], [`Rls::model_with_dc_gain`]).
+    pub dc_gain: Option<f64>,
     /// Q-filter frequency of the observer (eq 37), Hz.
     pub f_q_hz: f64,
     /// Segment length of the Welch H1 check of the models.
@@ -236,8 +246,8 @@ impl ObserverCheckParams {
 
 impl CommissionParams {
     /// The paper's procedure: +-1 mm 0.1-100 Hz random for 8 s (1 s left out), na = 6, nb = 7,
-    /// delay 0, RLS with lambda = 1 and `P(0) = 1e6 I`, a 150 Hz prefilter, DOB with f_q = 48 Hz, model check below
-    /// 30 Hz.
+    /// delay 0, RLS with lambda = 1 and `P(0) = 1e6 I`, a 150 Hz prefilter, the DC gain fixed
+    /// at 1 (ours: the position loop's), DOB with f_q = 48 Hz, model check below 30 Hz.
     pub fn paper() -> Self {
         Self {
             orders: ArxOrders {
@@ -258,6 +268,7 @@ impl CommissionParams {
             p0: 1e6,
             install: ModelSource::Rls,
             prefilter_hz: Some(150.0),
+            dc_gain: Some(1.0),
             f_q_hz: 48.0,
             frf_segment: 1024,
             frf_max_hz: 100.0,
@@ -310,6 +321,11 @@ impl CommissionParams {
                 "must be between 0 and the Nyquist frequency",
             ));
         }
+        if let Some(g) = self.dc_gain
+            && !(g.is_finite() && g.abs() <= crate::ident::MAX_DC_GAIN)
+        {
+            return Err(param("dc_gain", "must be finite, at most 1e6 in magnitude"));
+        }
         if self.frf_segment < 16 {
             return Err(param("frf_segment", "must be at least 16 samples"));
         }
@@ -339,7 +355,10 @@ pub struct ModelSummary {
     pub poles: Vec<[f64; 2]>,
     /// Zeros as `[re, im]`.
     pub zeros: Vec<[f64; 2]>,
+    /// DC gain `B(1) / A(1)` of this model (the fixed gain when the fit was constrained).
     pub dc_gain: f64,
+    /// DC gain of the free (unconstrained) fit of the same record (= `dc_gain` when free).
+    pub free_dc_gain: f64,
     /// Simulation fit (NRMSE, %) of the model driven by the recorded reference.
     pub fit_percent: f64,
     /// RMS one-step residual, mm.
@@ -371,6 +390,8 @@ pub struct IdentifiedModel {
     pub batch: ModelSummary,
     /// Which one was installed.
     pub installed: ModelSource,
+    /// The DC gain both fits were held to (None: free fits).
+    pub dc_gain_fixed: Option<f64>,
     /// Unstable zeros of the installed model (`|z| >= 1`), `[re, im]`.
     pub unstable_zeros: Vec<[f64; 2]>,
     /// p: number of unstable zeros.
@@ -427,6 +448,8 @@ pub struct CommissionReport {
     pub delay: usize,
     pub forgetting: f64,
     pub p0: f64,
+    /// DC gain the fits were held to (None: free fits).
+    pub dc_gain: Option<f64>,
     pub models: Vec<IdentifiedModel>,
     /// Observer Q filter (eq 37 reduced), Hz: the requested one (the check may lower it per form).
     pub f_q_hz: f64,
@@ -566,6 +589,7 @@ pub fn commission(
         delay: params.orders.delay,
         forgetting: params.forgetting,
         p0: params.p0,
+        dc_gain: params.dc_gain,
         models: models_out,
         f_q_hz: params.f_q_hz,
         observer_check,
