@@ -21,6 +21,16 @@
 //! ~0.03 mm that no controller acting on the sensors can see). The zero is taken in DOF space
 //! (the mean of `H_h lvdt` over the first samples), so the actuator offsets' inner-force part
 //! (the null space of `H_h`) stays: IFS still has its job.
+//!
+//! The zero is taken **before the test starts** ([`BaseLoop::zero_pending`], [`BaseLoop::hold`],
+//! driven by `ClosedLoop::hold` before the first sample): while it is averaged the loop holds the
+//! table at the running mean with the reference at rest, the sync law stays off, and the
+//! reference starts only once the zero is taken. (Holding the servo valves at null instead does
+//! not keep a table still: a valve's null bias lets it drift by micrometres per millisecond. A
+//! longer hold does not help either: switched on, the two tables part by ~40 µm over the first
+//! 0.1 s under their loops and the specimen whatever the zero, and a zero averaged after 0.1 s
+//! takes that parting in as the specimen's mounting pose, and the sync law then holds the
+//! tables apart by it.)
 
 use crate::control::dof_state::{DofEstimator, DofEstimatorParams, DofState};
 use crate::control::gbc::{GbcParams, GbcStatus, GravityBalance};
@@ -69,8 +79,9 @@ pub struct BaseLoopParams {
     pub feedback_zero_samples: usize,
 }
 
-/// Default [`BaseLoopParams::feedback_zero_samples`] for a table in service: 100 samples
-/// (0.1 s at 1 kHz; LVDT noise 2 µm averages to ~0.1 µm of DOF origin).
+/// Default [`BaseLoopParams::feedback_zero_samples`] for a table in service: 10 samples
+/// (10 ms at 1 kHz; LVDT noise of 2 µm RMS averages to ~0.6 µm of actuator origin, less in DOF
+/// space where four LVDTs share a DOF).
 pub const DEFAULT_FEEDBACK_ZERO_SAMPLES: usize = 10;
 
 impl BaseLoopParams {
@@ -136,6 +147,8 @@ pub struct BaseLoop {
     origin: DofVec,
     /// Samples averaged into `origin` so far.
     zero_samples_taken: usize,
+    /// The last observed sample was averaged into the feedback zero (the loop holds).
+    zeroing: bool,
     /// The estimate in the loop's coordinates (minus `origin`).
     state: DofState,
 }
@@ -152,6 +165,7 @@ impl BaseLoop {
             status: BaseLoopStatus::default(),
             origin: DofVec::zeros(),
             zero_samples_taken: 0,
+            zeroing: false,
             state: DofState::default(),
             params,
         })
@@ -175,6 +189,7 @@ impl BaseLoop {
         let (now, before) = (&self.params, &previous.params);
         self.origin = previous.origin;
         self.zero_samples_taken = previous.zero_samples_taken;
+        self.zeroing = previous.zeroing;
         self.state = previous.state;
         self.status = previous.status;
         if now.estimator == before.estimator {
@@ -229,8 +244,10 @@ impl BaseLoop {
         }
         self.status.measurement_fault = false;
         let mut estimate = self.estimator.step(&self.params.matrices, meas);
+        self.zeroing = false;
         if self.params.mode == BaseMode::Dof {
             if self.zero_samples_taken < self.params.feedback_zero_samples {
+                self.zeroing = true;
                 self.zero_samples_taken += 1;
                 self.origin += (estimate.pos - self.origin) / self.zero_samples_taken as f64;
             }
@@ -308,6 +325,24 @@ impl BaseLoop {
         &self.state
     }
 
+    /// True while samples of the feedback zero remain to be taken.
+    pub fn zero_pending(&self) -> bool {
+        self.params.mode == BaseMode::Dof && self.zero_samples_taken < self.params.feedback_zero_samples
+    }
+
+    /// The command of a loop holding the table where it stands while the feedback zero is taken:
+    /// the loop closed on the running mean of the zero (the reference at rest, no sync
+    /// correction), so the table stays at the pose it is zeroed at.
+    pub fn hold(&mut self, meas: &TableMeasurement) -> TableCommand {
+        self.command(&DofState::default(), &DofVec::zeros(), meas)
+    }
+
+    /// True while the feedback zero is being taken (the last observed sample was averaged into
+    /// it): the loop holds the valves at null and the sync law must stay off.
+    pub fn zeroing(&self) -> bool {
+        self.zeroing
+    }
+
     /// The DOF origin of the feedback zero (zero when it is off).
     pub fn feedback_origin(&self) -> &DofVec {
         &self.origin
@@ -326,6 +361,7 @@ impl BaseLoop {
         self.status = BaseLoopStatus::default();
         self.origin = DofVec::zeros();
         self.zero_samples_taken = 0;
+        self.zeroing = false;
         self.state = DofState::default();
     }
 }
@@ -352,8 +388,8 @@ mod tests {
 
     #[test]
     fn feedback_zero_averages_the_first_samples_and_holds_them_as_origin() {
-        // LVDT readings that put the table 30 µm up (z) for the 4 zero samples, then 50 µm:
-        // the origin is the mean of the first 4 DOF poses (30 µm), the loop then sees 20 µm.
+        // LVDT readings that put the table 30 µm up (z) for the 4 averaged samples, then 50 µm:
+        // the origin is their mean (30 µm), the loop then sees 20 µm.
         let mut params = BaseLoopParams::paper_defaults(TS);
         params.feedback_zero_samples = 4;
         let mut base = BaseLoop::try_new(params).unwrap();
@@ -377,6 +413,30 @@ mod tests {
         raw.step(&DofState::default(), &DofVec::zeros(), &meas);
         assert_relative_eq!(raw.dof_state().pos[2], 50e-6, epsilon = 1e-15);
         assert_eq!(raw.feedback_origin(), &DofVec::zeros());
+    }
+
+    #[test]
+    fn while_the_zero_is_taken_the_loop_holds_the_table_at_the_running_mean() {
+        // LVDTs reading 30 µm up (z): during the 4 zero samples the loop holds the table there
+        // (no valve moves: the estimate equals the running mean), after it the origin is 30 µm.
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.feedback_zero_samples = 4;
+        let mut base = BaseLoop::try_new(params).unwrap();
+        let mut meas = at_rest_with_weight();
+        for i in 4..8 {
+            meas.lvdt[i] = 30e-6;
+        }
+        assert!(base.zero_pending());
+        for k in 0..4 {
+            base.observe(&meas);
+            assert!(base.zeroing(), "sample {k}");
+            let cmd = base.hold(&meas);
+            assert!(cmd.valve.amax() < 1e-12, "sample {k}: {}", cmd.valve);
+        }
+        assert!(!base.zero_pending());
+        base.observe(&meas);
+        assert!(!base.zeroing());
+        assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
     }
 
     #[test]

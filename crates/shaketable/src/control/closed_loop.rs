@@ -15,14 +15,14 @@
 
 use crate::Block;
 use crate::control::base::{BaseLoop, BaseLoopParams};
-use crate::control::dob::{DisturbanceObserver, DobParams};
+use crate::control::dob::{DisturbanceObserver, DobParams, NominalResponse};
 use crate::control::dof_state::{DofState, ReferenceGenerator, ReferenceGeneratorParams};
 use crate::control::param_error::ControlParamError;
 use crate::control::reference_samples::ReferenceSamples;
 use crate::control::sync::{SyncController, SyncParams};
 use crate::control::zpetc::{CausalInverse, GainCompensationParams, PreviewInverse, Zpetc, ZpetcError};
 use crate::dsp::filter::{BandType, Butterworth, sosfiltfilt};
-use crate::dsp::tf::DiscreteTf;
+use crate::dsp::tf::{DiscreteTf, TfFilter};
 use crate::io::{TableCommand, TableMeasurement};
 use crate::types::{DofVec, N_DOF};
 
@@ -79,6 +79,36 @@ pub enum ClosedLoopError {
 /// previous tick's estimate would have 1 here).
 pub const OBSERVER_MEASUREMENT_LAG: usize = 0;
 
+/// The response of the table to its sync correction, as the controller predicts it: the
+/// correction is added to the loop reference after the tracking chain, so the table follows it
+/// through the closed loop `G` (the identified model when the chain has one, eq 20), and through
+/// the observer's nominal `z^-L` otherwise.
+///
+/// The model maps the loop reference of sample k to the measurement recorded after the plant's
+/// step of sample k (as commissioning records them), which the controller reads on sample k + 1:
+/// the answer read on sample k is `G` applied to the corrections up to k - 1.
+#[derive(Debug, Clone)]
+enum CorrectionResponse {
+    /// `G` and its output for the corrections up to the previous sample.
+    Model(TfFilter, f64),
+    Nominal(NominalResponse),
+}
+
+impl CorrectionResponse {
+    /// This sample's correction in; the table's answer to the corrections so far, as read with
+    /// this sample's measurement, out.
+    fn step(&mut self, correction: f64) -> f64 {
+        match self {
+            Self::Model(g, answered) => {
+                let read = *answered;
+                *answered = g.step(if correction.is_finite() { correction } else { 0.0 });
+                read
+            }
+            Self::Nominal(n) => n.step(correction),
+        }
+    }
+}
+
 /// The tracking chain of one DOF of one table.
 #[derive(Debug, Clone)]
 enum Inverse {
@@ -90,6 +120,10 @@ enum Inverse {
 struct TrackingChannel {
     inverse: Option<Inverse>,
     observer: Option<DisturbanceObserver>,
+    /// The sync correction of this DOF through the loop it enters, subtracted from the
+    /// measurement the observer sees (Fig. 11 note: a table following its sync correction is not
+    /// a disturbance). Present with the observer.
+    correction_response: Option<CorrectionResponse>,
     /// The reference of this DOF as the chain uses it (band-limited and gain-compensated when
     /// asked for), prepared at construction; the last value is held past its end.
     drive: Vec<f64>,
@@ -434,6 +468,31 @@ impl ClosedLoop {
         &self.reference
     }
 
+    /// True when a base loop has its feedback zero still to take
+    /// ([`BaseLoopParams::feedback_zero_samples`]): the caller holds the plant at rest with
+    /// [`ClosedLoop::hold`] until it is taken, before the first sample of the test.
+    pub fn zero_pending(&self) -> bool {
+        self.base.iter().any(BaseLoop::zero_pending)
+    }
+
+    /// One controller period outside the test's time line, while the feedback zero is taken:
+    /// every base loop observes its measurement and holds its table at the running mean of the
+    /// zero ([`BaseLoop::hold`]); the sync law, the tracking chains and the reference are not
+    /// stepped.
+    pub fn hold(&mut self, measurements: &[TableMeasurement], commands: &mut [TableCommand]) {
+        for (i, (meas, command)) in measurements
+            .iter()
+            .zip(commands.iter_mut())
+            .enumerate()
+            .take(self.base.len())
+        {
+            self.base[i].observe(meas);
+            self.states[i] = *self.base[i].dof_state();
+            self.corrections[i] = DofVec::zeros();
+            *command = self.base[i].hold(meas);
+        }
+    }
+
     /// One controller period at sample `k`: measurements of every table in, commands out.
     /// Past the end of the reference the last sample is held.
     pub fn tick(&mut self, k: usize, measurements: &[TableMeasurement], commands: &mut [TableCommand]) {
@@ -446,7 +505,10 @@ impl ClosedLoop {
             self.base[i].observe(meas);
             self.states[i] = *self.base[i].dof_state();
         }
+        let zeroing = self.base.iter().any(BaseLoop::zeroing);
         match &mut self.sync {
+            // No sync law while a base loop takes its feedback zero at rest.
+            Some(_) if zeroing => self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros()),
             Some(sync) => {
                 // Lengths match by construction.
                 let _ = sync.step(&self.states, &mut self.corrections);
@@ -480,7 +542,11 @@ impl ClosedLoop {
             let mut pos = r.pos;
             for (j, channel) in self.tracking[i].iter_mut().enumerate() {
                 let Some(ch) = channel else { continue };
-                let y = self.states[i].pos[j];
+                let correction = self.corrections[i][j];
+                let y = self.states[i].pos[j]
+                    - ch.correction_response
+                        .as_mut()
+                        .map_or(0.0, |n| n.step(correction));
                 let now = ch.drive[k.min(last)];
                 pos[j] = match &mut ch.inverse {
                     None => ch.observer.as_mut().map_or(now, |o| o.step((now, y))),
@@ -662,9 +728,20 @@ fn build_tracking(
                     Some(built.map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };
+            let correction_response = match (&observer, model) {
+                (None, _) => None,
+                (Some(_), Some(g)) => Some(CorrectionResponse::Model(
+                    TfFilter::new(g).map_err(|e| inverse_error(e.into()))?,
+                    0.0,
+                )),
+                (Some(o), None) => Some(CorrectionResponse::Nominal(NominalResponse::new(
+                    o.params().nominal_delay,
+                ))),
+            };
             channels[j] = Some(TrackingChannel {
                 inverse,
                 observer,
+                correction_response,
                 drive,
             });
         }

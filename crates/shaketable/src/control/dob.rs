@@ -31,6 +31,14 @@
 //! measurement delay), [`DobParams::nominal_delay`] = L uses `P_n = z^-L`: then with an exact
 //! model `y = z^-L v + (1 - z^-L Q) d`, so feeding `v = r` advanced by L (the preview inverse)
 //! tracks r and rejects a step d. L = 0 is the paper's observer.
+//!
+//! # The sync correction is not a disturbance (Fig. 11 note)
+//! The sync law's correction `s` is added to the loop reference after the tracking chain, so the
+//! table follows `y = P (u' + s) + d`: seen by the observer, `P s` is a disturbance, and the
+//! observer cancels it (it fights the sync law). The paper's Fig. 11 note keeps the correction out
+//! of the observer's input: [`NominalResponse`] gives the correction's response through the
+//! nominal model `P_n = z^-L` (the correction L samples ago), and the caller feeds the observer
+//! `y - z^-L s`. With an exact model `y - z^-L s = z^-L u' + d`: the observer sees only `d`.
 
 use std::f64::consts::PI;
 
@@ -258,6 +266,33 @@ impl Block for DisturbanceObserver {
         self.history.iter_mut().for_each(|h| *h = 0.0);
         self.head = 0;
         self.status = DobStatus::default();
+    }
+}
+
+/// The response of a signal through the observer's nominal model `z^-L`: the signal L samples
+/// ago (0 before it), for the sync correction the observer must not see (module doc). Buffer
+/// allocated at construction; `step` does not allocate.
+#[derive(Debug, Clone)]
+pub struct NominalResponse {
+    history: Vec<f64>,
+    head: usize,
+}
+
+impl NominalResponse {
+    /// Delay of L = `nominal_delay` samples.
+    pub fn new(nominal_delay: usize) -> Self {
+        Self {
+            history: vec![0.0; nominal_delay + 1],
+            head: 0,
+        }
+    }
+
+    /// Push this sample's input; the input of L samples ago out (this sample's for L = 0).
+    pub fn step(&mut self, x: f64) -> f64 {
+        let len = self.history.len();
+        self.head = (self.head + 1) % len;
+        self.history[self.head] = if x.is_finite() { x } else { 0.0 };
+        self.history[(self.head + 1) % len]
     }
 }
 
@@ -499,5 +534,40 @@ mod tests {
         dob.step((1.0, 0.5));
         let c = dob.status().correction;
         assert_eq!(dob.step((1.0, f64::NAN)), 1.0 + c);
+    }
+
+    /// Closed form: a plant that is exactly the nominal model, `y = z^-L (u' + s)`, with a sync
+    /// correction `s` added after the observer. Fed `y - z^-L s`, the observer's disturbance
+    /// estimate is 0 at every sample (to rounding) and its output is `v`; fed `y`, it sees
+    /// `z^-L s` as a disturbance and cancels it.
+    #[test]
+    fn the_sync_correction_through_the_nominal_model_is_not_a_disturbance() {
+        // L >= 1: with L = 0 the exact plant y_k = u'_k + s_k closes an algebraic loop.
+        for l in [1usize, 4, 7] {
+            let run = |subtract: bool| {
+                let mut dob = DisturbanceObserver::new(params(QFilterKind::Eq37, l)).unwrap();
+                let mut nominal = NominalResponse::new(l);
+                // The plant: y_k = (u' + s)_{k-L}, y_k computed at the end of sample k - 1.
+                let mut plant = NominalResponse::new(l - 1);
+                let mut y = 0.0;
+                let mut worst: f64 = 0.0;
+                for k in 0..2000 {
+                    let t = k as f64 * DT;
+                    let v = (2.0 * PI * 3.0 * t).sin();
+                    let s = 0.3 * (2.0 * PI * 11.0 * t).sin() + if k >= 500 { 0.2 } else { 0.0 };
+                    let s_n = nominal.step(s);
+                    let u = dob.step((v, if subtract { y - s_n } else { y }));
+                    worst = worst.max(dob.status().disturbance_estimate.abs());
+                    if subtract {
+                        assert!((u - v).abs() < 1e-12, "L {l} k {k}: {u} vs {v}");
+                    }
+                    y = plant.step(u + s);
+                }
+                worst
+            };
+            let (with, without) = (run(true), run(false));
+            assert!(with < 1e-12, "L {l}: {with}");
+            assert!(without > 0.1, "L {l}: {without}");
+        }
     }
 }

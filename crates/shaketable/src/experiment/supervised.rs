@@ -313,6 +313,17 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         P: SupervisedPlant,
         P::Error: std::error::Error + 'static,
     {
+        if self.k == 0 && self.controller.borrow().zero_pending() {
+            // Before the first sample: the base loops take their feedback zero with the plant
+            // held at rest (`ClosedLoop::hold`), one period at a time, not recorded.
+            self.controller
+                .borrow_mut()
+                .hold(&self.measurements, &mut self.commands);
+            plant
+                .step(&self.commands, &mut self.measurements)
+                .map_err(|source| SupervisedError::Plant { time_s: 0.0, source })?;
+            return Ok(TickStatus::Continue);
+        }
         let k = self.k;
         let t = k as f64 * self.dt;
         let (mode, sync) = match &self.supervisor {
