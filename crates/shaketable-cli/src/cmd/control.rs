@@ -121,8 +121,12 @@ pub struct ControlReport {
     pub link: LinkStats,
     /// Real-time settings the OS refused.
     pub warnings: Vec<String>,
-    /// Controller periods run.
+    /// Controller periods of the test run.
     pub ticks: usize,
+    /// Controller periods of the hold before the test, in which the base loops took their
+    /// feedback zero (the plant server stepped `zero_hold_ticks + ticks + 1` times: the first
+    /// step is the at-rest start).
+    pub zero_hold_ticks: usize,
     /// After a trip, whether the ramp-down reached the plant (null without a trip).
     pub ramp_link: Option<RampLink>,
 }
@@ -288,6 +292,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let link = net.stats();
     let timing = loop_report.timing.with_link(&link);
     let ticks = sup.ticks();
+    let zero_hold_ticks = sup.zero_hold_ticks();
     let pose_source = sup.pose_source();
     let sync_predicted_max = sup.sync_predicted_max();
     let (recording, metrics, trip) = sup.finish();
@@ -316,6 +321,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         link,
         warnings: loop_report.warnings,
         ticks,
+        zero_hold_ticks,
         ramp_link: trip.is_some().then_some(ramp_link),
     };
     report::write_run_report(&out, &scn, &runs, &doc.run)?;

@@ -173,7 +173,7 @@ fn check(place: &str, written: &str, sources: &[Src], failures: &mut Vec<String>
 const CLAIMS: &[(&str, &str, &[Src])] = &[
     (
         "crates/shaketable/src/plant/spreads.rs",
-        "error of 0.850 mm (paper 1.301 mm) and a random (±1 mm, 0.1-30 Hz) one of 0.0492 mm RMS,\n/// 0.1783 mm max",
+        "error of 0.850 mm (paper 1.301 mm) and a random (±1 mm, 0.1-30 Hz) one of 0.0492 mm RMS,\n/// 0.1782 mm max",
         &[
             Src::Demo("Fig. 18", 0, 0),
             Src::Paper,
@@ -191,7 +191,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "README.md",
-        "the ±1 mm random test 0.0492 mm RMS / 0.1783 mm max",
+        "the ±1 mm random test 0.0492 mm RMS / 0.1782 mm max",
         &[Src::Given, Src::Demo("Table 5", 1, 0), Src::Demo("Table 5", 0, 0)],
     ),
     (
@@ -223,7 +223,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/plant.md",
-        "| 0.2888 / 0.0854 mm | 0.1783 / 0.0492 mm |",
+        "| 0.2888 / 0.0854 mm | 0.1782 / 0.0492 mm |",
         &[
             Src::Paper,
             Src::Paper,
@@ -233,7 +233,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/sync-results.md",
-        "| random, none | 0.2888 | 0.0854 | 0.1783 | 0.0492 |",
+        "| random, none | 0.2888 | 0.0854 | 0.1782 | 0.0492 |",
         &[
             Src::Paper,
             Src::Paper,
@@ -243,7 +243,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/sync-results.md",
-        "| random, SMC | 0.1994 | 0.056 | 0.0774 | 0.0229 |",
+        "| random, SMC | 0.1994 | 0.056 | 0.0763 | 0.0229 |",
         &[
             Src::Paper,
             Src::Paper,
@@ -253,7 +253,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/sync-results.md",
-        "| random, ASMC | 0.0306 | 0.0089 | 0.0797 | 0.0222 |",
+        "| random, ASMC | 0.0306 | 0.0089 | 0.0782 | 0.0222 |",
         &[
             Src::Paper,
             Src::Paper,
@@ -297,7 +297,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "README.md",
-        "gives FF + DOB random RMS 0.0599 /\n0.0706 mm delay-compensated",
+        "random RMS 0.0513 / 0.0406 mm delay-compensated",
         &[
             Src::Run(
                 "paper-tracking-random.toml",
@@ -313,7 +313,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "README.md",
-        "against 0.0826 /\n0.1570 mm plain",
+        "against 0.0311 / 0.1294 mm plain",
         &[
             Src::Run("paper-tracking-random.toml", "/variants/2/tracking/0/rms/z", 1e3),
             Src::Run("paper-tracking-random.toml", "/variants/2/tracking/1/rms/z", 1e3),
@@ -321,7 +321,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/tracking-results.md",
-        "| traditional | 0.3641 / 0.3708 | | 2.1167 / 2.1410 | |",
+        "| traditional | 0.3641 / 0.3708 | | 2.1161 / 2.1407 | |",
         &[
             Src::Run("paper-tracking-random.toml", "/variants/0/tracking/0/rms/z", 1e3),
             Src::Run("paper-tracking-random.toml", "/variants/0/tracking/1/rms/z", 1e3),
@@ -335,6 +335,38 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
                 "/variants/0/tracking/1/max/z",
                 1e3,
             ),
+        ],
+    ),
+    (
+        "docs/tracking-results.md",
+        "| **preview + DOB (ours, 8 Hz commissioned)** | **0.0525 / 0.0370** | **0.144 / 0.100** | **0.1804 / 0.1585** | **0.085 / 0.074** |",
+        &[
+            Src::Given,
+            Src::Run("paper-tracking-random.toml", "/variants/3/tracking/0/rms/z", 1e3),
+            Src::Run("paper-tracking-random.toml", "/variants/3/tracking/1/rms/z", 1e3),
+            Src::Given,
+            Src::Given,
+            Src::Run(
+                "paper-tracking-sine-20hz.toml",
+                "/variants/3/tracking/0/max/z",
+                1e3,
+            ),
+            Src::Run(
+                "paper-tracking-sine-20hz.toml",
+                "/variants/3/tracking/1/max/z",
+                1e3,
+            ),
+            Src::Given,
+            Src::Given,
+        ],
+    ),
+    (
+        "docs/tracking-results.md",
+        "| FF + DOB (proposed, 6 Hz commissioned) | 0.0311 / 0.1294 |",
+        &[
+            Src::Given,
+            Src::Run("paper-tracking-random.toml", "/variants/2/tracking/0/rms/z", 1e3),
+            Src::Run("paper-tracking-random.toml", "/variants/2/tracking/1/rms/z", 1e3),
         ],
     ),
 ];

@@ -118,7 +118,8 @@ fn control_against_offline(pacing: &[&str], name: &str) -> (f64, Value) {
     let mut summary = String::new();
     server_out.read_line(&mut summary).unwrap();
     let status = server.wait().unwrap();
-    assert!(summary.contains("2001 steps"), "{summary}");
+    let steps = 2000 + BEFORE_FIRST_SAMPLE;
+    assert!(summary.contains(&format!("{steps} steps")), "{summary}");
     let hil = json_of(&hil);
     assert!(status.success(), "plant server exit {status:?}");
     assert_eq!(hil["trip"], Value::Null, "{}", hil["trip"]);
@@ -351,11 +352,11 @@ fn run_fault(
 fn first_observable(out: &Outcome, p: &InterlockParams) -> usize {
     let t = p.period_s;
     for k in 0..out.samples {
-        let (m, stale) = &out.log[k + 1];
+        let (m, stale) = &out.log[k + BEFORE_FIRST_SAMPLE];
         if *stale {
             return k;
         }
-        let (prev, _) = &out.log[k];
+        let (prev, _) = &out.log[k + BEFORE_FIRST_SAMPLE - 1];
         for (j, table) in m.iter().enumerate() {
             for a in 0..8 {
                 let x = table.lvdt[a];
@@ -429,9 +430,12 @@ fn assert_ramp_in_sync_within(out: &Outcome, limit: f64) {
 }
 
 const LONG: Duration = Duration::from_millis(200);
-/// Fault at plant step 501 = recorded sample 500 (0.5 s, mid-sine).
-const AT: u64 = 501;
+/// Plant steps before the test's first sample: the at-rest start step, then the hold in which
+/// the base loops take their feedback zero (`ClosedLoop::hold`).
+const BEFORE_FIRST_SAMPLE: usize = 1 + shaketable::control::base::DEFAULT_FEEDBACK_ZERO_SAMPLES;
+/// Recorded sample 500 (0.5 s, mid-sine) and the plant step that answers it.
 const AT_SAMPLE: usize = 500;
+const AT: u64 = (BEFORE_FIRST_SAMPLE + AT_SAMPLE) as u64;
 
 #[test]
 fn lvdt_dropout_trips_at_once_and_the_ramp_stays_in_sync() {
@@ -507,10 +511,11 @@ fn supply_loss_trips_on_chamber_pressure() {
 
 #[test]
 fn packet_loss_burst_trips_link_loss_on_the_fifth_stale_tick() {
-    // Measurement frames 502..542 dropped by the server (sequence n answers plant step n; the
-    // at-rest step is sequence 1, so frame 502 is recorded sample 500).
+    // 40 measurement frames from the one of recorded sample 500 dropped by the server (sequence
+    // n answers plant step n; the at-rest step is sequence 1, the zero hold follows it).
+    let first = (BEFORE_FIRST_SAMPLE + AT_SAMPLE + 1) as u64;
     let plan = FaultPlan {
-        drop: vec![502..542],
+        drop: vec![first..first + 40],
         ..FaultPlan::default()
     };
     let out = run_fault(None, 0, plan, 1.0, Duration::from_millis(20));

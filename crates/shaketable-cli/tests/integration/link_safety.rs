@@ -259,10 +259,16 @@ fn sigint_on_control_ramps_down_sends_shutdown_and_writes_the_full_report() {
         !doc["variants"][0]["tracking"].as_array().unwrap().is_empty(),
         "metrics up to the stop"
     );
-    // The server stopped because control said Shutdown, after exactly the ticks run (+1 start).
+    // The server stopped because control said Shutdown, after exactly the ticks run (+1 start,
+    // + the hold in which the feedback zero was taken).
     let summary = server_summary(server, stdout);
     assert_eq!(summary["stop_reason"], "shutdown");
-    assert_eq!(summary["steps"].as_u64().unwrap(), ticks + 1);
+    let hold = doc["zero_hold_ticks"].as_u64().unwrap();
+    assert_eq!(
+        hold,
+        shaketable::control::base::DEFAULT_FEEDBACK_ZERO_SAMPLES as u64
+    );
+    assert_eq!(summary["steps"].as_u64().unwrap(), ticks + hold + 1);
 }
 
 #[test]

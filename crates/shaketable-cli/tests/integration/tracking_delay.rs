@@ -1,8 +1,9 @@
 //! `run` reports a causal-inverse variant's delay-compensated tracking error `z^-p r - y`.
 //! Reference: the same error computed here from the run's own CSV (columns `ref_z` and
 //! `t<N>_pose_z`, every sample) with the lag the JSON states; and the lag itself must be the
-//! one of the commissioned models (`p = 4` for both tables of examples/tracking-params.toml,
-//! as eq 44's G_d: four zeros outside the unit circle).
+//! one of the commissioned models: examples/tracking-params.toml's table 1 model has p = 2
+//! zeros outside the unit circle (1.3999 ± 0.6068j), table 2's p = 4 (as eq 44's G_d), as
+//! `commission` reports them.
 
 use std::path::Path;
 use std::process::Command;
@@ -41,9 +42,9 @@ fn the_delay_compensated_error_is_the_reference_delayed_by_the_inverse_lag_minus
         .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
         .collect();
     let skip = 1000; // settle_s = 1 s at 1 kHz
-    for table in [1usize, 2] {
+    for (table, unstable_zeros) in [(1usize, 2usize), (2, 4)] {
         let p = d["lag_samples"][table - 1][2].as_u64().unwrap() as usize;
-        assert_eq!(p, 4, "table {table}");
+        assert_eq!(p, unstable_zeros, "table {table}");
         let (r, y) = (col("ref_z"), col(&format!("t{table}_pose_z")));
         let e: Vec<f64> = (skip.max(p)..rows.len())
             .map(|k| rows[k - p][r] - rows[k][y])

@@ -177,6 +177,8 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     trip: Option<TripReport>,
     pose_source: PoseSource,
     k: usize,
+    /// Controller periods of the zero hold before the first sample.
+    zero_hold_ticks: usize,
     /// The operator asked to stop: the next tick trips `OperatorStop` (unless tripped already).
     stop_requested: bool,
 }
@@ -237,6 +239,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             trip: None,
             pose_source: PoseSource::Truth,
             k: 0,
+            zero_hold_ticks: 0,
             stop_requested: false,
             controller,
             setup,
@@ -322,6 +325,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             plant
                 .step(&self.commands, &mut self.measurements)
                 .map_err(|source| SupervisedError::Plant { time_s: 0.0, source })?;
+            self.zero_hold_ticks += 1;
             return Ok(TickStatus::Continue);
         }
         let k = self.k;
@@ -515,9 +519,15 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         self.stop_requested = true;
     }
 
-    /// Controller periods ticked so far.
+    /// Controller periods of the test ticked so far (the zero hold before it not counted).
     pub fn ticks(&self) -> usize {
         self.k
+    }
+
+    /// Controller periods of the hold before the test's first sample, in which the base loops
+    /// took their feedback zero (`ClosedLoop::hold`).
+    pub fn zero_hold_ticks(&self) -> usize {
+        self.zero_hold_ticks
     }
 
     /// Samples to play without a trip.

@@ -168,7 +168,7 @@ impl From<TableDifferences> for Vec<TableDifference> {
 /// within ±3 dB / ±20° of eq 43's G_d over 1-30 Hz). These values keep both tables inside it
 /// at seeds 1, 7 and 2016 (`--example fig17`: worst 2.93 dB, 19.2°) with a 12 Hz no-sync sync
 /// error of 0.850 mm (paper 1.301 mm) and a random (±1 mm, 0.1-30 Hz) one of 0.0492 mm RMS,
-/// 0.1783 mm max (Table 5: 0.0854, 0.2888; the "none" column of `cargo run --release -- demo`).
+/// 0.1782 mm max (Table 5: 0.0854, 0.2888; the "none" column of `cargo run --release -- demo`).
 /// Larger differences (x1.45; x0.85, x1.6, x0.75) reach 0.942 mm at 12 Hz but put table 2 at
 /// 3.16-3.30 dB.
 ///

@@ -90,7 +90,7 @@ fn the_observer_does_not_see_the_tables_answer_to_the_sync_correction() {
     let play = |with_sync: bool, observer: bool| {
         let setup = ClosedLoopSetup {
             base: vec![base.clone(), base.clone()],
-            sync: with_sync.then_some(sync.clone()),
+            sync: with_sync.then_some(sync),
             tracking: tracking(observer),
             ts,
         };
@@ -105,9 +105,10 @@ fn the_observer_does_not_see_the_tables_answer_to_the_sync_correction() {
                 .map(|i| {
                     let mut z = DofVec::zeros();
                     z[2] = if i == 0 { offset } else { 0.0 } + response[i];
-                    let mut m = TableMeasurement::default();
-                    m.lvdt = matrices.to_actuators(&z);
-                    m
+                    TableMeasurement {
+                        lvdt: matrices.to_actuators(&z),
+                        ..TableMeasurement::default()
+                    }
                 })
                 .collect();
             ctl.tick(k, &meas, &mut commands);
