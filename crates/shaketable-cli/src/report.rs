@@ -287,7 +287,7 @@ fn window(rec: &Recording, [t0, t1]: [f64; 2]) -> std::ops::Range<usize> {
 }
 
 /// `panel` with a marker at each tripped variant's trip time (those in `runs`), inside `[t0, t1]`.
-fn with_trips(mut panel: Panel, runs: &[&VariantRun], [t0, t1]: [f64; 2]) -> Panel {
+fn with_trips(mut panel: Panel, runs: &[VariantRun], [t0, t1]: [f64; 2]) -> Panel {
     for r in runs {
         if let Some(t) = &r.trip
             && (t0..=t1).contains(&t.trip.time_s)
@@ -355,7 +355,7 @@ pub fn write_run_report(
                 let y: Vec<f64> = table.pose[w.clone()].iter().map(|v| v[j] * k).collect();
                 p = p.with(Series::new(format!("table {}", ti + 1), t, &y));
             }
-            panels.push(with_trips(p, &[r], span));
+            panels.push(with_trips(p, std::slice::from_ref(r), span));
         }
         save(&panels, &out.join(format!("response-{name}")))?;
         let _ = writeln!(md, "![response {name}](response-{name}.png)\n");
@@ -378,11 +378,7 @@ pub fn write_run_report(
                     .collect();
                 p = p.with(Series::new(r.name.clone(), &rec.time, &e));
             }
-            panels.push(with_trips(
-                p,
-                &runs.iter().collect::<Vec<_>>(),
-                [0.0, f64::INFINITY],
-            ));
+            panels.push(with_trips(p, runs, [0.0, f64::INFINITY]));
         }
         save(&panels, &out.join(format!("tracking-error-{name}")))?;
         let _ = writeln!(md, "![tracking error {name}](tracking-error-{name}.png)\n");
@@ -411,7 +407,7 @@ pub fn write_run_report(
                     ));
                 }
             }
-            let p = with_trips(p, &runs.iter().collect::<Vec<_>>(), [0.0, f64::INFINITY]);
+            let p = with_trips(p, runs, [0.0, f64::INFINITY]);
             save(&[p, spectrum], &out.join(format!("sync-error-{name}")))?;
             let _ = writeln!(md, "![sync error {name}](sync-error-{name}.png)\n");
         }

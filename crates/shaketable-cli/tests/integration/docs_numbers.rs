@@ -77,6 +77,9 @@ enum Src {
     Demo(&'static str, usize, usize),
     /// `run examples/<file>`: the JSON pointer in the document, times the factor (1e3: m -> mm).
     Run(&'static str, &'static str, f64),
+    /// `run examples/<file>`: the number at the first JSON pointer over the one at the second
+    /// (a ratio to the traditional variant).
+    RunRatio(&'static str, &'static str, &'static str),
     /// The paper's own number, quoted beside ours (not checked here).
     Paper,
     /// A number of the test's description (an amplitude, a frequency), not a result.
@@ -103,6 +106,9 @@ fn value(src: Src) -> Option<f64> {
                 .and_then(Value::as_f64)
                 .unwrap_or_else(|| panic!("run {example}: no number at {pointer}"))
                 * factor
+        }
+        Src::RunRatio(example, over, under) => {
+            value(Src::Run(example, over, 1.0))? / value(Src::Run(example, under, 1.0))?
         }
     })
 }
@@ -341,11 +347,19 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         "docs/tracking-results.md",
         "| **preview + DOB (ours, 8 Hz commissioned)** | **0.0525 / 0.0370** | **0.144 / 0.100** | **0.1804 / 0.1585** | **0.085 / 0.074** |",
         &[
-            Src::Given,
+            Src::Run("paper-tracking-random.toml", "/variants/3/observer/f_q_hz", 1.0),
             Src::Run("paper-tracking-random.toml", "/variants/3/tracking/0/rms/z", 1e3),
             Src::Run("paper-tracking-random.toml", "/variants/3/tracking/1/rms/z", 1e3),
-            Src::Given,
-            Src::Given,
+            Src::RunRatio(
+                "paper-tracking-random.toml",
+                "/variants/3/tracking/0/rms/z",
+                "/variants/0/tracking/0/rms/z",
+            ),
+            Src::RunRatio(
+                "paper-tracking-random.toml",
+                "/variants/3/tracking/1/rms/z",
+                "/variants/0/tracking/1/rms/z",
+            ),
             Src::Run(
                 "paper-tracking-sine-20hz.toml",
                 "/variants/3/tracking/0/max/z",
@@ -356,15 +370,23 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
                 "/variants/3/tracking/1/max/z",
                 1e3,
             ),
-            Src::Given,
-            Src::Given,
+            Src::RunRatio(
+                "paper-tracking-sine-20hz.toml",
+                "/variants/3/tracking/0/max/z",
+                "/variants/0/tracking/0/max/z",
+            ),
+            Src::RunRatio(
+                "paper-tracking-sine-20hz.toml",
+                "/variants/3/tracking/1/max/z",
+                "/variants/0/tracking/1/max/z",
+            ),
         ],
     ),
     (
         "docs/tracking-results.md",
         "| FF + DOB (proposed, 6 Hz commissioned) | 0.0311 / 0.1294 |",
         &[
-            Src::Given,
+            Src::Run("paper-tracking-random.toml", "/variants/2/observer/f_q_hz", 1.0),
             Src::Run("paper-tracking-random.toml", "/variants/2/tracking/0/rms/z", 1e3),
             Src::Run("paper-tracking-random.toml", "/variants/2/tracking/1/rms/z", 1e3),
         ],

@@ -147,8 +147,6 @@ pub struct BaseLoop {
     origin: DofVec,
     /// Samples averaged into `origin` so far.
     zero_samples_taken: usize,
-    /// The last observed sample was averaged into the feedback zero (the loop holds).
-    zeroing: bool,
     /// The estimate in the loop's coordinates (minus `origin`).
     state: DofState,
 }
@@ -165,7 +163,6 @@ impl BaseLoop {
             status: BaseLoopStatus::default(),
             origin: DofVec::zeros(),
             zero_samples_taken: 0,
-            zeroing: false,
             state: DofState::default(),
             params,
         })
@@ -189,7 +186,6 @@ impl BaseLoop {
         let (now, before) = (&self.params, &previous.params);
         self.origin = previous.origin;
         self.zero_samples_taken = previous.zero_samples_taken;
-        self.zeroing = previous.zeroing;
         self.state = previous.state;
         self.status = previous.status;
         if now.estimator == before.estimator {
@@ -244,10 +240,8 @@ impl BaseLoop {
         }
         self.status.measurement_fault = false;
         let mut estimate = self.estimator.step(&self.params.matrices, meas);
-        self.zeroing = false;
         if self.params.mode == BaseMode::Dof {
             if self.zero_samples_taken < self.params.feedback_zero_samples {
-                self.zeroing = true;
                 self.zero_samples_taken += 1;
                 self.origin += (estimate.pos - self.origin) / self.zero_samples_taken as f64;
             }
@@ -337,12 +331,6 @@ impl BaseLoop {
         self.command(&DofState::default(), &DofVec::zeros(), meas)
     }
 
-    /// True while the feedback zero is being taken (the last observed sample was averaged into
-    /// it): the loop holds the valves at null and the sync law must stay off.
-    pub fn zeroing(&self) -> bool {
-        self.zeroing
-    }
-
     /// The DOF origin of the feedback zero (zero when it is off).
     pub fn feedback_origin(&self) -> &DofVec {
         &self.origin
@@ -361,7 +349,6 @@ impl BaseLoop {
         self.status = BaseLoopStatus::default();
         self.origin = DofVec::zeros();
         self.zero_samples_taken = 0;
-        self.zeroing = false;
         self.state = DofState::default();
     }
 }
@@ -386,25 +373,33 @@ mod tests {
         meas
     }
 
+    /// The four vertical LVDTs (Z1-Z4) of `meas` reading `z`: the table `z` up.
+    fn set_vertical_lvdts(meas: &mut TableMeasurement, z: f64) {
+        for i in 4..8 {
+            meas.lvdt[i] = z;
+        }
+    }
+
+    /// A DOF loop taking its feedback zero over 4 samples, and the table at rest `z` up.
+    fn zeroing_loop_with_the_table_up(z: f64) -> (BaseLoop, TableMeasurement) {
+        let mut params = BaseLoopParams::paper_defaults(TS);
+        params.feedback_zero_samples = 4;
+        let mut meas = at_rest_with_weight();
+        set_vertical_lvdts(&mut meas, z);
+        (BaseLoop::try_new(params).unwrap(), meas)
+    }
+
     #[test]
     fn feedback_zero_averages_the_first_samples_and_holds_them_as_origin() {
         // LVDT readings that put the table 30 µm up (z) for the 4 averaged samples, then 50 µm:
         // the origin is their mean (30 µm), the loop then sees 20 µm.
-        let mut params = BaseLoopParams::paper_defaults(TS);
-        params.feedback_zero_samples = 4;
-        let mut base = BaseLoop::try_new(params).unwrap();
-        let mut meas = at_rest_with_weight();
-        for i in 4..8 {
-            meas.lvdt[i] = 30e-6;
-        }
+        let (mut base, mut meas) = zeroing_loop_with_the_table_up(30e-6);
         for _ in 0..4 {
             base.step(&DofState::default(), &DofVec::zeros(), &meas);
         }
         assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
         assert_relative_eq!(base.dof_state().pos[2], 0.0, epsilon = 1e-15);
-        for i in 4..8 {
-            meas.lvdt[i] = 50e-6;
-        }
+        set_vertical_lvdts(&mut meas, 50e-6);
         base.step(&DofState::default(), &DofVec::zeros(), &meas);
         assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
         assert_relative_eq!(base.dof_state().pos[2], 20e-6, epsilon = 1e-15);
@@ -419,23 +414,14 @@ mod tests {
     fn while_the_zero_is_taken_the_loop_holds_the_table_at_the_running_mean() {
         // LVDTs reading 30 µm up (z): during the 4 zero samples the loop holds the table there
         // (no valve moves: the estimate equals the running mean), after it the origin is 30 µm.
-        let mut params = BaseLoopParams::paper_defaults(TS);
-        params.feedback_zero_samples = 4;
-        let mut base = BaseLoop::try_new(params).unwrap();
-        let mut meas = at_rest_with_weight();
-        for i in 4..8 {
-            meas.lvdt[i] = 30e-6;
-        }
-        assert!(base.zero_pending());
+        let (mut base, meas) = zeroing_loop_with_the_table_up(30e-6);
         for k in 0..4 {
+            assert!(base.zero_pending(), "sample {k}");
             base.observe(&meas);
-            assert!(base.zeroing(), "sample {k}");
             let cmd = base.hold(&meas);
             assert!(cmd.valve.amax() < 1e-12, "sample {k}: {}", cmd.valve);
         }
         assert!(!base.zero_pending());
-        base.observe(&meas);
-        assert!(!base.zeroing());
         assert_relative_eq!(base.feedback_origin()[2], 30e-6, epsilon = 1e-15);
     }
 

@@ -15,14 +15,14 @@
 
 use crate::Block;
 use crate::control::base::{BaseLoop, BaseLoopParams};
-use crate::control::dob::{DisturbanceObserver, DobParams, NominalResponse};
+use crate::control::dob::{DisturbanceObserver, DobParams};
 use crate::control::dof_state::{DofState, ReferenceGenerator, ReferenceGeneratorParams};
 use crate::control::param_error::ControlParamError;
 use crate::control::reference_samples::ReferenceSamples;
 use crate::control::sync::{SyncController, SyncParams};
 use crate::control::zpetc::{CausalInverse, GainCompensationParams, PreviewInverse, Zpetc, ZpetcError};
 use crate::dsp::filter::{BandType, Butterworth, sosfiltfilt};
-use crate::dsp::tf::{DiscreteTf, TfFilter};
+use crate::dsp::tf::{DiscreteTf, TfError, TfFilter};
 use crate::io::{TableCommand, TableMeasurement};
 use crate::types::{DofVec, N_DOF};
 
@@ -81,30 +81,38 @@ pub const OBSERVER_MEASUREMENT_LAG: usize = 0;
 
 /// The response of the table to its sync correction, as the controller predicts it: the
 /// correction is added to the loop reference after the tracking chain, so the table follows it
-/// through the closed loop `G` (the identified model when the chain has one, eq 20), and through
-/// the observer's nominal `z^-L` otherwise.
-///
-/// The model maps the loop reference of sample k to the measurement recorded after the plant's
-/// step of sample k (as commissioning records them), which the controller reads on sample k + 1:
-/// the answer read on sample k is `G` applied to the corrections up to k - 1.
+/// through the closed loop `G` (the identified model when the chain has one, eq 20), read one
+/// sample later: `G` maps the loop reference of sample k to the measurement recorded after the
+/// plant's step of sample k (as commissioning records them), which the controller reads on
+/// sample k + 1. Without a model, the observer's nominal `z^-L`, read on the same sample.
 #[derive(Debug, Clone)]
-enum CorrectionResponse {
-    /// `G` and its output for the corrections up to the previous sample.
-    Model(TfFilter, f64),
-    Nominal(NominalResponse),
+struct CorrectionResponse {
+    filter: TfFilter,
+    /// `Some(output of the previous sample)` when the answer is read one sample later.
+    read_later: Option<f64>,
 }
 
 impl CorrectionResponse {
+    fn new(model: Option<&DiscreteTf>, nominal_delay: usize, ts: f64) -> Result<Self, TfError> {
+        Ok(match model {
+            Some(g) => Self {
+                filter: TfFilter::new(g)?,
+                read_later: Some(0.0),
+            },
+            None => Self {
+                filter: TfFilter::new(&DiscreteTf::delay(nominal_delay, ts)?)?,
+                read_later: None,
+            },
+        })
+    }
+
     /// This sample's correction in; the table's answer to the corrections so far, as read with
     /// this sample's measurement, out.
     fn step(&mut self, correction: f64) -> f64 {
-        match self {
-            Self::Model(g, answered) => {
-                let read = *answered;
-                *answered = g.step(if correction.is_finite() { correction } else { 0.0 });
-                read
-            }
-            Self::Nominal(n) => n.step(correction),
+        let out = self.filter.step(correction);
+        match &mut self.read_later {
+            Some(previous) => std::mem::replace(previous, out),
+            None => out,
         }
     }
 }
@@ -499,13 +507,14 @@ impl ClosedLoop {
         let n = self.base.len();
         let last = self.reference.len() - 1;
         let r = self.reference.state(k.min(last));
+        // This sample still goes into a base loop's feedback zero (taken at rest: no sync law).
+        let zeroing = self.zero_pending();
         // Every table's state from this period's measurement first, so the sync law and the
         // tracking chain read the current sample (no tick of delay in their loops).
         for (i, meas) in measurements.iter().enumerate().take(n) {
             self.base[i].observe(meas);
             self.states[i] = *self.base[i].dof_state();
         }
-        let zeroing = self.base.iter().any(BaseLoop::zeroing);
         match &mut self.sync {
             // No sync law while a base loop takes its feedback zero at rest.
             Some(_) if zeroing => self.corrections.iter_mut().for_each(|c| *c = DofVec::zeros()),
@@ -543,10 +552,11 @@ impl ClosedLoop {
             for (j, channel) in self.tracking[i].iter_mut().enumerate() {
                 let Some(ch) = channel else { continue };
                 let correction = self.corrections[i][j];
+                let correction = if correction.is_finite() { correction } else { 0.0 };
                 let y = self.states[i].pos[j]
                     - ch.correction_response
                         .as_mut()
-                        .map_or(0.0, |n| n.step(correction));
+                        .map_or(0.0, |g| g.step(correction));
                 let now = ch.drive[k.min(last)];
                 pos[j] = match &mut ch.inverse {
                     None => ch.observer.as_mut().map_or(now, |o| o.step((now, y))),
@@ -728,15 +738,12 @@ fn build_tracking(
                     Some(built.map_err(|e| ClosedLoopError::Observer(e.to_string()))?)
                 }
             };
-            let correction_response = match (&observer, model) {
-                (None, _) => None,
-                (Some(_), Some(g)) => Some(CorrectionResponse::Model(
-                    TfFilter::new(g).map_err(|e| inverse_error(e.into()))?,
-                    0.0,
-                )),
-                (Some(o), None) => Some(CorrectionResponse::Nominal(NominalResponse::new(
-                    o.params().nominal_delay,
-                ))),
+            let correction_response = match &observer {
+                None => None,
+                Some(o) => Some(
+                    CorrectionResponse::new(model, o.params().nominal_delay, ts)
+                        .map_err(|e| inverse_error(e.into()))?,
+                ),
             };
             channels[j] = Some(TrackingChannel {
                 inverse,

@@ -36,9 +36,9 @@
 //! The sync law's correction `s` is added to the loop reference after the tracking chain, so the
 //! table follows `y = P (u' + s) + d`: seen by the observer, `P s` is a disturbance, and the
 //! observer cancels it (it fights the sync law). The paper's Fig. 11 note keeps the correction out
-//! of the observer's input: [`NominalResponse`] gives the correction's response through the
-//! nominal model `P_n = z^-L` (the correction L samples ago), and the caller feeds the observer
-//! `y - z^-L s`. With an exact model `y - z^-L s = z^-L u' + d`: the observer sees only `d`.
+//! of the observer's input: the caller feeds the observer `y - P s`, the correction through the
+//! loop it enters (`control::closed_loop`: the identified model, else `P_n = z^-L`). With an
+//! exact model `y - z^-L s = z^-L u' + d`: the observer sees only `d`.
 
 use std::f64::consts::PI;
 
@@ -266,33 +266,6 @@ impl Block for DisturbanceObserver {
         self.history.iter_mut().for_each(|h| *h = 0.0);
         self.head = 0;
         self.status = DobStatus::default();
-    }
-}
-
-/// The response of a signal through the observer's nominal model `z^-L`: the signal L samples
-/// ago (0 before it), for the sync correction the observer must not see (module doc). Buffer
-/// allocated at construction; `step` does not allocate.
-#[derive(Debug, Clone)]
-pub struct NominalResponse {
-    history: Vec<f64>,
-    head: usize,
-}
-
-impl NominalResponse {
-    /// Delay of L = `nominal_delay` samples.
-    pub fn new(nominal_delay: usize) -> Self {
-        Self {
-            history: vec![0.0; nominal_delay + 1],
-            head: 0,
-        }
-    }
-
-    /// Push this sample's input; the input of L samples ago out (this sample's for L = 0).
-    pub fn step(&mut self, x: f64) -> f64 {
-        let len = self.history.len();
-        self.head = (self.head + 1) % len;
-        self.history[self.head] = if x.is_finite() { x } else { 0.0 };
-        self.history[(self.head + 1) % len]
     }
 }
 
@@ -546,9 +519,10 @@ mod tests {
         for l in [1usize, 4, 7] {
             let run = |subtract: bool| {
                 let mut dob = DisturbanceObserver::new(params(QFilterKind::Eq37, l)).unwrap();
-                let mut nominal = NominalResponse::new(l);
+                let delay = |n| TfFilter::new(&DiscreteTf::delay(n, DT).unwrap()).unwrap();
+                let mut nominal = delay(l);
                 // The plant: y_k = (u' + s)_{k-L}, y_k computed at the end of sample k - 1.
-                let mut plant = NominalResponse::new(l - 1);
+                let mut plant = delay(l - 1);
                 let mut y = 0.0;
                 let mut worst: f64 = 0.0;
                 for k in 0..2000 {

@@ -118,6 +118,11 @@ impl DiscreteTf {
         self.poles().iter().all(|p| p.norm() < 1.0)
     }
 
+    /// The pure delay `z^-n` of `n` samples.
+    pub fn delay(n: usize, dt: f64) -> Result<Self, TfError> {
+        Self::try_new(Poly::constant(1.0), Poly::monomial(n), dt)
+    }
+
     /// Series connection `self * other` (same dt).
     pub fn series(&self, other: &DiscreteTf) -> Result<DiscreteTf, TfError> {
         if (self.dt - other.dt).abs() > 1e-12 * self.dt {
@@ -245,6 +250,16 @@ impl Block for TfFilter {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_delay_of_n_samples_passes_an_impulse_n_samples_later() {
+        for n in [0usize, 1, 4] {
+            let mut f = TfFilter::new(&DiscreteTf::delay(n, 1e-3).unwrap()).unwrap();
+            let out: Vec<f64> = (0..8).map(|k| f.step(if k == 0 { 1.0 } else { 0.0 })).collect();
+            let expected: Vec<f64> = (0..8).map(|k| if k == n { 1.0 } else { 0.0 }).collect();
+            assert_eq!(out, expected, "n = {n}");
+        }
+    }
 
     #[test]
     fn first_order_frequency_response_matches_closed_form() {
