@@ -3,9 +3,8 @@
 //! The convergence of the update at the rate a known linear FRF predicts is a unit test of
 //! `shaketable::experiment::iteration`.
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use serde_json::Value;
 
@@ -147,21 +146,7 @@ fn iterate_json_holds_the_contract_keys_and_run_plays_the_saved_drive() {
 #[test]
 fn iteration_over_the_link_equals_the_offline_iteration() {
     let scenario = example("iterate-lomap-z.toml");
-    let mut server = Command::new(BIN)
-        .args(["plant-server", "--bind", "127.0.0.1:0", "--idle-timeout", "5"])
-        .arg(&scenario)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let addr = line
-        .trim()
-        .strip_prefix("listening on ")
-        .expect("address line")
-        .to_string();
+    let (mut server, addr) = crate::serve_plant(&scenario, &[], &[]);
     let quick = ["--iterations", "1", "--levels", "0.5"];
     let (a, b) = (tmp("linked"), tmp("offline"));
     let mut linked_args = quick.to_vec();

@@ -1,5 +1,9 @@
 //! End-to-end tests of the `shaketable` binary, in one test binary.
 
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
 mod analysis_cli;
 mod bad_inputs;
 mod dc_gain;
@@ -18,3 +22,26 @@ mod shutdown;
 mod sweep;
 mod tracking_delay;
 mod tune_valves;
+
+/// A `plant-server` of `scenario` on a free loopback port (idle timeout 5 s), with `extra`
+/// arguments and `env` variables: the child and the address it printed.
+pub fn serve_plant(scenario: &Path, extra: &[&str], env: &[(&str, &str)]) -> (Child, String) {
+    let mut server = Command::new(env!("CARGO_BIN_EXE_shaketable"))
+        .args(["plant-server", "--bind", "127.0.0.1:0", "--idle-timeout", "5"])
+        .args(extra)
+        .arg(scenario)
+        .envs(env.iter().copied())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("address line")
+        .to_string();
+    (server, addr)
+}

@@ -9,9 +9,8 @@
 //! `tune-valves` runs its bench tests on the server's valve bench (the same plant's valves): the
 //! gains and bandwidths agree with the offline tuning (requirement 1 %; they are identical).
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 
 use serde_json::Value;
 use shaketable::experiment::params_file::ControllerParamsFile;
@@ -34,22 +33,7 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A plant server of `scenario` on a free loopback port: the child and its address.
 fn serve(scenario: &Path) -> (Child, String) {
-    let mut server = Command::new(BIN)
-        .args(["plant-server", "--bind", "127.0.0.1:0", "--idle-timeout", "5"])
-        .arg(scenario)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let addr = line
-        .trim()
-        .strip_prefix("listening on ")
-        .expect("address line")
-        .to_string();
-    (server, addr)
+    crate::serve_plant(scenario, &[], &[])
 }
 
 fn ok(out: std::process::Output) -> Vec<u8> {
@@ -201,30 +185,11 @@ fn a_procedure_reaches_a_keyed_plant_server_with_the_same_key_only() {
     let scenario = example("paper-sync-random.toml");
     let s = scenario.to_str().unwrap();
     let key = "a-lab-link-key-of-32-characters!";
-    let mut server = Command::new(BIN)
-        .args([
-            "plant-server",
-            "--bind",
-            "127.0.0.1:0",
-            "--idle-timeout",
-            "5",
-            "--link-key-env",
-            "SHAKETABLE_TEST_KEY",
-        ])
-        .arg(&scenario)
-        .env("SHAKETABLE_TEST_KEY", key)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let addr = line
-        .trim()
-        .strip_prefix("listening on ")
-        .expect("address line")
-        .to_string();
+    let (mut server, addr) = crate::serve_plant(
+        &scenario,
+        &["--link-key-env", "SHAKETABLE_TEST_KEY"],
+        &[("SHAKETABLE_TEST_KEY", key)],
+    );
     let args = |out: &str| {
         vec![
             "run".to_string(),
