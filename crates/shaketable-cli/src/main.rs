@@ -25,7 +25,8 @@ use clap::{Parser, Subcommand};
     long_about = None,
     after_help = "Exit status: 0 when everything ran to the end; 3 when a run completed (report written) \
 but a controller variant tripped the safety interlocks (`run`, `control`; for `control` also after an \
-operator stop by SIGINT/SIGTERM or a lost plant server); 1 on errors (bad \
+operator stop by SIGINT/SIGTERM or a lost plant server; for `tune-valves` after an operator stop, \
+the valves tuned by then reported); 1 on errors (bad \
 input, I/O, a failed plant or link); 2 on usage errors (unknown flag, missing argument, a flag's value outside its range); \
 128 + the signal number when `control` gets a second SIGINT/SIGTERM during its ramp-down."
 )]
@@ -131,7 +132,10 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(err) if err.downcast_ref::<output::VariantsTripped>().is_some() => {
+        Err(err)
+            if err.downcast_ref::<output::VariantsTripped>().is_some()
+                || err.downcast_ref::<output::StoppedByOperator>().is_some() =>
+        {
             eprintln!("note: {}", error_text(&err));
             std::process::ExitCode::from(output::EXIT_TRIPPED)
         }

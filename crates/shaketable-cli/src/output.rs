@@ -107,6 +107,43 @@ impl VariantsTripped {
     }
 }
 
+/// A procedure the operator stopped (SIGINT/SIGTERM) with its report written for the work done
+/// by then: the command exits with [`EXIT_TRIPPED`], as after a trip.
+#[derive(Debug)]
+pub struct StoppedByOperator {
+    /// What the stop kept from being done ("tuned", ...).
+    pub what: &'static str,
+    /// The items not done, by name.
+    pub not_done: Vec<String>,
+}
+
+impl std::fmt::Display for StoppedByOperator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "stopped by the operator (report complete for the rest); not {}: {}",
+            self.what,
+            self.not_done.join(", ")
+        )
+    }
+}
+
+impl std::error::Error for StoppedByOperator {}
+
+impl StoppedByOperator {
+    /// `Err(StoppedByOperator)` when `not_done` is not empty, else `Ok(())`.
+    pub fn check(what: &'static str, not_done: &[String]) -> anyhow::Result<()> {
+        if not_done.is_empty() {
+            return Ok(());
+        }
+        Err(StoppedByOperator {
+            what,
+            not_done: not_done.to_vec(),
+        }
+        .into())
+    }
+}
+
 /// Exit status of a completed run in which a variant tripped (documented in `--help`).
 pub const EXIT_TRIPPED: u8 = 3;
 

@@ -104,13 +104,22 @@ pub(crate) struct Report {
     pub(crate) target_damping: f64,
     pub(crate) tables: Vec<TableSummary>,
     pub(crate) valves: Vec<ValveRow>,
+    /// True when SIGINT/SIGTERM stopped the tuning: the valves tested by then are reported and
+    /// written, the rest are listed in `not_tuned`.
+    pub(crate) stopped_by_operator: bool,
+    /// The valves an operator's stop kept from being tuned ("table T valve NAME").
+    pub(crate) not_tuned: Vec<String>,
 }
 
-/// Run `shaketable tune-valves`.
+/// Run `shaketable tune-valves`. SIGINT/SIGTERM is an operator's stop: the valve tests under
+/// way finish, no other starts, the report and `valve-tuning.toml` hold the valves tuned by
+/// then, and the command exits with [`crate::output::EXIT_TRIPPED`].
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::stop_signal::install()?;
     let pool = args.jobs.pool()?;
     let report = pool.install(|| tune_and_write(&args))?;
-    print_report(&report, args.format)
+    print_report(&report, args.format)?;
+    crate::output::StoppedByOperator::check("tuned", &report.not_tuned)
 }
 
 /// Tune every valve asked for and write the `--out` files; the report is returned, not printed.
@@ -156,15 +165,24 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         }
     }
     let bar = progress::bar(start.len() as u64, "tuning valves", args.quiet);
+    // An operator's stop lets the tests under way finish and starts no other (`None`).
     let tuned = bench.map(&start, |b, &(valve, initial)| {
+        if crate::stop_signal::requested() {
+            return None;
+        }
         let r = tune_valve_on(b, valve, initial, &settings);
         bar.inc(1);
-        r
+        Some(r)
     });
     bar.finish_and_clear();
     let mut valves = Vec::new();
+    let mut not_tuned = Vec::new();
     for (&(valve, _), r) in start.iter().zip(tuned) {
         let name = valve_name(valve.actuator);
+        let Some(r) = r else {
+            not_tuned.push(format!("table {} valve {name}", valve.table));
+            continue;
+        };
         let r: ValveTuningReport = r.with_context(|| format!("tuning table {} valve {name}", valve.table))?;
         valves.push(ValveRow {
             table: valve.table,
@@ -186,6 +204,7 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
     };
     let summaries = tables
         .iter()
+        .filter(|&&t| valves.iter().any(|r| r.table == t))
         .map(|&t| TableSummary {
             table: t,
             bandwidth_before_hz: range(t, &|r| r.before.bandwidth_hz),
@@ -198,11 +217,17 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         target_damping: settings.target_damping,
         tables: summaries,
         valves,
+        stopped_by_operator: !not_tuned.is_empty(),
+        not_tuned,
     };
 
     if let Some(dir) = &args.out {
         ensure_dir(dir)?;
         write_text(&dir.join("valve-tuning.toml"), &tuning_toml(&report))?;
+        if report.stopped_by_operator {
+            // The plots replay step tests on the bench: none starts after a stop.
+            return Ok(report);
+        }
         // One plot per table, independent: all at once offline, the first error in table order.
         let written: Vec<anyhow::Result<()>> = bench.map(&tables, |b, &t| {
             let panels = step_panels(b, t, &report, &settings)?;

@@ -192,3 +192,47 @@ fn sigint_on_a_sequential_run_keeps_the_completed_variants_and_lists_those_not_r
     }
     panic!("in 4 attempts the signal never landed in the second variant");
 }
+
+#[test]
+fn sigint_on_tune_valves_keeps_the_valves_tuned_and_starts_no_other_test() {
+    let out = std::env::temp_dir().join(format!("shaketable-tune-stop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    // One valve at a time: 16 valves take seconds, the signal comes among them.
+    let child = Command::new(BIN)
+        .args([
+            "tune-valves",
+            "--quiet",
+            "--jobs",
+            "1",
+            "--format",
+            "json",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    // SAFETY: plain kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let done = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("stopped by the operator"), "{stderr}");
+    let doc: Value = serde_json::from_slice(&done.stdout).unwrap();
+    assert_eq!(doc["stopped_by_operator"], true);
+    let (tuned, not_tuned) = (
+        doc["valves"].as_array().unwrap().len(),
+        doc["not_tuned"].as_array().unwrap().len(),
+    );
+    assert_eq!(tuned + not_tuned, 16, "every valve tuned or listed: {doc}");
+    assert!(not_tuned >= 1, "the stop came before the last valve: {doc}");
+    let toml = std::fs::read_to_string(out.join("valve-tuning.toml")).unwrap();
+    assert_eq!(toml.matches("[[valve]]").count(), tuned, "{toml}");
+    assert!(
+        !out.join("valve-steps-table0.svg").exists(),
+        "no plot replays tests after a stop"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
