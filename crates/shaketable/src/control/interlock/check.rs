@@ -98,8 +98,47 @@ impl Interlock {
     }
 
     /// Run every check on this tick's values. Returns the latched trip (the first one ever seen),
-    /// or `None` while all is well. Allocation-free.
+    /// or `None` while all is well. Allocation-free. Runs the AVX2 build of the checks when the
+    /// CPU has it (the same answers: comparisons and the same arithmetic, no FMA).
     pub fn check(&mut self, input: &InterlockInput<'_>) -> Result<Option<Trip>, InterlockError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.check_avx2(input) };
+        }
+        self.check_body(input)
+    }
+
+    /// [`Self::check_body`] compiled with AVX2: the per-channel checks vectorise.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn check_avx2(&mut self, input: &InterlockInput<'_>) -> Result<Option<Trip>, InterlockError> {
+        self.check_body(input)
+    }
+
+    /// [`Self::all_clear`] in the AVX2 build [`Self::check`] runs (the baseline build without
+    /// AVX2), for the test that both builds agree with [`Self::evaluate`].
+    #[cfg(test)]
+    pub(super) fn all_clear_as_checked(&self, input: &InterlockInput<'_>) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2(interlock: &Interlock, input: &InterlockInput<'_>) -> bool {
+            interlock.all_clear(input)
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { avx2(self, input) };
+        }
+        self.all_clear(input)
+    }
+
+    /// [`Self::check`].
+    #[inline(always)]
+    fn check_body(&mut self, input: &InterlockInput<'_>) -> Result<Option<Trip>, InterlockError> {
         let n = self.memory.len();
         for (field, got) in [
             ("measurements", input.measurements.len()),
@@ -130,6 +169,7 @@ impl Interlock {
         Ok(self.trip)
     }
 
+    #[inline(always)]
     fn track_sync_prediction(&mut self, input: &InterlockInput<'_>) {
         let tau = self.params.sync_response_time_s;
         let Some((reference, others)) = input.dof.split_first() else {
@@ -152,7 +192,7 @@ impl Interlock {
     /// branches, so the per-channel checks vectorise). A `false` may be conservative (a stuck
     /// counter at `u32::MAX`); the caller then runs `evaluate`, which finds the first violated
     /// check in its fixed order and builds the trip.
-    #[inline]
+    #[inline(always)]
     pub(super) fn all_clear(&self, input: &InterlockInput<'_>) -> bool {
         let p = &self.params;
         let r = &p.sensor_ranges;
@@ -424,6 +464,7 @@ impl Interlock {
         None
     }
 
+    #[inline(always)]
     fn update_memory(&mut self, input: &InterlockInput<'_>) {
         let threshold = self.params.stuck_command_min;
         if input.link.consecutive_stale > 0 {

@@ -672,6 +672,11 @@ fn the_all_clear_fast_path_agrees_with_the_full_evaluation() {
             full.is_none(),
             "tick {k}: {full:?}"
         );
+        assert_eq!(
+            rig.interlock.all_clear_as_checked(&input),
+            full.is_none(),
+            "tick {k}, AVX2 build: {full:?}"
+        );
         if full.is_some() {
             tripped += 1;
         } else {
