@@ -25,6 +25,7 @@
 pub mod analysis;
 pub mod block;
 pub mod control;
+mod cpu;
 pub mod design;
 pub mod dsp;
 pub mod experiment;

@@ -102,8 +102,8 @@ impl Interlock {
     /// CPU has it (the same answers: comparisons and the same arithmetic, no FMA).
     pub fn check(&mut self, input: &InterlockInput<'_>) -> Result<Option<Trip>, InterlockError> {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked on the line above.
+        if crate::cpu::avx2_detected() {
+            // SAFETY: `avx2_detected` said the CPU supports AVX2.
             return unsafe { self.check_avx2(input) };
         }
         self.check_body(input)
@@ -129,8 +129,8 @@ impl Interlock {
             interlock.all_clear(input)
         }
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked on the line above.
+        if crate::cpu::avx2_detected() {
+            // SAFETY: `avx2_detected` said the CPU supports AVX2.
             return unsafe { avx2(self, input) };
         }
         self.all_clear(input)

@@ -45,10 +45,11 @@ mod integrator;
 mod layout;
 mod rhs;
 
+use crate::cpu::avx2_detected;
 use integrator::fixed_pole;
 pub use layout::TABLE_STATES;
 use layout::*;
-use rhs::{BALANCE_LAMINAR_TRANSITION, avx2_detected, eval};
+use rhs::{BALANCE_LAMINAR_TRANSITION, eval};
 
 /// Errors of the simulated plant.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

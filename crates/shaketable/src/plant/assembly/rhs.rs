@@ -6,18 +6,6 @@ use super::*;
 /// Laminar transition of the balance valve's lands, Pa (as the main valves' default).
 pub(super) const BALANCE_LAMINAR_TRANSITION: f64 = 0.3e6;
 
-/// Whether this CPU runs the AVX2 build of the right-hand side.
-pub(super) fn avx2_detected() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// Right-hand side of the whole assembly ([`eval_body`]), in its AVX2 build when the CPU has it.
 pub(super) fn eval(
     model: &Model,
