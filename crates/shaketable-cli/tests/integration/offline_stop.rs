@@ -8,6 +8,14 @@ use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_shaketable");
 
+/// SIGINT to `child` after `delay` (the operator's Ctrl-C), then its output once it has ended.
+fn interrupt_after(child: std::process::Child, delay: Duration) -> std::process::Output {
+    std::thread::sleep(delay);
+    // SAFETY: plain kill(2) on our own child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn sigint_on_run_stops_every_variant_with_a_ramp_and_writes_the_report() {
     let out = std::env::temp_dir().join(format!("shaketable-offline-stop-{}", std::process::id()));
@@ -32,10 +40,7 @@ fn sigint_on_run_stops_every_variant_with_a_ramp_and_writes_the_report() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(3000));
-    // SAFETY: plain kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-    let done = child.wait_with_output().unwrap();
+    let done = interrupt_after(child, Duration::from_millis(3000));
     assert_eq!(
         done.status.code(),
         Some(3),
@@ -130,10 +135,7 @@ fn sigint_on_a_sequential_run_keeps_the_completed_variants_and_lists_those_not_r
         let duration = (2.0 / per_second).clamp(100.0, 20_000.0);
         let variant_wall = duration * per_second;
         let child = sequential_run(duration, &out);
-        std::thread::sleep(Duration::from_secs_f64(1.5 * variant_wall));
-        // SAFETY: plain kill(2) on our own child's pid.
-        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-        let done = child.wait_with_output().unwrap();
+        let done = interrupt_after(child, Duration::from_secs_f64(1.5 * variant_wall));
         let stderr = String::from_utf8_lossy(&done.stderr);
         let doc: Value = serde_json::from_slice(&done.stdout).unwrap_or_else(|e| panic!("{e}: {stderr}"));
         let variants = doc["variants"].as_array().unwrap();
@@ -213,10 +215,7 @@ fn sigint_on_tune_valves_keeps_the_valves_tuned_and_starts_no_other_test() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
-    // SAFETY: plain kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-    let done = child.wait_with_output().unwrap();
+    let done = interrupt_after(child, Duration::from_millis(700));
     let stderr = String::from_utf8_lossy(&done.stderr);
     assert_eq!(done.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped by the operator"), "{stderr}");

@@ -11,13 +11,18 @@ use shaketable::control::sync::SyncParams;
 use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::DofVec;
 
+/// The paper's base loop of a table and its ASMC sync law at controller period `ts`.
+fn paper_loops(ts: f64) -> (BaseLoopParams, SyncParams) {
+    let mut sync = SyncParams::paper_asmc();
+    sync.period = ts;
+    (BaseLoopParams::paper_defaults(ts), sync)
+}
+
 #[test]
 fn the_sync_correction_answers_a_measured_difference_on_the_same_tick() {
     let ts = 1e-3;
-    let base = BaseLoopParams::paper_defaults(ts);
+    let (base, sync) = paper_loops(ts);
     let matrices = base.matrices.clone();
-    let mut sync = SyncParams::paper_asmc();
-    sync.period = ts;
     let setup = ClosedLoopSetup {
         base: vec![base.clone(), base],
         sync: Some(sync),
@@ -62,10 +67,8 @@ fn the_observer_does_not_see_the_tables_answer_to_the_sync_correction() {
     use shaketable::dsp::tf::TfFilter;
 
     let ts = 1e-3;
-    let base = BaseLoopParams::paper_defaults(ts);
+    let (base, sync) = paper_loops(ts);
     let matrices = base.matrices.clone();
-    let mut sync = SyncParams::paper_asmc();
-    sync.period = ts;
     let g = shaketable::paper::models::g_d();
     let mut tracked = [false; 6];
     tracked[2] = true;
