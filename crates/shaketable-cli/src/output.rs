@@ -119,21 +119,20 @@ pub struct StoppedByOperator {
 
 impl std::fmt::Display for StoppedByOperator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "stopped by the operator (report complete for the rest); not {}: {}",
-            self.what,
-            self.not_done.join(", ")
-        )
+        write!(f, "stopped by the operator (report complete for the work done)")?;
+        if !self.not_done.is_empty() {
+            write!(f, "; not {}: {}", self.what, self.not_done.join(", "))?;
+        }
+        Ok(())
     }
 }
 
 impl std::error::Error for StoppedByOperator {}
 
 impl StoppedByOperator {
-    /// `Err(StoppedByOperator)` when `not_done` is not empty, else `Ok(())`.
-    pub fn check(what: &'static str, not_done: &[String]) -> anyhow::Result<()> {
-        if not_done.is_empty() {
+    /// `Err(StoppedByOperator)` when the operator `stopped` the procedure, else `Ok(())`.
+    pub fn check(stopped: bool, what: &'static str, not_done: &[String]) -> anyhow::Result<()> {
+        if !stopped {
             return Ok(());
         }
         Err(StoppedByOperator {

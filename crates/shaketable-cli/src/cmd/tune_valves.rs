@@ -104,8 +104,8 @@ pub(crate) struct Report {
     pub(crate) target_damping: f64,
     pub(crate) tables: Vec<TableSummary>,
     pub(crate) valves: Vec<ValveRow>,
-    /// True when SIGINT/SIGTERM stopped the tuning: the valves tested by then are reported and
-    /// written, the rest are listed in `not_tuned`.
+    /// True when SIGINT/SIGTERM came during the tuning: the valves tested by then are reported
+    /// and written, the rest are listed in `not_tuned`, and no step plot is drawn.
     pub(crate) stopped_by_operator: bool,
     /// The valves an operator's stop kept from being tuned ("table T valve NAME").
     pub(crate) not_tuned: Vec<String>,
@@ -119,7 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let pool = args.jobs.pool()?;
     let report = pool.install(|| tune_and_write(&args))?;
     print_report(&report, args.format)?;
-    crate::output::StoppedByOperator::check("tuned", &report.not_tuned)
+    crate::output::StoppedByOperator::check(report.stopped_by_operator, "tuned", &report.not_tuned)
 }
 
 /// Tune every valve asked for and write the `--out` files; the report is returned, not printed.
@@ -217,7 +217,8 @@ pub(crate) fn tune_and_write(args: &Args) -> anyhow::Result<Report> {
         target_damping: settings.target_damping,
         tables: summaries,
         valves,
-        stopped_by_operator: !not_tuned.is_empty(),
+        // Also when the signal came during the last valves' tests: no plot replays tests then.
+        stopped_by_operator: crate::stop_signal::requested(),
         not_tuned,
     };
 
