@@ -93,6 +93,9 @@ impl AccumulatorGroupParams {
     }
 }
 
+/// Truncation bound (relative) of the binomial series of [`AccumulatorCurve::capacitance_near`].
+const SERIES_TRUNCATION: f64 = 1e-16;
+
 /// The capacitance of an [`AccumulatorGroupParams`] with its constants precomputed:
 /// `C(p) = V_line/β + Σ_{k: p > p_k0} c_k p^{-1/n-1}`, `c_k = V_k0 p_k0^{1/n}/n`, so one `powf`
 /// per evaluation serves both stages.
@@ -102,6 +105,28 @@ pub struct AccumulatorCurve {
     precharge: [f64; 2],
     coefficient: [f64; 2],
     exponent: f64,
+    /// Largest `|δ|` for which [`Self::capacitance_near`] takes the binomial series.
+    series_reach: f64,
+}
+
+/// `p0^e` of an [`AccumulatorCurve`] at a pressure `p0` (m^3/Pa per coefficient), kept so that
+/// nearby pressures need no `powf` ([`AccumulatorCurve::capacitance_near`]). The default point
+/// is nowhere (NaN): every pressure then takes the exact `powf`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GasPoint {
+    p0: f64,
+    inv_p0: f64,
+    g0: f64,
+}
+
+impl Default for GasPoint {
+    fn default() -> Self {
+        Self {
+            p0: f64::NAN,
+            inv_p0: f64::NAN,
+            g0: f64::NAN,
+        }
+    }
 }
 
 impl AccumulatorCurve {
@@ -109,12 +134,52 @@ impl AccumulatorCurve {
     pub fn new(g: &AccumulatorGroupParams, bulk_modulus: f64) -> Self {
         let n = g.polytropic_exponent;
         let stage = |s: AccumulatorStage| s.volume * s.precharge.powf(1.0 / n) / n;
+        let exponent = -1.0 / n - 1.0;
+        let e = exponent;
+        let fourth = (e * (e - 1.0) * (e - 2.0) * (e - 3.0) / 24.0).abs();
         Self {
             line_capacitance: g.line_volume / bulk_modulus,
             precharge: [g.first.precharge, g.second.precharge],
             coefficient: [stage(g.first), stage(g.second)],
-            exponent: -1.0 / n - 1.0,
+            exponent,
+            series_reach: (SERIES_TRUNCATION / fourth).powf(0.25),
         }
+    }
+
+    /// The gas term's `p0^e` at `p0`, for [`Self::capacitance_near`].
+    pub fn gas_point(&self, p0: f64) -> GasPoint {
+        GasPoint {
+            p0,
+            inv_p0: 1.0 / p0,
+            g0: p0.powf(self.exponent),
+        }
+    }
+
+    /// [`Self::capacitance`] at `p` near a point `at` ([`Self::gas_point`]), without `powf`
+    /// when `δ = (p - p0)/p0` is small: `p^e = p0^e (1 + δ)^e` with the binomial series
+    /// `1 + eδ + C(e,2)δ² + C(e,3)δ³`, whose truncation `|C(e,4)| δ⁴` is at most 1e-16 relative
+    /// for `|δ|` within the curve's reach (7.4e-5 for n = 1.4, where `C(e,4)` = 3.39), i.e. at
+    /// the rounding error of `powf` itself. Beyond the reach it is [`Self::capacitance`].
+    /// At `p = p0` the result is `p0^e` as `powf` gives it, bit for bit.
+    #[inline]
+    pub fn capacitance_near(&self, p: f64, at: &GasPoint) -> f64 {
+        let mut c = self.line_capacitance;
+        if p > self.precharge[0].min(self.precharge[1]) {
+            let d = (p - at.p0) * at.inv_p0;
+            let g = if d.abs() <= self.series_reach {
+                let e = self.exponent;
+                let (c2, c3) = (e * (e - 1.0) / 2.0, e * (e - 1.0) * (e - 2.0) / 6.0);
+                at.g0 * (1.0 + d * (e + d * (c2 + d * c3)))
+            } else {
+                p.powf(self.exponent)
+            };
+            for k in 0..2 {
+                if p > self.precharge[k] {
+                    c += self.coefficient[k] * g;
+                }
+            }
+        }
+        c
     }
 
     /// Capacitance `dV/dp` at pressure `p`, m^3/Pa.
@@ -146,6 +211,41 @@ mod tests {
             let numeric = (g.oil_volume(p + h) - g.oil_volume(p - h)) / (2.0 * h);
             let analytic = g.capacitance(p, f64::INFINITY);
             assert!((numeric - analytic).abs() < 1e-6 * analytic, "{p}");
+        }
+    }
+
+    #[test]
+    fn capacitance_near_a_gas_point_is_the_powf_capacitance() {
+        // Source: the exact `powf` form (`capacitance`). Within the series' reach the two agree
+        // to 1e-15 relative (truncation 1e-16 plus a few roundings); at the point itself bit for bit;
+        // beyond the reach, and from the default (unset) point, they are the same code.
+        for n in [1.0, 1.4, 0.5] {
+            let mut g = AccumulatorGroupParams::default();
+            g.polytropic_exponent = n;
+            let curve = AccumulatorCurve::new(&g, 1.4e9);
+            for p0 in [1.5e6, 2.3e6, 3.6e6, 6.0e6] {
+                let at = curve.gas_point(p0);
+                assert_eq!(
+                    curve.capacitance_near(p0, &at).to_bits(),
+                    curve.capacitance(p0).to_bits()
+                );
+                for k in -20..=20 {
+                    let p = p0 * (1.0 + k as f64 * 0.1 * curve.series_reach);
+                    let (near, exact) = (curve.capacitance_near(p, &at), curve.capacitance(p));
+                    assert!(
+                        (near / exact - 1.0).abs() < 1e-15,
+                        "n {n} p0 {p0} p {p}: {near} vs {exact}"
+                    );
+                }
+                assert_eq!(
+                    curve.capacitance_near(p0 * 1.01, &at).to_bits(),
+                    curve.capacitance(p0 * 1.01).to_bits()
+                );
+                assert_eq!(
+                    curve.capacitance_near(p0, &GasPoint::default()).to_bits(),
+                    curve.capacitance(p0).to_bits()
+                );
+            }
         }
     }
 

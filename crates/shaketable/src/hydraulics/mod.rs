@@ -26,7 +26,7 @@ pub mod orifice;
 pub mod rig;
 pub mod valve;
 
-pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage};
+pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage, GasPoint};
 pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
 pub use bank::{ActuatorBank, BankRates};
 pub use bench::{BENCH_SUBSTEP_S, SimulatedValveBench};

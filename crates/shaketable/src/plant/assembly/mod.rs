@@ -33,8 +33,8 @@ use super::spreads::SpreadSampler;
 use crate::hydraulics::cylinder::clamp_select;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
-    ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, ParamError,
-    SimulatedValveBench, SupplyParams, ValveTuning,
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, GasPoint,
+    ParamError, SimulatedValveBench, SupplyParams, ValveTuning,
 };
 use crate::io::{TableCommand, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
@@ -156,6 +156,8 @@ struct Frozen {
     ext0: [f64; N_ACT],
     q0: DofVec,
     gravity_arm: Vector3<f64>,
+    /// The accumulator group's gas term at the frozen state's pressure.
+    gas: GasPoint,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -527,6 +529,7 @@ impl MultiTablePlant {
             }
             f.q0 = q;
             f.gravity_arm = rot * table.body.com;
+            f.gas = self.model.accumulator.gas_point(self.state[base + ACC].max(1.0));
         }
     }
 

@@ -189,7 +189,7 @@ pub(super) fn eval_body(
                 *w += line_force[i] * j[k][i];
             }
         }
-        dys[ACC] = -q_line_total / model.accumulator.capacitance(p_acc.max(1.0));
+        dys[ACC] = -q_line_total / model.accumulator.capacitance_near(p_acc.max(1.0), &f.gas);
         let w = nalgebra::Vector6::from_column_slice(&wrench);
         let acc = table.mass_inv * w;
         for k in 0..6 {
