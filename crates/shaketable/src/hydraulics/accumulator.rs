@@ -220,8 +220,10 @@ mod tests {
         // to 1e-15 relative (truncation 1e-16 plus a few roundings); at the point itself bit for bit;
         // beyond the reach, and from the default (unset) point, they are the same code.
         for n in [1.0, 1.4, 0.5] {
-            let mut g = AccumulatorGroupParams::default();
-            g.polytropic_exponent = n;
+            let g = AccumulatorGroupParams {
+                polytropic_exponent: n,
+                ..Default::default()
+            };
             let curve = AccumulatorCurve::new(&g, 1.4e9);
             for p0 in [1.5e6, 2.3e6, 3.6e6, 6.0e6] {
                 let at = curve.gas_point(p0);
