@@ -35,7 +35,7 @@ pub struct BalanceParams {
 }
 
 /// Pressure of the balance chambers and the accumulator group at t = 0 (and after `reset`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum InitialBalanceCharge {
     /// The first stage's gas pre-charge `p_10 = 0.85 P_1min` (eq 8, 1.167 MPa by default): the
@@ -48,6 +48,12 @@ pub enum InitialBalanceCharge {
     /// Charged to the static load (table + specimen share) over the four chambers, as if GBC had
     /// already run: the vertical cylinders carry only the uneven share.
     StaticLoad,
+    /// Charged to this pressure, MPa (TOML `initial_charge = { pressure_mpa = 1.2 }`): above the
+    /// first stage's pre-charge the group holds oil, `V_0 (1 - (p_10/p)^{1/n})` (0.2 L at 1.2 MPa
+    /// by default), which a passive balance (GBC off) draws on when the table rises. At the
+    /// pre-charge itself it holds none, and the chambers lose about 4.8 MPa per mm of rise
+    /// (their oil's compressibility alone, `β A_b/(V_b + V_line/4)` at mid stroke).
+    PressureMpa(f64),
 }
 
 impl Default for BalanceParams {
@@ -74,6 +80,9 @@ impl BalanceParams {
         non_negative("valve_rated_flow", self.valve_rated_flow)?;
         positive("valve_time_constant", self.valve_time_constant)?;
         non_negative("external_leakage", self.external_leakage)?;
+        if let InitialBalanceCharge::PressureMpa(p) = self.initial_charge {
+            positive("initial_charge.pressure_mpa", p)?;
+        }
         self.accumulators.validate().map_err(|e| e.within("accumulators"))
     }
 
@@ -83,6 +92,28 @@ impl BalanceParams {
         match self.initial_charge {
             InitialBalanceCharge::Precharge => self.accumulators.first.precharge,
             InitialBalanceCharge::StaticLoad => static_load_pressure,
+            InitialBalanceCharge::PressureMpa(p) => crate::units::mpa_to_pa(p),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn initial_charge_reads_a_name_or_a_pressure_and_checks_it() {
+        // The three TOML forms; a pressure is MPa at the edge, Pa inside.
+        let read = |text: &str| toml::from_str::<BalanceParams>(text);
+        let p = read("initial_charge = { pressure_mpa = 1.2 }").unwrap();
+        assert_eq!(p.initial_charge, InitialBalanceCharge::PressureMpa(1.2));
+        assert_eq!(p.initial_pressure(2.6e6), 1.2e6);
+        let p = read("initial_charge = \"static_load\"").unwrap();
+        assert_eq!(p.initial_pressure(2.6e6), 2.6e6);
+        let p = read("initial_charge = \"precharge\"").unwrap();
+        assert_eq!(p.initial_pressure(2.6e6), p.accumulators.first.precharge);
+        let bad = read("initial_charge = { pressure_mpa = -1.0 }").unwrap();
+        let err = bad.validate().unwrap_err();
+        assert_eq!(err.field, "initial_charge.pressure_mpa");
     }
 }
