@@ -215,7 +215,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "README.md",
-        "horizontal output 8.66e4 -> 788 -> 759 N",
+        "horizontal output 8.66e4 -> 771 -> 755 N",
         &[
             Src::Demo("Table 2", 0, 0),
             Src::Demo("Table 2", 0, 1),
@@ -279,7 +279,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
     ),
     (
         "docs/base-results.md",
-        "| horizontal output | 2.8e4 | 500 | 500 | 8.66e4 | 788 | 759 |",
+        "| horizontal output | 2.8e4 | 500 | 500 | 8.66e4 | 771 | 755 |",
         &[
             Src::Paper,
             Src::Paper,

@@ -372,3 +372,29 @@ fn linearised_actuator_frequency_response_matches_the_analytic_transfer_function
         assert!(phase_err.abs() < 1.0, "{f} Hz phase");
     }
 }
+
+#[test]
+fn stiffness_guard_keeps_the_start_at_the_precharge_accurate() {
+    // The stiff corner of the gravity balance (docs/plant.md): at the gas pre-charge p_10 (the
+    // default start) the first stage's poppet is shut, so the accumulator node holds only its
+    // line's oil, C = V_line/β, and equalises with the balance chambers at N_b G/C + β G/V_b
+    // ≈ 1.8e4 1/s (|λh| = 9 at h = 500 µs). Source: the same run at 64 sub-steps (h = 15.6 µs,
+    // |λh| < 0.3). Without the guard's accumulator term the default step settles 0.5 % high
+    // (36871 N against 36689 N), the rectified error of an unstable step at the pressure kink.
+    let run = |substeps: usize| {
+        let mut params = PlantParams::default().ideal();
+        params.substeps = substeps;
+        let mut plant = MultiTablePlant::try_new(params).unwrap();
+        p_loop(&mut plant, &ActVec::zeros(), 20.0, 2000);
+        (*plant.truth(0), plant.refinements())
+    };
+    let ((fast, refined), (reference, _)) = (run(2), run(64));
+    let (f, r) = (fast.balance_force.sum(), reference.balance_force.sum());
+    eprintln!(
+        "balance force {f:.1} vs {r:.1} N, accumulator {:.6e} vs {:.6e} Pa, {refined} refinements",
+        fast.accumulator_pressure, reference.accumulator_pressure
+    );
+    assert!(refined > 0, "the guard must have refined the start");
+    assert!((f / r - 1.0).abs() < 1e-3, "{f} vs {r}");
+    assert!((fast.accumulator_pressure / reference.accumulator_pressure - 1.0).abs() < 1e-3);
+}

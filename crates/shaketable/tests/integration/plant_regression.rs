@@ -1,7 +1,10 @@
 //! Speed-ups of the plant must not change its results.
 //!
 //! Independent source: trajectories recorded from the scalar, per-actuator implementation of the
-//! plant (without the structure-of-arrays layout and SIMD lanes), stored in
+//! plant (without the structure-of-arrays layout and SIMD lanes; re-recorded with the stiffness
+//! guard's accumulator-node term, which refines the steps where the balance group sits at its gas
+//! pre-charge: against a 64-sub-step run of this drive every channel is within 8 % of its range,
+//! where the unguarded steps were 107 % off on table 2's accumulator), stored in
 //! `tests/data/plant_reference/`: `params.toml` (the `PlantParams` of that recording, pinned so
 //! that a recalibration of the defaults does not invalidate the reference) and `trajectory.csv`
 //! (every 10 ms of a 0.5 s run, all 17 significant digits). The drive exercises both valve

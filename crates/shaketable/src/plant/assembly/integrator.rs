@@ -31,8 +31,9 @@ impl MultiTablePlant {
 
     /// Largest pole magnitude (1/s) of the fast, nearly decoupled dynamics at the current state
     /// (geometry frozen): the valve constants ([`valve_pole`]), each chamber's pressure pole
-    /// ([`crate::hydraulics::ActuatorKernel::chamber_pole`]) and each balance chamber's
-    /// `β/V_b (1/R + K_b |x_b| slope + C_e)` (line to the accumulator group and its valve).
+    /// ([`crate::hydraulics::ActuatorKernel::chamber_pole`]), each balance chamber's
+    /// `β/V_b (1/R + K_b |x_b| slope + C_e)` (line to the accumulator group and its valve) and
+    /// each accumulator node's (`accumulator_pole`, with its chambers).
     /// These dominate the spectrum of the linearised plant; `stiffest_pole_bounds_the_jacobian`
     /// checks that against the eigenvalues of the finite-difference Jacobian.
     pub fn stiffest_pole(&self) -> f64 {
@@ -71,6 +72,7 @@ impl MultiTablePlant {
                     + bal.external_leakage;
                 worst = worst.max(beta / vol * dq);
             }
+            worst = worst.max(self.accumulator_pole(t));
         }
         worst
     }
@@ -103,20 +105,46 @@ impl MultiTablePlant {
                 return false;
             }
             let mut balance_within = true;
+            let mut smallest = f64::INFINITY;
             for j in 0..N_BALANCE {
                 let xb = ys[BAL_X + j];
                 let s = table.actuators[4 + j].cylinder.half_stroke;
                 let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                smallest = smallest.min(vol);
                 let dq = self.model.balance_line_conductance
                     + table.balance_valve_gain * xb.abs() * balance_peak_slope
                     + bal.external_leakage;
                 balance_within &= beta * dq * (1.0 + 1e-9) <= limit * vol;
             }
-            if !balance_within {
+            // `accumulator_pole(t) <= limit` without its divisions.
+            let (g, c) = (self.model.balance_line_conductance, f.accumulator_capacitance);
+            let node_within =
+                (N_BALANCE as f64 * g * smallest + beta * g * c) * (1.0 + 1e-9) <= limit * c * smallest;
+            if !(balance_within & node_within) {
                 return false;
             }
         }
         true
+    }
+
+    /// Fast pole of table `t`'s accumulator node with its balance chambers, 1/s: the node
+    /// `ṗ_acc = Σ_b G (p_b - p_acc)/C(p_acc)` and the chambers `ṗ_b = a_b (p_acc - p_b) + ...`
+    /// (`a_b = β G/V_b`) equalise at `g + max_b a_b` at most, `g = N_b G/C` (Gershgorin). Slow
+    /// above the pre-charge, where the gas holds oil (C ~ 1e-9 m^3/Pa: g ~ 10 1/s); stiff below
+    /// it, where only the line's oil is compressed (C = V_line/β: g = 1.4e4 1/s).
+    #[inline(always)]
+    fn accumulator_pole(&self, t: usize) -> f64 {
+        let m = &self.model;
+        let f = &self.frozen[t];
+        let g = N_BALANCE as f64 * m.balance_line_conductance / f.accumulator_capacitance;
+        let bal = &m.balance;
+        let smallest = (0..N_BALANCE)
+            .map(|b| {
+                let s = m.tables[t].actuators[N_ACT - N_BALANCE + b].cylinder.half_stroke;
+                bal.dead_volume + bal.area * (s + f.ext0[N_ACT - N_BALANCE + b].clamp(-s, s))
+            })
+            .fold(f64::INFINITY, f64::min);
+        g + m.bulk_modulus * m.balance_line_conductance / smallest
     }
 
     /// Number of extra RK4 steps the stiffness guard of [`Self::substep`] has taken since the

@@ -158,6 +158,8 @@ struct Frozen {
     gravity_arm: Vector3<f64>,
     /// The accumulator group's gas term at the frozen state's pressure.
     gas: GasPoint,
+    /// The accumulator group's capacitance there, m^3/Pa (for the stiffness guard).
+    accumulator_capacitance: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -529,7 +531,9 @@ impl MultiTablePlant {
             }
             f.q0 = q;
             f.gravity_arm = rot * table.body.com;
-            f.gas = self.model.accumulator.gas_point(self.state[base + ACC].max(1.0));
+            let p_acc = self.state[base + ACC].max(1.0);
+            f.gas = self.model.accumulator.gas_point(p_acc);
+            f.accumulator_capacitance = self.model.accumulator.capacitance_near(p_acc, &f.gas);
         }
     }
 
