@@ -62,6 +62,13 @@ pub struct RunReport {
     pub acceptance_criteria: Option<Acceptance>,
     pub simulated_time_s: f64,
     pub wall_time_s: f64,
+    /// Cores busy on average over the run: the variants' `wall_time_s` summed over the run's
+    /// `wall_time_s` (3 variants on 2 threads: 1.5; one variant: 1).
+    pub cores_busy: f64,
+    /// Real-time factor of one core, set-up included: the simulated seconds of all variants (to
+    /// the trip's rest for a tripped one) over the sum of their `wall_time_s`, i.e. variants x
+    /// `simulated_time_s` / (`wall_time_s` x `cores_busy`) when none tripped. 0 without runs.
+    pub real_time_per_core: f64,
     pub variants: Vec<VariantReport>,
     /// Variants that did not run (an operator's stop on a rig came before they started), in
     /// the scenario's order; empty when every variant ran.
@@ -358,11 +365,23 @@ fn run_variant(
 /// Build the JSON report of a set of runs (`not_run`: names of the variants that did not run).
 pub fn report_of(scn: &LoadedScenario, runs: &[VariantRun], not_run: &[String], wall: f64) -> RunReport {
     let criteria = Acceptance::default();
+    let simulated = scn.reference.len() as f64 * scn.plant.period;
+    let busy: f64 = runs.iter().map(|r| r.wall_time_s).sum();
+    let simulated_all: f64 = runs
+        .iter()
+        .map(|r| {
+            r.trip
+                .as_ref()
+                .map_or(simulated, |t| t.rest_time_s.unwrap_or(simulated).min(simulated))
+        })
+        .sum();
     RunReport {
         scenario: scn.spec.name.clone(),
         acceptance_criteria: (!scn.records.is_empty()).then(|| criteria.clone()),
-        simulated_time_s: scn.reference.len() as f64 * scn.plant.period,
+        simulated_time_s: simulated,
         wall_time_s: wall,
+        cores_busy: if wall > 0.0 { busy / wall } else { 0.0 },
+        real_time_per_core: if busy > 0.0 { simulated_all / busy } else { 0.0 },
         variants: runs
             .iter()
             .map(|r| VariantReport {

@@ -51,6 +51,30 @@ fn run_gives_the_same_metrics_on_one_and_two_threads() {
             ],
             &[&out, &example("paper-sync-random.toml")],
         ));
+        // The speed keys from their definition: the variants' wall times summed (the cores'
+        // busy time) over the run's wall time, and all simulated seconds over that busy time.
+        let variants = doc["variants"].as_array().unwrap();
+        let busy: f64 = variants.iter().map(|v| v["wall_time_s"].as_f64().unwrap()).sum();
+        let (wall, simulated) = (
+            doc["wall_time_s"].as_f64().unwrap(),
+            doc["simulated_time_s"].as_f64().unwrap(),
+        );
+        let cores = doc["cores_busy"].as_f64().unwrap();
+        assert!(
+            (cores - busy / wall).abs() < 1e-9 * cores,
+            "cores_busy {cores} vs {}",
+            busy / wall
+        );
+        assert!(
+            cores <= jobs.parse::<f64>().unwrap() * 1.01,
+            "{cores} cores busy on {jobs} threads"
+        );
+        let per_core = doc["real_time_per_core"].as_f64().unwrap();
+        let want = variants.len() as f64 * simulated / busy;
+        assert!(
+            (per_core - want).abs() < 1e-9 * want,
+            "real_time_per_core {per_core} vs {want}"
+        );
         for v in doc["variants"].as_array_mut().unwrap() {
             v.as_object_mut().unwrap().remove("wall_time_s");
         }
