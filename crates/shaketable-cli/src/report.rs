@@ -96,8 +96,8 @@ pub fn metrics_text(doc: &RunReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "scenario {}: {:.1} s simulated per variant, {:.1} s wall",
-        doc.scenario, doc.simulated_time_s, doc.wall_time_s
+        "scenario {}: {:.1} s simulated per variant, {:.2} s wall ({:.0}x real time per core, {:.1} cores busy)",
+        doc.scenario, doc.simulated_time_s, doc.wall_time_s, doc.real_time_per_core, doc.cores_busy
     );
     for v in &doc.variants {
         let _ = writeln!(s, "\n[{}]", v.name);
@@ -312,13 +312,14 @@ pub fn write_run_report(
     }
     let _ = writeln!(
         md,
-        "Scenario `{}`, {:.1} s per variant at {} ms, seed {}, {} tables; {:.1} s wall.\n",
+        "Scenario `{}`, {:.1} s per variant at {} ms, seed {}, {} tables; {:.2} s wall, {:.0}x real time per core.\n",
         scn.source,
         doc.simulated_time_s,
         scn.plant.period * 1e3,
         scn.spec.seed,
         scn.plant.num_tables,
-        doc.wall_time_s
+        doc.wall_time_s,
+        doc.real_time_per_core
     );
     let _ = writeln!(
         md,
