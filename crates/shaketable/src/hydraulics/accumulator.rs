@@ -107,6 +107,8 @@ pub struct AccumulatorCurve {
     exponent: f64,
     /// Largest `|δ|` for which [`Self::capacitance_near`] takes the binomial series.
     series_reach: f64,
+    /// The series' coefficients `C(e,2)`, `C(e,3)` (`C(e,1) = e` is the exponent).
+    series: [f64; 2],
 }
 
 /// `p0^e` of an [`AccumulatorCurve`] at a pressure `p0` (m^3/Pa per coefficient), kept so that
@@ -143,6 +145,7 @@ impl AccumulatorCurve {
             coefficient: [stage(g.first), stage(g.second)],
             exponent,
             series_reach: (SERIES_TRUNCATION / fourth).powf(0.25),
+            series: [e * (e - 1.0) / 2.0, e * (e - 1.0) * (e - 2.0) / 6.0],
         }
     }
 
@@ -163,31 +166,29 @@ impl AccumulatorCurve {
     /// At `p = p0` the result is `p0^e` as `powf` gives it, bit for bit.
     #[inline]
     pub fn capacitance_near(&self, p: f64, at: &GasPoint) -> f64 {
-        let mut c = self.line_capacitance;
-        if p > self.precharge[0].min(self.precharge[1]) {
+        self.with_gas_term(p, || {
             let d = (p - at.p0) * at.inv_p0;
-            let g = if d.abs() <= self.series_reach {
-                let e = self.exponent;
-                let (c2, c3) = (e * (e - 1.0) / 2.0, e * (e - 1.0) * (e - 2.0) / 6.0);
-                at.g0 * (1.0 + d * (e + d * (c2 + d * c3)))
+            if d.abs() <= self.series_reach {
+                let [c2, c3] = self.series;
+                at.g0 * (1.0 + d * (self.exponent + d * (c2 + d * c3)))
             } else {
                 p.powf(self.exponent)
-            };
-            for k in 0..2 {
-                if p > self.precharge[k] {
-                    c += self.coefficient[k] * g;
-                }
             }
-        }
-        c
+        })
     }
 
     /// Capacitance `dV/dp` at pressure `p`, m^3/Pa.
     #[inline]
     pub fn capacitance(&self, p: f64) -> f64 {
+        self.with_gas_term(p, || p.powf(self.exponent))
+    }
+
+    /// `C(p)` with the gas term `p^e` from `gas` (called only above the lower pre-charge).
+    #[inline(always)]
+    fn with_gas_term(&self, p: f64, gas: impl FnOnce() -> f64) -> f64 {
         let mut c = self.line_capacitance;
         if p > self.precharge[0].min(self.precharge[1]) {
-            let g = p.powf(self.exponent);
+            let g = gas();
             for k in 0..2 {
                 if p > self.precharge[k] {
                     c += self.coefficient[k] * g;
