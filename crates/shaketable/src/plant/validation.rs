@@ -379,8 +379,8 @@ fn stiffness_guard_keeps_the_start_at_the_precharge_accurate() {
     // default start) the first stage's poppet is shut, so the accumulator node holds only its
     // line's oil, C = V_line/β, and equalises with the balance chambers at N_b G/C + β G/V_b
     // ≈ 1.8e4 1/s (|λh| = 9 at h = 500 µs). Source: the same run at 64 sub-steps (h = 15.6 µs,
-    // |λh| < 0.3). Without the guard's accumulator term the default step settles 0.5 % high
-    // (36871 N against 36689 N), the rectified error of an unstable step at the pressure kink.
+    // |λh| < 0.3). Without the guard's accumulator term the default step settles 0.7 % high
+    // (36932 N against 36682 N after 2 s), the rectified error of an unstable step at the kink.
     let run = |substeps: usize| {
         let mut params = PlantParams::default().ideal();
         params.substeps = substeps;

@@ -57,9 +57,7 @@ impl MultiTablePlant {
             }
             for j in 0..N_BALANCE {
                 let (pb, xb) = (ys[BAL_P + j], ys[BAL_X + j]);
-                let a = &table.actuators[4 + j];
-                let s = a.cylinder.half_stroke;
-                let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                let vol = self.balance_volume(t, j);
                 let land = if xb >= 0.0 {
                     table.supply.supply_pressure - pb
                 } else {
@@ -108,8 +106,7 @@ impl MultiTablePlant {
             let mut smallest = f64::INFINITY;
             for j in 0..N_BALANCE {
                 let xb = ys[BAL_X + j];
-                let s = table.actuators[4 + j].cylinder.half_stroke;
-                let vol = bal.dead_volume + bal.area * (s + f.ext0[4 + j].clamp(-s, s));
+                let vol = self.balance_volume(t, j);
                 smallest = smallest.min(vol);
                 let dq = self.model.balance_line_conductance
                     + table.balance_valve_gain * xb.abs() * balance_peak_slope
@@ -137,14 +134,20 @@ impl MultiTablePlant {
         let m = &self.model;
         let f = &self.frozen[t];
         let g = N_BALANCE as f64 * m.balance_line_conductance / f.accumulator_capacitance;
-        let bal = &m.balance;
         let smallest = (0..N_BALANCE)
-            .map(|b| {
-                let s = m.tables[t].actuators[N_ACT - N_BALANCE + b].cylinder.half_stroke;
-                bal.dead_volume + bal.area * (s + f.ext0[N_ACT - N_BALANCE + b].clamp(-s, s))
-            })
+            .map(|b| self.balance_volume(t, b))
             .fold(f64::INFINITY, f64::min);
         g + m.bulk_modulus * m.balance_line_conductance / smallest
+    }
+
+    /// Oil volume of balance chamber `b` of table `t` at the frozen extension of its vertical
+    /// actuator (dead volume plus the stroke's share, the extension held to the stroke), m^3.
+    #[inline(always)]
+    fn balance_volume(&self, t: usize, b: usize) -> f64 {
+        let bal = &self.model.balance;
+        let i = N_ACT - N_BALANCE + b;
+        let s = self.model.tables[t].actuators[i].cylinder.half_stroke;
+        bal.dead_volume + bal.area * (s + self.frozen[t].ext0[i].clamp(-s, s))
     }
 
     /// Number of extra RK4 steps the stiffness guard of [`Self::substep`] has taken since the
