@@ -39,6 +39,7 @@ pub mod plant;
 pub mod signals;
 pub mod types;
 pub mod units;
+pub mod validate;
 
 #[cfg(test)]
 mod test_support;

@@ -3,6 +3,8 @@
 //! Every `XParams::validate` in `control` returns this error, naming the offending field so a
 //! configuration file or CLI flag can be traced back.
 
+use crate::validate::{self, InvalidValue, Rule};
+
 /// A controller parameter is out of its valid range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid control parameter `{field}` = {value}: {reason}")]
@@ -28,35 +30,31 @@ impl ControlParamError {
     }
 }
 
-/// `value` must be finite and strictly positive.
-pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), ControlParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ControlParamError::scalar(field, value, "must be finite and > 0"))
+impl From<InvalidValue<'static>> for ControlParamError {
+    /// The field, its index, the value and the rule's reason ([`InvalidValue::reason`]).
+    fn from(e: InvalidValue<'static>) -> Self {
+        Self {
+            field: e.field,
+            index: e.index,
+            value: e.value,
+            reason: e.reason(),
+        }
     }
 }
 
-/// `value` must be finite and non-negative.
+/// `value` must be finite and strictly positive ([`validate::positive`]).
+pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), ControlParamError> {
+    Ok(validate::positive(field, value)?)
+}
+
+/// `value` must be finite and non-negative ([`validate::non_negative`]).
 pub(crate) fn check_non_negative(field: &'static str, value: f64) -> Result<(), ControlParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ControlParamError::scalar(field, value, "must be finite and >= 0"))
-    }
+    Ok(validate::non_negative(field, value)?)
 }
 
 /// Every element of `values` must be finite and non-negative (diagonal gain matrices).
 pub(crate) fn check_non_negative_all(field: &'static str, values: &[f64]) -> Result<(), ControlParamError> {
-    match values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-        None => Ok(()),
-        Some(i) => Err(ControlParamError {
-            field,
-            index: Some(i),
-            value: values[i],
-            reason: "every element must be finite and >= 0",
-        }),
-    }
+    Ok(validate::check_each(field, values, Rule::NonNegative)?)
 }
 
 /// A corner frequency must be positive and below the Nyquist frequency of period `ts`.

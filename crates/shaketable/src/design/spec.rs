@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::DesignError;
 use crate::units::{G, mm_to_m, mpa_to_pa};
+use crate::validate::{InvalidValue, Rule, fraction, non_negative, positive};
 
 /// A validated design specification, SI units. Build it with [`DesignSpec::paper`] or
 /// [`DesignSpec::from_toml_str`]; both go through [`DesignSpec::validate`].
@@ -257,30 +258,16 @@ fn invalid(field: &str, reason: &str) -> DesignError {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), DesignError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(field, "must be positive and finite"))
-    }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), DesignError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(field, "must be zero or positive (and finite)"))
-    }
-}
-
-fn fraction(field: &str, v: f64) -> Result<(), DesignError> {
-    if v.is_finite() && v > 0.0 && v < 1.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            field,
-            &format!("must lie strictly between 0 and 1, got {v}"),
-        ))
+impl From<InvalidValue<'_>> for DesignError {
+    /// The field and the rule in the spec's wording.
+    fn from(e: InvalidValue<'_>) -> Self {
+        let reason = match e.rule {
+            Rule::Positive => "must be positive and finite".to_string(),
+            Rule::NonNegative => "must be zero or positive (and finite)".to_string(),
+            Rule::Fraction => format!("must lie strictly between 0 and 1, got {}", e.value),
+            _ => e.reason().to_string(),
+        };
+        invalid(e.field, &reason)
     }
 }
 

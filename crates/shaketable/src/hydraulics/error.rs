@@ -1,5 +1,7 @@
 //! Parameter validation errors shared by the hydraulic and plant models.
 
+use crate::validate::{self, InvalidValue};
+
 /// A parameter failed validation; `field` names it (dotted path, e.g. `horizontal.valve.rated_flow`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid parameter `{field}` = {}: {reason}", crate::limits::num(*value))]
@@ -20,54 +22,33 @@ impl ParamError {
     }
 }
 
-/// Require `value > 0` and finite.
+impl From<InvalidValue<'_>> for ParamError {
+    /// The field, the value and the rule's reason ([`crate::validate::Rule::reason`]).
+    fn from(e: InvalidValue<'_>) -> Self {
+        Self {
+            field: e.field.to_string(),
+            value: e.value,
+            reason: e.reason(),
+        }
+    }
+}
+
+/// Require `value > 0` and finite ([`validate::positive`]).
 pub fn positive(field: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError {
-            field: field.to_string(),
-            value,
-            reason: "must be finite and > 0",
-        })
-    }
+    Ok(validate::positive(field, value)?)
 }
 
-/// Require `value >= 0` and finite.
+/// Require `value >= 0` and finite ([`validate::non_negative`]).
 pub fn non_negative(field: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError {
-            field: field.to_string(),
-            value,
-            reason: "must be finite and >= 0",
-        })
-    }
+    Ok(validate::non_negative(field, value)?)
 }
 
-/// Require a finite value.
+/// Require a finite value ([`validate::finite`]).
 pub fn finite(field: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError {
-            field: field.to_string(),
-            value,
-            reason: "must be finite",
-        })
-    }
+    Ok(validate::finite(field, value)?)
 }
 
-/// Require `lo <= value <= hi`.
+/// Require `lo <= value <= hi` ([`validate::in_range`]).
 pub fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(ParamError {
-            field: field.to_string(),
-            value,
-            reason: "out of the allowed range",
-        })
-    }
+    Ok(validate::in_range(field, value, lo, hi)?)
 }
