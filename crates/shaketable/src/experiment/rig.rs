@@ -29,7 +29,6 @@
 //! Both rigs supervise every test with the interlock when given a [`RigSupervision`]: a test
 //! that trips ramps down and reports the trip (a real rig cannot run without it).
 
-use std::ops::ControlFlow;
 use std::sync::{Arc, Mutex};
 
 use crate::control::base_design::TableDescription;
@@ -42,9 +41,10 @@ use crate::kinematics::{DofMatrices, TableGeometry};
 use crate::plant::{MultiTablePlant, PlantError, PlantParams};
 use crate::types::DofVec;
 
+use super::play::{PlayError, PlayObserver, Start, play};
 use super::recording::Recording;
 use super::runner::{RunError, RunMetrics};
-use super::supervised::{Supervised, SupervisedError, SupervisedSetup, TickStatus, TripReport};
+use super::supervised::{Supervised, SupervisedError, SupervisedSetup, TripReport};
 
 /// One closed-loop test: the controller set-up and the reference it plays.
 #[derive(Clone, Copy)]
@@ -208,7 +208,25 @@ fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
 /// at rest holds still through the ramp), so every variant of a run is reported.
 pub type StopRequest = fn() -> bool;
 
-/// Play `test` with `controller`; `resume` is the plant's last measurement when it is already
+/// The rig's hooks in the play loop: the operator's stop and the test's progress.
+struct RigObserver<'a> {
+    stop: Option<StopRequest>,
+    progress: Option<&'a (dyn Fn(usize) + Sync)>,
+}
+
+impl<P> PlayObserver<P> for RigObserver<'_> {
+    fn stop_requested(&mut self) -> bool {
+        self.stop.is_some_and(|requested| requested())
+    }
+
+    fn progress(&mut self, ticks: usize) {
+        if let Some(progress) = self.progress {
+            progress(ticks);
+        }
+    }
+}
+
+/// Play `test` with `controller` through the [`play`] loop; `resume` is the plant's last measurement when it is already
 /// running (no start step). Returns the run and the plant's last measurement.
 #[allow(clippy::too_many_arguments)]
 fn play_controller<P>(
@@ -246,37 +264,15 @@ where
         }
         None => Supervised::unsupervised(controller, setup, dt)?,
     };
-    match resume {
-        Some(measurements) => sup.resume(plant, measurements),
-        None => sup.start(plant),
-    }
-    .map_err(run_error)?;
-    let mut failure = None;
-    pacer
-        .pace(&mut |timing| {
-            if stop.is_some_and(|requested| requested()) {
-                sup.request_stop();
-            }
-            match sup.tick(plant, timing) {
-                Ok(TickStatus::Continue) => {
-                    if let Some(progress) = test.progress
-                        && sup.ticks() % 1000 == 0
-                    {
-                        progress(sup.ticks());
-                    }
-                    ControlFlow::Continue(())
-                }
-                Ok(TickStatus::Done) => ControlFlow::Break(()),
-                Err(e) => {
-                    failure = Some(e);
-                    ControlFlow::Break(())
-                }
-            }
-        })
-        .map_err(RunError::Loop)?;
-    if let Some(e) = failure {
-        return Err(run_error(e));
-    }
+    let start = resume.map_or(Start::AtRest, Start::Resume);
+    let mut observer = RigObserver {
+        stop,
+        progress: test.progress,
+    };
+    play(&mut sup, plant, pacer, start, &mut observer).map_err(|e| match e {
+        PlayError::Run(e) => run_error(e),
+        PlayError::Pacer(e) => RunError::Loop(e),
+    })?;
     let last = sup.measurements().to_vec();
     let sync_predicted_max = sup.sync_predicted_max();
     let (recording, metrics, trip) = sup.finish();

@@ -1,7 +1,7 @@
 //! Supervised runs: the closed loop of [`ClosedLoop`] with the safety interlock in the loop, for
 //! any plant (the simulated one offline, the network plant in real time). One implementation for
-//! both: [`Supervised::tick`] is one controller period, [`run_supervised`] the offline loop around
-//! it, and `shaketable control` calls the same `tick` from its 1 kHz loop.
+//! both: [`Supervised::tick`] is one controller period, and [`super::play::play`] the one loop
+//! around it (offline, over the link in lockstep, in real time for `shaketable control`).
 //!
 //! ```text
 //!  tick k (t = k T):
@@ -16,8 +16,8 @@
 //!  stop: after the reference (no trip), or when the ramp has reached rest (trip)
 //! ```
 //!
-//! Without a trip the samples are exactly those of [`super::runner::run`] (same order of plant
-//! steps and controller ticks), so a supervised run that never trips reproduces an unsupervised
+//! Without a trip the samples are exactly those of the unsupervised run
+//! ([`Supervised::unsupervised`]: same order of plant steps and controller ticks), so a supervised run that never trips reproduces an unsupervised
 //! one bit for bit. After a trip every base loop gets the same shutdown trajectory, started from
 //! the tables' mean measured position and velocity (zero reference sync error from the first
 //! ramp tick), with the feed-forward inverse and the observer out of the loop and the sync law
@@ -25,7 +25,7 @@
 //! measurement is not finite is reported as having lost authority (its base loop sends zero
 //! commands) and the others follow it. Tracking and force metrics cover the samples before
 //! the trip (the scenario reference no longer applies after it); the sync error during the
-//! ramp-down is reported in [`TripReport`]. [`Supervised::tick`] does not allocate: the recording
+//! ramp-down is reported in [`TripReport`] ([`super::trip_report`]). [`Supervised::tick`] does not allocate: the recording
 //! is reserved for the reference plus the ramp.
 
 use std::borrow::BorrowMut;
@@ -38,11 +38,13 @@ use crate::control::interlock::{
 };
 use crate::io::{GroundTruth, SupervisedPlant, TableCommand, TableMeasurement, TrueState};
 use crate::kinematics::DofMatrices;
-use crate::types::{ActVec, DofVec, N_DOF};
+use crate::types::{ActVec, DofVec};
 
 use super::metrics::{DofValues, ForceMaxima};
 use super::recording::Recording;
-use super::runner::{RunMetrics, RunScorer};
+use super::scoring::{RunMetrics, RunScorer};
+pub use super::trip_report::TripReport;
+use super::trip_report::{RampSyncTracker, sync_error_of};
 use crate::control::closed_loop::ClosedLoop;
 
 /// Where the recorded (and scored) pose came from.
@@ -106,34 +108,6 @@ impl SupervisedSetup {
     }
 }
 
-/// A trip as logged by the supervised run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TripReport {
-    /// What, where, how much, when.
-    #[serde(flatten)]
-    pub trip: Trip,
-    /// Index of the recorded sample whose measurement tripped.
-    pub sample: usize,
-    /// Time at which the ramp reached rest, s (None if the run ended first).
-    pub rest_time_s: Option<f64>,
-    /// Largest |q_2 - q_1| per DOF (neighbouring tables; recorded pose) from the trip to the end.
-    pub ramp_sync_error_max: DofValues,
-    /// |q_2 - q_1| per DOF at the tripping sample (largest over neighbouring tables; recorded
-    /// pose): where the shutdown starts from. A sync-error trip starts beyond the limit.
-    pub trip_sync_error: DofValues,
-    /// Largest |q_2 - q_1| per DOF from the first sample after the trip at which that DOF is
-    /// within the sync limit to the end: the sync error the shutdown lets through once it has
-    /// the tables together (0 for a DOF never back within the limit; see
-    /// `sync_recovery_time_s`).
-    pub ramp_sync_error_max_within_limit: DofValues,
-    /// Time from the trip until every DOF's sync error is within the limit, s (0 when it is
-    /// at the trip; None if it never is before the end).
-    pub sync_recovery_time_s: Option<f64>,
-    /// The table the others followed in the ramp-down because it had lost authority (index
-    /// from 0, like `trip.table`; None: every table followed the common trajectory).
-    pub leader: Option<usize>,
-}
-
 /// A finished supervised run: the recording, its metrics (before any trip) and the trip.
 pub type SupervisedOutcome = (Recording, RunMetrics, Option<TripReport>);
 
@@ -148,11 +122,12 @@ pub enum TickStatus {
 
 /// The closed loop under the safety supervisor, stepwise. Build with [`Supervised::new`], call
 /// [`Supervised::start`] once (the first measurement), then [`Supervised::tick`] every period
-/// until it returns [`TickStatus::Done`], then [`Supervised::finish`].
+/// until it returns [`TickStatus::Done`] (the loop of [`super::play::play`] does that), then
+/// [`Supervised::finish`].
 ///
-/// This is the one run loop of the project: [`super::runner::run`] is the same loop built with
-/// [`Supervised::unsupervised`] (no interlock, nothing stops a diverging controller), so every
-/// run records its channels with the same code. `C` is the controller, owned or borrowed.
+/// This is the one tick of the project: an offline run without the interlock is the same tick
+/// built with [`Supervised::unsupervised`] (nothing stops a diverging controller), so every run
+/// records its channels with the same code. `C` is the controller, owned or borrowed.
 pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     controller: C,
     supervisor: Option<SafetySupervisor>,
@@ -171,8 +146,8 @@ pub struct Supervised<C: BorrowMut<ClosedLoop> = ClosedLoop> {
     pending: Option<DofVec>,
     pending_poses: Vec<DofVec>,
     poses: Vec<DofVec>,
-    /// Per DOF: the sync error has been within the limit at some sample since the trip.
-    sync_recovered: [bool; N_DOF],
+    /// The sync error of the ramp-down after a trip.
+    ramp_sync: RampSyncTracker,
     max_ticks: usize,
     trip: Option<TripReport>,
     pose_source: PoseSource,
@@ -234,7 +209,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
             pending: None,
             pending_poses: vec![DofVec::zeros(); n_tables],
             poses: vec![DofVec::zeros(); n_tables],
-            sync_recovered: [false; N_DOF],
+            ramp_sync: RampSyncTracker::default(),
             max_ticks,
             trip: None,
             pose_source: PoseSource::Truth,
@@ -246,8 +221,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         })
     }
 
-    /// The first measurement: one plant step with zero commands (the plant at rest), as
-    /// [`super::runner::run`] does.
+    /// The first measurement: one plant step with zero commands (the plant at rest).
     pub fn start<P>(&mut self, plant: &mut P) -> Result<(), SupervisedError<P::Error>>
     where
         P: SupervisedPlant,
@@ -391,16 +365,7 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
                 tripped = Some(supervisor.trip_external(stop)?);
             }
             if let Some(trip) = tripped {
-                self.trip = Some(TripReport {
-                    trip,
-                    sample: k,
-                    rest_time_s: None,
-                    ramp_sync_error_max: DofValues::default(),
-                    trip_sync_error: DofValues::from(self.sync_error_now()),
-                    ramp_sync_error_max_within_limit: DofValues::default(),
-                    sync_recovery_time_s: None,
-                    leader: None,
-                });
+                self.trip = Some(TripReport::at_trip(trip, k, &sync_error_of(&self.poses)));
                 // The metrics cover the samples before the trip.
                 self.pending = None;
                 self.track_ramp_sync(t);
@@ -479,37 +444,12 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
         }
     }
 
-    /// Largest |q_{i+1} - q_i| per DOF of the recorded poses of this sample.
-    fn sync_error_now(&self) -> DofVec {
-        let mut now = DofVec::zeros();
-        for pair in self.poses.windows(2) {
-            for j in 0..N_DOF {
-                now[j] = now[j].max((pair[1][j] - pair[0][j]).abs());
-            }
-        }
-        now
-    }
-
     fn track_ramp_sync(&mut self, t: f64) {
-        let now = self.sync_error_now();
-        let limit = self.setup.interlock.sync_error;
         let leader = self.supervisor.as_ref().and_then(|s| s.leader());
         let Some(report) = &mut self.trip else { return };
-        let mut worst = DofVec::from(report.ramp_sync_error_max);
-        let mut within = DofVec::from(report.ramp_sync_error_max_within_limit);
-        for j in 0..N_DOF {
-            worst[j] = worst[j].max(now[j]);
-            self.sync_recovered[j] |= now[j] <= limit[j];
-            if self.sync_recovered[j] {
-                within[j] = within[j].max(now[j]);
-            }
-        }
-        report.ramp_sync_error_max = worst.into();
-        report.ramp_sync_error_max_within_limit = within.into();
-        if report.sync_recovery_time_s.is_none() && self.sync_recovered.iter().all(|r| *r) {
-            report.sync_recovery_time_s = Some((t - report.trip.time_s).max(0.0));
-        }
-        report.leader = leader;
+        let now = sync_error_of(&self.poses);
+        self.ramp_sync
+            .update(report, &now, &self.setup.interlock.sync_error, t, leader);
     }
 
     /// Ask the run to stop as an operator does: at the end of the next tick the interlock
@@ -585,233 +525,5 @@ impl<C: BorrowMut<ClosedLoop>> Supervised<C> {
     }
 }
 
-/// A supervised run that failed, with everything recorded up to the failure.
-#[derive(Debug, thiserror::Error)]
-#[error("{error}")]
-pub struct Interrupted<E: std::error::Error + 'static> {
-    /// What failed.
-    #[source]
-    pub error: SupervisedError<E>,
-    /// Every sample up to the failure.
-    pub recording: Box<Recording>,
-    /// The trip, if one was latched before.
-    pub trip: Option<TripReport>,
-}
-
-/// Offline run of `controller` on `plant` with the interlock left out ([`Supervised::unsupervised`]:
-/// nothing stops a diverging controller), calling `progress(k)` every 1000 ticks.
-pub fn run_unsupervised<P, C>(
-    plant: &mut P,
-    controller: C,
-    setup: SupervisedSetup,
-    progress: &mut dyn FnMut(usize),
-) -> Result<(Recording, RunMetrics), SupervisedError<P::Error>>
-where
-    P: SupervisedPlant,
-    P::Error: std::error::Error + 'static,
-    C: BorrowMut<ClosedLoop>,
-{
-    let dt = plant.period();
-    let mut sup = Supervised::unsupervised(controller, setup, dt)?;
-    sup.start(plant)?;
-    while let TickStatus::Continue = sup.tick(plant, TimingFlags::default())? {
-        if sup.ticks() % 1000 == 0 {
-            progress(sup.ticks());
-        }
-    }
-    let (recording, metrics, _) = sup.finish();
-    Ok((recording, metrics))
-}
-
-/// Offline supervised run of `controller` on `plant` (the same `tick` as in real time), calling
-/// `progress(k)` every 1000 ticks. Same results as [`super::runner::run`] plus the trip; on a
-/// plant failure the error carries the recording up to it.
-pub fn run_supervised<P>(
-    plant: &mut P,
-    controller: ClosedLoop,
-    setup: SupervisedSetup,
-    progress: &mut dyn FnMut(usize),
-) -> Result<SupervisedOutcome, Box<Interrupted<P::Error>>>
-where
-    P: SupervisedPlant,
-    P::Error: std::error::Error + 'static,
-{
-    let dt = plant.period();
-    let mut sup = Supervised::new(controller, setup, dt).map_err(|e| {
-        Box::new(Interrupted {
-            error: SupervisedError::Interlock(e),
-            recording: Box::default(),
-            trip: None,
-        })
-    })?;
-    let fail = |sup: Supervised, error| {
-        Box::new(Interrupted {
-            error,
-            trip: sup.trip,
-            recording: Box::new(sup.recording),
-        })
-    };
-    if let Err(e) = sup.start(plant) {
-        return Err(fail(sup, e));
-    }
-    loop {
-        match sup.tick(plant, TimingFlags::default()) {
-            Ok(TickStatus::Continue) => {}
-            Ok(TickStatus::Done) => break,
-            Err(e) => return Err(fail(sup, e)),
-        }
-        if sup.ticks() % 1000 == 0 {
-            progress(sup.ticks());
-        }
-    }
-    Ok(sup.finish())
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::control::base::BaseLoopParams;
-    use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
-    use crate::control::dof_state::DofState;
-    use crate::control::interlock::TripCause;
-    use crate::experiment::runner::run;
-    use crate::plant::{MultiTablePlant, PlantParams};
-    use crate::types::DofVec;
-
-    /// z step through a 200 ms cosine from t = 0.1 s (gentle: the 50 ms one of the runner test
-    /// rings the horizontal accelerometers past the 2.2 g limit).
-    fn step_reference(n: usize, dt: f64, amplitude: f64) -> Vec<DofState> {
-        (0..n)
-            .map(|k| {
-                let s = ((k as f64 * dt - 0.1) / 0.2).clamp(0.0, 1.0);
-                let mut pos = DofVec::zeros();
-                pos[2] = amplitude * 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
-                DofState::at_rest(pos)
-            })
-            .collect()
-    }
-
-    /// The default plant without component spreads. With the default spreads (seed 0), table 2's
-    /// horizontal actuators go into a 4 g limit cycle under the paper-default base loop after any
-    /// Z move (the interlock rightly trips `ActuatorAcceleration`), which these tests do not need.
-    fn plant_params() -> PlantParams {
-        PlantParams {
-            spreads: crate::plant::SpreadParams::none(),
-            ..PlantParams::default()
-        }
-    }
-
-    fn controller(n: usize, dt: f64) -> ClosedLoop {
-        let setup = ClosedLoopSetup {
-            base: vec![BaseLoopParams::paper_defaults(dt); 2],
-            // No sync law: Table 4's SMC/ASMC gains saturate (2 mm correction) within 10 ms on
-            // the full plant even at rest; the supervision does not depend on it.
-            sync: None,
-            tracking: TrackingSetup::default(),
-            ts: dt,
-        };
-        ClosedLoop::try_new(&setup, step_reference(n, dt, 2e-3)).unwrap()
-    }
-
-    #[test]
-    fn without_a_trip_it_is_the_unsupervised_run_bit_for_bit() {
-        // Independent reference: `runner::run`, the unsupervised loop, on an identical plant.
-        let params = plant_params();
-        let dt = params.period;
-        let n = 400;
-        let mut plant_a = MultiTablePlant::try_new(params.clone()).unwrap();
-        let mut plant_b = MultiTablePlant::try_new(params).unwrap();
-        let (rec_a, metrics_a) = run(&mut plant_a, &mut controller(n, dt), None, 50, &mut |_| {}).unwrap();
-        let mut setup = SupervisedSetup::paper_defaults(dt, plant_b.dof_matrices().clone());
-        setup.skip = 50;
-        let (rec_b, metrics_b, trip) =
-            run_supervised(&mut plant_b, controller(n, dt), setup, &mut |_| {}).unwrap();
-        assert!(trip.is_none(), "{trip:?}");
-        assert_eq!(rec_a.len(), rec_b.len());
-        for t in 0..2 {
-            assert_eq!(rec_a.tables[t].pose, rec_b.tables[t].pose);
-            assert_eq!(rec_a.tables[t].valve_command, rec_b.tables[t].valve_command);
-        }
-        assert_eq!(metrics_a, metrics_b);
-    }
-
-    #[test]
-    fn an_operator_stop_trips_at_the_next_tick_and_ramps_both_tables_to_rest() {
-        // Reference: the same run without the stop (same plant, same controller) up to the stop
-        // sample, which the stop must not change; after it, the ramp of T_r = 0.2 s to rest.
-        let params = plant_params();
-        let dt = params.period;
-        let n = 1000;
-        let stop_at = 300;
-        let mut setup = SupervisedSetup::paper_defaults(
-            dt,
-            MultiTablePlant::try_new(params.clone())
-                .unwrap()
-                .dof_matrices()
-                .clone(),
-        );
-        setup.ramp_s = 0.2;
-        let mut free_plant = MultiTablePlant::try_new(params.clone()).unwrap();
-        let (free, _, free_trip) =
-            run_supervised(&mut free_plant, controller(n, dt), setup.clone(), &mut |_| {}).unwrap();
-        assert!(free_trip.is_none());
-        let mut plant = MultiTablePlant::try_new(params).unwrap();
-        let mut sup = Supervised::new(controller(n, dt), setup, dt).unwrap();
-        sup.start(&mut plant).unwrap();
-        loop {
-            if sup.ticks() == stop_at {
-                sup.request_stop();
-            }
-            if sup.tick(&mut plant, TimingFlags::default()).unwrap() == TickStatus::Done {
-                break;
-            }
-        }
-        let trip = *sup.trip().expect("the stop latches a trip");
-        assert_eq!(trip.trip.cause, TripCause::OperatorStop);
-        assert_eq!(trip.sample, stop_at);
-        assert_eq!(trip.trip.channel_name(), "-");
-        let rec = sup.recording();
-        for t in 0..2 {
-            assert_eq!(rec.tables[t].pose[..stop_at], free.tables[t].pose[..stop_at]);
-        }
-        let rest = trip.rest_time_s.expect("the ramp reaches rest");
-        assert!(
-            (rest - stop_at as f64 * dt - 0.2).abs() < 1.5 * dt,
-            "rest at {rest}"
-        );
-        assert!(trip.ramp_sync_error_max.z < 2e-3);
-    }
-
-    #[test]
-    fn a_position_limit_trips_and_both_tables_ramp_down_together() {
-        // A 1 mm z limit against a 2 mm step: the trip must come on the first sample whose DOF
-        // estimate exceeds 1 mm (recomputed here from the recorded estimates, not through the
-        // interlock), then both tables ramp to rest in T_r with the sync error under 2 mm.
-        let params = plant_params();
-        let dt = params.period;
-        let mut plant = MultiTablePlant::try_new(params).unwrap();
-        let mut setup = SupervisedSetup::paper_defaults(dt, plant.dof_matrices().clone());
-        setup.interlock.dof_position[2] = 1e-3;
-        setup.ramp_s = 0.3;
-        let (rec, _metrics, trip) =
-            run_supervised(&mut plant, controller(1000, dt), setup, &mut |_| {}).unwrap();
-        let trip = trip.expect("must trip");
-        assert_eq!(trip.trip.cause, TripCause::DofPosition);
-        assert_eq!(trip.trip.channel, Some(2));
-        // The estimate checked at sample k is the base loop's after tick k (recorded `measured`).
-        let first = (0..rec.len())
-            .find(|&k| rec.tables.iter().any(|t| t.measured[k][2].abs() > 1e-3))
-            .unwrap();
-        assert_eq!(trip.sample, first);
-        assert!((trip.trip.time_s - first as f64 * dt).abs() < 1e-12);
-        // Contiguous recording from 0 through the ramp.
-        assert!(rec.time.windows(2).all(|w| ((w[1] - w[0]) - dt).abs() < 1e-12));
-        let rest = trip.rest_time_s.expect("ramp completes");
-        assert!((rest - trip.trip.time_s - 0.3).abs() < 1.5 * dt);
-        assert!(trip.ramp_sync_error_max.z < 2e-3);
-        for t in &rec.tables {
-            // At rest near zero: within 0.3 mm of 0 at the end of a 0.3 s ramp from ~1 mm.
-            assert!(t.pose.last().unwrap()[2].abs() < 0.3e-3, "{:?}", t.pose.last());
-        }
-    }
-}
+mod tests;

@@ -17,14 +17,15 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use rayon::prelude::*;
-use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup};
+use shaketable::control::closed_loop::ClosedLoopSetup;
 use shaketable::control::dof_state::DofState;
 use shaketable::experiment::params_file::ObserverChoice;
-use shaketable::experiment::runner::{RunMetrics, run as run_loop};
+use shaketable::experiment::rig::{RigSupervision, RigTest, SimulatedRig, TestRig};
+use shaketable::experiment::runner::RunMetrics;
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
-use shaketable::experiment::supervised::{SupervisedSetup, TripReport, run_supervised};
+use shaketable::experiment::supervised::TripReport;
 use shaketable::experiment::variant::{observer_choice, setup_for};
-use shaketable::plant::{MultiTablePlant, PlantParams, describe_tables};
+use shaketable::plant::{PlantParams, describe_tables};
 use shaketable::types::{ActVec, DofVec};
 
 use crate::cmd::run::Supervision;
@@ -156,33 +157,25 @@ fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
             p.apply_sync(sync, *value);
         }
     }
-    let controller = ClosedLoop::try_new(&setup, scn.reference.clone()).map_err(|e| e.to_string())?;
-    let mut plant = MultiTablePlant::try_new(plant_params).map_err(|e| format!("plant: {e}"))?;
-    let period = scn.plant.period;
-    match cx.supervision {
-        Supervision::Interlocks => {
-            let setup = SupervisedSetup {
-                interlock: scn.spec.interlock.params(period),
-                skip: cx.skip,
-                // Only the metrics are kept (folded in as the run goes): record one sample.
-                record_every: usize::MAX,
-                ..SupervisedSetup::paper_defaults(period, plant.dof_matrices().clone())
-            };
-            let (recording, metrics, trip) = run_supervised(&mut plant, controller, setup, &mut |_| {})
-                .map_err(|e| format!("{} (after {} samples)", e.error, e.recording.len()))?;
-            // Only the metrics are kept.
-            drop(recording);
-            Ok(Kept::of(&metrics, trip.as_ref()))
-        }
-        Supervision::None => {
-            let mut controller = controller;
-            let (recording, metrics) = run_loop(&mut plant, &mut controller, None, cx.skip, &mut |_| {})
-                .map_err(|e| e.to_string())?;
-            drop(recording);
-            Ok(Kept::of(&metrics, None))
-        }
-    }
+    let rig = SimulatedRig::new(plant_params).map_err(|e| format!("plant: {e}"))?;
+    let rig = match cx.supervision {
+        Supervision::Interlocks => rig.supervised(RigSupervision {
+            interlock: scn.spec.interlock.params(scn.plant.period),
+            ramp_s: SWEEP_RAMP_S,
+        }),
+        Supervision::None => rig,
+    };
+    let test = RigTest {
+        // Only the metrics are kept (folded in as the run goes): record one sample.
+        record_every: usize::MAX,
+        ..RigTest::new(&setup, &scn.reference, cx.skip)
+    };
+    let run = rig.play(test).map_err(|e| e.to_string())?;
+    Ok(Kept::of(&run.metrics, run.trip.as_ref()))
 }
+
+/// Ramp-down after an interlock trip, s (`SupervisedSetup::paper_defaults`).
+const SWEEP_RAMP_S: f64 = 2.0;
 
 /// What the memory of a sweep depends on.
 #[derive(Debug, Clone, Copy)]
