@@ -13,7 +13,7 @@ use shaketable::Plant;
 use shaketable::control::base_design::TableDescription;
 use shaketable::experiment::rig::{RigSupervision, SequentialRig, SimulatedRig, TestRig, Unpaced};
 use shaketable::plant::{MultiTablePlant, PlantParams, describe_tables};
-use shaketable_rt::{FixedRatePacer, LoopConfig, NetworkPlant, NetworkPlantConfig};
+use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig};
 
 use crate::output::read_text;
 
@@ -144,7 +144,7 @@ impl RigArgs {
                     net.period()
                 );
             }
-            let pacer = FixedRatePacer::new(LoopConfig {
+            let pacer = FixedRateLoop::new(LoopConfig {
                 rate_hz: 1.0 / dt,
                 lockstep: self.lockstep,
                 ..LoopConfig::default()

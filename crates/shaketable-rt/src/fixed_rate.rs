@@ -11,6 +11,9 @@
 //! Real-time priority (SCHED_FIFO), CPU pinning and memory locking are requested when configured;
 //! if the OS refuses (no CAP_SYS_NICE, container limits) the loop runs anyway and the refusal is
 //! reported as a warning in [`LoopReport::warnings`].
+//!
+//! The loop is also the real-time [`shaketable::io::Pacer`] of the library's play loop
+//! ([`crate::pacer`]): every test it paces is one run of the loop.
 
 use std::ops::ControlFlow;
 
@@ -183,16 +186,30 @@ impl FixedRateLoop {
                 break;
             }
         }
+        self.report()
+    }
+
+    /// The timing of the ticks so far and the requests the OS refused.
+    pub fn report(&self) -> LoopReport {
         LoopReport {
             timing: self.stats.summary(),
             warnings: self.warnings.clone(),
         }
     }
 
+    /// Forget the ticks so far (statistics, overruns in a row): the next run starts afresh.
+    pub fn reset_stats(&mut self) {
+        self.stats = TimingStats::new();
+    }
+
+    /// Request the configured real-time settings; each refusal is kept once.
     fn apply_os_settings(&mut self) {
         let c = &self.config;
-        let warnings = apply_realtime_settings(c.realtime_priority, c.cpu, c.lock_memory);
-        self.warnings.extend(warnings);
+        for warning in apply_realtime_settings(c.realtime_priority, c.cpu, c.lock_memory) {
+            if !self.warnings.contains(&warning) {
+                self.warnings.push(warning);
+            }
+        }
     }
 }
 

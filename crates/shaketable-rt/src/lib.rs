@@ -5,57 +5,39 @@
 //! that serves the simulated plant behind the same link.
 //!
 //! ```text
-//!  FixedRateLoop (1 kHz, clock_nanosleep TIMER_ABSTIME)
-//!     └─ tick: controller ─► NetworkPlant::step ══ UDP frames (protocol) ══► PlantServer<P> ─► P::step
-//!              interlock ◄── link_flags(), tick.consecutive_overruns
+//!  experiment::play (the library's one loop), paced by FixedRateLoop (1 kHz, clock_nanosleep
+//!  TIMER_ABSTIME)
+//!     └─ Supervised::tick: controller ─► NetworkPlant::step ══ UDP frames (protocol) ══► PlantServer<P> ─► P::step
+//!                          interlock ◄── link_flags(), tick's consecutive overruns (TimingFlags)
 //! ```
 //!
-//! A supervised real-time run against a plant server (what `shaketable control` does), with the
-//! controller left as a closure:
+//! A supervised real-time run against a plant server (what `shaketable control` does): the
+//! controller of a scenario variant, the interlock and the recording are the library's; this
+//! crate gives the plant over the link and the pace.
 //!
 //! ```no_run
-//! use std::ops::ControlFlow;
 //! use shaketable::Plant;
-//! use shaketable::control::interlock::{
-//!     DofState, InterlockInput, InterlockParams, SafetySupervisor, SupervisorMode, TimingFlags,
-//! };
-//! use shaketable::io::{TableCommand, TableMeasurement};
-//! use shaketable::types::DofVec;
-//! use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig, protocol::status};
+//! use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup};
+//! use shaketable::control::reference_samples::ReferenceSamples;
+//! use shaketable::experiment::play::{Start, play};
+//! use shaketable::experiment::supervised::{Supervised, SupervisedSetup};
+//! use shaketable::kinematics::DofMatrices;
+//! use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig};
 //!
-//! # fn controller(_: &[DofVec], _: &[TableMeasurement], _: &mut [TableCommand], _: &mut [DofState]) {}
-//! # fn test_reference(_: f64, _: &mut [DofVec]) {}
+//! # fn variant() -> (ClosedLoopSetup, ReferenceSamples, DofMatrices) { unimplemented!() }
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let (controller_setup, reference, dof) = variant(); // e.g. a scenario variant's set-up
 //! let mut net = NetworkPlant::connect("127.0.0.1:9000", NetworkPlantConfig::default())?;
-//! let mut supervisor = SafetySupervisor::new(InterlockParams::paper_defaults(net.period()), 2.0, 2)?;
-//! let mut lp = FixedRateLoop::new(LoopConfig { max_ticks: Some(60_000), ..Default::default() })?;
-//! let (mut reference, mut dof) = ([DofVec::zeros(); 2], [DofState::default(); 2]);
-//! let mut commands = [TableCommand::default(); 2];
-//! let mut measurements = [TableMeasurement::default(); 2];
-//! let report = lp.run(|tick| {
-//!     let t = tick.time_s();
-//!     test_reference(t, &mut reference);
-//!     let mode = supervisor.reference(t, &mut reference).unwrap();
-//!     controller(&reference, &measurements, &mut commands, &mut dof);
-//!     if net.step(&commands, &mut measurements).is_err() {
-//!         return ControlFlow::Break(());
-//!     }
-//!     let input = InterlockInput {
-//!         time_s: t,
-//!         measurements: &measurements,
-//!         commands: &commands,
-//!         dof: &dof,
-//!         link: net.link_flags(),
-//!         timing: TimingFlags { consecutive_overruns: tick.consecutive_overruns },
-//!     };
-//!     if supervisor.check(&input).unwrap().is_some() {
-//!         net.set_command_status(status::TRIPPED);
-//!     }
-//!     if mode == SupervisorMode::AtRest { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
-//! });
+//! let controller = ClosedLoop::try_new(&controller_setup, reference)?;
+//! let setup = SupervisedSetup::paper_defaults(net.period(), dof);
+//! let mut run = Supervised::new(controller, setup, net.period())?;
+//! let mut lp = FixedRateLoop::new(LoopConfig::default())?;
+//! let played = play(&mut run, &mut net, &mut lp, Start::AtRest, &mut ());
 //! net.shutdown()?;
-//! let timing = report.timing.with_link(&net.stats()); // the `timing` JSON object
-//! # let _ = timing;
+//! played?;
+//! let timing = lp.report().timing.with_link(&net.stats()); // the `timing` JSON object
+//! let (recording, metrics, trip) = run.finish();
+//! # let _ = (timing, recording, metrics, trip);
 //! # Ok(())
 //! # }
 //! ```
@@ -63,6 +45,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`fixed_rate`] | the loop, OS real-time settings, per-tick timing |
+//! | [`pacer`] | the loop as the pace of the library's play loop (`shaketable::io::Pacer`) |
 //! | [`timing`], [`histogram`] | jitter/compute histograms, JSON summary |
 //! | [`protocol`] | frame layout, encoder, decoder with typed errors |
 //! | [`bench_frames`] | the valve-bench frames' payloads (requests, chunked records, refusals) |
@@ -94,7 +77,6 @@ pub use fault::{FaultAction, FaultPlan};
 pub use fixed_rate::{FixedRateLoop, LoopConfig, LoopReport, Tick, apply_realtime_settings};
 pub use link_stats::{Arrival, LinkStats, Rejection, SequenceWindow};
 pub use network_plant::{Freshness, NetworkPlant, NetworkPlantConfig};
-pub use pacer::FixedRatePacer;
 pub use plant_faults::{FaultyPlant, PlantFault};
 pub use server::{PlantServer, ServeSummary, ServerConfig, StopReason};
 pub use timing::{TimingStats, TimingSummary};

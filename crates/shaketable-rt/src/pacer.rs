@@ -1,50 +1,24 @@
-//! The real-time pace of a procedure's tests on a rig: [`shaketable::io::Pacer`]
-//! over the [`FixedRateLoop`], one loop per test.
+//! The real-time pace of the library's play loop (`shaketable::experiment::play`): the
+//! [`FixedRateLoop`] is a [`shaketable::io::Pacer`], one run of the loop per test, its
+//! overrun count handed to the interlock every tick ([`TimingFlags`]).
 
 use std::ops::ControlFlow;
 
 use shaketable::io::{Pacer, TimingFlags};
 
-use crate::fixed_rate::{FixedRateLoop, LoopConfig};
-use crate::timing::TimingSummary;
+use crate::fixed_rate::FixedRateLoop;
 
-/// Each test of a rig ticked by a [`FixedRateLoop`] of `config` (real time, or lockstep: as fast
-/// as the plant answers); the loop's overrun count goes to the interlock every tick.
-#[derive(Debug, Clone)]
-pub struct FixedRatePacer {
-    config: LoopConfig,
-    /// Requests the OS refused (each once).
-    pub warnings: Vec<String>,
-    /// Timing of the last test's loop.
-    pub last_timing: Option<TimingSummary>,
-}
-
-impl FixedRatePacer {
-    /// A pacer with the loop settings `config` (validated here).
-    pub fn new(config: LoopConfig) -> Result<Self, crate::RtError> {
-        FixedRateLoop::new(config.clone())?;
-        Ok(Self {
-            config,
-            warnings: Vec::new(),
-            last_timing: None,
-        })
-    }
-}
-
-impl Pacer for FixedRatePacer {
+impl Pacer for FixedRateLoop {
+    /// One run of the loop (real time, or lockstep: as fast as the plant answers) from fresh
+    /// statistics, with the configured priority, CPU pinning and memory lock;
+    /// [`FixedRateLoop::report`] then holds the test's timing and every refused request.
     fn pace(&mut self, tick: &mut dyn FnMut(TimingFlags) -> ControlFlow<()>) -> Result<(), String> {
-        let mut lp = FixedRateLoop::new(self.config.clone()).map_err(|e| e.to_string())?;
-        let report = lp.run(|t| {
+        self.reset_stats();
+        self.run(|t| {
             tick(TimingFlags {
                 consecutive_overruns: t.consecutive_overruns,
             })
         });
-        for w in report.warnings {
-            if !self.warnings.contains(&w) {
-                self.warnings.push(w);
-            }
-        }
-        self.last_timing = Some(report.timing);
         Ok(())
     }
 }
@@ -52,26 +26,50 @@ impl Pacer for FixedRatePacer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixed_rate::LoopConfig;
 
     #[test]
-    fn a_lockstep_pacer_ticks_until_the_work_breaks() {
-        let mut pacer = FixedRatePacer::new(LoopConfig {
+    fn a_lockstep_loop_paces_until_the_work_breaks_and_each_test_starts_afresh() {
+        let mut pacer = FixedRateLoop::new(LoopConfig {
             lockstep: true,
             ..LoopConfig::default()
         })
         .unwrap();
-        let mut n = 0;
+        for _test in 0..2 {
+            let mut n = 0;
+            pacer
+                .pace(&mut |_| {
+                    n += 1;
+                    if n == 25 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+                .unwrap();
+            assert_eq!(n, 25);
+            assert_eq!(pacer.report().timing.ticks, 25);
+        }
+    }
+
+    #[test]
+    fn the_overruns_in_a_row_reach_the_tick() {
+        // A first tick three periods long overruns: the second tick is told so.
+        let mut pacer = FixedRateLoop::new(LoopConfig {
+            max_ticks: Some(2),
+            ..LoopConfig::default()
+        })
+        .unwrap();
+        let mut flags = Vec::with_capacity(2);
         pacer
-            .pace(&mut |_| {
-                n += 1;
-                if n == 25 {
-                    ControlFlow::Break(())
-                } else {
-                    ControlFlow::Continue(())
+            .pace(&mut |timing| {
+                if flags.is_empty() {
+                    std::thread::sleep(std::time::Duration::from_millis(3));
                 }
+                flags.push(timing.consecutive_overruns);
+                ControlFlow::Continue(())
             })
             .unwrap();
-        assert_eq!(n, 25);
-        assert!(pacer.last_timing.is_some());
+        assert_eq!(flags, [0, 1]);
     }
 }

@@ -18,7 +18,9 @@
 //!   feedback zero is taken once, at the first test, and the base loops' integrators carry on),
 //!   and from the plant's last measurement (no extra step). The [`Pacer`] sets the
 //!   pace: as fast as the plant answers ([`Unpaced`]: in-process, or a simulated plant server
-//!   in lockstep) or the real-time loop of `shaketable-rt`.
+//!   in lockstep) or the real-time loop of `shaketable-rt` (its `FixedRateLoop`).
+//!
+//! Either rig plays each test through the one play loop, [`super::play::play`].
 //!
 //! The same procedure on a `SequentialRig` over `MultiTablePlant` and over the link to a
 //! simulated plant server in lockstep gives the same numbers bit for bit (the server steps the
