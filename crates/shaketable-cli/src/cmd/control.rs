@@ -3,9 +3,11 @@
 //! loop; every channel recorded, metrics as `run` prints them plus a `timing` object.
 //!
 //! The controller, its supervision and its recording are exactly those of the offline
-//! supervised run (`experiment::supervised::Supervised::tick`); only the plant is remote. The
-//! plant server steps once per command frame, so with the same scenario and seed the numbers
-//! equal the offline run's unless frames are lost.
+//! supervised run: the library's one play loop (`experiment::play::play`, the loop of every
+//! test, `run --plant` included) on the network plant, paced by the fixed-rate loop
+//! (`FixedRateLoop` as the pacer, whose timing report this prints); only the plant is remote.
+//! The plant server steps once per command frame, so with the same scenario and seed the
+//! numbers equal the offline run's unless frames are lost.
 //!
 //! Stopping: SIGINT/SIGTERM trips the interlock with `operator_stop` (the same synchronized
 //! ramp-down as any trip), then Shutdown is sent and the full report written (exit 3); a second
@@ -13,7 +15,6 @@
 //! interlock's stale-tick count; the ramp is commanded (to nobody, but recorded) and the report
 //! written with the metrics up to the loss (exit 3).
 
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -21,15 +22,13 @@ use anyhow::{Context, bail};
 use serde::Serialize;
 use shaketable::Plant;
 use shaketable::control::closed_loop::ClosedLoop;
-use shaketable::control::interlock::TimingFlags;
-use shaketable::experiment::supervised::{
-    PoseSource, Supervised, SupervisedError, SupervisedSetup, TickStatus,
-};
+use shaketable::experiment::play::{PlayObserver, Start, Ticked, play};
+use shaketable::experiment::supervised::{PoseSource, Supervised, SupervisedSetup, TickStatus};
 use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
 use shaketable_rt::{
-    FixedRateLoop, Freshness, LinkStats, LoopConfig, NetworkPlantConfig, RtError, TimingSummary,
+    FixedRateLoop, Freshness, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, TimingSummary,
 };
 
 use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
@@ -141,6 +140,31 @@ pub struct RampLink {
     pub ticks_answered: usize,
 }
 
+/// What `control` adds to the play loop: the operator's stop on SIGINT/SIGTERM, the ramp-down's
+/// link counters, and the `TRIPPED` status bit on every command after a trip.
+#[derive(Debug, Default)]
+struct ControlObserver {
+    ramp_link: RampLink,
+}
+
+impl PlayObserver<NetworkPlant> for ControlObserver {
+    fn stop_requested(&mut self) -> bool {
+        crate::stop_signal::requested()
+    }
+
+    fn ticked(&mut self, net: &mut NetworkPlant, tick: &Ticked) {
+        if tick.was_tripped {
+            self.ramp_link.ticks_commanded += 1;
+            if net.freshness() == Freshness::Fresh {
+                self.ramp_link.ticks_answered += 1;
+            }
+        }
+        if tick.status == TickStatus::Continue && tick.tripped {
+            net.set_command_status(status::TRIPPED);
+        }
+    }
+}
+
 fn pick_variant(scn: &LoadedScenario, name: Option<&str>) -> anyhow::Result<usize> {
     match name {
         None => Ok(0),
@@ -228,8 +252,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{}-hil", scn.spec.name)));
     ensure_writable_dir(&out)?;
-    let start = Instant::now();
-    let mut failure: Option<SupervisedError<RtError>> = sup.start(&mut net).err();
     let mut lp = FixedRateLoop::new(LoopConfig {
         rate_hz: args.rate,
         realtime_priority: args.rt_priority,
@@ -239,44 +261,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         lockstep: args.lockstep,
     })
     .context("loop configuration")?;
-    let mut ramp_link = RampLink::default();
-    let loop_report = if failure.is_some() {
-        None
-    } else {
-        Some(lp.run(|tick| {
-            let timing = TimingFlags {
-                consecutive_overruns: tick.consecutive_overruns,
-            };
-            if crate::stop_signal::requested() {
-                sup.request_stop();
-            }
-            let ramping = sup.is_tripped();
-            let status = sup.tick(&mut net, timing);
-            if ramping {
-                ramp_link.ticks_commanded += 1;
-                if net.freshness() == Freshness::Fresh {
-                    ramp_link.ticks_answered += 1;
-                }
-            }
-            match status {
-                Ok(TickStatus::Continue) => {
-                    if sup.is_tripped() {
-                        net.set_command_status(status::TRIPPED);
-                    }
-                    ControlFlow::Continue(())
-                }
-                Ok(TickStatus::Done) => ControlFlow::Break(()),
-                Err(e) => {
-                    failure = Some(e);
-                    ControlFlow::Break(())
-                }
-            }
-        }))
-    };
+    let mut observer = ControlObserver::default();
+    let start = Instant::now();
+    let played = play(&mut sup, &mut net, &mut lp, Start::AtRest, &mut observer);
     let _ = net.shutdown();
     let wall = start.elapsed().as_secs_f64();
     let csv = out.join(format!("{}.csv", report::slug(&spec.name)));
-    if let Some(e) = failure {
+    if let Err(e) = played {
         // Flush what was recorded up to the failure before reporting it.
         if !sup.recording().is_empty() {
             report::write_recording_csv(&csv, sup.recording())?;
@@ -288,7 +279,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         return Err(e).with_context(|| format!("variant `{}` over {}", spec.name, args.plant));
     }
-    let loop_report = loop_report.expect("the loop ran");
+    let loop_report = lp.report();
     let link = net.stats();
     let timing = loop_report.timing.with_link(&link);
     let ticks = sup.ticks();
@@ -322,7 +313,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         warnings: loop_report.warnings,
         ticks,
         zero_hold_ticks,
-        ramp_link: trip.is_some().then_some(ramp_link),
+        ramp_link: trip.is_some().then_some(observer.ramp_link),
     };
     report::write_run_report(&out, &scn, &runs, &doc.run)?;
     match args.format {
