@@ -1,26 +1,32 @@
-//! Hardware-in-the-loop run on loopback: a plant server thread and the 1 kHz controller loop,
-//! talking the UDP link protocol, with the interlock checked every tick. Prints the timing
-//! summary as JSON (the contract keys of `TimingSummary`) plus link counters.
+//! Hardware-in-the-loop run on loopback: a plant server thread serving the simulated plant and
+//! the library's play loop (`shaketable::experiment::play`) paced by the fixed-rate loop, the
+//! base loops under the interlock, talking the UDP link protocol. Prints the timing summary as
+//! JSON (the contract keys of `TimingSummary`) plus link counters.
 //!
 //! ```text
 //! cargo run --release -p shaketable-rt --features examples --example loopback -- [SECONDS] [RATE_HZ] [--rt PRIO] [--cpu N]
 //! ```
 //!
-//! The plant is the lag fixture of the tests (`tests/common/mod.rs`): this measures the loop and
-//! the link, not the physics.
+//! The test is a 0.1 mm, 5 Hz vertical sine played by the paper's base loops (no sync law) on
+//! the default plant without component spreads; the timing trips are off, since timing is what
+//! this run measures (a trip is still reported and ends the run with the ramp-down).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-
-use std::ops::ControlFlow;
 use std::time::Duration;
 
 use shaketable::Plant;
-use shaketable::control::interlock::{Interlock, InterlockInput, TimingFlags};
-use shaketable::io::{TableCommand, TableMeasurement};
-use shaketable::kinematics::DofMatrices;
-use shaketable::types::ActVec;
+use shaketable::control::base::BaseLoopParams;
+use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+use shaketable::control::dof_state::DofState;
+use shaketable::experiment::play::{Start, play};
+use shaketable::experiment::supervised::{Supervised, SupervisedSetup};
+use shaketable::plant::{MultiTablePlant, PlantParams, SpreadParams};
+use shaketable::types::DofVec;
 use shaketable_rt::{FixedRateLoop, LoopConfig, NetworkPlant, NetworkPlantConfig, PlantServer, ServerConfig};
+
+/// Amplitude of the vertical sine, m.
+const AMPLITUDE_M: f64 = 1e-4;
+/// Frequency of the vertical sine, Hz.
+const FREQUENCY_HZ: f64 = 5.0;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut positional = Vec::new();
@@ -36,9 +42,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let seconds: f64 = positional.first().map_or(Ok(60.0), |s| s.parse())?;
     let rate_hz: f64 = positional.get(1).map_or(Ok(1_000.0), |s| s.parse())?;
+    let period = 1.0 / rate_hz;
 
+    let params = PlantParams {
+        period,
+        spreads: SpreadParams::none(),
+        ..PlantParams::default()
+    };
+    let plant = MultiTablePlant::try_new(params)?;
+    let dof = plant.dof_matrices().clone();
     let mut server = PlantServer::new(
-        common::LagPlant::dual(),
+        plant,
         "127.0.0.1:0",
         ServerConfig {
             idle_timeout: Duration::from_secs(5),
@@ -53,7 +67,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         server.serve().map(|summary| (summary, warnings))
     });
 
-    let period = 1.0 / rate_hz;
     let mut net = NetworkPlant::connect(
         addr,
         NetworkPlantConfig {
@@ -63,53 +76,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..Default::default()
         },
     )?;
+    let samples = (seconds * rate_hz).round() as usize;
+    let reference: Vec<DofState> = (0..samples)
+        .map(|k| {
+            let mut pos = DofVec::zeros();
+            pos[2] = AMPLITUDE_M * (std::f64::consts::TAU * FREQUENCY_HZ * k as f64 * period).sin();
+            DofState::at_rest(pos)
+        })
+        .collect();
+    let controller = ClosedLoop::try_new(
+        &ClosedLoopSetup {
+            base: vec![BaseLoopParams::paper_defaults(period); 2],
+            sync: None,
+            tracking: TrackingSetup::default(),
+            ts: period,
+        },
+        reference,
+    )?;
+    let mut setup = SupervisedSetup::paper_defaults(net.period(), dof);
+    // Timing faults are what this run measures: count them, do not stop on them.
+    setup.interlock.max_consecutive_stale = 0;
+    setup.interlock.max_late_frames = u64::MAX;
+    setup.interlock.max_consecutive_overruns = 0;
+    // Only the timing is reported: keep one sample of the recording.
+    setup.record_every = usize::MAX;
+    let mut run = Supervised::new(controller, setup, net.period())?;
     let mut lp = FixedRateLoop::new(LoopConfig {
         rate_hz,
         realtime_priority: priority,
         cpu,
         lock_memory: priority.is_some(),
-        max_ticks: Some((seconds * rate_hz).round() as u64),
+        max_ticks: None,
         lockstep: false,
     })?;
-    let h = DofMatrices::default();
-    let mut params = common::params();
-    params.period_s = net.period();
-    // Timing faults are what this run measures: count them, do not stop on them.
-    params.max_consecutive_stale = 0;
-    params.max_late_frames = u64::MAX;
-    params.max_consecutive_overruns = 0;
-    let mut interlock = Interlock::new(params, 2)?;
-    let mut reference = [ActVec::zeros(); 2];
-    let mut commands = [TableCommand::default(); 2];
-    let mut measurements = [TableMeasurement::default(); 2];
-    let mut before = measurements;
-    let report = lp.run(|tick| {
-        common::reference(tick.time_s(), 5e-3, &mut reference);
-        common::control(&reference, &measurements, &mut commands);
-        if net.step(&commands, &mut measurements).is_err() {
-            return ControlFlow::Break(());
-        }
-        let dof = [
-            common::dof_estimate(&h, &measurements[0], &before[0]),
-            common::dof_estimate(&h, &measurements[1], &before[1]),
-        ];
-        before = measurements;
-        let input = InterlockInput {
-            time_s: tick.time_s(),
-            measurements: &measurements,
-            commands: &commands,
-            dof: &dof,
-            link: net.link_flags(),
-            timing: TimingFlags {
-                consecutive_overruns: tick.consecutive_overruns,
-            },
-        };
-        // The first trip is latched and reported; the run goes on (it measures timing).
-        let _ = interlock.check(&input);
-        ControlFlow::Continue(())
-    });
+    let played = play(&mut run, &mut net, &mut lp, Start::AtRest, &mut ());
     net.shutdown()?;
+    played?;
     let (served, server_warnings) = server_thread.join().map_err(|_| "server thread panicked")??;
+    let report = lp.report();
     let link = net.stats();
     let summary = serde_json::json!({
         "seconds": seconds,
@@ -120,7 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "link": link,
         "rtt_mean_us": link.rtt_mean_us(),
         "server": served,
-        "trip": interlock.trip(),
+        "trip": run.trip(),
     });
     println!("{}", serde_json::to_string_pretty(&summary)?);
     Ok(())
