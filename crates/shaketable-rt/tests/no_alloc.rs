@@ -191,3 +191,73 @@ fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
         "the controller tick or the plant step allocated {n} times in 500 periods"
     );
 }
+
+#[test]
+fn the_play_loop_paced_by_the_fixed_rate_loop_does_not_allocate_per_tick() {
+    use shaketable::control::base::BaseLoopParams;
+    use shaketable::control::closed_loop::{ClosedLoop, ClosedLoopSetup, TrackingSetup};
+    use shaketable::control::dof_state::DofState as RefState;
+    use shaketable::experiment::play::{PlayObserver, Start, Ticked, play};
+    use shaketable::experiment::supervised::{Supervised, SupervisedSetup};
+    use shaketable::plant::{MultiTablePlant, PlantParams, SpreadParams};
+    use shaketable::types::DofVec;
+    use shaketable_rt::{FixedRateLoop, LoopConfig};
+
+    /// Arms the counter after tick 100 and disarms it after tick 600: the ticks in between, the
+    /// loop around them and its pacer are watched.
+    struct Watch {
+        allocations: u64,
+    }
+    impl<P> PlayObserver<P> for Watch {
+        fn ticked(&mut self, _plant: &mut P, tick: &Ticked) {
+            match tick.ticks {
+                100 => {
+                    self.allocations = ALLOCATIONS.with(|n| n.get());
+                    ARMED.with(|a| a.set(true));
+                }
+                600 => {
+                    ARMED.with(|a| a.set(false));
+                    self.allocations = ALLOCATIONS.with(|n| n.get()) - self.allocations;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    let ts = 1e-3;
+    let setup = ClosedLoopSetup {
+        base: vec![BaseLoopParams::paper_defaults(ts); 2],
+        sync: None,
+        tracking: TrackingSetup::default(),
+        ts,
+    };
+    let reference: Vec<RefState> = (0..800)
+        .map(|k| {
+            let mut p = DofVec::zeros();
+            p[2] = 1e-4 * (std::f64::consts::TAU * 5.0 * k as f64 * ts).sin();
+            RefState::at_rest(p)
+        })
+        .collect();
+    let params = PlantParams {
+        spreads: SpreadParams::none(),
+        ..PlantParams::default()
+    };
+    let mut plant = MultiTablePlant::try_new(params).unwrap();
+    let supervised = SupervisedSetup::paper_defaults(ts, plant.dof_matrices().clone());
+    let controller = ClosedLoop::try_new(&setup, reference).unwrap();
+    let mut run = Supervised::new(controller, supervised, ts).unwrap();
+    let mut pacer = FixedRateLoop::new(LoopConfig {
+        lockstep: true,
+        ..LoopConfig::default()
+    })
+    .unwrap();
+    let mut watch = Watch { allocations: 0 };
+    play(&mut run, &mut plant, &mut pacer, Start::AtRest, &mut watch).unwrap();
+    assert_eq!(run.ticks(), 800);
+    assert!(run.trip().is_none(), "{:?}", run.trip());
+    assert_eq!(
+        watch.allocations, 0,
+        "the play loop allocated {} times in 500 ticks",
+        watch.allocations
+    );
+}
