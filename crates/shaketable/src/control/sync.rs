@@ -68,7 +68,7 @@
 use crate::control::dof_state::DofState;
 use crate::control::param_error::{ControlParamError, check_non_negative_all, check_positive};
 use crate::dsp::filter::Sos;
-pub use crate::paper::table4::{PAPER_ASMC, PAPER_SMC};
+use crate::paper::table4::{PAPER_ASMC, PAPER_SMC};
 use crate::types::{DofVec, N_DOF};
 
 /// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, near the base loop's

@@ -52,8 +52,9 @@
 use super::rig::{RigTest, SimulatedRig, TestRig, join_tests, map_tests};
 use crate::control::dof_state::DofState;
 use crate::control::reference_samples::ReferenceSamples;
-use crate::control::sync::{DEFAULT_PERIOD, PAPER_ASMC, PAPER_SMC, Switching, SyncParams};
+use crate::control::sync::{DEFAULT_PERIOD, Switching, SyncParams};
 use crate::dsp::nelder_mead::minimize_batched;
+use crate::paper::table4::{PAPER_ASMC, PAPER_SMC};
 use crate::plant::PlantParams;
 use crate::types::{N_ACT, N_DOF};
 use std::sync::Arc;

@@ -123,7 +123,7 @@ fn tuning_from_zero_reduces_the_error_and_table_4_is_worse_than_none_on_this_pla
     let table4 = exp
         .evaluate(
             SyncLaw::Asmc,
-            &shaketable::experiment::params_file::SyncGains::table_4(shaketable::control::sync::PAPER_ASMC),
+            &shaketable::experiment::params_file::SyncGains::table_4(shaketable::paper::table4::PAPER_ASMC),
             Some(&none),
         )
         .unwrap();
