@@ -16,7 +16,7 @@
 //! Every value is an f64; counts and indices are whole numbers carried exactly (below 2^53).
 //! A record of `s` samples comes back in `max(1, ceil(s / CHUNK_SAMPLES))` chunks.
 
-use shaketable::hydraulics::ValveTuning;
+use shaketable::io::ValveTuning;
 use shaketable::io::valve_bench::{
     BenchError, BenchRecord, BenchTest, BenchWaveform, MAX_BENCH_SAMPLES, ValveId,
 };

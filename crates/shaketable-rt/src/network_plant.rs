@@ -24,13 +24,13 @@ use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Duration;
 
 use shaketable::Plant;
-use shaketable::control::interlock::LinkFlags;
+use shaketable::io::LinkFlags;
 use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::io::{GroundTruth, LinkHealth, TrueState};
 use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::types::{ActVec, DofVec};
 
-use shaketable::hydraulics::ValveTuning;
+use shaketable::io::ValveTuning;
 use shaketable::io::valve_bench::{BenchError, BenchRecord, BenchTest, ValveBench, ValveId};
 use shaketable::types::N_ACT;
 

@@ -37,7 +37,7 @@ use shaketable::io::GroundTruth;
 use shaketable::io::{COMMAND_CHANNELS, MEASUREMENT_CHANNELS};
 use shaketable::io::{TableCommand, TableMeasurement};
 
-use shaketable::hydraulics::ValveTuning;
+use shaketable::io::ValveTuning;
 use shaketable::io::valve_bench::{BenchRecord, ValveBench, ValveId};
 
 use crate::RtError;

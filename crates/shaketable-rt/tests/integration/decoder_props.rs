@@ -4,7 +4,7 @@
 //! valve-bench payloads read any values without panicking and round-trip through frames.
 
 use proptest::prelude::*;
-use shaketable::hydraulics::ValveTuning;
+use shaketable::io::ValveTuning;
 use shaketable::io::valve_bench::{BenchRecord, BenchTest, BenchWaveform, ValveId};
 use shaketable_rt::bench_frames::{self, BenchChunk, BenchRequest, Refusal};
 use shaketable_rt::protocol::{self, FrameHeader, FrameKind, MAX_DATAGRAM};

@@ -60,14 +60,14 @@
 //! `ActuatorParams::null_pressures`: crate::hydraulics::ActuatorParams::null_pressures
 //! [`TableGeometry::jacobian`]: crate::kinematics::TableGeometry::jacobian
 
-use serde::{Deserialize, Serialize};
-
 use crate::control::actuator_force::CylinderAreas;
 use crate::control::base::BaseLoopParams;
 use crate::control::gbc::{DEFAULT_BALANCE_GAIN, GbcParams};
 use crate::control::param_error::ControlParamError;
-use crate::kinematics::{DofMatrices, LayoutParams, TableGeometry};
+pub use crate::io::TableDescription;
+use crate::kinematics::{DofMatrices, TableGeometry};
 use crate::types::{ActActMat, ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};
+use crate::validation::ParamError;
 
 /// Default closed-loop pair frequency of every DOF, Hz.
 pub const DEFAULT_PAIR_HZ: f64 = 16.0;
@@ -103,6 +103,9 @@ pub enum BaseDesignError {
     },
     #[error("{0}")]
     Param(#[from] ControlParamError),
+    /// The table's description has a field that is not finite or not physical.
+    #[error("{0}")]
+    Description(#[from] ParamError),
 }
 
 /// Closed-loop targets of the pole placement.
@@ -155,73 +158,6 @@ impl Default for BaseDesign {
             ifs_hz: DEFAULT_IFS_HZ,
             integral_corner_hz: DEFAULT_INTEGRAL_CORNER_HZ,
         }
-    }
-}
-
-/// A plain physical description of one table: everything the base-loop gain design needs, in
-/// quantities a lab knows or measures of its rig (SI). The simulated plant describes itself
-/// (`MultiTablePlant::describe_table`); for a real rig it is read from a plant file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TableDescription {
-    /// Controller period, s.
-    pub period_s: f64,
-    /// Hinge layout of the eight actuators (Table 1 geometry), m.
-    pub layout: LayoutParams,
-    /// Mass per DOF about the DOF origin: the diagonal of the 6x6 mass matrix of the table plus
-    /// its share of the specimen, kg (x, y, z) and kg m² (rx, ry, rz).
-    pub dof_mass: [f64; N_DOF],
-    /// Static vertical load the table carries (table plus specimen share), N: what the gravity
-    /// balance must hold.
-    pub static_vertical_load_n: f64,
-    /// Velocity gain of each actuator's valve at null, m/s per unit command (order X1, Y1, X2,
-    /// Y2, Z1..Z4): rated flow over piston area, scaled by the root of the land drop at the null
-    /// pressures over the rated drop per land.
-    pub velocity_gain_at_null: [f64; N_ACT],
-    /// Oil-column stiffness of each actuator at mid stroke, `β (A_a²/V_a + A_b²/V_b)`, N/m.
-    pub oil_column_stiffness: [f64; N_ACT],
-    /// Piston area of chamber A of each actuator, m².
-    pub area_a: [f64; N_ACT],
-    /// Annulus area of chamber B of each actuator, m².
-    pub area_b: [f64; N_ACT],
-    /// Piston area of one gravity-balance chamber, m².
-    pub balance_chamber_area: f64,
-}
-
-impl TableDescription {
-    /// Check every field is finite and physical, naming the first that is not.
-    pub fn validate(&self) -> Result<(), BaseDesignError> {
-        let bad = |field, value, reason| Err(BaseDesignError::Design { field, value, reason });
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !positive(self.period_s) {
-            return bad("period_s", self.period_s, "must be finite and > 0");
-        }
-        for (field, values) in [
-            ("dof_mass", &self.dof_mass[..]),
-            ("velocity_gain_at_null", &self.velocity_gain_at_null[..]),
-            ("oil_column_stiffness", &self.oil_column_stiffness[..]),
-            ("area_a", &self.area_a[..]),
-            ("area_b", &self.area_b[..]),
-        ] {
-            if let Some(&v) = values.iter().find(|v| !positive(**v)) {
-                return bad(field, v, "every entry must be finite and > 0");
-            }
-        }
-        if !positive(self.static_vertical_load_n) {
-            return bad(
-                "static_vertical_load_n",
-                self.static_vertical_load_n,
-                "must be finite and > 0",
-            );
-        }
-        if !positive(self.balance_chamber_area) {
-            return bad(
-                "balance_chamber_area",
-                self.balance_chamber_area,
-                "must be finite and > 0",
-            );
-        }
-        Ok(())
     }
 }
 
@@ -369,5 +305,21 @@ impl BaseLoopParams {
         };
         out.validate()?;
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn capped_acceleration_gain_limits_the_crossover() {
+        // Hand computation: Kq = 1 m/s, w_h = 2π·50 rad/s, cap 40 Hz:
+        // Ka_max = 2π·40 / (2π·50)² = 40 / (2π·2500) = 2.546e-3 s².
+        let w_h = std::f64::consts::TAU * 50.0;
+        let ka_max = 40.0 / (std::f64::consts::TAU * 2500.0);
+        assert!((capped_acceleration_gain(1.0, 1.0, w_h, 40.0) - ka_max).abs() < 1e-12);
+        // Below the cap the gain is kept.
+        assert_eq!(capped_acceleration_gain(1e-3, 1.0, w_h, 40.0), 1e-3);
     }
 }

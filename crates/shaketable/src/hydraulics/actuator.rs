@@ -14,10 +14,10 @@
 //! `r_a = 1` and both null pressures are `(p_s + p_r)/2`.
 
 use super::cylinder::CylinderParams;
-use super::error::ParamError;
 use super::oil::SupplyParams;
 use super::orifice::regularised_sqrt;
 use super::valve::{VALVE_STATES, ValveKernel, ValveParams};
+use crate::validation::ParamError;
 
 /// Number of continuous states of one actuator.
 pub const ACTUATOR_STATES: usize = VALVE_STATES + 2;

@@ -5,10 +5,11 @@
 //! (whole sample periods), reads the rest opening and the spool-loop error, then plays the
 //! waveform one sample period at a time (RK4 sub-stepped at most `substep` inside each period).
 
+use crate::io::ValveTuning;
 use crate::io::valve_bench::{BenchError, BenchRecord, BenchTest, ValveBench, ValveId};
+use crate::validation::{ParamError, positive};
 
-use super::error::positive;
-use super::{ParamError, ThreeStageValve, ValveParams, ValveTuning};
+use super::{ThreeStageValve, ValveParams};
 
 /// RK4 step of the simulated bench, s (4 steps per 1e-4 s sample).
 pub const BENCH_SUBSTEP_S: f64 = 2.5e-5;

@@ -2,8 +2,8 @@
 //! (oil-column frequency, linearised frequency response, flow continuity) and a valve-tuning bench.
 
 use super::actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams};
-use super::error::{ParamError, non_negative, positive};
 use super::oil::{OilParams, SupplyParams};
+use crate::validation::{ParamError, non_negative, positive};
 
 /// Number of states: actuator states + position + velocity.
 const RIG_STATES: usize = ACTUATOR_STATES + 2;

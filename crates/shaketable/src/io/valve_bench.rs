@@ -17,7 +17,8 @@
 //!
 //! Units: seconds, hertz, and the valve's normalised command and opening (full opening = 1).
 
-use crate::hydraulics::{ParamError, ValveTuning};
+use crate::io::ValveTuning;
+use crate::validation::ParamError;
 
 /// Most samples one bench test records.
 pub const MAX_BENCH_SAMPLES: usize = 1_000_000;

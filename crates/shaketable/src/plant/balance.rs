@@ -7,8 +7,8 @@
 //! `Q_line,i = (p_acc - p_bi)/R`, `ṗ_acc = -Σ_i Q_line,i / C_acc(p_acc)` (see
 //! [`crate::hydraulics::accumulator`]). The balance force `p_bi A_b` pushes along the actuator.
 
-use crate::hydraulics::error::{non_negative, positive};
 use crate::hydraulics::{AccumulatorGroupParams, ParamError};
+use crate::validation::{non_negative, positive};
 
 /// Parameters of one table's balance system.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

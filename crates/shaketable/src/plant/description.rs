@@ -3,8 +3,8 @@
 
 use nalgebra::{Matrix6, Vector3};
 
-use crate::control::base_design::TableDescription;
 use crate::hydraulics::{ActuatorParams, SupplyParams};
+use crate::io::TableDescription;
 use crate::types::N_ACT;
 use crate::units::G;
 
@@ -93,68 +93,5 @@ impl MultiTablePlant {
             area_b,
             balance_chamber_area: params.balance.area,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::control::base::BaseLoopParams;
-    use crate::control::base_design::{
-        BaseDesign, DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ, TablePhysics, capped_acceleration_gain,
-        place_poles,
-    };
-    use crate::plant::PlantParams;
-    use crate::types::N_DOF;
-
-    #[test]
-    fn capped_acceleration_gain_limits_the_crossover() {
-        // Hand computation: Kq = 1 m/s, w_h = 2π·50 rad/s, cap 40 Hz:
-        // Ka_max = 2π·40 / (2π·50)² = 40 / (2π·2500) = 2.546e-3 s².
-        let w_h = std::f64::consts::TAU * 50.0;
-        let ka_max = 40.0 / (std::f64::consts::TAU * 2500.0);
-        assert!((capped_acceleration_gain(1.0, 1.0, w_h, 40.0) - ka_max).abs() < 1e-12);
-        // Below the cap the gain is kept.
-        assert_eq!(capped_acceleration_gain(1e-3, 1.0, w_h, 40.0), 1e-3);
-    }
-
-    #[test]
-    fn default_design_keeps_every_acceleration_loop_below_the_cap_and_caps_only_yaw() {
-        // Crossover Kq Ka w_h² from the design's own physics: the halved placement gives
-        // x 26.5 Hz, rz 88 Hz (module doc of DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ).
-        let params = PlantParams::default();
-        let plant = MultiTablePlant::try_new(params.clone()).unwrap();
-        let desc = plant.describe_table(0).unwrap();
-        let physics = TablePhysics::of(&desc).unwrap();
-        let design = BaseDesign::default();
-        let b = BaseLoopParams::designed(&desc, &design).unwrap();
-        for d in 0..N_DOF {
-            let w_h = physics.oil_column_rad_s[d];
-            let crossover_hz = physics.dof_velocity_gain[d] * b.tvc.ka[d] * w_h * w_h / std::f64::consts::TAU;
-            let (_, _, placed) = place_poles(
-                physics.dof_velocity_gain[d],
-                w_h,
-                std::f64::consts::TAU * design.pair_hz[d],
-                design.pair_damping[d],
-            )
-            .unwrap();
-            let capped = b.tvc.ka[d] < 0.999 * placed * design.acceleration_scale;
-            assert!(
-                crossover_hz <= DEFAULT_ACCELERATION_CROSSOVER_MAX_HZ + 1e-9,
-                "dof {d}: {crossover_hz}"
-            );
-            assert_eq!(capped, d == 5, "dof {d}: crossover {crossover_hz} Hz");
-        }
-    }
-
-    #[test]
-    fn non_positive_crossover_cap_is_rejected() {
-        let plant = MultiTablePlant::try_new(PlantParams::default()).unwrap();
-        let design = BaseDesign {
-            acceleration_crossover_max_hz: 0.0,
-            ..BaseDesign::default()
-        };
-        let e = BaseLoopParams::designed(&plant.describe_table(0).unwrap(), &design).unwrap_err();
-        assert!(e.to_string().contains("acceleration_crossover_max_hz"), "{e}");
     }
 }

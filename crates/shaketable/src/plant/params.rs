@@ -5,8 +5,8 @@ use super::sensors::SensorParams;
 use super::specimen::SpecimenParams;
 use super::spreads::SpreadParams;
 use super::table::TableParams;
-use crate::hydraulics::error::positive;
 use crate::hydraulics::{ActuatorParams, OilParams, ParamError, SupplyParams};
+use crate::validation::positive;
 
 /// Parameters of the simulated multi-table plant. Deserialises from a TOML `[plant]` table; any
 /// field may be omitted (defaults below) and unknown fields are rejected.

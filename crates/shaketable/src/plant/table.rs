@@ -4,8 +4,8 @@ use nalgebra::Vector3;
 
 use super::body::RigidMass;
 use crate::hydraulics::ParamError;
-use crate::hydraulics::error::positive;
 use crate::kinematics::LayoutParams;
+use crate::validation::positive;
 
 /// Mechanical parameters of one table.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,4 +1,5 @@
-//! Parameter validation errors shared by the hydraulic and plant models.
+//! Parameter validation: the error that names the rejected field and the checks that give it,
+//! shared by the hydraulic and plant models and the valve tuning of the I/O contract.
 
 use crate::validate::{self, InvalidValue};
 
