@@ -1,5 +1,6 @@
 //! Integration tests of the core library, in one test binary (one link instead of one per file).
 
+mod architecture;
 mod base_design_on_plant;
 mod base_loop_on_plant;
 mod base_paper_tables;
