@@ -47,7 +47,6 @@ use shaketable::control::base_design::BaseDesign;
 use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::recording::Recording;
 use shaketable::experiment::runner::{RunMetrics, run as run_loop};
-use shaketable::experiment::variant::setup_for;
 use shaketable::paper::models::{g_d, g_d2};
 use shaketable::plant::MultiTablePlant;
 
@@ -176,21 +175,16 @@ fn run_variant(
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let overrides = Overrides {
         seed: opts.seed,
+        params: (name != "none").then(|| opts.params.clone()),
         ..Overrides::default()
     };
     let full = format!("{text}\n{}", opts.extra);
-    let mut scn = from_text(&full, source, &dir, &overrides)?;
-    if name != "none" {
-        scn.params = scenario_io::load_params(&opts.params)?;
-    }
-    scn.spec.variants.retain(|v| v.name == name);
-    let spec = scn
-        .spec
-        .variants
-        .first()
-        .with_context(|| format!("the scenario has no variant `{name}`"))?;
-    let tables = shaketable::plant::describe_tables(&scn.plant)?;
-    let mut setup = setup_for(spec, &scn.params, &tables, scn.tracked)?;
+    let scn = from_text(&full, source, &dir, &overrides)?;
+    let mut setup = scn
+        .variant(name)
+        .with_context(|| format!("the scenario has no variant `{name}`"))?
+        .setup()?
+        .clone();
     let mut plant = MultiTablePlant::try_new(scn.plant.clone())?;
     if let Some(design) = &opts.design {
         for (t, b) in setup.base.iter_mut().enumerate() {
@@ -201,8 +195,7 @@ fn run_variant(
         }
     }
     let mut controller = ClosedLoop::try_new(&setup, scn.reference.clone())?;
-    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
-    let (rec, metrics) = run_loop(&mut plant, &mut controller, None, skip, &mut |_| {})?;
+    let (rec, metrics) = run_loop(&mut plant, &mut controller, None, scn.skip, &mut |_| {})?;
     Ok((scn, rec, metrics))
 }
 
@@ -221,7 +214,7 @@ fn table_frfs(rec: &Recording, fs: f64) -> anyhow::Result<Vec<FrfEstimate>> {
 /// The 12 Hz responses of both tables (least-squares sine fits of the sine run after settling,
 /// `analysis::metrics::compare_sines`).
 fn responses_at_12_hz(scn: &LoadedScenario, rec: &Recording) -> anyhow::Result<Vec<nalgebra::Complex<f64>>> {
-    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
+    let skip = scn.skip;
     let r: Vec<f64> = rec.reference.iter().skip(skip).map(|q| q[2]).collect();
     rec.tables
         .iter()

@@ -86,6 +86,12 @@ impl RigArgs {
         }
     }
 
+    /// The tables of the rig file (`--rig`), None without one: what a scenario's controllers
+    /// are designed for ([`crate::scenario_io::Overrides::tables`]).
+    pub fn rig_file_tables(&self) -> anyhow::Result<Option<Vec<TableDescription>>> {
+        self.rig.as_deref().map(read_rig_file).transpose()
+    }
+
     /// True when the tests run one after the other on one plant; `sequential_by_default` is the
     /// command's choice when no flag says.
     pub fn is_sequential(&self, sequential_by_default: bool) -> bool {

@@ -4,42 +4,40 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use shaketable::experiment::drive_check::DriveLimits;
+use shaketable::control::base_design::TableDescription;
 use shaketable::experiment::params_file::ControllerParamsFile;
-use shaketable::experiment::recording::decimation_for;
-use shaketable::experiment::reference::{SignalSource, build_reference, record_drive_samples};
-use shaketable::experiment::scenario::{MAX_DURATION_S, ScenarioSpec, SignalSpec};
+use shaketable::experiment::reference::{SignalSource, record_drive_samples};
+use shaketable::experiment::scenario::{
+    MAX_DURATION_S, ResolvedScenario, ScenarioInputs, ScenarioSpec, SignalSpec,
+};
 use shaketable::plant::PlantParams;
 use shaketable::signals::drive::parse_drive_csv;
-use shaketable::signals::record::{Record, parse_record};
-use shaketable::types::{Dof, N_DOF};
+use shaketable::signals::record::parse_record;
+use shaketable::types::Dof;
 
 use crate::output::read_text;
 
-/// A scenario ready to run.
+/// A scenario ready to run: the library's [`ResolvedScenario`] (every field reads through) and
+/// the file it came from.
 #[derive(Debug, Clone)]
 pub struct LoadedScenario {
-    /// The spec as read (after flag overrides).
-    pub spec: ScenarioSpec,
+    /// The scenario, resolved once.
+    pub resolved: ResolvedScenario,
     /// Where the scenario came from (for messages); `<built-in>` for embedded ones.
     pub source: String,
-    /// Plant parameters: defaults, then the scenario's `[plant]` table, then the seed.
-    pub plant: PlantParams,
-    /// Tuned gains and identified models (empty when the scenario names no file).
-    pub params: ControllerParamsFile,
-    /// One reference sample per controller period, shared by every variant that plays it.
-    pub reference: shaketable::control::reference_samples::ReferenceSamples,
-    /// DOFs with a reference.
-    pub tracked: [bool; N_DOF],
-    /// Record every n-th sample (1: all): by default the smallest n that keeps the recordings of
-    /// all variants within `RECORDING_BUDGET_BYTES` (`--record-every` sets it). The metrics
-    /// always cover every sample.
-    pub record_every: usize,
-    /// Records loaded for `signal = "record"` references, by DOF index.
-    pub records: Vec<(usize, Record)>,
-    /// Each table's own drive as an offset from the common reference (a `signal = "drive"`
-    /// reference with `tables`: an iterated drive); None: every table plays the reference.
-    pub table_offsets: Option<Vec<std::sync::Arc<[shaketable::types::DofVec]>>>,
+}
+
+impl std::ops::Deref for LoadedScenario {
+    type Target = ResolvedScenario;
+    fn deref(&self) -> &ResolvedScenario {
+        &self.resolved
+    }
+}
+
+impl std::ops::DerefMut for LoadedScenario {
+    fn deref_mut(&mut self) -> &mut ResolvedScenario {
+        &mut self.resolved
+    }
 }
 
 /// The command-line flags that override a scenario file (`run`, `control`).
@@ -85,7 +83,7 @@ impl OverrideFlags {
             duration_s: self.duration,
             seed: self.seed,
             params: self.params.clone(),
-            params_file: None,
+            ..Overrides::default()
         }
     }
 }
@@ -98,6 +96,9 @@ pub struct Overrides {
     pub params: Option<PathBuf>,
     /// An already loaded parameter file (takes precedence over `params`).
     pub params_file: Option<ControllerParamsFile>,
+    /// The rig's tables, as its rig file describes them (`--rig`); None: the simulated plant's
+    /// own description. The controllers are designed for them.
+    pub tables: Option<Vec<TableDescription>>,
 }
 
 /// Read and prepare a scenario file.
@@ -107,7 +108,9 @@ pub fn load(path: &Path, overrides: &Overrides) -> anyhow::Result<LoadedScenario
     from_text(&text, &path.display().to_string(), &dir, overrides)
 }
 
-/// Prepare a scenario from TOML text; relative paths resolve against `dir`.
+/// Prepare a scenario from TOML text; relative paths resolve against `dir`: the overrides are
+/// written into the spec, the files it names are read (checked for memory), then the library
+/// resolves it ([`ResolvedScenario::resolve`]).
 pub fn from_text(
     text: &str,
     source: &str,
@@ -146,120 +149,55 @@ pub fn from_text(
         spec.duration_s / dt * reference_bytes,
         "use a shorter duration_s (or --duration)",
     )?;
-    // Bounded by the scenario's checks (duration_s <= 1e5 s, period >= 1e-5 s).
-    let n = shaketable::limits::sample_count(spec.duration_s, dt).unwrap_or(0);
-    if n < 2 {
-        bail!(
-            "{source}: duration_s = {} s is shorter than two controller periods",
-            spec.duration_s
-        );
-    }
     let sources = load_sources(&spec, dir, dt, source)?;
-    let limits = DriveLimits::new(&plant, &spec.interlock.params(dt));
-    let built = build_reference(&spec, n, dt, &sources, &limits)
-        .with_context(|| format!("{source}: cannot build the reference"))?;
-    for note in &built.notes {
+    let table_drives = load_table_drives(&spec, dir, dt, source)?;
+    let inputs = ScenarioInputs {
+        params,
+        sources,
+        table_drives,
+        tables: overrides.tables.clone(),
+        seed_overridden: overrides.seed.is_some(),
+    };
+    let resolved = ResolvedScenario::resolve(spec, inputs)
+        .map_err(|e| anyhow::Error::new(e).context(source.to_string()))?;
+    for note in &resolved.notes {
         eprintln!("note: {note}");
     }
-    let mut tracked = [false; N_DOF];
-    for (dof, _) in spec.references() {
-        tracked[dof.index()] = true;
-    }
-    let records = sources
-        .into_iter()
-        .filter_map(|(dof, s)| match s {
-            SignalSource::Record(r) => Some((dof.index(), r)),
-            SignalSource::Drive(_) => None,
-        })
-        .collect();
-    let table_offsets = table_offsets(&spec, dir, dt, n, &plant, &limits, &built.reference, source)?;
-    let reference = built.reference;
-    let record_every = decimation_for(reference.len(), plant.num_tables, spec.variants.len());
     Ok(LoadedScenario {
-        spec,
+        resolved,
         source: source.to_string(),
-        plant,
-        params,
-        reference,
-        tracked,
-        records,
-        record_every,
-        table_offsets,
     })
 }
 
-/// The per-table drives of the scenario's `signal = "drive"` references with `tables` (one
-/// file per table, relative to `dir`), each checked against the table's `limits`, as offsets
-/// from the common `reference`: `o_i(k) = d_i(k) - r(k)` on those axes, 0 elsewhere.
-#[allow(clippy::too_many_arguments)]
-fn table_offsets(
+/// Read the per-table drive files of the scenario's `signal = "drive"` references with
+/// `tables` (relative to `dir`), each checked for memory at controller period `dt`.
+fn load_table_drives(
     spec: &ScenarioSpec,
     dir: &Path,
     dt: f64,
-    n: usize,
-    plant: &PlantParams,
-    limits: &DriveLimits,
-    reference: &shaketable::control::reference_samples::ReferenceSamples,
     source: &str,
-) -> anyhow::Result<Option<Vec<std::sync::Arc<[shaketable::types::DofVec]>>>> {
-    let per_table: Vec<(Dof, Vec<String>, shaketable::experiment::scenario::Resample)> = spec
-        .references()
-        .into_iter()
-        .filter_map(|(dof, s)| match s {
-            SignalSpec::Drive { tables, resample, .. } if !tables.is_empty() => Some((dof, tables, resample)),
-            _ => None,
-        })
-        .collect();
-    if per_table.is_empty() {
-        return Ok(None);
-    }
-    let mut offsets = vec![vec![shaketable::types::DofVec::zeros(); n]; plant.num_tables];
-    let mut trajectories: Vec<Vec<(usize, shaketable::signals::trajectory::Trajectory)>> =
-        vec![Vec::new(); plant.num_tables];
-    for (dof, files, how) in per_table {
-        let field = format!("{source}: reference.{}.tables", dof.name());
-        if files.len() != plant.num_tables {
-            bail!(
-                "{field}: {} drive files for {} tables (one per table)",
-                files.len(),
-                plant.num_tables
-            );
+) -> anyhow::Result<Vec<(Dof, Vec<SignalSource>)>> {
+    let mut out = Vec::new();
+    for (dof, signal) in spec.references() {
+        let SignalSpec::Drive { tables, .. } = &signal else {
+            continue;
+        };
+        if tables.is_empty() {
+            continue;
         }
-        for (t, file) in files.iter().enumerate() {
+        let field = format!("{source}: reference.{}.tables", dof.name());
+        let mut drives = Vec::with_capacity(tables.len());
+        for file in tables {
             let path = dir.join(file);
             let text = read_text(&path).with_context(|| field.clone())?;
             let drive = parse_drive_csv(&text, &path.display().to_string()).with_context(|| field.clone())?;
             let seconds = (drive.len() - 1) as f64 * drive.dt;
             check_drive_memory(&path, seconds, seconds / dt + 1.0, dt)?;
-            let one = SignalSpec::Drive {
-                file: file.clone(),
-                resample: how,
-                tables: Vec::new(),
-            };
-            let tr = shaketable::experiment::reference::signal_trajectory(
-                dof,
-                &one,
-                n,
-                dt,
-                spec.seed,
-                Some(&SignalSource::Drive(drive)),
-            )
-            .with_context(|| field.clone())?;
-            let j = dof.index();
-            let common = reference.pos_column(j);
-            for (k, (o, d)) in offsets[t].iter_mut().zip(&tr.pos).enumerate() {
-                o[j] = d - common.map_or(0.0, |c| c[k]);
-            }
-            trajectories[t].push((j, tr));
+            drives.push(SignalSource::Drive(drive));
         }
+        out.push((dof, drives));
     }
-    for (t, axes) in trajectories.iter().enumerate() {
-        let axes: Vec<(usize, &shaketable::signals::trajectory::Trajectory)> =
-            axes.iter().map(|(j, tr)| (*j, tr)).collect();
-        shaketable::experiment::drive_check::check(&axes, limits)
-            .with_context(|| format!("{source}: the drive of table {}", t + 1))?;
-    }
-    Ok(Some(offsets.into_iter().map(Into::into).collect()))
+    Ok(out)
 }
 
 /// A plant file: only a `[plant]` table, the same table a scenario holds.

@@ -9,26 +9,31 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use shaketable::experiment::params_file::ControllerParamsFile;
-use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw, SyncSpec};
+use shaketable::experiment::scenario::{ResolvedScenario, ScenarioInputs, ScenarioSpec, SyncGains, SyncLaw};
 use shaketable::experiment::sync_tuning::SyncExperiment;
 
 const SIMULATED_S: f64 = 2.0;
 
 fn bench(c: &mut Criterion) {
-    let spec =
+    let mut spec =
         ScenarioSpec::from_toml(include_str!("../../../examples/paper-sync-random.toml")).expect("scenario");
+    spec.duration_s = SIMULATED_S;
     let params: ControllerParamsFile =
         toml::from_str(include_str!("../../../examples/sync-params.toml")).expect("parameter file");
-    let exp =
-        SyncExperiment::from_scenario(&spec, params.clone(), Some(SIMULATED_S), &[]).expect("experiment");
+    let inputs = ScenarioInputs {
+        params: params.clone(),
+        ..ScenarioInputs::default()
+    };
+    let scn = ResolvedScenario::resolve(spec, inputs).expect("scenario");
+    let exp = SyncExperiment::on_simulated_plant(&scn).expect("experiment");
     let mut group = c.benchmark_group("closed loop, 2 s simulated, set-up included");
     group.sample_size(20);
     for (name, law) in [("none", SyncLaw::None), ("ASMC", SyncLaw::Asmc)] {
         let variant = exp.variant(
             name,
-            SyncSpec {
+            SyncGains {
                 law,
-                gains: Default::default(),
+                ..Default::default()
             },
         );
         group.bench_function(name, |b| {

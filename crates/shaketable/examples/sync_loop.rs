@@ -39,13 +39,10 @@ use shaketable::analysis::psd::welch_psd;
 use shaketable::control::base::BaseLoop;
 use shaketable::control::dof_state::{ReferenceGenerator, ReferenceGeneratorParams};
 use shaketable::control::sync::SurfaceFilter;
-use shaketable::experiment::params_file::ControllerParamsFile;
-use shaketable::experiment::scenario::ScenarioSpec;
-use shaketable::experiment::sync_tuning::{scenario_plant, scenario_reference};
-use shaketable::experiment::variant::setup_for;
+use shaketable::experiment::scenario::{ResolvedScenario, ScenarioSpec};
 use shaketable::io::{TableCommand, TableMeasurement};
 use shaketable::plant::MultiTablePlant;
-use shaketable::types::{DofVec, N_DOF};
+use shaketable::types::DofVec;
 
 /// Differences of one DOF between the tables, per sample.
 struct Diff {
@@ -55,24 +52,16 @@ struct Diff {
     acc: Vec<f64>,
 }
 
-fn simulate(spec: &ScenarioSpec, dof: usize, injection: &[f64]) -> Result<Diff, Box<dyn std::error::Error>> {
-    let plant_params = scenario_plant(spec)?;
-    let dt = plant_params.period;
+fn simulate(
+    scn: &ResolvedScenario,
+    dof: usize,
+    injection: &[f64],
+) -> Result<Diff, Box<dyn std::error::Error>> {
+    let dt = scn.period_s;
     let n = injection.len();
-    let reference = scenario_reference(spec, &plant_params, n, dt, &[])?.to_states();
-    let mut tracked = [false; N_DOF];
-    for s in &reference {
-        for (j, t) in tracked.iter_mut().enumerate() {
-            *t |= s.pos[j] != 0.0;
-        }
-    }
-    let setup = setup_for(
-        &spec.variants[0],
-        &ControllerParamsFile::default(),
-        &shaketable::plant::describe_tables(&plant_params)?,
-        tracked,
-    )?;
-    let mut plant = MultiTablePlant::try_new(plant_params.clone())?;
+    let reference = scn.reference.to_states();
+    let setup = scn.variants[0].setup()?;
+    let mut plant = MultiTablePlant::try_new(scn.plant.clone())?;
     let mut base: Vec<BaseLoop> = setup
         .base
         .iter()
@@ -166,22 +155,25 @@ fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
 #[allow(clippy::needless_range_loop)]
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let spec = ScenarioSpec::from_toml(&std::fs::read_to_string(&args[1])?)?;
+    let mut spec = ScenarioSpec::from_toml(&std::fs::read_to_string(&args[1])?)?;
     let dof: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(2);
     let csv_dir = args
         .iter()
         .position(|a| a == "--csv")
         .and_then(|i| args.get(i + 1));
-    let dt = scenario_plant(&spec)?.period;
-    let fs = 1.0 / dt;
-    let duration: f64 = args
+    if let Some(d) = args
         .iter()
         .position(|a| a == "--duration")
         .and_then(|i| args.get(i + 1))
         .and_then(|a| a.parse().ok())
-        .unwrap_or(spec.duration_s);
-    let n = (duration / dt).round() as usize;
-    let skip = (spec.settle_s / dt).round() as usize;
+    {
+        spec.duration_s = d;
+    }
+    let scn = ResolvedScenario::resolve(spec, Default::default())?;
+    let dt = scn.period_s;
+    let fs = 1.0 / dt;
+    let n = scn.samples;
+    let skip = scn.skip;
     // Injection: white Gaussian noise, first-order low-passed at 150 Hz, 20 µm rms.
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let a = (-TAU * 150.0 * dt).exp();
@@ -197,8 +189,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     c.iter_mut().for_each(|v| *v *= 20e-6 / rms);
 
     let zero = vec![0.0; n];
-    let none = simulate(&spec, dof, &zero)?;
-    let inj = simulate(&spec, dof, &c)?;
+    let none = simulate(&scn, dof, &zero)?;
+    let inj = simulate(&scn, dof, &c)?;
     let nper = 1000;
     let ci = &c[skip..];
     let t_true = welch_h1(ci, &sub(&inj.truth, &none.truth)[skip..], fs, nper)?;

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p shaketable --features examples --example sync_results -- examples/paper-sync-random.toml [params.toml]`
 use shaketable::experiment::params_file::ControllerParamsFile;
-use shaketable::experiment::scenario::ScenarioSpec;
+use shaketable::experiment::scenario::{ResolvedScenario, ScenarioInputs, ScenarioSpec};
 use shaketable::experiment::sync_tuning::SyncExperiment;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -13,7 +13,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(p) => toml::from_str(&std::fs::read_to_string(p)?)?,
         None => ControllerParamsFile::default(),
     };
-    let exp = SyncExperiment::from_scenario(&spec, params.clone(), None, &[])?;
+    let resolve = |duration_s: Option<f64>| {
+        let mut spec = spec.clone();
+        spec.duration_s = duration_s.unwrap_or(spec.duration_s);
+        let inputs = ScenarioInputs {
+            params: params.clone(),
+            ..ScenarioInputs::default()
+        };
+        ResolvedScenario::resolve(spec, inputs)
+    };
+    let exp = SyncExperiment::on_simulated_plant(&resolve(None)?)?;
     println!("| variant | sync rms z (mm) | sync max z (mm) | tracking rms z t1 / t2 (mm) |");
     for v in &spec.variants {
         let t0 = std::time::Instant::now();
@@ -31,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.iter().any(|a| a == "scan") {
         use shaketable::experiment::params_file::SyncGains;
         use shaketable::experiment::scenario::SyncLaw;
-        let short = SyncExperiment::from_scenario(&spec, params.clone(), Some(3.0), &[])?;
+        let short = SyncExperiment::on_simulated_plant(&resolve(Some(3.0))?)?;
         let base = short.baseline()?;
         println!("baseline dofs {:?}", base.sync);
         println!(
@@ -66,7 +75,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.iter().any(|a| a == "tune") {
         use shaketable::experiment::scenario::SyncLaw;
         use shaketable::experiment::sync_tuning::{TuningSettings, tune_manual, tune_optimize};
-        let short = SyncExperiment::from_scenario(&spec, params.clone(), Some(3.0), &[])?;
+        let short = SyncExperiment::on_simulated_plant(&resolve(Some(3.0))?)?;
         let base = short.baseline()?;
         println!(
             "baseline: rms {:.4} mm cost {:.3e}",

@@ -16,7 +16,7 @@ use shaketable::experiment::commission::{
     CommissionParams, CommissionReport, CommissionTarget, IdentifiedModel, commission,
 };
 use shaketable::experiment::params_file::ControllerParamsFile;
-use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw, SyncSpec};
+use shaketable::experiment::scenario::{ScenarioSpec, SyncGains, SyncLaw};
 use shaketable::experiment::variant;
 use shaketable::types::Dof;
 
@@ -107,6 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let overrides = Overrides {
         params_file: existing.is_none().then(ControllerParamsFile::default),
         params: existing,
+        tables: args.rig.rig_file_tables()?,
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
@@ -120,12 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         1,
         "use a shorter --ident-duration",
     )?;
-    let rig = args.rig.open(
-        &scn.plant,
-        scn.spec.interlock.params(scn.plant.period),
-        false,
-        true,
-    )?;
+    let rig = args.rig.open(&scn.plant, scn.interlock, false, true)?;
     let (report, file) = pool.install(|| commission_loaded(&scn, &*rig, &args))?;
     write_outputs(&args.out, &report, &file, &scn.spec.name)?;
     match args.format {
@@ -404,9 +400,9 @@ pub(crate) fn commission_loaded(
     let sync_variant = shaketable::experiment::scenario::VariantSpec {
         name: "commissioning".into(),
         base: Default::default(),
-        sync: SyncSpec {
+        sync: SyncGains {
             law,
-            gains: Default::default(),
+            ..SyncGains::default()
         },
         tracking: Default::default(),
     };
@@ -419,8 +415,8 @@ pub(crate) fn commission_loaded(
     .to_string();
     // The base loops exactly as `run` builds them for the scenario's first variant (gains designed
     // for this plant, IFS/GBC switches), so the identified loop is the loop that will be run.
-    let first = scn.spec.variants.first().context("the scenario has no variant")?;
-    let base = variant::setup_for(first, &file, rig.tables(), scn.tracked)?.base;
+    let first = scn.variants.first().context("the scenario has no variant")?;
+    let base = first.setup()?.base.clone();
     let mut params = CommissionParams::paper();
     params.orders.na = args.na;
     params.orders.nb = args.nb;
@@ -438,7 +434,7 @@ pub(crate) fn commission_loaded(
         params.dofs = dofs;
     }
     let reference = scn.reference.clone();
-    let skip = (scn.spec.settle_s / dt).round() as usize;
+    let skip = scn.skip;
     let target = CommissionTarget {
         rig,
         base: &base,

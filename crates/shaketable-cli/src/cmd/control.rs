@@ -23,18 +23,18 @@ use serde::Serialize;
 use shaketable::Plant;
 use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::play::{PlayObserver, Start, Ticked, play};
+use shaketable::experiment::procedure::{VariantRun, delay_compensated, samples_until};
 use shaketable::experiment::supervised::{PoseSource, Supervised, SupervisedSetup, TickStatus};
-use shaketable::experiment::variant::setup_for;
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
 use shaketable_rt::{
     FixedRateLoop, Freshness, LinkStats, LoopConfig, NetworkPlant, NetworkPlantConfig, TimingSummary,
 };
 
-use crate::cmd::run::{RunReport, TripJson, VariantRun, report_of};
 use crate::link_args::LinkArgs;
 use crate::output::{Format, VariantsTripped, ensure_writable_dir, print_json};
 use crate::report;
+use crate::report::json::{RunReport, TripJson, report_of};
 use crate::scenario_io::{LoadedScenario, OverrideFlags, load};
 
 /// Arguments of `shaketable control`.
@@ -188,16 +188,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     args.overrides.apply_recording(&mut scn);
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];
-    let tables = shaketable::plant::describe_tables(&scn.plant).context("invalid plant parameters")?;
-    let setup = setup_for(spec, &scn.params, &tables, scn.tracked)?;
-    let controller = ClosedLoop::try_new(&setup, scn.reference.clone())
+    let setup = scn.variants[v].setup()?;
+    let controller = ClosedLoop::try_new(setup, scn.reference.clone())
         .with_context(|| format!("variant `{}`", spec.name))?;
     let dt = scn.plant.period;
     let dof = MultiTablePlant::try_new(scn.plant.clone())
         .context("invalid plant parameters")?
         .dof_matrices()
         .clone();
-    let mut interlock = scn.spec.interlock.params(dt);
+    let mut interlock = scn.interlock;
     if args.no_timing_trips {
         // Stale ticks, late frames and overruns of a loaded host do not trip; a link silent for
         // LOST_LINK_STALE_STEPS ticks is a lost plant, not a timing glitch, and trips.
@@ -209,7 +208,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         interlock,
         ramp_s: args.ramp,
         samples: None,
-        skip: (scn.spec.settle_s / dt).round() as usize,
+        skip: scn.skip,
         dof,
         record_every: scn.record_every,
     };
@@ -290,11 +289,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.no_csv {
         report::write_recording_csv(&csv, &recording)?;
     }
-    let skip = (scn.spec.settle_s / scn.plant.period).round() as usize;
-    let until = trip.as_ref().map_or(scn.reference.len(), |t| {
-        ((t.trip.time_s / scn.plant.period) as usize).min(scn.reference.len())
-    });
-    let delay_compensated = crate::cmd::run::delay_compensated(&scn, &setup, &recording, skip, until);
+    let until = samples_until(&scn, trip.as_ref());
+    let delay_compensated = delay_compensated(&scn, setup, &recording, until);
     let runs = [VariantRun {
         delay_compensated,
         name: spec.name.clone(),

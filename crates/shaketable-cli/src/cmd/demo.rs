@@ -15,10 +15,11 @@ use shaketable::design::DesignReport;
 use shaketable::experiment::params_file::ControllerParamsFile;
 use shaketable::paper::results;
 
-use crate::cmd::run::{RunReport, Supervision, report_of, run_scenario};
+use crate::cmd::run::{Supervision, run_scenario};
 use crate::jobs::JobsArg;
 use crate::output::{Format, ensure_dir, print_json, write_text};
 use crate::report;
+use crate::report::json::{RunReport, report_of};
 use crate::scenario_io::{Overrides, from_text};
 
 /// Arguments of `shaketable demo`.
@@ -407,12 +408,7 @@ fn commission_step(
         jobs: JobsArg::default(),
         rig: crate::rig_args::RigArgs::default(),
     };
-    let rig = cargs.rig.open(
-        &scn.plant,
-        scn.spec.interlock.params(scn.plant.period),
-        false,
-        true,
-    )?;
+    let rig = cargs.rig.open(&scn.plant, scn.interlock, false, true)?;
     let (report, file) = crate::cmd::commission::commission_loaded(&scn, &*rig, &cargs)?;
     crate::cmd::commission::write_outputs(&cargs.out, &report, &file, &scn.spec.name)?;
     let mut doc = String::from(

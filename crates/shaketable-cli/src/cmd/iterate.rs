@@ -15,13 +15,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use shaketable::analysis::trs::ToleranceBand;
-use shaketable::experiment::drive_check::DriveLimits;
 use shaketable::experiment::iteration::{
     Acceptance, AxisFrf, IterateParams, IterationMetrics, IterationOutcome, MultisineParams, SyncFloor,
     TargetKind, UpdateParams, iterate,
 };
 use shaketable::experiment::scenario::{Resample, SignalSpec};
-use shaketable::experiment::variant::setup_for;
 use shaketable::types::Dof;
 
 use crate::csv_input::write_columns;
@@ -161,7 +159,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         bail!("--format: iterate prints text or json");
     }
-    let scn = load(&args.scenario, &Overrides::default())?;
+    let overrides = Overrides {
+        tables: args.rig.rig_file_tables()?,
+        ..Overrides::default()
+    };
+    let scn = load(&args.scenario, &overrides)?;
     let variant = match &args.variant {
         Some(name) => scn
             .spec
@@ -200,7 +202,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         TargetKind::Displacement
     };
     let acceptance = acceptance_of(&args, target)?;
-    let dt = scn.plant.period;
     crate::scenario_io::check_run_memory(
         &format!("{}: iteration runs of {} s", scn.source, scn.spec.duration_s),
         scn.spec.duration_s,
@@ -209,10 +210,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "use a shorter duration_s",
     )?;
     ensure_writable_dir(&args.out)?;
-    let interlock = scn.spec.interlock.params(dt);
-    let rig = args.rig.open(&scn.plant, interlock, false, true)?;
-    let setup = setup_for(variant, &scn.params, rig.tables(), scn.tracked)?;
-    let limits = DriveLimits::new(&scn.plant, &interlock);
+    let rig = args.rig.open(&scn.plant, scn.interlock, false, true)?;
+    let setup = scn
+        .variant(&variant.name)
+        .context("the chosen variant is the scenario's")?
+        .setup()?;
+    let limits = scn.limits;
     let params = IterateParams {
         levels: args.levels.clone(),
         iterations: args.iterations,
@@ -227,7 +230,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ..MultisineParams::default()
         },
         acceptance: acceptance.clone(),
-        skip: (scn.spec.settle_s / dt).round() as usize,
+        skip: scn.skip,
     };
     let text = args.format == Format::Text;
     let mut show = |m: &IterationMetrics| {
@@ -238,11 +241,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let target_states = scn.reference.to_states();
     let outcome = iterate(
         &*rig,
-        &setup,
+        setup,
         &target_states,
         &dofs,
         &limits,
-        &interlock.sync_error,
+        &scn.interlock.sync_error,
         &params,
         &mut show,
     )

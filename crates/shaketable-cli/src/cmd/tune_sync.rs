@@ -2,24 +2,23 @@
 //! Table 4) on the simulated plant with the scenario's reference, and save them to the
 //! controller parameter file that `shaketable run` reads (`[sync.smc]`, `[sync.asmc]`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::Serialize;
 
 use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
-use shaketable::experiment::reference::SignalSource;
-use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
+use shaketable::experiment::scenario::SyncLaw;
 use shaketable::experiment::sync_tuning::{
     SyncEvaluation, SyncExperiment, SyncTuningResult, TuningSettings, asmc_fair_start, store, tune_manual,
     tune_optimize,
 };
-use shaketable::types::Dof;
 
 use crate::jobs::JobsArg;
 use crate::output::{Format, print_json, read_text};
 use crate::progress;
+use crate::scenario_io::{Overrides, load};
 
 /// Which tuning routine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -56,10 +55,11 @@ pub struct Args {
     /// `[sync.asmc]` tables are replaced, its comments and other entries are kept).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Length of each tuning run, s, above 0 and at most 3600 (default 3 s; the scenario's
-    /// settle_s is left out).
-    #[arg(long, default_value_t = 3.0, value_parser = crate::limits::positive_up_to(3600.0, "s"))]
-    pub duration: f64,
+    /// Length of each tuning run, s, above 0 and at most 3600. Default: the scenario's
+    /// `duration_s`. The scenario's settle_s is left out of the cost; the override is applied
+    /// before the scenario is resolved, as `run --duration` does.
+    #[arg(long, value_parser = crate::limits::positive_up_to(3600.0, "s"))]
+    pub duration: Option<f64>,
     /// Closed-loop runs the optimizer may use per law, 1 to 100000.
     #[arg(long, default_value_t = 60, value_parser = crate::limits::int_in(1, 100_000))]
     pub max_evaluations: usize,
@@ -98,45 +98,37 @@ struct Report {
     rig: String,
 }
 
-fn load_records(spec: &ScenarioSpec, scenario: &Path) -> anyhow::Result<Vec<(Dof, SignalSource)>> {
-    let dir = scenario.parent().unwrap_or(Path::new("."));
-    let source = scenario.display().to_string();
-    let period = crate::scenario_io::plant_of(spec, false, &source)?.period;
-    crate::scenario_io::load_sources(spec, dir, period, &source)
-}
-
 /// Run `shaketable tune-sync`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !matches!(args.format, Format::Text | Format::Json) {
         anyhow::bail!("--format: tune-sync prints text or json");
     }
     let pool = args.jobs.pool()?;
-    let text = read_text(&args.scenario)?;
-    let spec: ScenarioSpec = crate::scenario_io::parse_toml(&text)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
-    spec.validate()
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
-    let source = args.scenario.display().to_string();
-    crate::scenario_io::check_run_memory(
-        &format!("{source}: a tuning run of {} s", args.duration),
-        args.duration,
-        &crate::scenario_io::plant_of(&spec, false, &source)?,
-        1,
-        "use a shorter --duration",
-    )?;
+    // The gains are tuned with the models of the file they are written to (an empty one when
+    // it does not exist yet), not the scenario's own parameter file.
     let mut file = match &args.out {
         Some(p) if p.exists() => crate::scenario_io::parse_toml::<ControllerParamsFile>(&read_text(p)?)
             .with_context(|| format!("invalid parameter file {}", p.display()))?,
         _ => ControllerParamsFile::default(),
     };
-    let records = load_records(&spec, &args.scenario)?;
-    let plant = crate::scenario_io::plant_of(&spec, false, &source)?;
-    let rig = args
-        .rig
-        .open(&plant, spec.interlock.params(plant.period), false, true)?;
-    let exp =
-        SyncExperiment::from_scenario_on(rig, &plant, &spec, file.clone(), Some(args.duration), &records)
-            .with_context(|| format!("scenario {}", args.scenario.display()))?;
+    let overrides = Overrides {
+        duration_s: args.duration,
+        params_file: Some(file.clone()),
+        tables: args.rig.rig_file_tables()?,
+        ..Overrides::default()
+    };
+    let scn = load(&args.scenario, &overrides)?;
+    let duration_s = scn.spec.duration_s;
+    crate::scenario_io::check_run_memory(
+        &format!("{}: a tuning run of {duration_s} s", scn.source),
+        duration_s,
+        &scn.plant,
+        1,
+        "use a shorter --duration",
+    )?;
+    let rig = args.rig.open(&scn.plant, scn.interlock, false, true)?;
+    let exp = SyncExperiment::from_resolved(rig, &scn)
+        .with_context(|| format!("scenario {}", args.scenario.display()))?;
     let settings = TuningSettings {
         max_evaluations: args.max_evaluations,
         ..TuningSettings::default()
@@ -159,8 +151,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::scenario_io::update_sync_gains(p, &file)?;
     }
     let report = Report {
-        scenario: spec.name.clone(),
-        duration_s: args.duration,
+        scenario: scn.spec.name.clone(),
+        duration_s,
         baseline,
         laws: reports,
         out: args.out.as_ref().map(|p| p.display().to_string()),

@@ -6,6 +6,7 @@ pub mod iteration;
 pub mod metrics;
 pub mod params_file;
 pub mod play;
+pub mod procedure;
 pub mod recording;
 pub mod reference;
 pub mod rig;

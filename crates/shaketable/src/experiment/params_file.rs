@@ -26,68 +26,25 @@ use crate::dsp::poly::Poly;
 use crate::dsp::tf::DiscreteTf;
 use crate::types::{Dof, N_DOF};
 
-/// Reaching-law gains of one law (eq 19, `control::sync`), the one gain type of the project: the
-/// parameter file's `[sync.smc]` / `[sync.asmc]` and a scenario's inline `sync = { ... }` both
-/// hold it, and [`crate::experiment::variant::resolve_sync`] turns it into the law's
-/// `SyncParams` in one step. The same value applies to every synchronized DOF.
-///
-/// Units (σ is the normalised surface in mm, the correction in units of 0.1 mm; module doc of
-/// `control::sync`): `k` is 0.1 mm of correction per mm of surface (Table 4's 8.6 = 0.86 mm/mm;
-/// tuned values on this plant are ~0.04), `beta` the switching amplitude in 0.1 mm, `eps`
-/// dimensionless (0 = classical SMC), `tau` dimensionless in (0, 1), `lambda` rad/s,
-/// `boundary_layer` in mm of surface, `filter_hz` and `integral_hz` Hz. k, beta (and eps, tau for ASMC) have no
-/// default: they come from `tune-sync` or the scenario. lambda, boundary_layer and filter_hz
-/// default to the library's values (`DEFAULT_LAMBDA`, `DEFAULT_BOUNDARY_LAYER`,
-/// `DEFAULT_FILTER_CORNER_HZ`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SyncGains {
-    pub k: Option<f64>,
-    pub beta: Option<f64>,
-    pub eps: Option<f64>,
-    pub tau: Option<f64>,
-    pub lambda: Option<f64>,
-    pub boundary_layer: Option<f64>,
-    /// Corner of the surface low-pass, Hz (`control::sync::SurfaceFilter`).
-    pub filter_hz: Option<f64>,
-    /// Crossover of the integral action on the sync position error, Hz (`control::sync`,
-    /// "Integral action"; absent or 0: none).
-    pub integral_hz: Option<f64>,
-}
-
-impl SyncGains {
-    /// Field by field: `self`'s value where it has one, else `fallback`'s.
-    pub fn or(self, fallback: SyncGains) -> SyncGains {
-        SyncGains {
-            k: self.k.or(fallback.k),
-            beta: self.beta.or(fallback.beta),
-            eps: self.eps.or(fallback.eps),
-            tau: self.tau.or(fallback.tau),
-            lambda: self.lambda.or(fallback.lambda),
-            boundary_layer: self.boundary_layer.or(fallback.boundary_layer),
-            filter_hz: self.filter_hz.or(fallback.filter_hz),
-            integral_hz: self.integral_hz.or(fallback.integral_hz),
-        }
-    }
-
-    /// Table 4's reaching gains of a law (k, beta, eps, tau), the start of the paper's tuning.
-    pub fn table_4(gains: crate::control::sync::ReachingGains) -> SyncGains {
-        SyncGains {
-            k: Some(gains.k),
-            beta: Some(gains.beta),
-            eps: Some(gains.eps),
-            tau: Some(gains.tau),
-            ..SyncGains::default()
-        }
-    }
-}
+pub use crate::control::sync::SyncGains;
+use crate::control::sync::SyncLaw;
 
 /// Tuned gains of the two laws.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SyncSection {
+    #[serde(default, deserialize_with = "smc_gains")]
     pub smc: Option<SyncGains>,
+    #[serde(default, deserialize_with = "asmc_gains")]
     pub asmc: Option<SyncGains>,
+}
+
+fn smc_gains<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<SyncGains>, D::Error> {
+    SyncGains::deserialize_for(d, SyncLaw::Smc)
+}
+
+fn asmc_gains<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<SyncGains>, D::Error> {
+    SyncGains::deserialize_for(d, SyncLaw::Asmc)
 }
 
 /// One identified closed-loop model: table `table` (from 1), DOF `dof`.
@@ -193,7 +150,7 @@ pub struct ControllerParamsFile {
 }
 
 /// Errors of a parameter file.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum ParamsFileError {
     #[error("model[{index}]: {reason}")]
     Model { index: usize, reason: String },

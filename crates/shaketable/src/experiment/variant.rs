@@ -26,7 +26,7 @@ pub const DEFAULT_F_Q_HZ: f64 = 48.0;
 pub const ACTUATOR_P_GAIN: f64 = 10.0;
 
 /// Errors building a variant, naming the variant and the field.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum VariantError {
     #[error("variant `{variant}`: {reason}")]
     Invalid { variant: String, reason: String },
@@ -61,7 +61,7 @@ pub fn resolve_sync(
         SyncLaw::Smc => (params.sync.smc, "smc"),
         SyncLaw::Asmc => (params.sync.asmc, "asmc"),
     };
-    let g = spec.sync.gains.or(tuned.unwrap_or_default());
+    let g = spec.sync.or(tuned.unwrap_or_default());
     let classical = spec.sync.law == SyncLaw::Smc;
     // Eq 17 has no eps, tau (c = gamma = 0 means eq 17: docs/paper-errata.md, "Eqs 17-19").
     let adaptive = if classical {
@@ -86,7 +86,7 @@ pub fn resolve_sync(
             missing.join(", ")
         )));
     };
-    let defaults = SyncParams::from_gains(crate::control::sync::ReachingGains { k, beta, eps, tau });
+    let defaults = SyncParams::from_reaching(k, beta, eps, tau);
     let p = SyncParams {
         lambda: g.lambda.map_or(defaults.lambda, DofVec::repeat),
         switching: g
@@ -99,7 +99,7 @@ pub fn resolve_sync(
             }),
             None => defaults.filter,
         },
-        period,
+        period_s: period,
         integral_hz: g.integral_hz.map_or(defaults.integral_hz, DofVec::repeat),
         active: if tracked.iter().any(|&t| t) {
             tracked

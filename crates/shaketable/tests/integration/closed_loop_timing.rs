@@ -14,7 +14,7 @@ use shaketable::types::DofVec;
 /// The paper's base loop of a table and its ASMC sync law at controller period `ts`.
 fn paper_loops(ts: f64) -> (BaseLoopParams, SyncParams) {
     let mut sync = SyncParams::paper_asmc();
-    sync.period = ts;
+    sync.period_s = ts;
     (BaseLoopParams::paper_defaults(ts), sync)
 }
 
@@ -151,7 +151,7 @@ fn the_feedback_zero_is_taken_in_a_hold_before_the_first_sample() {
     base.feedback_zero_samples = 10;
     let matrices = base.matrices.clone();
     let mut sync = SyncParams::paper_asmc();
-    sync.period = ts;
+    sync.period_s = ts;
     let setup = ClosedLoopSetup {
         base: vec![base.clone(), base],
         sync: Some(sync),

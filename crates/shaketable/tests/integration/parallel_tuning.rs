@@ -3,7 +3,7 @@
 //! ASMC starts run in parallel, and their results are taken in the sequential order. Reference:
 //! the same call on a one-thread pool, where every batch runs one point after the other.
 
-use shaketable::experiment::params_file::{ControllerParamsFile, SyncGains};
+use shaketable::experiment::params_file::SyncGains;
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::sync_tuning::{SyncExperiment, TuningSettings, asmc_fair_start, tune_optimize};
 
@@ -12,7 +12,9 @@ fn short_random() -> SyncExperiment {
     let text = include_str!("../../../../examples/paper-sync-random.toml");
     let mut spec = ScenarioSpec::from_toml(text).unwrap();
     spec.settle_s = 0.5;
-    SyncExperiment::from_scenario(&spec, ControllerParamsFile::default(), Some(1.5), &[]).unwrap()
+    spec.duration_s = 1.5;
+    let scn = shaketable::experiment::scenario::ResolvedScenario::resolve(spec, Default::default()).unwrap();
+    SyncExperiment::on_simulated_plant(&scn).unwrap()
 }
 
 fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {

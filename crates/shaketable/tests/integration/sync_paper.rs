@@ -17,7 +17,9 @@ fn short_random() -> SyncExperiment {
     let text = include_str!("../../../../examples/paper-sync-random.toml");
     let mut spec = ScenarioSpec::from_toml(text).unwrap();
     spec.settle_s = 0.5;
-    SyncExperiment::from_scenario(&spec, ControllerParamsFile::default(), Some(2.5), &[]).unwrap()
+    spec.duration_s = 2.5;
+    let scn = shaketable::experiment::scenario::ResolvedScenario::resolve(spec, Default::default()).unwrap();
+    SyncExperiment::on_simulated_plant(&scn).unwrap()
 }
 
 #[test]
@@ -121,11 +123,7 @@ fn tuning_from_zero_reduces_the_error_and_table_4_is_worse_than_none_on_this_pla
     // Table 4's gains (k = 8.6 in 0.1 mm per mm) on the default 10 Hz filtered surface make the
     // sync error worse than no control on this plant (docs/sync-results.md), worse than tuned.
     let table4 = exp
-        .evaluate(
-            SyncLaw::Asmc,
-            &shaketable::experiment::params_file::SyncGains::table_4(shaketable::paper::table4::PAPER_ASMC),
-            Some(&none),
-        )
+        .evaluate(SyncLaw::Asmc, &shaketable::paper::table4::PAPER_ASMC, Some(&none))
         .unwrap();
     assert!(table4.diverged || table4.sync_rms > none.sync_rms, "{table4:?}");
     assert!(table4.cost > tuned.tuned.cost);
@@ -154,7 +152,7 @@ fn tuned_gains_round_trip_through_the_parameter_file_into_the_controller() {
     assert_eq!(back, file);
     let variant = exp.variant(
         "ASMC",
-        shaketable::experiment::scenario::SyncSpec {
+        shaketable::experiment::scenario::SyncGains {
             law: SyncLaw::Asmc,
             ..Default::default()
         },
@@ -179,7 +177,7 @@ fn integral_action_removes_the_mean_sync_offset_the_reaching_law_leaves() {
     use shaketable::control::dof_state::DofState;
     use shaketable::control::reference_samples::ReferenceSamples;
     use shaketable::experiment::rig::{RigTest, SimulatedRig, TestRig};
-    use shaketable::experiment::scenario::{SyncSpec, VariantSpec};
+    use shaketable::experiment::scenario::{SyncGains, VariantSpec};
     use shaketable::experiment::variant::setup_for;
     use shaketable::types::DofVec;
 
@@ -198,12 +196,10 @@ fn integral_action_removes_the_mean_sync_offset_the_reaching_law_leaves() {
         let spec = VariantSpec {
             name: "ASMC".into(),
             base: Default::default(),
-            sync: SyncSpec {
+            sync: SyncGains {
                 law: SyncLaw::Asmc,
-                gains: shaketable::experiment::params_file::SyncGains {
-                    integral_hz,
-                    ..Default::default()
-                },
+                integral_hz,
+                ..Default::default()
             },
             tracking: Default::default(),
         };

@@ -27,9 +27,9 @@ fn tuned_asmc() -> SyncParams {
     let spec = shaketable::experiment::scenario::VariantSpec {
         name: "ASMC".into(),
         base: Default::default(),
-        sync: shaketable::experiment::scenario::SyncSpec {
+        sync: shaketable::experiment::scenario::SyncGains {
             law: shaketable::experiment::scenario::SyncLaw::Asmc,
-            gains: Default::default(),
+            ..Default::default()
         },
         tracking: Default::default(),
     };

@@ -19,12 +19,11 @@ use anyhow::{Context, bail};
 use rayon::prelude::*;
 use shaketable::control::closed_loop::ClosedLoopSetup;
 use shaketable::control::dof_state::DofState;
-use shaketable::experiment::params_file::ObserverChoice;
 use shaketable::experiment::rig::{RigSupervision, RigTest, SimulatedRig, TestRig};
 use shaketable::experiment::runner::RunMetrics;
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
 use shaketable::experiment::supervised::TripReport;
-use shaketable::experiment::variant::{observer_choice, setup_for};
+use shaketable::experiment::variant::setup_for;
 use shaketable::plant::{PlantParams, describe_tables};
 use shaketable::types::{ActVec, DofVec};
 
@@ -123,11 +122,8 @@ struct Shared<'a> {
     scn: &'a LoadedScenario,
     space: &'a Space,
     params: Vec<Param>,
-    /// Each variant's controller designed on the scenario's plant.
-    setups: Vec<ClosedLoopSetup>,
     redesign: bool,
     supervision: Supervision,
-    skip: usize,
 }
 
 /// The plant of a row: the scenario's resolved plant, the row's seed and values applied.
@@ -140,27 +136,42 @@ fn plant_of(scn: &LoadedScenario, params: &[Param], row: &Row) -> PlantParams {
     plant
 }
 
+/// The set-up of variant `v` on row `i`: the resolved one (designed on the scenario's plant),
+/// unless the row changes what the variant resolves to: its sync gain (`sync_k_scale` writes
+/// the scaled `k` into the variant's spec, which is then resolved) or, with `--redesign`, its
+/// plant (the base loops designed for the row's tables).
+fn setup_of(cx: &Shared, v: usize, row: &Row, plant: &PlantParams) -> Result<ClosedLoopSetup, String> {
+    let scn = cx.scn;
+    let variant = &scn.variants[v];
+    let resolved = variant.setup().map_err(|e| e.to_string())?;
+    let mut spec = variant.spec.clone();
+    let mut changed = false;
+    if let Some(sync) = &resolved.sync {
+        for (p, value) in cx.params.iter().zip(&row.values) {
+            changed |= p.apply_variant(&mut spec, sync.k[0], *value);
+        }
+    }
+    if !(changed || cx.redesign) {
+        return Ok(resolved.clone());
+    }
+    let tables = if cx.redesign {
+        describe_tables(plant).map_err(|e| format!("plant: {e}"))?
+    } else {
+        scn.tables.clone()
+    };
+    setup_for(&spec, &scn.params, &tables, scn.tracked).map_err(|e| e.to_string())
+}
+
 /// Run variant `v` on row `i`.
 fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
     let scn = cx.scn;
-    let spec = &scn.spec.variants[v];
     let row = cx.space.row(i);
     let plant_params = plant_of(scn, &cx.params, &row);
-    let mut setup = if cx.redesign {
-        let tables = describe_tables(&plant_params).map_err(|e| format!("plant: {e}"))?;
-        setup_for(spec, &scn.params, &tables, scn.tracked).map_err(|e| e.to_string())?
-    } else {
-        cx.setups[v].clone()
-    };
-    if let Some(sync) = &mut setup.sync {
-        for (p, value) in cx.params.iter().zip(&row.values) {
-            p.apply_sync(sync, *value);
-        }
-    }
+    let setup = setup_of(cx, v, &row, &plant_params)?;
     let rig = SimulatedRig::new(plant_params).map_err(|e| format!("plant: {e}"))?;
     let rig = match cx.supervision {
         Supervision::Interlocks => rig.supervised(RigSupervision {
-            interlock: scn.spec.interlock.params(scn.plant.period),
+            interlock: scn.interlock,
             ramp_s: SWEEP_RAMP_S,
         }),
         Supervision::None => rig,
@@ -168,7 +179,7 @@ fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
     let test = RigTest {
         // Only the metrics are kept (folded in as the run goes): record one sample.
         record_every: usize::MAX,
-        ..RigTest::new(&setup, &scn.reference, cx.skip)
+        ..RigTest::new(&setup, &scn.reference, scn.skip)
     };
     let run = rig.play(test).map_err(|e| e.to_string())?;
     Ok(Kept::of(&run.metrics, run.trip.as_ref()))
@@ -309,32 +320,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             anyhow::anyhow!("sample {i} ({}): invalid plant: {e}", values.join(", "))
         })?;
     }
-    let tables = describe_tables(&scn.plant).context("invalid plant parameters")?;
-    let mut setups = Vec::with_capacity(variants);
-    for spec in &scn.spec.variants {
-        if observer_choice(spec, &scn.params) == Some(ObserverChoice::LeftOut) {
-            eprintln!(
-                "variant `{}`: observer left out (the parameter file's observer check found no f_q with a stable observer loop for this inverse form; set tracking.f_q_hz to force one)",
-                spec.name
-            );
-        }
-        setups.push(
-            setup_for(spec, &scn.params, &tables, scn.tracked)
-                .with_context(|| format!("{}: cannot build the controller", scn.source))?,
-        );
+    crate::cmd::run::note_observers_left_out(&scn);
+    for v in &scn.variants {
+        v.setup()
+            .with_context(|| format!("{}: cannot build the controller", scn.source))?;
     }
     let cx = Shared {
         scn: &scn,
         space: &space,
         params,
-        setups,
         redesign: args.redesign,
         supervision: if args.no_interlocks {
             Supervision::None
         } else {
             Supervision::Interlocks
         },
-        skip: (scn.spec.settle_s / scn.plant.period).round() as usize,
     };
     let pool = crate::jobs::pool(jobs)?;
     let start = Instant::now();

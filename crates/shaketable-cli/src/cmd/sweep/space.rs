@@ -6,7 +6,7 @@ use anyhow::bail;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use shaketable::control::sync::SyncParams;
+use shaketable::experiment::scenario::VariantSpec;
 use shaketable::plant::PlantParams;
 
 /// Largest number of rows (grid points x draws) of one sweep.
@@ -183,11 +183,15 @@ impl Param {
         }
     }
 
-    /// Apply one value to a variant's synchronization law (no-op for plant parameters).
-    pub fn apply_sync(self, sync: &mut SyncParams, v: f64) {
+    /// Apply one value to a variant's spec before it is resolved, `k` being the sync gain it
+    /// resolves to without the sweep: `sync_k_scale` writes `k v` into the variant's `sync.k`.
+    /// True when the spec changed (false for the plant parameters).
+    pub fn apply_variant(self, variant: &mut VariantSpec, k: f64, v: f64) -> bool {
         if self == Param::SyncKScale {
-            sync.k *= v;
+            variant.sync.k = Some(k * v);
+            return true;
         }
+        false
     }
 }
 
@@ -533,9 +537,14 @@ mod tests {
             (p.spreads.valve_gain, p.spreads.table_valve_gain, p.seed),
             (0.05, 0.1, 42)
         );
-        let mut s = SyncParams::paper_asmc();
-        let k0 = s.k;
-        Param::SyncKScale.apply_sync(&mut s, 2.0);
-        assert_eq!(s.k, k0 * 2.0);
+        let text =
+            "name = \"t\"\nduration_s = 1.0\n[[variant]]\nname = \"v\"\nsync = { law = \"asmc\", k = 8.6 }\n";
+        let mut v = shaketable::experiment::scenario::ScenarioSpec::from_toml(text)
+            .unwrap()
+            .variants
+            .remove(0);
+        assert!(Param::SyncKScale.apply_variant(&mut v, 8.6, 2.0));
+        assert_eq!(v.sync.k, Some(8.6 * 2.0));
+        assert!(!Param::PlantSeed.apply_variant(&mut v, 8.6, 2.0));
     }
 }

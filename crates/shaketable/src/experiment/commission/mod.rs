@@ -513,7 +513,8 @@ pub fn commission(
     if let Some(s) = &target.sync {
         s.validate().map_err(|e| step_err(1, e))?;
     }
-    let gains = target.sync.map(|s| s.gains(Dof::Z.index()));
+    let z = Dof::Z.index();
+    let gains = target.sync.map(|s| (s.k[z], s.beta[z], s.eps[z], s.tau[z]));
     let mut models_out = Vec::new();
     let mut records = Vec::new();
     let mut table: Vec<[Option<DiscreteTf>; N_DOF]> =
@@ -578,10 +579,10 @@ pub fn commission(
         sync: SyncUsed {
             source: target.sync_source.clone(),
             on: gains.is_some(),
-            k: gains.map_or(0.0, |g| g.k),
-            beta: gains.map_or(0.0, |g| g.beta),
-            eps: gains.map_or(0.0, |g| g.eps),
-            tau: gains.map_or(0.0, |g| g.tau),
+            k: gains.map_or(0.0, |g| g.0),
+            beta: gains.map_or(0.0, |g| g.1),
+            eps: gains.map_or(0.0, |g| g.2),
+            tau: gains.map_or(0.0, |g| g.3),
         },
         excitation: params.excitation,
         na: params.orders.na,

@@ -8,16 +8,20 @@ use anyhow::{Context, bail};
 use shaketable::analysis::frf::welch_h1;
 use shaketable::analysis::psd::welch_psd;
 use shaketable::analysis::spectrum::{log_spaced, response_spectrum};
+use shaketable::experiment::procedure::VariantRun;
 use shaketable::experiment::recording::Recording;
 use shaketable::types::{ACT_NAMES, DOF_NAMES, Dof, N_DOF};
 
-use crate::cmd::run::{ObserverJson, RunReport, VariantRun};
 use crate::csv_input::CsvWriter;
 use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::LoadedScenario;
 
 pub use crate::scenario_io::slug;
+
+pub mod json;
+
+use json::{ObserverJson, RunReport};
 
 /// Unit label and scale to display a DOF (mm for translations, mrad for rotations).
 fn display_unit(dof: usize) -> (&'static str, f64) {
