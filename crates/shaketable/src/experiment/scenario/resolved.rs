@@ -339,13 +339,13 @@ sync = { law = "asmc" }
     #[test]
     fn overrides_are_written_into_the_spec_before_resolution() {
         let mut spec = ScenarioSpec::from_toml(TEXT).unwrap();
-        spec.duration_s = 0.5;
+        spec.duration_s = 1.5;
         spec.variants[1].sync.k = Some(0.1);
         spec.variants[1].sync.beta = Some(0.01);
         spec.variants[1].sync.eps = Some(0.2);
         spec.variants[1].sync.tau = Some(0.5);
         let scn = ResolvedScenario::resolve(spec, ScenarioInputs::default()).unwrap();
-        assert_eq!(scn.samples, 500);
+        assert_eq!(scn.samples, 1500);
         let sync = scn.variant("ASMC").unwrap().setup().unwrap().sync.unwrap();
         assert_eq!(sync.k, DofVec::repeat(0.1));
         // Too short for two periods: refused.
