@@ -17,4 +17,6 @@ pub mod supervised;
 pub mod sync_tuning;
 pub mod trip_report;
 pub mod valve_tuning;
-pub mod variant;
+
+/// The variant resolution lives with the scenario's resolution ([`scenario::variant`]).
+pub use scenario::variant;

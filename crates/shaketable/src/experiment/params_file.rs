@@ -158,12 +158,12 @@ pub enum ParamsFileError {
 
 impl ControllerParamsFile {
     /// The models as transfer functions per table (0-based) per DOF, for `n_tables` tables and
-    /// a controller running every `ts` s: a model identified at another sample period (its `dt`
-    /// more than 1e-9 relative away from `ts`) is refused, as its inverse would be wrong.
+    /// a controller running every `period_s` s: a model identified at another sample period (its
+    /// `dt` more than 1e-9 relative away from `period_s`) is refused, as its inverse would be wrong.
     pub fn model_table(
         &self,
         n_tables: usize,
-        ts: f64,
+        period_s: f64,
     ) -> Result<Vec<[Option<DiscreteTf>; N_DOF]>, ParamsFileError> {
         let mut out: Vec<[Option<DiscreteTf>; N_DOF]> = (0..n_tables).map(|_| Default::default()).collect();
         for (index, m) in self.models.iter().enumerate() {
@@ -173,11 +173,11 @@ impl ControllerParamsFile {
                     reason: format!("table {} does not exist (1..={n_tables})", m.table),
                 });
             }
-            if !(m.dt.is_finite() && (m.dt - ts).abs() <= 1e-9 * ts) {
+            if !(m.dt.is_finite() && (m.dt - period_s).abs() <= 1e-9 * period_s) {
                 return Err(ParamsFileError::Model {
                     index,
                     reason: format!(
-                        "table {} {}: dt = {} s, but the controller runs every {ts} s: identify the model at this period (commission) or set the plant's period to {} s",
+                        "table {} {}: dt = {} s, but the controller runs every {period_s} s: identify the model at this period (commission) or set the plant's period to {} s",
                         m.table,
                         m.dof.name(),
                         m.dt,

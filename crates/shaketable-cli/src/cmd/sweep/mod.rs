@@ -194,7 +194,7 @@ struct Load {
     /// Controller periods per run.
     samples: f64,
     /// Controller period, s.
-    period: f64,
+    period_s: f64,
     tables: usize,
     /// (sample, variant) runs.
     tasks: usize,
@@ -211,7 +211,7 @@ impl Load {
         let act = std::mem::size_of::<ActVec>() as f64;
         let per_sample = 8.0 + dof + tables * (4.0 * dof + 3.0 * act);
         // Two seconds of ramp-down after a trip (`SupervisedSetup::paper_defaults`).
-        let recorded = self.samples + 2.0 / self.period + 2.0;
+        let recorded = self.samples + 2.0 / self.period_s + 2.0;
         let per_job = 2.0 * recorded * per_sample + self.samples * std::mem::size_of::<DofState>() as f64;
         let results = self.tasks as f64 * (256.0 + 8.0 * tables);
         self.jobs.min(self.tasks).max(1) as f64 * per_job + results
@@ -225,7 +225,7 @@ impl Load {
                 "this sweep would need about {:.3e} GiB ({} jobs each holding one {:.3e} s recording; the limit is {:.0} GiB); use fewer --jobs, a shorter --duration or fewer samples",
                 bytes / 1024f64.powi(3),
                 self.jobs.min(self.tasks),
-                self.samples * self.period,
+                self.samples * self.period_s,
                 MAX_MEMORY_BYTES / 1024f64.powi(3)
             );
         }
@@ -255,7 +255,7 @@ fn load_from_file(path: &std::path::Path, duration: Option<f64>, rows: usize, jo
         });
     Some(Load {
         samples,
-        period,
+        period_s: period,
         tables,
         tasks: rows.saturating_mul(spec.variants.len()),
         jobs,
@@ -301,7 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let tasks = rows * variants;
     Load {
         samples: scn.reference.len() as f64,
-        period: scn.plant.period,
+        period_s: scn.period_s,
         tables: scn.plant.num_tables,
         tasks,
         jobs,
@@ -450,7 +450,7 @@ fn document(cx: &Shared, results: &[Result<Kept, String>], wall: f64) -> SweepDo
         samples: rows.len(),
         draws: cx.space.draws,
         seed: cx.space.seed,
-        simulated_time_s: scn.reference.len() as f64 * scn.plant.period,
+        simulated_time_s: scn.reference.len() as f64 * scn.period_s,
         design: if cx.redesign { "per_sample" } else { "scenario" },
         interlocks: cx.supervision == Supervision::Interlocks,
         reference_variant: reference.map(|r| variants[r].name.clone()),

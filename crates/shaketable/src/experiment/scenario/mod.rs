@@ -29,6 +29,7 @@ use crate::types::Dof;
 mod interlock;
 mod resolved;
 mod signal;
+pub mod variant;
 
 pub use interlock::InterlockSpec;
 pub use resolved::{ResolveError, ResolvedScenario, ResolvedVariant, ScenarioInputs};

@@ -22,7 +22,7 @@ use super::super::drive_check::{self, DriveLimitError, DriveLimits};
 use super::super::params_file::{ControllerParamsFile, ObserverChoice};
 use super::super::recording::decimation_for;
 use super::super::reference::{ReferenceError, SignalSource, build_reference, signal_trajectory};
-use super::super::variant::{VariantError, observer_choice, setup_for};
+use super::variant::{VariantError, observer_choice, setup_for};
 use super::{ScenarioError, ScenarioSpec, SignalSpec, VariantSpec};
 
 /// What the caller has read for a scenario (the library does no file I/O).

@@ -10,8 +10,8 @@ use crate::control::dob::{DobParams, QFilterKind};
 use crate::control::sync::{SurfaceFilter, Switching, SyncParams};
 use crate::types::{DofVec, N_DOF};
 
-use super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError};
-use super::scenario::{BaseMode, FeedForward, SyncLaw, VariantSpec};
+use super::super::params_file::{ControllerParamsFile, ObserverChoice, ObserverSection, ParamsFileError};
+use super::{BaseMode, FeedForward, SyncLaw, VariantSpec};
 use crate::control::closed_loop::{ClosedLoopSetup, TrackingSetup};
 
 /// Default f_q of the disturbance observer, Hz (paper section 4.4: "f_q ... is 48 Hz").
@@ -41,7 +41,7 @@ pub enum VariantError {
 /// The synchronization parameters of a variant (None for `law = "none"`), resolved and
 /// validated in one step: every gain from the variant's inline `sync = { ... }`, else from the
 /// parameter file's tuned `[sync.<law>]`; lambda, the boundary layer and the surface filter
-/// default to the library's values; `period` and the DOFs the law acts on (`active`: the DOFs
+/// default to the library's values; `period_s` and the DOFs the law acts on (`active`: the DOFs
 /// with a reference, or the translations when none has one) are set before validation, and
 /// nothing changes the parameters after it. k and beta (and eps, tau for ASMC) have no default:
 /// without them the variant is refused with a message naming `tune-sync` (Table 4's own gains
@@ -49,7 +49,7 @@ pub enum VariantError {
 pub fn resolve_sync(
     spec: &VariantSpec,
     params: &ControllerParamsFile,
-    period: f64,
+    period_s: f64,
     tracked: [bool; N_DOF],
 ) -> Result<Option<SyncParams>, VariantError> {
     let invalid = |reason: String| VariantError::Invalid {
@@ -99,7 +99,7 @@ pub fn resolve_sync(
             }),
             None => defaults.filter,
         },
-        period_s: period,
+        period_s,
         integral_hz: g.integral_hz.map_or(defaults.integral_hz, DofVec::repeat),
         active: if tracked.iter().any(|&t| t) {
             tracked
