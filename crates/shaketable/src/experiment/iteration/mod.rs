@@ -100,6 +100,6 @@ pub enum IterationError {
     Analysis(#[from] AnalysisError),
 }
 
-pub(super) fn invalid(reason: impl Into<String>) -> IterationError {
+fn invalid(reason: impl Into<String>) -> IterationError {
     IterationError::Invalid(reason.into())
 }
