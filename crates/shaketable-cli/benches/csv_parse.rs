@@ -7,14 +7,14 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 #[allow(dead_code, unused_imports)] // the bench uses the reader only (and builds without its tests)
-#[path = "../src/csv_input.rs"]
-mod csv_input;
+#[path = "../src/csv/mod.rs"]
+mod csv;
 // The reader checks a file's size against the memory limit.
 #[allow(dead_code, unused_imports)]
 #[path = "../src/limits.rs"]
 mod limits;
 
-use csv_input::Table;
+use csv::Table;
 
 /// Seeded white noise `u` through the 2nd-order IIR of frf_speed.py (pole radius 0.97 at 50 Hz).
 fn table_text(rows: usize) -> String {

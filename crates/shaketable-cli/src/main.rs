@@ -1,7 +1,7 @@
 //! `shaketable`: design, simulate and control multi-table electro-hydraulic shaking tables.
 
 mod cmd;
-mod csv_input;
+mod csv;
 mod jobs;
 mod limits;
 mod link_args;

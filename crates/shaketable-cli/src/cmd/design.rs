@@ -191,19 +191,20 @@ fn markdown(report: &DesignReport, lines: &[ReportLine]) -> String {
 }
 
 fn csv_rows(lines: &[ReportLine]) -> anyhow::Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["section", "quantity", "equation", "ours", "paper", "unit"])?;
-    for l in lines {
-        w.write_record([
+    let rows = lines.iter().map(|l| {
+        [
             l.section.to_string(),
             l.quantity.to_string(),
             l.equation.to_string(),
             format!("{}", l.ours),
             l.paper.map_or_else(String::new, |p| format!("{p}")),
             l.unit.to_string(),
-        ])?;
-    }
-    Ok(String::from_utf8(w.into_inner()?)?)
+        ]
+    });
+    crate::csv::text_table(
+        &["section", "quantity", "equation", "ours", "paper", "unit"],
+        rows,
+    )
 }
 
 pub(crate) fn write_out(dir: &Path, report: &DesignReport, lines: &[ReportLine]) -> anyhow::Result<()> {

@@ -8,7 +8,7 @@ use shaketable::signals::drive::{
 };
 use shaketable::units::G;
 
-use crate::csv_input::write_columns;
+use crate::csv::write_columns;
 use crate::output::{self, Format};
 use crate::plot::{self, Panel, Series};
 

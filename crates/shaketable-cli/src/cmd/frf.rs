@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use shaketable::analysis::frf::{FrfEstimate, welch_h1};
 
-use crate::csv_input::Table;
+use crate::csv::Table;
 use crate::output::{self, Format};
 use crate::plot::{self, Panel, Series};
 

@@ -23,7 +23,7 @@ use shaketable::ident::{
     fit_percent, rms,
 };
 
-use crate::csv_input::Table;
+use crate::csv::Table;
 use crate::output::{Format, print_json};
 
 /// Arguments of `shaketable identify`.

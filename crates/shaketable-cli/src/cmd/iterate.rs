@@ -22,7 +22,7 @@ use shaketable::experiment::iteration::{
 use shaketable::experiment::scenario::{Resample, SignalSpec};
 use shaketable::types::Dof;
 
-use crate::csv_input::write_columns;
+use crate::csv::write_columns;
 use crate::output::{Format, ensure_writable_dir, print_json, write_text};
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::{Overrides, load, save_params};

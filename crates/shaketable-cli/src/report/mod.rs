@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 
 use shaketable::analysis::frf::welch_h1;
 use shaketable::analysis::psd::welch_psd;
@@ -12,7 +12,7 @@ use shaketable::experiment::procedure::VariantRun;
 use shaketable::experiment::recording::Recording;
 use shaketable::types::{ACT_NAMES, DOF_NAMES, Dof, N_DOF};
 
-use crate::csv_input::CsvWriter;
+use crate::csv;
 use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
 use crate::scenario_io::LoadedScenario;
@@ -84,15 +84,7 @@ pub fn write_recording_csv(path: &Path, rec: &Recording) -> anyhow::Result<()> {
     }
     let headers = recording_headers(rec.tables.len());
     let names: Vec<&str> = headers.iter().map(String::as_str).collect();
-    let mut writer = CsvWriter::create(path, &names)?;
-    (|| {
-        for r in 0..rows {
-            writer.row(recording_row(rec, r))?;
-        }
-        writer.finish()
-    })()
-    .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    csv::write_rows(path, &names, (0..rows).map(|r| recording_row(rec, r)))
 }
 
 /// The metrics as a plain-text table.
@@ -605,7 +597,7 @@ mod tests {
     use shaketable::types::{ActVec, DofVec};
 
     use super::*;
-    use crate::csv_input::Table;
+    use crate::csv::Table;
 
     /// The column names as the recording CSV has always spelled them.
     fn contract_headers(tables: usize) -> Vec<String> {

@@ -8,6 +8,7 @@ use anyhow::Context;
 
 use super::doc::{Stats, SweepDoc, VariantSummary};
 use super::space::Space;
+use crate::csv::text_table;
 use crate::output::write_text;
 use crate::plot::{Panel, Series, save};
 use crate::report::slug;
@@ -55,9 +56,8 @@ pub fn csv_text(doc: &SweepDoc) -> anyhow::Result<String> {
         }
         headers.push(format!("{p}_tripped"));
     }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&headers)?;
-    for row in &doc.rows {
+    let names: Vec<&str> = headers.iter().map(String::as_str).collect();
+    let rows = doc.rows.iter().map(|row| {
         let mut rec = vec![row.sample.to_string(), row.seed.to_string()];
         rec.extend(row.values.0.iter().map(|(_, v)| format!("{v}")));
         for v in &row.variants {
@@ -73,10 +73,9 @@ pub fn csv_text(doc: &SweepDoc) -> anyhow::Result<String> {
                 u8::from(v.tripped).to_string()
             });
         }
-        w.write_record(&rec)?;
-    }
-    let bytes = w.into_inner().context("cannot write the CSV")?;
-    String::from_utf8(bytes).context("the CSV is not UTF-8")
+        rec
+    });
+    text_table(&names, rows)
 }
 
 /// Metric rows of a variant's summary: label, stats, display scale.
