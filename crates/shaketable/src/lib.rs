@@ -21,6 +21,58 @@
 //! | [`analysis`] | error metrics, FRF, response spectra |
 //! | [`paper`] | the paper's published values: Table 4, eqs 43-44, Tables 2, 3, 5, 6 |
 //! | [`limits`] | the bounds every reader and generator checks before it allocates |
+//!
+//! ## Use
+//!
+//! A scenario's variant on the default plant (the paper's dual table with its specimen): the
+//! scenario read from TOML, the closed loop of Fig. 9 designed from the plant's description of
+//! its tables, 0.2 s played at the controller period, and the synchronization error read from
+//! the run's metrics.
+//!
+//! ```
+//! use shaketable::control::closed_loop::ClosedLoop;
+//! use shaketable::experiment::drive_check::DriveLimits;
+//! use shaketable::experiment::params_file::ControllerParamsFile;
+//! use shaketable::experiment::reference::build_reference;
+//! use shaketable::experiment::scenario::ScenarioSpec;
+//! use shaketable::experiment::{runner, variant};
+//! use shaketable::plant::{describe_tables, MultiTablePlant};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let spec = ScenarioSpec::from_toml(
+//!     r#"
+//!     name = "library-use"
+//!     duration_s = 0.2
+//!     [reference.z]
+//!     signal = "sine"
+//!     amplitude = 1.0  # mm
+//!     freq_hz = 5.0
+//!     fade_s = 0.05    # s of cosine fade-in and out
+//!     [[variant]]
+//!     name = "traditional"
+//!     "#,
+//! )?;
+//! spec.validate()?;
+//! let plant_params = spec.plant_params(false)?;
+//! let dt = plant_params.period;
+//! let samples = (spec.duration_s / dt).round() as usize;
+//! let limits = DriveLimits::new(&plant_params, &spec.interlock.params(dt));
+//! let reference = build_reference(&spec, samples, dt, &[], &limits)?.reference;
+//!
+//! // The gains are designed from what a lab knows of its tables.
+//! let tables = describe_tables(&plant_params)?;
+//! let mut tracked = [false; shaketable::N_DOF];
+//! tracked[2] = true; // z
+//! let setup = variant::setup_for(&spec.variants[0], &ControllerParamsFile::default(), &tables, tracked)?;
+//! let mut controller = ClosedLoop::try_new(&setup, reference)?;
+//! let mut plant = MultiTablePlant::try_new(plant_params)?;
+//! let (_recording, metrics) = runner::run(&mut plant, &mut controller, None, 0, &mut |_| {})?;
+//!
+//! let sync_rms_z = metrics.sync.rms.z;
+//! assert!(sync_rms_z.is_finite() && sync_rms_z < 1e-3, "sync RMS {sync_rms_z} m");
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod analysis;
 pub mod block;
