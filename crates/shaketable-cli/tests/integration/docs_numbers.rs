@@ -4,9 +4,10 @@
 //!
 //! Sources: `shaketable demo --format json` (the paper's tables with ours beside them) and
 //! `shaketable run EXAMPLE --format json`. The README's "What the demo shows" block is read
-//! row by row; the other pages' quotations are listed in [`CLAIMS`], each an exact fragment of
-//! the page and the values its numbers stand for, in order. A page edited so that a fragment no
-//! longer appears fails too: the list names what to update.
+//! row by row; the other quotations (the README's reading of the demo, docs/results.md,
+//! docs/commands.md and the results pages) are listed in [`CLAIMS`], each an exact fragment of
+//! the page and the values its numbers stand for, in order. A page edited so that a fragment
+//! does not appear fails too: the list names what to update.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -178,6 +179,21 @@ fn check(place: &str, written: &str, sources: &[Src], failures: &mut Vec<String>
 /// of its numbers in order).
 const CLAIMS: &[(&str, &str, &[Src])] = &[
     (
+        "README.md",
+        "maximum 0.85 -> 0.32 mm (paper 1.30 -> 0.30 mm)",
+        &[
+            Src::Demo("Fig. 18", 0, 0),
+            Src::Demo("Fig. 18", 0, 1),
+            Src::Paper,
+            Src::Paper,
+        ],
+    ),
+    (
+        "README.md",
+        "falls further than the paper's (71 vs 2000 N)",
+        &[Src::Demo("Table 2", 3, 1), Src::Paper],
+    ),
+    (
         "crates/shaketable/src/plant/spreads.rs",
         "error of 0.850 mm (paper 1.301 mm) and a random (±1 mm, 0.1-30 Hz) one of 0.0492 mm RMS,\n/// 0.1782 mm max",
         &[
@@ -191,17 +207,17 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         ],
     ),
     (
-        "README.md",
+        "docs/results.md",
         "Without sync control a 2 mm 12 Hz sine then gives 0.850 mm",
         &[Src::Given, Src::Given, Src::Demo("Fig. 18", 0, 0)],
     ),
     (
-        "README.md",
+        "docs/results.md",
         "the ±1 mm random test 0.0492 mm RMS / 0.1782 mm max",
         &[Src::Given, Src::Demo("Table 5", 1, 0), Src::Demo("Table 5", 0, 0)],
     ),
     (
-        "README.md",
+        "docs/results.md",
         "| random, RMS [mm] | 0.0854 / 0.056 / 0.0089 | 0.0492 / 0.0229 / 0.0222 |",
         &[
             // The paper's three, then ours.
@@ -214,7 +230,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         ],
     ),
     (
-        "README.md",
+        "docs/results.md",
         "horizontal output 8.66e4 -> 771 -> 755 N",
         &[
             Src::Demo("Table 2", 0, 0),
@@ -302,7 +318,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         ],
     ),
     (
-        "README.md",
+        "docs/commands.md",
         "random RMS 0.0513 / 0.0406 mm delay-compensated",
         &[
             Src::Run(
@@ -318,7 +334,7 @@ const CLAIMS: &[(&str, &str, &[Src])] = &[
         ],
     ),
     (
-        "README.md",
+        "docs/commands.md",
         "against 0.0311 / 0.1294 mm plain",
         &[
             Src::Run("paper-tracking-random.toml", "/variants/2/tracking/0/rms/z", 1e3),
