@@ -2,6 +2,8 @@
 
 mod cmd;
 mod csv;
+#[cfg(test)]
+mod doc_commands;
 mod jobs;
 mod limits;
 mod link_args;
