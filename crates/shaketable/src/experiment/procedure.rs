@@ -71,6 +71,11 @@ pub enum ProcedureError {
     /// The simulation of the variant panicked.
     #[error("variant `{name}`: the simulation panicked")]
     Panicked { name: String },
+    /// The rig describes other tables than those the scenario's controllers were designed for.
+    #[error(
+        "the rig's tables differ from those the scenario was resolved for: resolve it with the rig's description"
+    )]
+    OtherTables,
 }
 
 /// [`DelayCompensated`] of a played variant over its first `samples` samples (None when no DOF
@@ -129,12 +134,16 @@ pub fn samples_until(scn: &ResolvedScenario, trip: Option<&TripReport>) -> usize
 /// after the other. A variant that fails (or panics) fails the whole, naming the first such
 /// variant. After an operator's stop on a rig the variants completed and the one stopped
 /// (ramped down, with its `operator_stop` trip) are kept and those not started are listed as
-/// not run. `progress` gets the samples played.
+/// not run. `progress` gets the samples played. The rig must describe the tables the scenario
+/// was resolved for ([`ResolvedScenario::tables`]).
 pub fn run_variants(
     scn: &ResolvedScenario,
     rig: &dyn TestRig,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<ScenarioRuns, ProcedureError> {
+    if rig.tables() != scn.tables.as_slice() {
+        return Err(ProcedureError::OtherTables);
+    }
     let variants: Vec<usize> = (0..scn.variants.len()).collect();
     let runs: Vec<Result<Option<VariantRun>, ProcedureError>> = map_tests(rig, &variants, |&v| {
         catch_unwind(AssertUnwindSafe(|| run_variant(scn, rig, v, progress))).unwrap_or_else(|_| {
