@@ -20,23 +20,22 @@
 //! | [`signals`] | sine, random, step, chirp, earthquake records |
 //! | [`analysis`] | error metrics, FRF, response spectra |
 //! | [`paper`] | the paper's published values: Table 4, eqs 43-44, Tables 2, 3, 5, 6 |
+//! | [`experiment`] | scenarios resolved once, the one play loop, the procedures (run, commission, tuning, iteration) |
 //! | [`limits`] | the bounds every reader and generator checks before it allocates |
+//! | [`validate`], [`validation`] | the range checks of every parameter and the error naming the field |
 //!
 //! ## Use
 //!
-//! A scenario's variant on the default plant (the paper's dual table with its specimen): the
-//! scenario read from TOML, the closed loop of Fig. 9 designed from the plant's description of
-//! its tables, 0.2 s played at the controller period, and the synchronization error read from
-//! the run's metrics.
+//! A scenario on the default plant (the paper's dual table with its specimen): the scenario read
+//! from TOML and resolved once (controller period, samples, interlock limits, the reference, the
+//! closed loop of Fig. 9 of each variant designed from the plant's description of its tables),
+//! its variants played on identical simulated rigs through the one play loop, and the
+//! synchronization error read from the run's metrics.
 //!
 //! ```
-//! use shaketable::control::closed_loop::ClosedLoop;
-//! use shaketable::experiment::drive_check::DriveLimits;
-//! use shaketable::experiment::params_file::ControllerParamsFile;
-//! use shaketable::experiment::reference::build_reference;
-//! use shaketable::experiment::scenario::ScenarioSpec;
-//! use shaketable::experiment::{runner, variant};
-//! use shaketable::plant::{describe_tables, MultiTablePlant};
+//! use shaketable::experiment::procedure::run_variants;
+//! use shaketable::experiment::rig::SimulatedRig;
+//! use shaketable::experiment::scenario::{ResolvedScenario, ScenarioInputs, ScenarioSpec};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let spec = ScenarioSpec::from_toml(
@@ -52,23 +51,14 @@
 //!     name = "traditional"
 //!     "#,
 //! )?;
-//! spec.validate()?;
-//! let plant_params = spec.plant_params(false)?;
-//! let dt = plant_params.period;
-//! let samples = (spec.duration_s / dt).round() as usize;
-//! let limits = DriveLimits::new(&plant_params, &spec.interlock.params(dt));
-//! let reference = build_reference(&spec, samples, dt, &[], &limits)?.reference;
+//! // Overrides (a duration, a seed, a parameter file) go into `spec` before this point.
+//! let scn = ResolvedScenario::resolve(spec, ScenarioInputs::default())?;
+//! assert_eq!(scn.samples, 200); // 0.2 s at the plant's 1 ms period
 //!
-//! // The gains are designed from what a lab knows of its tables.
-//! let tables = describe_tables(&plant_params)?;
-//! let mut tracked = [false; shaketable::N_DOF];
-//! tracked[2] = true; // z
-//! let setup = variant::setup_for(&spec.variants[0], &ControllerParamsFile::default(), &tables, tracked)?;
-//! let mut controller = ClosedLoop::try_new(&setup, reference)?;
-//! let mut plant = MultiTablePlant::try_new(plant_params)?;
-//! let (_recording, metrics) = runner::run(&mut plant, &mut controller, None, 0, &mut |_| {})?;
+//! let rig = SimulatedRig::new(scn.plant.clone())?;
+//! let played = run_variants(&scn, &rig, &|_samples| {})?;
 //!
-//! let sync_rms_z = metrics.sync.rms.z;
+//! let sync_rms_z = played.runs[0].metrics.sync.rms.z;
 //! assert!(sync_rms_z.is_finite() && sync_rms_z < 1e-3, "sync RMS {sync_rms_z} m");
 //! # Ok(())
 //! # }

@@ -77,7 +77,7 @@ mod surface_filter;
 pub use controller::{SyncController, SyncError, SyncTableStatus, tracking_error};
 pub use gains::{SyncGains, SyncLaw};
 pub use reaching::{ReachingTerms, Switching, reaching_terms};
-pub use surface_filter::SurfaceFilter;
+pub use surface_filter::{DEFAULT_FILTER_CORNER_HZ, DEFAULT_FILTER_DAMPING, SurfaceFilter};
 
 /// Default lambda of eq 16, rad/s: the surface's double zero at 20 Hz, near the base loop's
 /// bandwidth (phase lead where G_d and the oil column lag).
@@ -90,10 +90,6 @@ pub const DEFAULT_OUTPUT_UNIT: f64 = 1e-4;
 pub const DEFAULT_BOUNDARY_LAYER: f64 = 0.1;
 /// Default output limit per DOF, m (rad).
 pub const DEFAULT_OUTPUT_LIMIT: f64 = 2e-3;
-/// Default corner of the surface filter, Hz (see [`SurfaceFilter`]).
-pub const DEFAULT_FILTER_CORNER_HZ: f64 = 10.0;
-/// Default damping of the surface filter (Butterworth).
-pub const DEFAULT_FILTER_DAMPING: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// Default controller period, s (paper section 4: 1 ms).
 pub const DEFAULT_PERIOD: f64 = 1e-3;
 

@@ -3,7 +3,10 @@
 use crate::control::param_error::{ControlParamError, check_positive};
 use crate::dsp::filter::Sos;
 
-use super::{DEFAULT_FILTER_CORNER_HZ, DEFAULT_FILTER_DAMPING};
+/// Default corner of the surface filter, Hz (see [`SurfaceFilter`]).
+pub const DEFAULT_FILTER_CORNER_HZ: f64 = 10.0;
+/// Default damping of the surface filter (Butterworth).
+pub const DEFAULT_FILTER_DAMPING: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 impl Default for SurfaceFilter {
     /// [`DEFAULT_FILTER_CORNER_HZ`], Butterworth damping.

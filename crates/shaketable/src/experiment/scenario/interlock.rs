@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ScenarioError, invalid};
+use super::error::{ScenarioError, invalid};
 use crate::control::interlock::InterlockParams;
 use crate::types::DofVec;
 

@@ -26,29 +26,18 @@ use serde::{Deserialize, Serialize};
 use crate::plant::PlantParams;
 use crate::types::Dof;
 
+mod error;
 mod interlock;
 mod resolved;
 mod signal;
 pub mod variant;
 
+pub use error::ScenarioError;
+use error::invalid;
 pub use interlock::InterlockSpec;
 pub use resolved::{ResolveError, ResolvedScenario, ResolvedVariant, ScenarioInputs};
 use signal::validate_signal;
 pub use signal::{Resample, SignalSpec};
-
-/// Errors in a scenario, naming the field.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum ScenarioError {
-    #[error("field `{field}`: {reason}")]
-    Invalid { field: String, reason: String },
-}
-
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
-    ScenarioError::Invalid {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
 
 pub use crate::control::closed_loop::FeedForward;
 pub use crate::control::sync::{SyncGains, SyncLaw};

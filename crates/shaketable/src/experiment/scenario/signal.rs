@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ScenarioError, invalid};
+use super::error::{ScenarioError, invalid};
 
 /// One reference signal for one DOF.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
