@@ -1,6 +1,7 @@
 //! The synchronization gains as a scenario or a parameter file writes them: the law and its
 //! constants, each checked when the TOML is read.
 
+use crate::validate::Rule;
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// Synchronization law of a variant.
@@ -91,11 +92,11 @@ fn checked<'de, D: Deserializer<'de>>(
 }
 
 fn non_negative(x: f64) -> bool {
-    x.is_finite() && x >= 0.0
+    Rule::NonNegative.holds(x)
 }
 
 fn positive(x: f64) -> bool {
-    x.is_finite() && x > 0.0
+    Rule::Positive.holds(x)
 }
 
 /// One checked reader per key (serde's `deserialize_with` does not pass the key).

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ScenarioError, invalid};
+use crate::validate::{self, Rule};
 
 /// One reference signal for one DOF.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -136,23 +137,25 @@ fn default_taper() -> f64 {
     1.0
 }
 
+/// `field.name` must be finite and > 0 ([`Rule::Positive`]).
 fn positive(field: &str, name: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            format!("{field}.{name}"),
-            format!("must be positive (got {v})"),
-        ))
-    }
+    checked(field, name, v, Rule::Positive)
 }
 
+/// `field.name` must be finite ([`Rule::Finite`]).
 fn finite(field: &str, name: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(format!("{field}.{name}"), "must be finite"))
-    }
+    checked(field, name, v, Rule::Finite)
+}
+
+/// The scenario's wording of a broken [`Rule`] on `field.name`.
+fn checked(field: &str, name: &str, v: f64, rule: Rule) -> Result<(), ScenarioError> {
+    validate::check(name, v, rule).map_err(|e| {
+        let reason = match e.rule {
+            Rule::Positive => format!("must be positive (got {v})"),
+            _ => "must be finite".to_string(),
+        };
+        invalid(format!("{field}.{name}"), reason)
+    })
 }
 
 pub(super) fn validate_signal(field: &str, s: &SignalSpec) -> Result<(), ScenarioError> {
