@@ -43,17 +43,18 @@ const SIMULATED_PLANT_SERVERS: &[&str] = &["crates/shaketable-rt/src/server.rs"]
 /// Circles of files (outside test code) that exist today and are allowed until they are broken;
 /// any other circle fails, and so does an entry here that is no longer a circle (remove it then).
 const KNOWN_CIRCLES: &[&[&str]] = &[
-    // The CLI's `run` subcommand holds the JSON report types that `report.rs` writes, and
-    // `report.rs` holds what `run` prints.
+    // The scenario's `mod.rs` holds `ScenarioError` and `invalid`, which its interlock and signal
+    // files take, and takes their specs.
     &[
-        "crates/shaketable-cli/src/cmd/run.rs",
-        "crates/shaketable-cli/src/report.rs",
+        "crates/shaketable/src/experiment/scenario/interlock.rs",
+        "crates/shaketable/src/experiment/scenario/mod.rs",
+        "crates/shaketable/src/experiment/scenario/signal.rs",
     ],
-    // The sync law's paper constructors (`SyncParams::paper_smc`/`paper_asmc`) take Table 4's
-    // gains, which `paper/table4.rs` writes in the sync law's gains type (`ReachingGains`).
+    // The sync law's `mod.rs` holds the filter's default corner and damping, which
+    // `surface_filter.rs` takes, and takes the filter.
     &[
-        "crates/shaketable/src/control/sync.rs",
-        "crates/shaketable/src/paper/table4.rs",
+        "crates/shaketable/src/control/sync/mod.rs",
+        "crates/shaketable/src/control/sync/surface_filter.rs",
     ],
     // The TVC takes the cylinder areas from `actuator_force.rs`, whose
     // `paper_velocity_gains_for_test` takes the TVC's rated flows and velocity gain.
@@ -78,12 +79,6 @@ const KNOWN_CIRCLES: &[&[&str]] = &[
         "crates/shaketable/src/experiment/commission/mod.rs",
         "crates/shaketable/src/experiment/commission/observer_check.rs",
         "crates/shaketable/src/experiment/commission/verification.rs",
-    ],
-    // The unsupervised run (`runner.rs`) takes the supervised set-up and trip report from
-    // `supervised.rs`, which takes the run metrics and scorer from `runner.rs`.
-    &[
-        "crates/shaketable/src/experiment/runner.rs",
-        "crates/shaketable/src/experiment/supervised.rs",
     ],
     // The plant's `assembly/mod.rs` steps with the integrator's and the right-hand side's
     // functions, which take its model types through `use super::*`.
