@@ -74,22 +74,6 @@ impl CylinderAreas {
 }
 
 #[cfg(test)]
-impl CylinderAreas {
-    /// Per-actuator Kq = Q_r / A_a of the paper's valves (test helper for loop checks).
-    pub(crate) fn paper_velocity_gains_for_test(&self) -> ActVec {
-        use crate::control::tvc::{HORIZONTAL_RATED_FLOW_LPM, VERTICAL_RATED_FLOW_LPM, velocity_gain};
-        ActVec::from_fn(|i, _| {
-            let q = if HORIZONTAL_ACTS.contains(&i) {
-                HORIZONTAL_RATED_FLOW_LPM
-            } else {
-                VERTICAL_RATED_FLOW_LPM
-            };
-            velocity_gain(q, self.a[i])
-        })
-    }
-}
-
-#[cfg(test)]
 mod tests {
     use super::*;
 

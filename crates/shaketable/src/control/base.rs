@@ -525,10 +525,25 @@ mod tests {
         assert!(base.status().measurement_fault);
     }
 
+    /// Per-actuator Kq = Q_r / A_a of the paper's valves on the cylinders `areas` (m/s per unit
+    /// command).
+    fn paper_velocity_gains(areas: &crate::control::actuator_force::CylinderAreas) -> ActVec {
+        use crate::control::tvc::{HORIZONTAL_RATED_FLOW_LPM, VERTICAL_RATED_FLOW_LPM, velocity_gain};
+        use crate::types::HORIZONTAL_ACTS;
+        ActVec::from_fn(|i, _| {
+            let q = if HORIZONTAL_ACTS.contains(&i) {
+                HORIZONTAL_RATED_FLOW_LPM
+            } else {
+                VERTICAL_RATED_FLOW_LPM
+            };
+            velocity_gain(q, areas.a[i])
+        })
+    }
+
     /// Ideal valve-cylinder actuators (velocity = Kq u, no oil column) under the base loop.
     /// Returns the DOF position after `steps` periods tracking the reference `r`.
     fn run_on_integrator_actuators(params: BaseLoopParams, r: DofVec, steps: usize) -> Vec<DofVec> {
-        let kq = params.ifs.areas.paper_velocity_gains_for_test();
+        let kq = paper_velocity_gains(&params.ifs.areas);
         let m = params.matrices.clone();
         let mut base = BaseLoop::try_new(params).unwrap();
         let mut meas = at_rest_with_weight();

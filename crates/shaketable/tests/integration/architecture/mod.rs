@@ -56,12 +56,6 @@ const KNOWN_CIRCLES: &[&[&str]] = &[
         "crates/shaketable/src/control/sync/mod.rs",
         "crates/shaketable/src/control/sync/surface_filter.rs",
     ],
-    // The TVC takes the cylinder areas from `actuator_force.rs`, whose
-    // `paper_velocity_gains_for_test` takes the TVC's rated flows and velocity gain.
-    &[
-        "crates/shaketable/src/control/actuator_force.rs",
-        "crates/shaketable/src/control/tvc.rs",
-    ],
     // `design/mod.rs` holds `DesignError`, which every design step takes, and `DesignReport`,
     // which takes every step's design.
     &[
