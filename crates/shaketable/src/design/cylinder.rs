@@ -3,8 +3,9 @@
 
 use serde::Serialize;
 
+use super::error::DesignError;
+use super::spec::DesignSpec;
 use super::standard::{ISO_3320_BORES_MM, ISO_3321_RODS_MM};
-use super::{DesignError, DesignSpec};
 use crate::units::mm_to_m;
 
 /// Which cylinder: horizontal single-rod (asymmetric) or vertical double-rod (symmetric).

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use serde::Serialize;
 
-use super::DesignSpec;
+use super::spec::DesignSpec;
 use super::standard::r5_ceil;
 use crate::units::G;
 

@@ -12,6 +12,7 @@
 
 pub mod capability;
 pub mod cylinder;
+pub mod error;
 pub mod gravity_balance;
 pub mod power_supply;
 pub mod report;
@@ -20,10 +21,10 @@ pub mod standard;
 pub mod valve;
 
 use serde::Serialize;
-use thiserror::Error;
 
 pub use capability::{CapabilityCurve, CapabilityPoint};
 pub use cylinder::{CylinderDesign, CylinderKind};
+pub use error::DesignError;
 pub use gravity_balance::GravityBalanceDesign;
 pub use power_supply::{PowerSupplyDesign, PowerSupplySeries};
 pub use report::ReportLine;
@@ -31,31 +32,6 @@ pub use spec::DesignSpec;
 pub use valve::{LoadMatch, ValveDesign};
 
 use crate::signals::record::Record;
-
-/// Why a design could not be made.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum DesignError {
-    /// The spec text is not valid TOML for the spec (syntax, unknown field, wrong type); the
-    /// message is toml's, with line, column and field name.
-    #[error("spec: {0}")]
-    Toml(String),
-    /// A record the power supply cannot be sized from (too short, or without motion).
-    #[error("record {name}: {reason}")]
-    Record {
-        /// The record's name.
-        name: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// A field with a value the design cannot use.
-    #[error("spec field `{field}`: {reason}")]
-    InvalidField {
-        /// The TOML path, e.g. `table.table_mass_t`.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-}
 
 /// The design of one direction: cylinder, valve, capability curve.
 #[derive(Debug, Clone, PartialEq, Serialize)]

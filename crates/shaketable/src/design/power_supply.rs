@@ -25,9 +25,9 @@
 
 use serde::Serialize;
 
-use super::DesignError;
-use super::DesignSpec;
 use super::cylinder::CylinderDesign;
+use super::error::DesignError;
+use super::spec::DesignSpec;
 use crate::signals::record::Record;
 
 /// Time series behind the power-supply numbers (for plots).

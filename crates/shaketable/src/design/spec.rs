@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::DesignError;
+use super::error::DesignError;
 use crate::units::{G, mm_to_m, mpa_to_pa};
 use crate::validate::{InvalidValue, Rule, fraction, non_negative, positive};
 

@@ -17,9 +17,9 @@ use std::f64::consts::PI;
 
 use serde::Serialize;
 
-use super::DesignSpec;
 use super::capability::CapabilityCurve;
 use super::cylinder::CylinderDesign;
+use super::spec::DesignSpec;
 use super::standard::{r5_nearest, r5_next};
 
 /// Points on a load locus (one sine period).

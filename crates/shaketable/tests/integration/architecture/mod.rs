@@ -56,16 +56,6 @@ const KNOWN_CIRCLES: &[&[&str]] = &[
         "crates/shaketable/src/control/sync/mod.rs",
         "crates/shaketable/src/control/sync/surface_filter.rs",
     ],
-    // `design/mod.rs` holds `DesignError`, which every design step takes, and `DesignReport`,
-    // which takes every step's design.
-    &[
-        "crates/shaketable/src/design/cylinder.rs",
-        "crates/shaketable/src/design/gravity_balance.rs",
-        "crates/shaketable/src/design/mod.rs",
-        "crates/shaketable/src/design/power_supply.rs",
-        "crates/shaketable/src/design/spec.rs",
-        "crates/shaketable/src/design/valve.rs",
-    ],
     // `commission/mod.rs` runs the steps of its three files, which take its types through
     // `use super::*`.
     &[
