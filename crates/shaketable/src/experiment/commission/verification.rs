@@ -2,6 +2,18 @@
 //! played on the verification reference.
 
 use super::*;
+use crate::experiment::runner::RunMetrics;
+
+/// One variant of the verification run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantResult {
+    pub name: String,
+    pub feedforward: FeedForward,
+    pub dob: bool,
+    /// Q-filter frequency of the observer, Hz (None without observer).
+    pub f_q_hz: Option<f64>,
+    pub metrics: RunMetrics,
+}
 
 /// One tracking variant of the comparison.
 #[derive(Debug, Clone, Copy, PartialEq)]

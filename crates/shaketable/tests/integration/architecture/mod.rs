@@ -56,14 +56,6 @@ const KNOWN_CIRCLES: &[&[&str]] = &[
         "crates/shaketable/src/control/sync/mod.rs",
         "crates/shaketable/src/control/sync/surface_filter.rs",
     ],
-    // `commission/mod.rs` runs the steps of its three files, which take its types through
-    // `use super::*`.
-    &[
-        "crates/shaketable/src/experiment/commission/identification.rs",
-        "crates/shaketable/src/experiment/commission/mod.rs",
-        "crates/shaketable/src/experiment/commission/observer_check.rs",
-        "crates/shaketable/src/experiment/commission/verification.rs",
-    ],
     // The plant's `assembly/mod.rs` steps with the integrator's and the right-hand side's
     // functions, which take its model types through `use super::*`.
     &[
