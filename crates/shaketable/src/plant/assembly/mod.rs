@@ -22,28 +22,29 @@
 //! are advanced to first order `l = l_0 + J (q - q_0)`: the error is `O(|Δq|²/L)` ≈ 1e-8 m per
 //! sub-step at 1 m/s, and it saves three rotation evaluations per sub-step.
 
-use nalgebra::{Matrix6, Vector3};
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::balance::BalanceParams;
-use super::body::RigidMass;
 use super::params::PlantParams;
 use super::spreads::SpreadSampler;
 use crate::hydraulics::cylinder::clamp_select;
 use crate::hydraulics::orifice::{land_gain, regularised_sqrt};
 use crate::hydraulics::{
-    ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, GasPoint,
-    ParamError, SimulatedValveBench, SupplyParams, ValveTuning,
+    ACTUATOR_STATES, AccumulatorCurve, ActuatorBank, ActuatorKernel, ActuatorParams, BankRates, ParamError,
+    SimulatedValveBench, ValveTuning,
 };
 use crate::io::{TableCommand, TableMeasurement};
 use crate::kinematics::{DofMatrices, TableGeometry, pose_rotation};
-use crate::types::{ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE};
+use crate::types::{DofVec, N_ACT, N_BALANCE};
 use crate::units::G;
 
 mod build;
+mod error;
 mod integrator;
 mod layout;
+mod model;
 mod rhs;
 mod step;
 
@@ -51,195 +52,13 @@ mod step;
 mod tests;
 
 use crate::cpu::avx2_detected;
+pub use error::PlantError;
 use integrator::fixed_pole;
 pub use layout::TABLE_STATES;
 use layout::*;
+use model::{Frozen, Link, Model, SpecimenModel, TableModel, TableOutputs};
+pub use model::{MultiTablePlant, TableTruth};
 use rhs::{BALANCE_LAMINAR_TRANSITION, eval};
-
-/// Errors of the simulated plant.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PlantError {
-    /// Parameters rejected.
-    #[error(transparent)]
-    Params(#[from] ParamError),
-    /// `commands` / `measurements` slices do not have one entry per table.
-    #[error("expected {expected} per-table entries, got {got}")]
-    WrongTableCount {
-        /// Number of tables.
-        expected: usize,
-        /// Length passed in.
-        got: usize,
-    },
-    /// A command contained NaN or infinity.
-    #[error("non-finite command for table {table}")]
-    NonFiniteCommand {
-        /// Table index.
-        table: usize,
-    },
-    /// The state became non-finite (should not happen with valid parameters).
-    #[error("simulation diverged on table {table} at t = {time} s")]
-    Diverged {
-        /// Table index.
-        table: usize,
-        /// Simulated time.
-        time: f64,
-    },
-    /// A table index past the plant's tables.
-    #[error("table {table} does not exist (the plant has {tables})")]
-    NoSuchTable {
-        /// Table index asked for.
-        table: usize,
-        /// Number of tables.
-        tables: usize,
-    },
-    /// Index out of range in a fault/tuning call.
-    #[error("no table {table} / actuator {actuator}")]
-    BadIndex {
-        /// Table index.
-        table: usize,
-        /// Actuator index.
-        actuator: usize,
-    },
-}
-
-/// True (noise-free) state of one table at the end of the last period, for metrics and logs.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TableTruth {
-    /// DOF pose `[x, y, z, rx, ry, rz]`, m / rad.
-    pub pose: DofVec,
-    /// DOF velocity.
-    pub velocity: DofVec,
-    /// DOF acceleration.
-    pub acceleration: DofVec,
-    /// Exact leg extension of each actuator from mid stroke, m.
-    pub extension: ActVec,
-    /// Piston force from the chamber pressures `p_a A_a - p_b A_b`, N (the paper's "output force").
-    pub piston_force: ActVec,
-    /// Gravity-balance force on Z1..Z4, N.
-    pub balance_force: BalanceVec,
-    /// Main-spool position of each valve, normalised.
-    pub spool: ActVec,
-    /// Chamber A pressures, Pa.
-    pub pressure_a: ActVec,
-    /// Chamber B pressures, Pa.
-    pub pressure_b: ActVec,
-    /// Balance-chamber pressures, Pa.
-    pub balance_pressure: BalanceVec,
-    /// Accumulator-group pressure, Pa.
-    pub accumulator_pressure: f64,
-}
-
-/// Realised (spread-applied) model of one table.
-#[derive(Debug, Clone)]
-struct TableModel {
-    actuators: [ActuatorParams; N_ACT],
-    /// `actuators` precomputed for the right-hand side (rebuilt when a tuning changes).
-    kernels: [ActuatorKernel; N_ACT],
-    /// `kernels` as structure of arrays, with the stuck-valve faults, for [`eval`].
-    bank: ActuatorBank<N_ACT>,
-    geometry: TableGeometry,
-    rest_length: [f64; N_ACT],
-    body: RigidMass,
-    mass_inv: Matrix6<f64>,
-    supply: SupplyParams,
-    balance_valve_gain: f64,
-    initial_balance_pressure: f64,
-    dac_offset: [f64; N_ACT + N_BALANCE],
-    lvdt_offset: [f64; N_ACT],
-    accel_offset: [f64; N_ACT],
-    pa_offset: [f64; N_ACT],
-    pb_offset: [f64; N_ACT],
-    balance_offset: [f64; N_BALANCE],
-}
-
-/// Geometry frozen over one sub-step.
-#[derive(Debug, Clone, Copy, Default)]
-struct Frozen {
-    /// Rows of the leg Jacobian by DOF (structure of arrays): `jac[k][i]` is component k of
-    /// `[u, r x u]` (line direction, moment arm) of actuator i, so `l̇_i = Σ_k jac[k][i] q̇_k`.
-    jac: [[f64; N_ACT]; 6],
-    ext0: [f64; N_ACT],
-    q0: DofVec,
-    gravity_arm: Vector3<f64>,
-    /// The accumulator group's gas term at the frozen state's pressure.
-    gas: GasPoint,
-    /// The accumulator group's capacitance there, m^3/Pa (for the stiffness guard).
-    accumulator_capacitance: f64,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Link {
-    table: usize,
-    r_t: Vector3<f64>,
-    r_s: Vector3<f64>,
-    f0: Vector3<f64>,
-    tau0: Vector3<f64>,
-}
-
-#[derive(Debug, Clone)]
-struct SpecimenModel {
-    mass: f64,
-    inertia_inv: Vector3<f64>,
-    links: [Link; 2],
-    k_t: f64,
-    c_t: f64,
-    k_r: f64,
-    c_r: f64,
-}
-
-/// Per-table quantities computed with the derivatives (read after the last evaluation).
-#[derive(Debug, Clone, Copy, Default)]
-struct TableOutputs {
-    acceleration: DofVec,
-    extension: ActVec,
-    piston_force: ActVec,
-    balance_force: BalanceVec,
-}
-
-/// Everything the right-hand side reads.
-#[derive(Debug, Clone)]
-struct Model {
-    tables: Vec<TableModel>,
-    specimens: Vec<SpecimenModel>,
-    bulk_modulus: f64,
-    balance: BalanceParams,
-    accumulator: AccumulatorCurve,
-    /// `1 / balance.line_resistance`, m^3/(s·Pa).
-    balance_line_conductance: f64,
-    /// `1 / balance.valve_time_constant`, 1/s.
-    inv_balance_valve_time_constant: f64,
-    /// Largest state-independent pole magnitude (valves, balance valves), 1/s.
-    fixed_pole: f64,
-    commands: Vec<TableCommand>,
-    stuck: Vec<[Option<f64>; N_ACT]>,
-    /// Evaluate the right-hand side with the AVX2 build of [`eval`] (set only if the CPU has it).
-    avx2: bool,
-}
-
-/// The simulated multi-table electro-hydraulic plant.
-#[derive(Debug, Clone)]
-pub struct MultiTablePlant {
-    params: PlantParams,
-    model: Model,
-    dof: DofMatrices,
-    state: Vec<f64>,
-    initial_state: Vec<f64>,
-    k: [Vec<f64>; 4],
-    stage: Vec<f64>,
-    frozen: Vec<Frozen>,
-    outputs: Vec<TableOutputs>,
-    link_wrench: Vec<[f64; 6]>,
-    truth: Vec<TableTruth>,
-    noise: ChaCha8Rng,
-    time: f64,
-    refinements: usize,
-    /// `k[0]` holds the right-hand side at `state` with the geometry frozen there (`frozen`),
-    /// evaluated by [`Self::refresh_outputs`] under the commands of that time. The next
-    /// sub-step's first RK4 stage is the right-hand side at that same state: it keeps `k[0]`
-    /// and recomputes only the command-dependent rates ([`Self::update_command_rates`]).
-    /// Cleared whenever the state or the model changes.
-    k1_current: bool,
-}
 
 impl MultiTablePlant {
     /// Back to the initial state (home pose, valves at null, balance at `balance.initial_charge`); parameters,

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::Plant;
+use crate::types::BalanceVec;
 
 /// 0.2 s of the default dual plant under a per-actuator P loop, with the AVX2 build of the
 /// right-hand side on or off.

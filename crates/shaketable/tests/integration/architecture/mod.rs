@@ -56,13 +56,6 @@ const KNOWN_CIRCLES: &[&[&str]] = &[
         "crates/shaketable/src/control/sync/mod.rs",
         "crates/shaketable/src/control/sync/surface_filter.rs",
     ],
-    // The plant's `assembly/mod.rs` steps with the integrator's and the right-hand side's
-    // functions, which take its model types through `use super::*`.
-    &[
-        "crates/shaketable/src/plant/assembly/integrator.rs",
-        "crates/shaketable/src/plant/assembly/mod.rs",
-        "crates/shaketable/src/plant/assembly/rhs.rs",
-    ],
 ];
 
 /// One import: a `use` binding or a rooted path in code, where it is and where it leads.
