@@ -82,7 +82,6 @@ pub mod signals;
 pub mod types;
 pub mod units;
 pub mod validate;
-pub mod validation;
 
 #[cfg(test)]
 mod test_support;

@@ -67,7 +67,7 @@ use crate::control::param_error::ControlParamError;
 pub use crate::io::TableDescription;
 use crate::kinematics::{DofMatrices, TableGeometry};
 use crate::types::{ActActMat, ActVec, BalanceVec, DofVec, N_ACT, N_BALANCE, N_DOF};
-use crate::validation::ParamError;
+use crate::validate::param::ParamError;
 
 /// Default closed-loop pair frequency of every DOF, Hz.
 pub const DEFAULT_PAIR_HZ: f64 = 16.0;

@@ -6,7 +6,7 @@
 //! `dV_oil/dp = V_0 p_0^{1/n} p^{-1/n-1} / n` (zero below pre-charge: the poppet is shut).
 //! The group pressure obeys `ṗ = Q_in / (Σ_k dV_oil,k/dp + V_line/β)`.
 
-use crate::validation::{ParamError, positive};
+use crate::validate::param::{ParamError, positive};
 
 /// One accumulator stage.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -17,7 +17,7 @@ use super::cylinder::CylinderParams;
 use super::oil::SupplyParams;
 use super::orifice::regularised_sqrt;
 use super::valve::{VALVE_STATES, ValveKernel, ValveParams};
-use crate::validation::ParamError;
+use crate::validate::param::ParamError;
 
 /// Number of continuous states of one actuator.
 pub const ACTUATOR_STATES: usize = VALVE_STATES + 2;

@@ -7,7 +7,7 @@
 
 use crate::io::ValveTuning;
 use crate::io::valve_bench::{BenchError, BenchRecord, BenchTest, ValveBench, ValveId};
-use crate::validation::{ParamError, positive};
+use crate::validate::param::{ParamError, positive};
 
 use super::{ThreeStageValve, ValveParams};
 

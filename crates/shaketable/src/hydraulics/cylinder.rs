@@ -8,7 +8,7 @@
 //!
 //! with x the piston displacement from mid stroke (positive extends), S the half stroke.
 
-use crate::validation::{ParamError, non_negative, positive};
+use crate::validate::param::{ParamError, non_negative, positive};
 
 /// Parameters of one cylinder.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -26,7 +26,7 @@ pub mod rig;
 pub mod valve;
 
 pub use crate::io::ValveTuning;
-pub use crate::validation::ParamError;
+pub use crate::validate::param::ParamError;
 pub use accumulator::{AccumulatorCurve, AccumulatorGroupParams, AccumulatorStage, GasPoint};
 pub use actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams, ActuatorRates};
 pub use bank::{ActuatorBank, BankRates};

@@ -1,6 +1,6 @@
 //! Hydraulic oil and the supply/return pressures it works between.
 
-use crate::validation::{ParamError, finite, positive};
+use crate::validate::param::{ParamError, finite, positive};
 
 /// Properties of the hydraulic oil.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

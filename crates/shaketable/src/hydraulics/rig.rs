@@ -3,7 +3,7 @@
 
 use super::actuator::{ACTUATOR_STATES, ActuatorKernel, ActuatorParams};
 use super::oil::{OilParams, SupplyParams};
-use crate::validation::{ParamError, non_negative, positive};
+use crate::validate::param::{ParamError, non_negative, positive};
 
 /// Number of states: actuator states + position + velocity.
 const RIG_STATES: usize = ACTUATOR_STATES + 2;

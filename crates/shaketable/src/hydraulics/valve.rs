@@ -26,7 +26,7 @@
 use nalgebra::Complex;
 
 use crate::io::ValveTuning;
-use crate::validation::{ParamError, in_range, non_negative, positive};
+use crate::validate::param::{ParamError, in_range, non_negative, positive};
 
 /// Number of continuous states of one valve: pilot opening, main spool, command filter.
 pub const VALVE_STATES: usize = 3;

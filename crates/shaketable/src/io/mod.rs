@@ -8,7 +8,7 @@
 //! `control`, `plant` and `shaketable-rt` import the contract from here: the controller knows
 //! nothing of the simulator, and the simulator and the network plant implement the same trait.
 //! This module is the root of the library's imports: it takes only leaves (`types`,
-//! `kinematics`, `validation`, `limits`, `units`), never `control`, `plant`, `hydraulics` or
+//! `kinematics`, `validate`, `limits`, `units`), never `control`, `plant`, `hydraulics` or
 //! `experiment` (the architecture test holds it).
 
 pub mod capabilities;

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::kinematics::LayoutParams;
 use crate::types::{N_ACT, N_DOF};
-use crate::validation::{ParamError, positive};
+use crate::validate::param::{ParamError, positive};
 
 /// A plain physical description of one table: everything the base-loop gain design needs, in
 /// quantities a lab knows or measures of its rig (SI). The simulated plant describes itself

@@ -18,7 +18,7 @@
 //! Units: seconds, hertz, and the valve's normalised command and opening (full opening = 1).
 
 use crate::io::ValveTuning;
-use crate::validation::ParamError;
+use crate::validate::param::ParamError;
 
 /// Most samples one bench test records.
 pub const MAX_BENCH_SAMPLES: usize = 1_000_000;

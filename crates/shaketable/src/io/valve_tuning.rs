@@ -6,7 +6,7 @@
 //! at a given frequency and damping are `ValveTuning::from_second_order` (beside the model).
 //! Units: normalised command and opening (full opening = 1), seconds.
 
-use crate::validation::{ParamError, finite, in_range, positive};
+use crate::validate::param::{ParamError, finite, in_range, positive};
 
 /// The tunable parameters of the valve controller (paper section 2.3: "the offset of pilot valve,
 /// the offset of main valve spool, displacement feedback gain, velocity feedback gain and

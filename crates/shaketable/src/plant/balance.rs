@@ -8,7 +8,7 @@
 //! [`crate::hydraulics::accumulator`]). The balance force `p_bi A_b` pushes along the actuator.
 
 use crate::hydraulics::{AccumulatorGroupParams, ParamError};
-use crate::validation::{non_negative, positive};
+use crate::validate::param::{non_negative, positive};
 
 /// Parameters of one table's balance system.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

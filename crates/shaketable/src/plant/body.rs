@@ -12,7 +12,7 @@
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use crate::hydraulics::ParamError;
-use crate::validation::{finite, non_negative};
+use crate::validate::param::{finite, non_negative};
 
 /// A rigid mass: mass, centre of mass and principal inertia about the centre of mass.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -6,7 +6,7 @@ use super::specimen::SpecimenParams;
 use super::spreads::SpreadParams;
 use super::table::TableParams;
 use crate::hydraulics::{ActuatorParams, OilParams, ParamError, SupplyParams};
-use crate::validation::positive;
+use crate::validate::param::positive;
 
 /// Parameters of the simulated multi-table plant. Deserialises from a TOML `[plant]` table; any
 /// field may be omitted (defaults below) and unknown fields are rejected.

@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::hydraulics::ParamError;
-use crate::validation::{non_negative, positive};
+use crate::validate::param::{non_negative, positive};
 
 /// One kind of channel (all LVDTs, all accelerometers, ...).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 
 use super::body::RigidMass;
 use crate::hydraulics::ParamError;
-use crate::validation::{non_negative, positive};
+use crate::validate::param::{non_negative, positive};
 
 /// One specimen.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

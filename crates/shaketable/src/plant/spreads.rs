@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::hydraulics::{ActuatorParams, ParamError};
-use crate::validation::non_negative;
+use crate::validate::param::non_negative;
 
 /// Most tables that can carry a deterministic [`TableDifference`]; tables beyond are nominal.
 pub const MAX_TABLE_DIFFERENCES: usize = 4;
@@ -66,10 +66,10 @@ impl TableDifference {
 
     /// Check every field (all positive; the bulk-modulus factor at most 1).
     pub fn validate(&self) -> Result<(), ParamError> {
-        crate::validation::positive("valve_flow_gain", self.valve_flow_gain)?;
-        crate::validation::positive("pilot_time_constant", self.pilot_time_constant)?;
-        crate::validation::positive("bulk_modulus", self.bulk_modulus)?;
-        crate::validation::positive("internal_leakage", self.internal_leakage)?;
+        crate::validate::param::positive("valve_flow_gain", self.valve_flow_gain)?;
+        crate::validate::param::positive("pilot_time_constant", self.pilot_time_constant)?;
+        crate::validate::param::positive("bulk_modulus", self.bulk_modulus)?;
+        crate::validate::param::positive("internal_leakage", self.internal_leakage)?;
         if self.bulk_modulus > 1.0 {
             return Err(ParamError {
                 field: "bulk_modulus".into(),

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use super::body::RigidMass;
 use crate::hydraulics::ParamError;
 use crate::kinematics::LayoutParams;
-use crate::validation::positive;
+use crate::validate::param::positive;
 
 /// Mechanical parameters of one table.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -33,7 +33,7 @@ const CRATES: &[(&str, &str)] = &[
 
 /// The library's leaves: modules that import no other part of the library but one another
 /// (types, units, geometry, bounds, parameter validation). The I/O contract builds on them only.
-const LEAVES: &[&str] = &["types", "units", "kinematics", "limits", "validate", "validation"];
+const LEAVES: &[&str] = &["types", "units", "kinematics", "limits", "validate"];
 
 /// Files of `shaketable-rt` that may name the simulator: the plant server, which serves the
 /// simulated plant behind the I/O link (it takes any `Plant`, so today it names none). The

@@ -1,7 +1,8 @@
-//! Parameter validation: the error that names the rejected field and the checks that give it,
+//! The parameter error that names the rejected field, and the range checks that give it,
 //! shared by the hydraulic and plant models and the valve tuning of the I/O contract.
 
-use crate::validate::{self, InvalidValue};
+use super::InvalidValue;
+use crate::validate;
 
 /// A parameter failed validation; `field` names it (dotted path, e.g. `horizontal.valve.rated_flow`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -2,7 +2,11 @@
 //!
 //! Every parameter set's `validate` asks these: a check that fails gives an [`InvalidValue`]
 //! naming the field, the value and the [`Rule`] it breaks, which converts (`From`) into the
-//! module's own error in that module's wording.
+//! module's own error in that module's wording; [`param::ParamError`] is that error for the
+//! hydraulic and plant models and the valve tuning of the I/O contract, with the same checks
+//! giving it.
+
+pub mod param;
 
 /// What a parameter's value must satisfy.
 #[derive(Debug, Clone, Copy, PartialEq)]
