@@ -42,21 +42,7 @@ const SIMULATED_PLANT_SERVERS: &[&str] = &["crates/shaketable-rt/src/server.rs"]
 
 /// Circles of files (outside test code) that exist today and are allowed until they are broken;
 /// any other circle fails, and so does an entry here that is no longer a circle (remove it then).
-const KNOWN_CIRCLES: &[&[&str]] = &[
-    // The scenario's `mod.rs` holds `ScenarioError` and `invalid`, which its interlock and signal
-    // files take, and takes their specs.
-    &[
-        "crates/shaketable/src/experiment/scenario/interlock.rs",
-        "crates/shaketable/src/experiment/scenario/mod.rs",
-        "crates/shaketable/src/experiment/scenario/signal.rs",
-    ],
-    // The sync law's `mod.rs` holds the filter's default corner and damping, which
-    // `surface_filter.rs` takes, and takes the filter.
-    &[
-        "crates/shaketable/src/control/sync/mod.rs",
-        "crates/shaketable/src/control/sync/surface_filter.rs",
-    ],
-];
+const KNOWN_CIRCLES: &[&[&str]] = &[];
 
 /// One import: a `use` binding or a rooted path in code, where it is and where it leads.
 #[derive(Debug)]
