@@ -108,6 +108,18 @@ pub fn sample_count(duration_s: f64, dt: f64) -> Option<usize> {
     (n.is_finite() && n >= 0.0 && n <= MAX_SAMPLES as f64).then_some(n as usize)
 }
 
+/// The whole number of periods `round(seconds / period_s)` in a span such as a settle time
+/// (the samples left out of a run's metrics, the periods of a bench test's settle): the one
+/// place a settle time becomes samples. A span that is not finite or not positive has none.
+pub fn periods_in(seconds: f64, period_s: f64) -> usize {
+    let n = (seconds / period_s).round();
+    if n.is_finite() && n > 0.0 {
+        n.min(MAX_SAMPLES as f64) as usize
+    } else {
+        0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,5 +163,14 @@ mod tests {
         assert_eq!(num(1e-300), "1e-300");
         assert_eq!(num(0.02), "0.02");
         assert_eq!(num(1e30), "1e30");
+    }
+
+    #[test]
+    fn a_settle_time_is_its_rounded_number_of_periods() {
+        assert_eq!(periods_in(0.5, 1e-3), 500);
+        assert_eq!(periods_in(0.0015, 1e-3), 2);
+        assert_eq!(periods_in(0.0, 1e-3), 0);
+        assert_eq!(periods_in(f64::NAN, 1e-3), 0);
+        assert_eq!(periods_in(-1.0, 1e-3), 0);
     }
 }

@@ -97,7 +97,7 @@ pub struct BenchTest {
 impl BenchTest {
     /// Sample periods of the settle.
     pub fn settle_periods(&self) -> usize {
-        (self.settle_s / self.sample_period).round() as usize
+        crate::limits::periods_in(self.settle_s, self.sample_period)
     }
 
     /// Duration of the test (settle and recording), s.

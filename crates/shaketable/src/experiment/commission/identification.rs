@@ -25,7 +25,7 @@ pub fn identification_run(
     params.validate(dt)?;
     let e = &params.excitation;
     let n = (e.duration_s / dt).round() as usize;
-    let skip = (e.settle_s / dt).round() as usize;
+    let skip = crate::limits::periods_in(e.settle_s, dt);
     let traj = e
         .signal(e.f2_hz, 0)
         .trajectory(n, dt)

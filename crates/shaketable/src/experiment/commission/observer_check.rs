@@ -27,7 +27,7 @@ fn signed_run(
     let dt = target.rig.period();
     let e = &params.excitation;
     let n = (check.duration_s / dt).round() as usize;
-    let skip = (e.settle_s / dt).round() as usize;
+    let skip = crate::limits::periods_in(e.settle_s, dt);
     if n <= skip + 4 * params.frf_segment {
         return Err(param(
             "observer_check.duration_s",
@@ -457,7 +457,7 @@ impl ObserverTuning<'_> {
         let dt = self.target.rig.period();
         let e = &self.params.excitation;
         let n = (self.check.tuning_duration_s / dt).round() as usize;
-        let skip = (e.settle_s / dt).round() as usize;
+        let skip = crate::limits::periods_in(e.settle_s, dt);
         if n <= skip + 1 {
             return Err(param(
                 "observer_check.tuning_duration_s",

@@ -166,7 +166,7 @@ impl ResolvedScenario {
         if samples < 2 {
             return Err(ResolveError::TooShort(spec.duration_s));
         }
-        let skip = (spec.settle_s / period_s).round() as usize;
+        let skip = crate::limits::periods_in(spec.settle_s, period_s);
         let interlock = spec.interlock.params(period_s);
         let limits = DriveLimits::new(&plant, &interlock);
         let built = build_reference(&spec, samples, period_s, &inputs.sources, &limits)
