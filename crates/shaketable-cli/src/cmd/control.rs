@@ -21,9 +21,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use serde::Serialize;
 use shaketable::Plant;
-use shaketable::control::closed_loop::ClosedLoop;
 use shaketable::experiment::play::{PlayObserver, Start, Ticked, play};
-use shaketable::experiment::procedure::{VariantRun, delay_compensated, samples_until};
+use shaketable::experiment::procedure::{VariantRun, delay_compensated, samples_until, scenario_test};
+use shaketable::experiment::rig::controller_of;
 use shaketable::experiment::supervised::{PoseSource, Supervised, SupervisedSetup, TickStatus};
 use shaketable::plant::MultiTablePlant;
 use shaketable_rt::protocol::status;
@@ -189,8 +189,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let v = pick_variant(&scn, args.variant.as_deref())?;
     let spec = &scn.spec.variants[v];
     let setup = scn.variants[v].setup()?;
-    let controller = ClosedLoop::try_new(setup, scn.reference.clone())
-        .with_context(|| format!("variant `{}`", spec.name))?;
+    // The same test `run` plays: each table's own drive included.
+    let controller =
+        controller_of(&scenario_test(&scn, setup)).with_context(|| format!("variant `{}`", spec.name))?;
     let dt = scn.plant.period;
     let dof = MultiTablePlant::try_new(scn.plant.clone())
         .context("invalid plant parameters")?

@@ -82,7 +82,14 @@ fn leaves(v: &Value, path: String, out: &mut Vec<(String, f64)>) {
 /// `control` over the loopback link with `pacing` flags against the offline `run` of the same
 /// scenario; returns the largest relative difference of the 42+ metrics and the timing block.
 fn control_against_offline(pacing: &[&str], name: &str) -> (f64, Value) {
-    let scenario = data("hil-sine.toml");
+    control_against_offline_on(&data("hil-sine.toml"), 2000, pacing, name)
+}
+
+/// `control` of `scenario`'s ASMC variant over a plant server (with `pacing`) against `run` of
+/// the same scenario offline; `samples` is the run's length. Returns the largest relative
+/// difference of the variant's metrics and control's timing.
+fn control_against_offline_on(scenario: &Path, samples: usize, pacing: &[&str], name: &str) -> (f64, Value) {
+    let scenario = scenario.to_path_buf();
     let offline = json_of(
         &Command::new(BIN)
             .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
@@ -118,7 +125,7 @@ fn control_against_offline(pacing: &[&str], name: &str) -> (f64, Value) {
     let mut summary = String::new();
     server_out.read_line(&mut summary).unwrap();
     let status = server.wait().unwrap();
-    let steps = 2000 + BEFORE_FIRST_SAMPLE;
+    let steps = samples + BEFORE_FIRST_SAMPLE;
     assert!(summary.contains(&format!("{steps} steps")), "{summary}");
     let hil = json_of(&hil);
     assert!(status.success(), "plant server exit {status:?}");
@@ -164,9 +171,9 @@ fn control_against_offline(pacing: &[&str], name: &str) -> (f64, Value) {
         "{} metrics compared, largest relative difference {worst:e}",
         la.len()
     );
-    // Every sample recorded: 2 s at 1 kHz (header + 2000 rows).
+    // Every sample recorded: header + one row per sample.
     let csv = std::fs::read_to_string(out_dir.join("asmc.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 2001);
+    assert_eq!(csv.lines().count(), samples + 1);
     (worst, hil["timing"].clone())
 }
 
@@ -191,6 +198,74 @@ fn control_in_lockstep_equals_the_offline_run_exactly() {
     );
     assert_eq!(timing["overruns"], 0);
     assert_eq!(timing["jitter_max_us"], 0.0);
+}
+
+/// A drive CSV (`t,pos,vel,acc`, SI) of `amplitude_m (1 - cos 2 pi f t) / 2` over `seconds` at
+/// 1 kHz: at rest at both ends when `f seconds` is whole; velocity and acceleration its exact
+/// derivatives.
+fn raised_cosine_drive(path: &Path, amplitude_m: f64, f_hz: f64, seconds: f64) {
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    let mut text = String::from("t,pos,vel,acc\n");
+    for k in 0..=(seconds * 1000.0).round() as usize {
+        let t = k as f64 * 1e-3;
+        let (pos, vel, acc) = (
+            0.5 * amplitude_m * (1.0 - (w * t).cos()),
+            0.5 * amplitude_m * w * (w * t).sin(),
+            0.5 * amplitude_m * w * w * (w * t).cos(),
+        );
+        text.push_str(&format!("{t},{pos},{vel},{acc}\n"));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn control_in_lockstep_plays_each_tables_own_drive_as_run_does() {
+    // Two per-table drives 0.6 mm apart at their peak (table 1: 1.0 mm, table 2: 1.6 mm) and
+    // their mean as the common part, as `iterate` writes them: `control` must play each table
+    // its own drive, so its metrics equal `run`'s bit for bit and the tables' commanded
+    // difference shows in the sync error (more than 0.1 mm, less where the sync law pulls the
+    // tables together; a controller that played the mean on both tables would hold them
+    // together within microns).
+    let dir = tmp("per-table-drives");
+    std::fs::create_dir_all(&dir).unwrap();
+    raised_cosine_drive(&dir.join("table1.csv"), 1.0e-3, 2.0, 1.5);
+    raised_cosine_drive(&dir.join("table2.csv"), 1.6e-3, 2.0, 1.5);
+    raised_cosine_drive(&dir.join("mean.csv"), 1.3e-3, 2.0, 1.5);
+    let base = std::fs::read_to_string(data("hil-sine.toml")).unwrap();
+    let text = base.replace("duration_s = 2.0", "duration_s = 1.5").replace(
+        "signal = \"sine\"\namplitude = 2.0   # mm\nfreq_hz = 2.0\nfade_s = 0.25",
+        "signal = \"drive\"\nfile = \"mean.csv\"\ntables = [\"table1.csv\", \"table2.csv\"]",
+    );
+    assert!(
+        text.contains("tables = ["),
+        "the z reference became the per-table drive"
+    );
+    let scenario = dir.join("per-table.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let (worst, _) = control_against_offline_on(&scenario, 1500, &["--lockstep"], "hil-per-table");
+    assert_eq!(
+        worst, 0.0,
+        "control must play the per-table drives exactly as run does"
+    );
+    let offline = json_of(
+        &Command::new(BIN)
+            .args(["run", "--format", "json", "--no-csv", "-q", "--out"])
+            .arg(tmp("per-table-offline"))
+            .arg(&scenario)
+            .output()
+            .unwrap(),
+    );
+    let asmc = offline["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["name"] == "ASMC")
+        .unwrap();
+    let sync_max_z = asmc["sync"]["max"]["z"].as_f64().unwrap();
+    assert!(
+        sync_max_z > 1e-4,
+        "the tables' commanded difference is played: {sync_max_z} m"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -165,6 +165,18 @@ pub fn run_variants(
     Ok(done)
 }
 
+/// The test that plays `setup` on `scn`'s reference as the scenario reads it: its settle
+/// samples, its decimation and each table's own drive (`table_offsets`). Every command that plays
+/// a scenario's variant builds its test here, so that no field of the reference is read one way
+/// by one command and another way by the next.
+pub fn scenario_test<'a>(scn: &'a ResolvedScenario, setup: &'a ClosedLoopSetup) -> RigTest<'a> {
+    RigTest {
+        record_every: scn.record_every,
+        table_offsets: scn.table_offsets.as_deref(),
+        ..RigTest::new(setup, &scn.reference, scn.skip)
+    }
+}
+
 fn run_variant(
     scn: &ResolvedScenario,
     rig: &dyn TestRig,
@@ -175,10 +187,8 @@ fn run_variant(
     let start = Instant::now();
     let setup = variant.setup()?;
     let played = rig.play(RigTest {
-        record_every: scn.record_every,
         progress: Some(progress),
-        table_offsets: scn.table_offsets.as_deref(),
-        ..RigTest::new(setup, &scn.reference, scn.skip)
+        ..scenario_test(scn, setup)
     });
     // The operator stopped the run before this variant started: nothing moved, no result.
     if matches!(played, Err(RunError::Stopped)) {

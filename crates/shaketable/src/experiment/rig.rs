@@ -186,8 +186,8 @@ fn run_error<E: std::error::Error + Send + Sync + 'static>(e: SupervisedError<E>
     }
 }
 
-/// The controller of `test` (its set-up over its reference, with its table signs).
-fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
+/// The controller of `test` (its set-up over its reference, with its table signs and offsets).
+pub fn controller_of(test: &RigTest<'_>) -> Result<ClosedLoop, RunError> {
     let mut controller = ClosedLoop::try_new(test.setup, test.reference)
         .map_err(|e| RunError::Loop(format!("controller: {e}")))?;
     if let Some(signs) = test.table_signs {

@@ -19,6 +19,7 @@ use anyhow::{Context, bail};
 use rayon::prelude::*;
 use shaketable::control::closed_loop::ClosedLoopSetup;
 use shaketable::control::dof_state::DofState;
+use shaketable::experiment::procedure::scenario_test;
 use shaketable::experiment::rig::{RigSupervision, RigTest, SimulatedRig, TestRig};
 use shaketable::experiment::runner::RunMetrics;
 use shaketable::experiment::scenario::{ScenarioSpec, SyncLaw};
@@ -179,7 +180,7 @@ fn run_one(cx: &Shared, i: usize, v: usize) -> Result<Kept, String> {
     let test = RigTest {
         // Only the metrics are kept (folded in as the run goes): record one sample.
         record_every: usize::MAX,
-        ..RigTest::new(&setup, &scn.reference, scn.skip)
+        ..scenario_test(scn, &setup)
     };
     let run = rig.play(test).map_err(|e| e.to_string())?;
     Ok(Kept::of(&run.metrics, run.trip.as_ref()))
