@@ -40,8 +40,8 @@ const LEAVES: &[&str] = &["types", "units", "kinematics", "limits", "validate"];
 /// client end (network plant, link, loop) and the plant faults (over any `Plant`) must not.
 const SIMULATED_PLANT_SERVERS: &[&str] = &["crates/shaketable-rt/src/server.rs"];
 
-/// Circles of files (outside test code) that exist today and are allowed until they are broken;
-/// any other circle fails, and so does an entry here that is no longer a circle (remove it then).
+/// Circles of files (outside test code) allowed while they are being broken: none. Any circle
+/// not listed fails, and so does an entry that is no longer a circle.
 const KNOWN_CIRCLES: &[&[&str]] = &[];
 
 /// One import: a `use` binding or a rooted path in code, where it is and where it leads.
