@@ -214,6 +214,28 @@ struct PlantFile {
 /// scenario, every key checked, and its plant resolved as `run` resolves it
 /// ([`ScenarioSpec::plant_params`]: `[plant]`, then the seed). `seed` overrides the seed either
 /// way. No file: the paper's dual-table plant.
+/// Refuse, for `command` (which plays one reference on every table: `tune-sync`, `iterate`), a
+/// scenario that gives each table its own drive (`reference.<axis>.tables`), naming the field,
+/// rather than play the common part alone without a word.
+pub fn refuse_table_drives(scn: &LoadedScenario, command: &str) -> anyhow::Result<()> {
+    let Some(axis) = scn
+        .spec
+        .references()
+        .into_iter()
+        .find(|(_, s)| matches!(s, SignalSpec::Drive { tables, .. } if !tables.is_empty()))
+        .map(|(dof, _)| dof)
+    else {
+        return Ok(());
+    };
+    bail!(
+        "{}: `reference.{}.tables` gives each table its own drive, and `{command}` plays one \
+         reference on every table: play it with `run` or `control`, or give `{command}` a \
+         scenario whose drive is its `file` alone",
+        scn.source,
+        axis.name()
+    )
+}
+
 pub fn plant_source(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<PlantParams> {
     let Some(path) = path else {
         let mut p = PlantParams::default();

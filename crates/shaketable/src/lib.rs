@@ -22,7 +22,7 @@
 //! | [`paper`] | the paper's published values: Table 4, eqs 43-44, Tables 2, 3, 5, 6 |
 //! | [`experiment`] | scenarios resolved once, the one play loop, the procedures (run, commission, tuning, iteration) |
 //! | [`limits`] | the bounds every reader and generator checks before it allocates |
-//! | [`validate`], [`validation`] | the range checks of every parameter and the error naming the field |
+//! | [`validate`] | the range checks of every parameter and the error naming the field |
 //!
 //! ## Use
 //!

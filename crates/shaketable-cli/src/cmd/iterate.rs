@@ -164,6 +164,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
+    crate::scenario_io::refuse_table_drives(&scn, "iterate")?;
     let variant = match &args.variant {
         Some(name) => scn
             .spec

@@ -118,6 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Overrides::default()
     };
     let scn = load(&args.scenario, &overrides)?;
+    crate::scenario_io::refuse_table_drives(&scn, "tune-sync")?;
     let duration_s = scn.spec.duration_s;
     crate::scenario_io::check_run_memory(
         &format!("{}: a tuning run of {duration_s} s", scn.source),

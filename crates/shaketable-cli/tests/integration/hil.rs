@@ -268,6 +268,38 @@ fn control_in_lockstep_plays_each_tables_own_drive_as_run_does() {
     );
 }
 
+#[test]
+fn tune_sync_and_iterate_refuse_per_table_drives_naming_the_field() {
+    // Both play one reference on every table: given a scenario whose tables each have their own
+    // drive, they refuse it (exit 1, naming the field) instead of playing the common part alone.
+    let dir = tmp("per-table-refused");
+    raised_cosine_drive(&dir.join("table1.csv"), 1.0e-3, 2.0, 1.0);
+    raised_cosine_drive(&dir.join("table2.csv"), 1.6e-3, 2.0, 1.0);
+    raised_cosine_drive(&dir.join("mean.csv"), 1.3e-3, 2.0, 1.0);
+    let scenario = dir.join("per-table.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"per-table\"\nduration_s = 1.0\n[reference.z]\nsignal = \"drive\"\nfile = \"mean.csv\"\n\
+         tables = [\"table1.csv\", \"table2.csv\"]\n[[variant]]\nname = \"base\"\n",
+    )
+    .unwrap();
+    for command in ["tune-sync", "iterate"] {
+        let out = Command::new(BIN)
+            .arg(command)
+            .arg(&scenario)
+            .arg("--out")
+            .arg(dir.join(format!("out-{command}")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{command}: {err}");
+        assert!(
+            err.contains("reference.z.tables") && err.contains(command),
+            "{command}: {err}"
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Faults over the link.
 
