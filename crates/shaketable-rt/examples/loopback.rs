@@ -89,7 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             base: vec![BaseLoopParams::paper_defaults(period); 2],
             sync: None,
             tracking: TrackingSetup::default(),
-            ts: period,
+            period_s: period,
         },
         reference,
     )?;

@@ -163,7 +163,7 @@ fn the_full_controller_tick_and_the_plant_step_do_not_allocate() {
             tracked,
             ..Default::default()
         },
-        ts,
+        period_s: ts,
     };
     let reference: Vec<RefState> = (0..2000)
         .map(|k| {
@@ -229,7 +229,7 @@ fn the_play_loop_paced_by_the_fixed_rate_loop_does_not_allocate_per_tick() {
         base: vec![BaseLoopParams::paper_defaults(ts); 2],
         sync: None,
         tracking: TrackingSetup::default(),
-        ts,
+        period_s: ts,
     };
     let reference: Vec<RefState> = (0..800)
         .map(|k| {

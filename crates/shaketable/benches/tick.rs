@@ -47,7 +47,7 @@ fn controller(dt: f64) -> ClosedLoop {
             tracked,
             ..Default::default()
         },
-        ts: dt,
+        period_s: dt,
     };
     // 1.5 mm 20 Hz z sine (Fig. 24).
     let reference: Vec<_> = (0..N)

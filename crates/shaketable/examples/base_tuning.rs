@@ -22,7 +22,7 @@ fn setup(plant: &MultiTablePlant, design: &BaseDesign) -> ClosedLoopSetup {
         base,
         sync: None,
         tracking: TrackingSetup::default(),
-        ts: plant.period(),
+        period_s: plant.period(),
     }
 }
 

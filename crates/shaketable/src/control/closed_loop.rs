@@ -232,7 +232,7 @@ pub struct ClosedLoopSetup {
     /// Tracking control.
     pub tracking: TrackingSetup,
     /// Controller period, s.
-    pub ts: f64,
+    pub period_s: f64,
 }
 
 /// The controller of all tables (Fig. 9).
@@ -261,7 +261,7 @@ pub struct ClosedLoop {
     /// ([`ClosedLoop::continue_from`]); None on a fresh start.
     handover: Option<Handover>,
     /// Controller period, s.
-    ts: f64,
+    period_s: f64,
     /// Ramp-down states that replace the whole chain (tracking chain and reference generator)
     /// while `state_overridden`; allocated at construction.
     override_state: Vec<DofState>,
@@ -316,13 +316,13 @@ impl ClosedLoop {
             .map(|p| BaseLoop::try_new(p.clone()))
             .collect::<Result<Vec<_>, _>>()?;
         let generators = (0..n)
-            .map(|_| ReferenceGenerator::try_new(ReferenceGeneratorParams::new(setup.ts)))
+            .map(|_| ReferenceGenerator::try_new(ReferenceGeneratorParams::new(setup.period_s)))
             .collect::<Result<Vec<_>, _>>()?;
         let sync = match &setup.sync {
             Some(p) if n >= 2 => Some(SyncController::try_new(*p, n)?),
             _ => None,
         };
-        let tracking = build_tracking(&setup.tracking, n, &reference, setup.ts)?;
+        let tracking = build_tracking(&setup.tracking, n, &reference, setup.period_s)?;
         let initial = Box::new(ClosedLoopInitial {
             base: base.clone(),
             generators: generators.clone(),
@@ -343,7 +343,7 @@ impl ClosedLoop {
             table_sign: vec![1.0; n],
             table_offset: None,
             handover: None,
-            ts: setup.ts,
+            period_s: setup.period_s,
             override_state: vec![DofState::default(); n],
             state_overridden: false,
             override_sync: true,
@@ -406,7 +406,7 @@ impl ClosedLoop {
         for (base, before) in self.base.iter_mut().zip(&previous.base) {
             base.continue_from(before);
         }
-        if self.ts == previous.ts {
+        if self.period_s == previous.period_s {
             for (generator, before) in self.generators.iter_mut().zip(&previous.generators) {
                 *generator = before.clone();
             }
@@ -424,7 +424,7 @@ impl ClosedLoop {
         self.handover = Some(Handover {
             from,
             offset: vec![DofVec::zeros(); n],
-            samples: ((HANDOVER_S / self.ts).round() as usize).max(1),
+            samples: ((HANDOVER_S / self.period_s).round() as usize).max(1),
             tick: 0,
         });
     }
@@ -669,13 +669,17 @@ fn build_tracking(
     setup: &TrackingSetup,
     n: usize,
     reference: &ReferenceSamples,
-    ts: f64,
+    period_s: f64,
 ) -> Result<Vec<[Option<TrackingChannel>; N_DOF]>, ClosedLoopError> {
     let band_limit = match setup.band_limit_hz {
         None => None,
         Some(f) => Some(
-            Butterworth::design(BAND_LIMIT_ORDER, BandType::LowPass { cutoff_hz: f }, 1.0 / ts)
-                .map_err(|e| ClosedLoopError::BandLimit(e.to_string()))?,
+            Butterworth::design(
+                BAND_LIMIT_ORDER,
+                BandType::LowPass { cutoff_hz: f },
+                1.0 / period_s,
+            )
+            .map_err(|e| ClosedLoopError::BandLimit(e.to_string()))?,
         ),
     };
     let mut out = Vec::with_capacity(n);
@@ -741,7 +745,7 @@ fn build_tracking(
             let correction_response = match &observer {
                 None => None,
                 Some(o) => Some(
-                    CorrectionResponse::new(model, o.params().nominal_delay, ts)
+                    CorrectionResponse::new(model, o.params().nominal_delay, period_s)
                         .map_err(|e| inverse_error(e.into()))?,
                 ),
             };

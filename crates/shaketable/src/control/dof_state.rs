@@ -70,7 +70,8 @@ impl DofState {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DofEstimatorParams {
     /// Controller sample period, s.
-    pub ts: f64,
+    #[serde(rename = "ts")]
+    pub period_s: f64,
     /// Complementary-filter crossover between LVDT derivative and accelerometer integral, Hz.
     pub velocity_crossover_hz: f64,
 }
@@ -79,15 +80,15 @@ impl DofEstimatorParams {
     /// Defaults at period `ts`.
     pub fn new(ts: f64) -> Self {
         Self {
-            ts,
+            period_s: ts,
             velocity_crossover_hz: DEFAULT_VELOCITY_CROSSOVER_HZ,
         }
     }
 
     /// Check every field.
     pub fn validate(&self) -> Result<(), ControlParamError> {
-        check_positive("ts", self.ts)?;
-        check_corner_frequency("velocity_crossover_hz", self.velocity_crossover_hz, self.ts)
+        check_positive("ts", self.period_s)?;
+        check_corner_frequency("velocity_crossover_hz", self.velocity_crossover_hz, self.period_s)
     }
 }
 
@@ -109,8 +110,8 @@ impl DofEstimator {
         Ok(Self {
             params,
             crossover_rad_s: std::f64::consts::TAU * fc,
-            position_derivative: FirstOrderSection::filtered_derivative(fc, params.ts),
-            acceleration_low_pass: FirstOrderSection::low_pass(fc, params.ts),
+            position_derivative: FirstOrderSection::filtered_derivative(fc, params.period_s),
+            acceleration_low_pass: FirstOrderSection::low_pass(fc, params.period_s),
             state: DofState::default(),
         })
     }
@@ -165,7 +166,8 @@ pub struct ReferenceGenerator {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReferenceGeneratorParams {
     /// Sample period, s.
-    pub ts: f64,
+    #[serde(rename = "ts")]
+    pub period_s: f64,
     /// Corner of each differentiator, Hz.
     pub derivative_corner_hz: f64,
 }
@@ -174,15 +176,15 @@ impl ReferenceGeneratorParams {
     /// Defaults at period `ts`.
     pub fn new(ts: f64) -> Self {
         Self {
-            ts,
+            period_s: ts,
             derivative_corner_hz: DEFAULT_REFERENCE_DERIVATIVE_HZ,
         }
     }
 
     /// Check every field.
     pub fn validate(&self) -> Result<(), ControlParamError> {
-        check_positive("ts", self.ts)?;
-        check_corner_frequency("derivative_corner_hz", self.derivative_corner_hz, self.ts)
+        check_positive("ts", self.period_s)?;
+        check_corner_frequency("derivative_corner_hz", self.derivative_corner_hz, self.period_s)
     }
 }
 
@@ -190,7 +192,7 @@ impl ReferenceGenerator {
     /// Build from validated parameters.
     pub fn try_new(params: ReferenceGeneratorParams) -> Result<Self, ControlParamError> {
         params.validate()?;
-        let (fc, ts) = (params.derivative_corner_hz, params.ts);
+        let (fc, ts) = (params.derivative_corner_hz, params.period_s);
         Ok(Self {
             params,
             velocity: FirstOrderSection::filtered_derivative(fc, ts),

@@ -43,7 +43,8 @@ pub const DEFAULT_IFS_INTEGRAL_LIMIT: f64 = 0.05;
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IfsParams {
     /// Sample period, s.
-    pub ts: f64,
+    #[serde(rename = "ts")]
+    pub period_s: f64,
     /// Piston areas used to turn chamber pressures into forces.
     pub areas: CylinderAreas,
     /// Proportional gain per actuator K_if, command per N.
@@ -58,7 +59,7 @@ impl IfsParams {
     /// Documented defaults (module doc) for the paper's cylinders at period `ts`.
     pub fn paper_defaults(ts: f64) -> Self {
         Self {
-            ts,
+            period_s: ts,
             areas: CylinderAreas::default(),
             proportional_gain: ActVec::repeat(DEFAULT_IFS_PROPORTIONAL_GAIN),
             integral_gain: ActVec::repeat(DEFAULT_IFS_INTEGRAL_GAIN),
@@ -68,7 +69,7 @@ impl IfsParams {
 
     /// Check every field.
     pub fn validate(&self) -> Result<(), ControlParamError> {
-        check_positive("ts", self.ts)?;
+        check_positive("ts", self.period_s)?;
         self.areas.validate()?;
         check_non_negative_all("proportional_gain", self.proportional_gain.as_slice())?;
         check_non_negative_all("integral_gain", self.integral_gain.as_slice())?;
@@ -124,7 +125,7 @@ impl InnerForceSuppression {
         let forces = p.areas.forces(pressure_a, pressure_b);
         let inner = matrices.inner(&forces);
         let proportional = -matrices.inner(&p.proportional_gain.component_mul(&inner));
-        self.integral = matrices.inner(&(self.integral + p.integral_gain.component_mul(&inner) * p.ts));
+        self.integral = matrices.inner(&(self.integral + p.integral_gain.component_mul(&inner) * p.period_s));
         let largest = self.integral.amax();
         let integral_limited = largest > p.integral_limit;
         if integral_limited {

@@ -104,7 +104,8 @@ pub enum DeltaPMode {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TvcParams {
     /// Sample period, s.
-    pub ts: f64,
+    #[serde(rename = "ts")]
+    pub period_s: f64,
     /// Displacement gain per DOF, command per m (per rad).
     pub kp: DofVec,
     /// Reference-velocity feed-forward per DOF, command per m/s (per rad/s).
@@ -136,7 +137,7 @@ impl TvcParams {
         let kq = paper_dof_velocity_gains();
         let w_h = std::f64::consts::TAU * ASSUMED_OIL_COLUMN_HZ;
         Self {
-            ts,
+            period_s: ts,
             kp: kq.map(|k| displacement_gain_for_crossover(DEFAULT_CROSSOVER_HZ, k)),
             kv_ff: DofVec::zeros(),
             kv: DofVec::zeros(),
@@ -152,7 +153,7 @@ impl TvcParams {
 
     /// Check every field.
     pub fn validate(&self) -> Result<(), ControlParamError> {
-        check_positive("ts", self.ts)?;
+        check_positive("ts", self.period_s)?;
         check_non_negative_all("kp", self.kp.as_slice())?;
         check_non_negative_all("kv_ff", self.kv_ff.as_slice())?;
         check_non_negative_all("kv", self.kv.as_slice())?;
@@ -161,7 +162,7 @@ impl TvcParams {
         check_non_negative_all("delta_p_gain", self.delta_p_gain.as_slice())?;
         check_non_negative_all("integral_corner_hz", self.integral_corner_hz.as_slice())?;
         check_non_negative_all("integral_limit", &[self.integral_limit])?;
-        check_corner_frequency("delta_p_high_pass_hz", self.delta_p_high_pass_hz, self.ts)
+        check_corner_frequency("delta_p_high_pass_hz", self.delta_p_high_pass_hz, self.period_s)
     }
 }
 
@@ -212,11 +213,11 @@ impl Tvc {
         Ok(Self {
             params,
             delta_p_projection,
-            delta_p_high_pass: FirstOrderSection::high_pass(params.delta_p_high_pass_hz, params.ts),
+            delta_p_high_pass: FirstOrderSection::high_pass(params.delta_p_high_pass_hz, params.period_s),
             integral_gain: params
                 .kp
                 .component_mul(&params.integral_corner_hz)
-                .map(|g| g * std::f64::consts::TAU * params.ts),
+                .map(|g| g * std::f64::consts::TAU * params.period_s),
             integral: DofVec::zeros(),
             status: TvcStatus::default(),
         })

@@ -101,7 +101,7 @@ mod tests {
             base: vec![BaseLoopParams::paper_defaults(dt); 2],
             sync: None,
             tracking: TrackingSetup::default(),
-            ts: dt,
+            period_s: dt,
         };
         let n = 1500;
         let mut ctl = ClosedLoop::try_new(&setup, step_reference(n, dt, 2e-3)).unwrap();

@@ -104,7 +104,7 @@ fn base_only_setup(params: &PlantParams) -> shaketable::control::closed_loop::Cl
             .collect(),
         sync: None,
         tracking: TrackingSetup::default(),
-        ts: params.period,
+        period_s: params.period,
     }
 }
 

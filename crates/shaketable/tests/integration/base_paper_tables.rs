@@ -39,7 +39,7 @@ fn phase(reference: &[DofState], ifs: bool, gbc: bool) -> ForceMaxima {
         base,
         sync: None,
         tracking: TrackingSetup::default(),
-        ts: params.period,
+        period_s: params.period,
     };
     let mut ctl = ClosedLoop::try_new(&setup, reference.to_vec()).unwrap();
     let (_, metrics) = run(&mut plant, &mut ctl, None, SETTLE_SAMPLES, &mut |_| {}).unwrap();

@@ -27,7 +27,7 @@ fn the_sync_correction_answers_a_measured_difference_on_the_same_tick() {
         base: vec![base.clone(), base],
         sync: Some(sync),
         tracking: TrackingSetup::default(),
-        ts,
+        period_s: ts,
     };
     let n = 10;
     let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); n]).unwrap();
@@ -95,7 +95,7 @@ fn the_observer_does_not_see_the_tables_answer_to_the_sync_correction() {
             base: vec![base.clone(), base.clone()],
             sync: with_sync.then_some(sync),
             tracking: tracking(observer),
-            ts,
+            period_s: ts,
         };
         let mut ctl = ClosedLoop::try_new(&setup, reference.clone()).unwrap();
         let mut answer = [TfFilter::new(&g).unwrap(), TfFilter::new(&g).unwrap()];
@@ -156,7 +156,7 @@ fn the_feedback_zero_is_taken_in_a_hold_before_the_first_sample() {
         base: vec![base.clone(), base],
         sync: Some(sync),
         tracking: TrackingSetup::default(),
-        ts,
+        period_s: ts,
     };
     let mut ctl = ClosedLoop::try_new(&setup, vec![DofState::default(); 20]).unwrap();
     let mut commands = vec![TableCommand::default(); 2];

@@ -44,7 +44,7 @@ pub fn identification_run(
         base: target.base.to_vec(),
         sync: target.sync,
         tracking: TrackingSetup::default(),
-        ts: dt,
+        period_s: dt,
     };
     let (rec, _) = play(target.rig, &setup, reference, 0)?;
     let scale = 1e3; // m -> mm, rad -> mrad

@@ -43,7 +43,7 @@ fn signed_run(
         base: target.base.to_vec(),
         sync: target.sync,
         tracking: TrackingSetup::default(),
-        ts: dt,
+        period_s: dt,
     };
     // The common reference on DOF `dof`, played with each table's sign.
     let reference: ReferenceSamples = traj

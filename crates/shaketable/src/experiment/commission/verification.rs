@@ -90,7 +90,7 @@ pub fn variant_setup(
                 .then(GainCompensationParams::tracking_defaults),
             band_limit_hz: None,
         },
-        ts: target.rig.period(),
+        period_s: target.rig.period(),
     }
 }
 

@@ -199,7 +199,7 @@ pub fn setup_for(
             band_limit_hz: spec.tracking.band_limit_hz,
             ..Default::default()
         },
-        ts,
+        period_s: ts,
     })
 }
 

@@ -66,7 +66,7 @@ fn controller(n: usize, dt: f64) -> ClosedLoop {
         // the full plant even at rest; the supervision does not depend on it.
         sync: None,
         tracking: TrackingSetup::default(),
-        ts: dt,
+        period_s: dt,
     };
     ClosedLoop::try_new(&setup, step_reference(n, dt, 2e-3)).unwrap()
 }
