@@ -83,7 +83,7 @@ pub struct DobParams {
     /// Q filter form.
     pub kind: QFilterKind,
     /// Controller period in seconds.
-    pub dt: f64,
+    pub period_s: f64,
     /// Known pure delay L (samples) of `P F` used as the nominal model; 0 = the paper's Fig. 12.
     pub nominal_delay: usize,
 }
@@ -115,7 +115,7 @@ impl DobParams {
         Ok(Self {
             f_q_hz,
             kind,
-            dt,
+            period_s: dt,
             nominal_delay,
         })
     }
@@ -133,7 +133,7 @@ impl DobParams {
 
     /// Q discretized by Tustin at `dt`.
     pub fn q_discrete(&self) -> Result<DiscreteTf, DobError> {
-        Ok(self.q_continuous().tustin(self.dt, None)?)
+        Ok(self.q_continuous().tustin(self.period_s, None)?)
     }
 }
 

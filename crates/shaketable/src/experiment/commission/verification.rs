@@ -150,7 +150,7 @@ fn play_variant(
         observer.unwrap_or(DobParams {
             f_q_hz: 48.0,
             kind: QFilterKind::Eq37,
-            dt: target.rig.period(),
+            period_s: target.rig.period(),
             nominal_delay: 0,
         }),
     );
