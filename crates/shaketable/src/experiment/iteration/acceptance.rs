@@ -100,6 +100,15 @@ pub struct SyncMetrics {
     pub max_m: f64,
 }
 
+/// The sync error `q_2 - q_1` of the two first tables' true poses on DOF `j`, samples `skip..n`.
+pub(super) fn sync_error(rec: &Recording, j: usize, skip: usize, n: usize) -> Vec<f64> {
+    rec.tables[1].pose[skip..n]
+        .iter()
+        .zip(&rec.tables[0].pose[skip..n])
+        .map(|(q2, q1)| q2[j] - q1[j])
+        .collect()
+}
+
 /// Sync error `q_2 - q_1` of the true poses per iterated axis, samples `skip..n` (none with one
 /// table).
 pub(super) fn sync_axes_of(
@@ -111,11 +120,7 @@ pub(super) fn sync_axes_of(
     if rec.tables.len() >= 2 {
         dofs.iter()
             .map(|&j| {
-                let e: Vec<f64> = rec.tables[1].pose[skip..n]
-                    .iter()
-                    .zip(&rec.tables[0].pose[skip..n])
-                    .map(|(q2, q1)| q2[j] - q1[j])
-                    .collect();
+                let e = sync_error(rec, j, skip, n);
                 (
                     Dof::ALL[j].name().to_string(),
                     SyncMetrics {

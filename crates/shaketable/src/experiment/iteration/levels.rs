@@ -11,7 +11,7 @@ use crate::experiment::rig::TestRig;
 use crate::types::{DofVec, N_DOF};
 
 use super::acceptance::{
-    Acceptance, AxisSpectra, IterationMetrics, SyncMetrics, assess, sync_axes_of, worst_sync,
+    Acceptance, AxisSpectra, IterationMetrics, SyncMetrics, assess, sync_axes_of, sync_error, worst_sync,
 };
 use super::drive::{TableDrives, play_drives};
 use super::frf::{AxisFrf, measure_frf};
@@ -91,11 +91,7 @@ pub struct SyncFloor {
 fn sync_random_rms(rec: &Recording, dofs: &[usize], skip: usize, n: usize) -> f64 {
     dofs.iter()
         .map(|&j| {
-            let e: Vec<f64> = rec.tables[1].pose[skip..n]
-                .iter()
-                .zip(&rec.tables[0].pose[skip..n])
-                .map(|(q2, q1)| q2[j] - q1[j])
-                .collect();
+            let e = sync_error(rec, j, skip, n);
             let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
             let centred: Vec<f64> = e.iter().map(|v| v - mean).collect();
             rms(&centred)
